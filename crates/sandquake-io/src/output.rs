@@ -1,0 +1,199 @@
+//! The run output file.
+//!
+//! Series are buffered and appended to resizable datasets in blocks; the file is flushed after
+//! every block and every snapshot, so a run that stops (blow-up, Ctrl-C) leaves a readable file
+//! with everything up to that point, and a root attribute `status` saying how it ended.
+
+use crate::io_err;
+use hdf5::types::VarLenUnicode;
+use ndarray::{Array1, Array2};
+use sandquake::diagnostics::SeriesSample;
+use sandquake::{Result, Simulation};
+use std::path::{Path, PathBuf};
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    Running,
+    Complete,
+    Interrupted,
+    /// The guard stopped the run; the message is the diagnosis.
+    BlownUp(String),
+}
+
+impl RunStatus {
+    fn label(&self) -> &str {
+        match self {
+            RunStatus::Running => "running",
+            RunStatus::Complete => "complete",
+            RunStatus::Interrupted => "interrupted",
+            RunStatus::BlownUp(_) => "blown_up",
+        }
+    }
+}
+
+const SCALAR_SERIES: [&str; 7] =
+    ["time", "input_acceleration", "porosity", "kinetic_energy", "coordination_number", "mean_normal_force", "surface_height"];
+const BLOCK: usize = 256;
+
+/// Writes one run's output.
+pub struct OutputWriter {
+    path: PathBuf,
+    file: hdf5::File,
+    buffer: Vec<SeriesSample>,
+    written: usize,
+    snapshots: usize,
+}
+
+fn string_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
+    match loc.attr(name) {
+        Ok(a) => a.write_scalar(&v),
+        Err(_) => loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v),
+    }
+}
+
+fn f64_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
+    match loc.attr(name) {
+        Ok(a) => a.write_scalar(&value),
+        Err(_) => loc.new_attr::<f64>().create(name)?.write_scalar(&value),
+    }
+}
+
+fn u64_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
+    match loc.attr(name) {
+        Ok(a) => a.write_scalar(&value),
+        Err(_) => loc.new_attr::<u64>().create(name)?.write_scalar(&value),
+    }
+}
+
+impl OutputWriter {
+    /// Creates (truncates) the output file and writes the run's metadata.
+    pub fn create(path: &Path, case_toml: &str, sim: &Simulation) -> Result<Self> {
+        let e = |err| io_err(path, err);
+        let file = hdf5::File::create(path).map_err(e)?;
+        (|| -> hdf5::Result<()> {
+            string_attr(&file, "case_toml", case_toml)?;
+            string_attr(&file, "sandquake_version", sandquake::VERSION)?;
+            string_attr(&file, "status", RunStatus::Running.label())?;
+            f64_attr(&file, "dt", sim.dt())?;
+            u64_attr(&file, "steps", 0)?;
+            f64_attr(&file, "wall_time_s", 0.0)?;
+            u64_attr(&file, "threads", sim.threads() as u64)?;
+            let info = sim.info();
+            string_attr(&file, "stages", &info.stages.join(","))?;
+            string_attr(&file, "motion", &info.motion)?;
+            string_attr(&file, "dt_binding_limit", &info.binding.name)?;
+            f64_attr(&file, "dt_limit", info.binding.dt_max)?;
+            let g = file.create_group("series")?;
+            for name in SCALAR_SERIES {
+                g.new_dataset::<f64>().shape((0..,)).chunk((BLOCK,)).create(name)?;
+            }
+            g.new_dataset::<f64>().shape((0.., 6)).chunk((BLOCK, 6)).create("block_porosity")?;
+            file.create_group("snapshots")?;
+            file.flush()
+        })()
+        .map_err(e)?;
+        Ok(Self { path: path.to_path_buf(), file, buffer: Vec::new(), written: 0, snapshots: 0 })
+    }
+
+    /// Buffers one series sample; writes a block when the buffer is full.
+    pub fn push_sample(&mut self, s: SeriesSample) -> Result<()> {
+        self.buffer.push(s);
+        if self.buffer.len() >= BLOCK {
+            self.flush_series()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the buffered samples and flushes the file.
+    pub fn flush_series(&mut self) -> Result<()> {
+        if self.buffer.is_empty() {
+            return Ok(());
+        }
+        let (a, b) = (self.written, self.written + self.buffer.len());
+        let buf = std::mem::take(&mut self.buffer);
+        (|| -> hdf5::Result<()> {
+            let g = self.file.group("series")?;
+            let columns: [Vec<f64>; 7] = [
+                buf.iter().map(|s| s.time).collect(),
+                buf.iter().map(|s| s.input_acceleration).collect(),
+                buf.iter().map(|s| s.porosity).collect(),
+                buf.iter().map(|s| s.kinetic_energy).collect(),
+                buf.iter().map(|s| s.coordination_number).collect(),
+                buf.iter().map(|s| s.mean_normal_force).collect(),
+                buf.iter().map(|s| s.surface_height).collect(),
+            ];
+            for (name, col) in SCALAR_SERIES.iter().zip(columns) {
+                let ds = g.dataset(name)?;
+                ds.resize((b,))?;
+                ds.write_slice(&Array1::from(col), a..b)?;
+            }
+            let ds = g.dataset("block_porosity")?;
+            ds.resize((b, 6))?;
+            let blocks = Array2::from_shape_fn((buf.len(), 6), |(k, c)| buf[k].block_porosity[c]);
+            ds.write_slice(&blocks, (a..b, ..))?;
+            self.file.flush()
+        })()
+        .map_err(|e| io_err(&self.path, e))?;
+        self.written = b;
+        Ok(())
+    }
+
+    /// Writes a snapshot of particles and force-carrying contacts.
+    pub fn write_snapshot(&mut self, sim: &Simulation) -> Result<()> {
+        let w = sim.world();
+        let p = &w.particles;
+        let n = p.len();
+        let contacts = sim.contacts();
+        let active: Vec<usize> = (0..contacts.pairs.len()).filter(|&k| contacts.normal_force[k] > 0.0).collect();
+        let name = format!("{:06}", self.snapshots);
+        (|| -> hdf5::Result<()> {
+            let g = self.file.group("snapshots")?.create_group(&name)?;
+            f64_attr(&g, "time", w.time)?;
+            u64_attr(&g, "step", w.step)?;
+            f64_attr(&g, "ground_displacement", w.ground.displacement)?;
+            let pos = Array2::from_shape_fn((n, 2), |(i, c)| p.position[i][c]);
+            let vel = Array2::from_shape_fn((n, 2), |(i, c)| p.velocity[i][c]);
+            g.new_dataset_builder().with_data(&pos).create("position")?;
+            g.new_dataset_builder().with_data(&vel).create("velocity")?;
+            g.new_dataset_builder().with_data(&Array1::from(p.angular_velocity.clone())).create("angular_velocity")?;
+            g.new_dataset_builder().with_data(&Array1::from(p.radius.clone())).create("radius")?;
+            let kinds: Vec<u8> = p.kind.iter().map(|k| k.code()).collect();
+            g.new_dataset_builder().with_data(&Array1::from(kinds)).create("kind")?;
+            let ci: Vec<u32> = active.iter().map(|&k| contacts.pairs[k][0]).collect();
+            let cj: Vec<u32> = active.iter().map(|&k| contacts.pairs[k][1]).collect();
+            let fnorm: Vec<f64> = active.iter().map(|&k| contacts.normal_force[k]).collect();
+            let ftan: Vec<f64> = active.iter().map(|&k| contacts.tangential_force[k]).collect();
+            g.new_dataset_builder().with_data(&Array1::from(ci)).create("contact_i")?;
+            g.new_dataset_builder().with_data(&Array1::from(cj)).create("contact_j")?;
+            g.new_dataset_builder().with_data(&Array1::from(fnorm)).create("normal_force")?;
+            g.new_dataset_builder().with_data(&Array1::from(ftan)).create("tangential_force")?;
+            self.file.flush()
+        })()
+        .map_err(|e| io_err(&self.path, e))?;
+        self.snapshots += 1;
+        Ok(())
+    }
+
+    /// Writes the end-of-run attributes (also after a blow-up or an interruption).
+    pub fn finish(&mut self, sim: &Simulation, status: &RunStatus, wall_time_s: f64) -> Result<()> {
+        self.flush_series()?;
+        let w = sim.world();
+        (|| -> hdf5::Result<()> {
+            string_attr(&self.file, "status", status.label())?;
+            if let RunStatus::BlownUp(msg) = status {
+                string_attr(&self.file, "error", msg)?;
+            }
+            u64_attr(&self.file, "steps", w.step)?;
+            f64_attr(&self.file, "time", w.time)?;
+            f64_attr(&self.file, "wall_time_s", wall_time_s)?;
+            let rate = if wall_time_s > 0.0 { (w.particles.len() as f64) * (w.step as f64) / wall_time_s } else { 0.0 };
+            f64_attr(&self.file, "particle_steps_per_s", rate)?;
+            f64_attr(&self.file, "max_overlap_ratio", w.monitor.max_overlap_ratio_run)?;
+            u64_attr(&self.file, "neighbor_rebuilds", w.monitor.rebuilds)?;
+            self.file.flush()
+        })()
+        .map_err(|e| io_err(&self.path, e))
+    }
+}

@@ -1,0 +1,214 @@
+//! A generated shaking scene of any size, like the paper's (and like the LAMMPS peer benchmark
+//! in `shared/bench/lammps`): N polydisperse grains, radius 1 mm exp(0.15 Z) clipped to
+//! [0.5, 1.5] mm, in a frame of inner width sqrt(N) 2.2 mm, gravity, a 50 Hz sine of 18 m/s^2.
+//!
+//! Grains are dropped one by one at random x and roll into a stable pocket (drop-and-roll
+//! deposition, as the peer's `gen_packing.py`); the benchmark lets them settle under gravity
+//! before timing.
+
+use crate::case::*;
+use crate::ground_motion::GroundMotion;
+use crate::packing::{PackingState, Role};
+use crate::rng::SplitMix64;
+use crate::scene::SceneSpec;
+use crate::Vec2;
+
+/// Deposits `n` grains in a frame; returns the packing (grains, laminar walls, bottom row).
+pub fn deposit(n: usize, seed: u64) -> PackingState {
+    let mut rng = SplitMix64::new(seed);
+    let r_frame = 1.0e-3;
+    let width = (n as f64).sqrt() * 2.2e-3;
+    let n_bottom = (width / (2.0 * r_frame)).ceil() as usize + 2;
+    let x_right = (n_bottom - 1) as f64 * 2.0 * r_frame;
+    let radii: Vec<f64> = (0..n).map(|_| 1.0e-3 * (0.15 * rng.normal()).exp().clamp(0.5, 1.5)).collect();
+    let bottom: Vec<Vec2> = (0..n_bottom).map(|k| Vec2::new(k as f64 * 2.0 * r_frame, 0.0)).collect();
+    let mut dep = Deposit::new(r_frame, x_right - r_frame, 3.0e-3);
+    for b in &bottom {
+        dep.insert(*b, r_frame);
+    }
+    for &r in &radii {
+        let x = dep.left + r + rng.uniform() * (dep.right - dep.left - 2.0 * r);
+        let side = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+        let p = dep.drop_and_roll(x, r, side);
+        dep.insert(p, r);
+    }
+    let pos: Vec<Vec2> = dep.centre[n_bottom..].to_vec();
+    let top = pos.iter().zip(&radii).map(|(p, r)| p.y + r).fold(0.0f64, f64::max);
+    let spacing = 2.2e-3;
+    let n_wall = ((1.2 * top) / spacing).ceil() as usize;
+    let mut position = pos;
+    let mut radius = radii;
+    let mut role = vec![Role::Free; n];
+    for x in [0.0, x_right] {
+        for k in 1..=n_wall {
+            position.push(Vec2::new(x, k as f64 * spacing));
+            radius.push(r_frame);
+            role.push(Role::Wall);
+        }
+    }
+    for b in bottom {
+        position.push(b);
+        radius.push(r_frame);
+        role.push(Role::Bottom);
+    }
+    let total = position.len();
+    PackingState { position, velocity: vec![Vec2::zeros(); total], angular_velocity: vec![0.0; total], radius, role }
+}
+
+/// Sequential drop-and-roll deposition (Visscher-Bolsterli): a disk falls until it touches one,
+/// rolls over it until it touches a second (or a wall), and stops when its centre lies between
+/// its two supports; otherwise it rolls on or falls again.
+struct Deposit {
+    left: f64,
+    right: f64,
+    cell: f64,
+    buckets: Vec<Vec<usize>>,
+    centre: Vec<Vec2>,
+    radius: Vec<f64>,
+}
+
+/// A support: a disk index or a wall (its x).
+#[derive(Clone, Copy)]
+enum Support {
+    Disk(usize),
+    Wall(f64),
+}
+
+impl Deposit {
+    fn new(left: f64, right: f64, cell: f64) -> Self {
+        let columns = ((right - left) / cell).ceil() as usize + 3;
+        Self { left, right, cell, buckets: vec![Vec::new(); columns], centre: Vec::new(), radius: Vec::new() }
+    }
+    fn column(&self, x: f64) -> usize {
+        (((x - self.left) / self.cell).floor() + 1.0).clamp(0.0, (self.buckets.len() - 1) as f64) as usize
+    }
+    fn insert(&mut self, c: Vec2, r: f64) {
+        let col = self.column(c.x);
+        self.buckets[col].push(self.centre.len());
+        self.centre.push(c);
+        self.radius.push(r);
+    }
+    fn near(&self, x: f64, reach: f64) -> impl Iterator<Item = usize> + '_ {
+        let (a, b) = (self.column(x - reach), self.column(x + reach));
+        (a..=b).flat_map(move |c| self.buckets[c].iter().copied())
+    }
+    /// Highest resting contact of a disk falling vertically at `x` from height `from`.
+    fn fall(&self, x: f64, r: f64, from: f64) -> (Vec2, usize) {
+        let mut best = (f64::NEG_INFINITY, usize::MAX);
+        for j in self.near(x, r + 1.5e-3) {
+            let reach = r + self.radius[j];
+            let dx = x - self.centre[j].x;
+            if dx.abs() < reach {
+                let z = self.centre[j].y + (reach * reach - dx * dx).sqrt();
+                if z <= from + 1e-12 && z > best.0 {
+                    best = (z, j);
+                }
+            }
+        }
+        (Vec2::new(x, best.0), best.1)
+    }
+    fn drop_and_roll(&self, x: f64, r: f64, side: f64) -> Vec2 {
+        let (mut p, mut pivot) = self.fall(x, r, f64::INFINITY);
+        for _ in 0..200 {
+            let a = self.centre[pivot];
+            let big_r = r + self.radius[pivot];
+            let mut s = (p.x - a.x).signum();
+            if (p.x - a.x).abs() < 1e-12 {
+                s = side;
+            }
+            let phi0 = ((p.x - a.x) / big_r).clamp(-1.0, 1.0).asin() * s; // >= 0 along the roll
+            // First obstacle along the arc phi in [phi0, pi/2] (phi measured from the vertical, towards s).
+            let mut hit: Option<(f64, Support)> = None;
+            let wall_x = if s > 0.0 { self.right - r } else { self.left + r };
+            let w = (wall_x - a.x) * s / big_r;
+            if w <= 1.0 {
+                let phi = w.max(-1.0).asin();
+                if phi >= phi0 - 1e-12 {
+                    hit = Some((phi.max(phi0), Support::Wall(if s > 0.0 { self.right } else { self.left })));
+                }
+            }
+            for j in self.near(a.x, big_r + r + 1.5e-3) {
+                if j == pivot {
+                    continue;
+                }
+                let c = self.centre[j];
+                let rc = r + self.radius[j];
+                let d = c - a;
+                let dist = d.norm();
+                if dist >= big_r + rc || dist <= (big_r - rc).abs() {
+                    continue;
+                }
+                let along = (big_r * big_r - rc * rc + dist * dist) / (2.0 * dist);
+                let h = (big_r * big_r - along * along).max(0.0).sqrt();
+                let base = a + d * (along / dist);
+                let perp = Vec2::new(-d.y, d.x) / dist;
+                for q in [base + perp * h, base - perp * h] {
+                    let rel = q - a;
+                    if rel.y < -1e-12 {
+                        continue; // below the pivot's centre: not on the rolling arc
+                    }
+                    let phi = (rel.x * s / big_r).clamp(-1.0, 1.0).asin();
+                    if phi > phi0 + 1e-12 && hit.map_or(true, |(best, _)| phi < best) {
+                        hit = Some((phi, Support::Disk(j)));
+                    }
+                }
+            }
+            match hit {
+                None => {
+                    // Rolled off the side: fall from the horizontal position.
+                    let x = (a.x + s * big_r).clamp(self.left + r, self.right - r);
+                    let (q, j) = self.fall(x, r, a.y);
+                    if j == usize::MAX {
+                        return Vec2::new(x, a.y);
+                    }
+                    p = q;
+                    pivot = j;
+                }
+                Some((phi, support)) => {
+                    p = a + Vec2::new(s * phi.sin(), phi.cos()) * big_r;
+                    let other_x = match support {
+                        Support::Disk(j) => self.centre[j].x,
+                        Support::Wall(x) => x,
+                    };
+                    let (lo, hi) = (a.x.min(other_x), a.x.max(other_x));
+                    if p.x > lo && p.x < hi {
+                        return p; // stable between two supports
+                    }
+                    match support {
+                        Support::Wall(_) => return p,
+                        Support::Disk(j) => {
+                            // Both supports on one side: roll on the one nearer the rolling direction.
+                            if (self.centre[j].x - a.x) * s > 0.0 {
+                                pivot = j;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        p
+    }
+}
+
+/// The benchmark's scene, with the LAMMPS peer's contact law: linear normal spring 1.4e5 N/m,
+/// Coulomb tangential spring 3.5e4 N/m with mu = 0.5, a normal dashpot of 0.38 N s/m (LAMMPS'
+/// gamma_n = 6.78e4 1/s times the reduced mass of two 1 mm grains: restitution 0.5), no
+/// tangential dashpot; laminar walls, dry, dt = 1e-6 s, shaking from t = 0 when `shaking`.
+pub fn spec(shaking: bool) -> SceneSpec {
+    SceneSpec {
+        material: MaterialSection::default(),
+        contact: ContactSection {
+            normal: NormalSection { model: NormalModelName::Linear, stiffness: 1.4e5, unloading_ratio: None },
+            tangential: TangentialSection { model: TangentialModelName::Coulomb, stiffness: Some(3.5e4), friction: Some(0.5) },
+            damping: DampingSection { model: DampingModelName::Dashpot, normal: 0.38, tangential: 0.0 },
+        },
+        frame: FrameSection::default(),
+        water: None,
+        motion: if shaking { GroundMotion::sine(18.0, 50.0, 0.0, 1.0, 0.0) } else { GroundMotion::still() },
+        broad_phase: BroadPhaseSection::default(),
+        guard: GuardSection::default(),
+        dt: Some(1.0e-6),
+        dt_safety: 0.5,
+        allow_unstable: false,
+    }
+}

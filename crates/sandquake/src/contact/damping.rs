@@ -1,0 +1,55 @@
+//! Contact damping sub-models.
+
+/// Viscous damping of a contact.
+pub trait DampingModel: Copy + Send + Sync + 'static {
+    const NAME: &'static str;
+    /// Normal dashpot force, N, at approach rate `rate` (m/s, positive when closing).
+    fn normal(&self, rate: f64) -> f64;
+    /// Tangential dashpot constant, N s/m.
+    fn tangential(&self) -> f64;
+    /// Normal dashpot constant, N s/m.
+    fn normal_coefficient(&self) -> f64;
+}
+
+/// No damping.
+#[derive(Debug, Clone, Copy)]
+pub struct Undamped;
+
+impl DampingModel for Undamped {
+    const NAME: &'static str = "none";
+    #[inline(always)]
+    fn normal(&self, _: f64) -> f64 {
+        0.0
+    }
+    #[inline(always)]
+    fn tangential(&self) -> f64 {
+        0.0
+    }
+    fn normal_coefficient(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Linear dashpots in parallel with the springs.
+#[derive(Debug, Clone, Copy)]
+pub struct Dashpot {
+    /// eta_n, N s/m.
+    pub normal: f64,
+    /// eta_t, N s/m.
+    pub tangential: f64,
+}
+
+impl DampingModel for Dashpot {
+    const NAME: &'static str = "dashpot";
+    #[inline(always)]
+    fn normal(&self, rate: f64) -> f64 {
+        self.normal * rate
+    }
+    #[inline(always)]
+    fn tangential(&self) -> f64 {
+        self.tangential
+    }
+    fn normal_coefficient(&self) -> f64 {
+        self.normal
+    }
+}

@@ -1,0 +1,341 @@
+//! Disk-disk contact forces, composed from named sub-models.
+//!
+//! A contact law is a [`ContactLaw`] of a normal model ([`normal`]), a tangential model
+//! ([`tangential`]) and a damping model ([`damping`]). [`ContactStage`] is generic over the
+//! three, so each combination the case file chooses is compiled into its own loop, with no
+//! per-pair test of what the scene fixed at build time. [`build_contact_stage`] picks the
+//! combination from the case.
+
+pub mod damping;
+pub mod normal;
+pub mod tangential;
+
+use crate::case::{ContactSection, DampingModelName, NormalModelName, TangentialModelName};
+use crate::error::{Error, Result};
+use crate::stages::{ContactView, Stage, World};
+use crate::Vec2;
+use damping::{Dashpot, DampingModel, Undamped};
+use normal::{LinearSpring, NormalModel, WaltonBraun};
+use rayon::prelude::*;
+use tangential::{CoulombSpring, Frictionless, StickSpring, TangentialModel};
+
+/// A contact law: normal, tangential and damping sub-models.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactLaw<N, T, D> {
+    pub normal: N,
+    pub tangential: T,
+    pub damping: D,
+}
+
+/// Force of one pair: on j it is `force`, on i `-force`; torques on i and j.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairForce {
+    force: Vec2,
+    torque_i: f64,
+    torque_j: f64,
+}
+
+/// Pairs per parallel work item.
+const CHUNK: usize = 2048;
+
+/// The contact stage: owns the per-pair history (tangential spring, plastic overlap), keeps it
+/// across neighbour-list rebuilds, and adds the contact forces to the world.
+pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
+    law: ContactLaw<N, T, D>,
+    generation: u64,
+    pairs: Vec<[u32; 2]>,
+    normal_state: Vec<N::State>,
+    tangential_state: Vec<T::State>,
+    normal_force: Vec<f64>,
+    tangential_force: Vec<f64>,
+    pair_force: Vec<PairForce>,
+    /// Overlap guard: largest allowed overlap / smaller radius.
+    max_overlap_ratio: f64,
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
+    pub fn new(law: ContactLaw<N, T, D>, max_overlap_ratio: f64) -> Self {
+        Self {
+            law,
+            generation: u64::MAX,
+            pairs: Vec::new(),
+            normal_state: Vec::new(),
+            tangential_state: Vec::new(),
+            normal_force: Vec::new(),
+            tangential_force: Vec::new(),
+            pair_force: Vec::new(),
+            max_overlap_ratio,
+        }
+    }
+
+    /// Takes the new neighbour list, carrying the history of pairs present in both (both lists
+    /// are sorted, so this is one merge pass).
+    fn remap(&mut self, new_pairs: &[[u32; 2]]) {
+        let n = new_pairs.len();
+        let mut ns = vec![N::State::default(); n];
+        let mut ts = vec![T::State::default(); n];
+        let mut nf = vec![0.0; n];
+        let mut tf = vec![0.0; n];
+        let (mut a, mut b) = (0, 0);
+        while a < self.pairs.len() && b < n {
+            match self.pairs[a].cmp(&new_pairs[b]) {
+                std::cmp::Ordering::Less => a += 1,
+                std::cmp::Ordering::Greater => b += 1,
+                std::cmp::Ordering::Equal => {
+                    ns[b] = self.normal_state[a];
+                    ts[b] = self.tangential_state[a];
+                    nf[b] = self.normal_force[a];
+                    tf[b] = self.tangential_force[a];
+                    a += 1;
+                    b += 1;
+                }
+            }
+        }
+        self.pairs.clear();
+        self.pairs.extend_from_slice(new_pairs);
+        self.normal_state = ns;
+        self.tangential_state = ts;
+        self.normal_force = nf;
+        self.tangential_force = tf;
+        self.pair_force.resize(n, PairForce::default());
+    }
+
+    fn overlap_error(&self, world: &World) -> Error {
+        let p = &world.particles;
+        let (mut worst, mut at) = (0.0, 0);
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let ov = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).norm();
+            let ratio = ov / p.radius[i].min(p.radius[j]);
+            if !(ratio <= worst) {
+                worst = ratio;
+                at = k;
+            }
+        }
+        let [i, j] = self.pairs[at];
+        Error::BlowUp {
+            step: world.step,
+            time: world.time,
+            particle: i as usize,
+            quantity: format!("overlap with particle {j} / smaller radius"),
+            value: worst,
+            limit: self.max_overlap_ratio,
+            hint: "The contacts are too soft for the load, or the time step too large: lower dt, raise the stiffness, or raise guard.max_overlap.".into(),
+        }
+    }
+}
+
+/// Force of one candidate pair; updates its history. Returns the pair force and records normal
+/// and tangential force magnitudes. Pairs not touching have their history reset.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
+    law: &ContactLaw<N, T, D>,
+    world: &World,
+    pair: [u32; 2],
+    normal_state: &mut N::State,
+    tangential_state: &mut T::State,
+    normal_force: &mut f64,
+    tangential_force: &mut f64,
+    max_ratio: &mut f64,
+) -> PairForce {
+    let p = &world.particles;
+    let (i, j) = (pair[0] as usize, pair[1] as usize);
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let d = p.position[j] - p.position[i];
+    let reach = ri + rj;
+    let dist2 = d.norm_squared();
+    if dist2 >= reach * reach {
+        *normal_state = N::State::default();
+        *tangential_state = T::State::default();
+        *normal_force = 0.0;
+        *tangential_force = 0.0;
+        return PairForce::default();
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    let overlap = reach - dist;
+    let ratio = overlap / ri.min(rj);
+    if ratio > *max_ratio {
+        *max_ratio = ratio;
+    }
+    let dv = p.velocity[j] - p.velocity[i];
+    let approach = -dv.dot(&n);
+    let fel = law.normal.elastic_force(overlap, normal_state);
+    let fnorm = (fel + law.damping.normal(approach)).max(0.0);
+    *normal_force = fnorm;
+    if T::ROTATES {
+        let t = Vec2::new(-n.y, n.x);
+        let slip = dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri;
+        let ft = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state);
+        *tangential_force = ft;
+        PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj }
+    } else {
+        PairForce { force: n * fnorm, torque_i: 0.0, torque_j: 0.0 }
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage<N, T, D> {
+    fn name(&self) -> &'static str {
+        "contacts"
+    }
+
+    fn run(&mut self, world: &mut World) -> Result<()> {
+        if self.generation != world.neighbors.generation {
+            let pairs = std::mem::take(&mut world.neighbors.pairs);
+            self.remap(&pairs);
+            world.neighbors.pairs = pairs;
+            self.generation = world.neighbors.generation;
+        }
+        let law = self.law;
+        let mut max_ratio = 0.0f64;
+        if world.threads <= 1 || self.pairs.len() < 2 * CHUNK {
+            // Sequential: compute and scatter in one pass, in pair order.
+            for k in 0..self.pairs.len() {
+                let pf = pair_kernel(
+                    &law,
+                    world,
+                    self.pairs[k],
+                    &mut self.normal_state[k],
+                    &mut self.tangential_state[k],
+                    &mut self.normal_force[k],
+                    &mut self.tangential_force[k],
+                    &mut max_ratio,
+                );
+                let [i, j] = self.pairs[k];
+                scatter(world, i as usize, j as usize, &pf, T::ROTATES);
+            }
+        } else {
+            // Parallel: pair forces in chunks, then the same scatter in pair order, so the sums
+            // are bit-identical to the sequential path.
+            let w: &World = world;
+            max_ratio = self
+                .pairs
+                .par_chunks(CHUNK)
+                .zip(self.normal_state.par_chunks_mut(CHUNK))
+                .zip(self.tangential_state.par_chunks_mut(CHUNK))
+                .zip(self.normal_force.par_chunks_mut(CHUNK))
+                .zip(self.tangential_force.par_chunks_mut(CHUNK))
+                .zip(self.pair_force.par_chunks_mut(CHUNK))
+                .map(|(((((pairs, ns), ts), nf), tf), out)| {
+                    let mut m = 0.0f64;
+                    for k in 0..pairs.len() {
+                        out[k] = pair_kernel(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m);
+                    }
+                    m
+                })
+                .reduce(|| 0.0, f64::max);
+            for (k, pf) in self.pair_force.iter().enumerate() {
+                let [i, j] = self.pairs[k];
+                scatter(world, i as usize, j as usize, pf, T::ROTATES);
+            }
+        }
+        world.monitor.max_overlap_ratio = max_ratio;
+        if max_ratio > world.monitor.max_overlap_ratio_run {
+            world.monitor.max_overlap_ratio_run = max_ratio;
+        }
+        if !(max_ratio <= self.max_overlap_ratio) {
+            return Err(self.overlap_error(world));
+        }
+        Ok(())
+    }
+
+    fn potential_energy(&self, world: &World) -> f64 {
+        let p = &world.particles;
+        let mut e = 0.0;
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let overlap = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).norm();
+            if overlap > 0.0 {
+                e += self.law.normal.elastic_energy(overlap, &self.normal_state[k]);
+                e += self.law.tangential.elastic_energy(&self.tangential_state[k]);
+            }
+        }
+        e
+    }
+
+    fn contacts(&self) -> Option<ContactView<'_>> {
+        Some(ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force })
+    }
+}
+
+#[inline(always)]
+fn scatter(world: &mut World, i: usize, j: usize, pf: &PairForce, rotates: bool) {
+    world.force[i] -= pf.force;
+    world.force[j] += pf.force;
+    if rotates {
+        world.torque[i] += pf.torque_i;
+        world.torque[j] += pf.torque_j;
+    }
+}
+
+/// Summary of the chosen law, for `check` and the time-step estimate.
+#[derive(Debug, Clone, Copy)]
+pub struct LawSummary {
+    /// Stiffest normal branch, N/m.
+    pub normal_stiffness: f64,
+    pub tangential_stiffness: f64,
+    pub normal_damping: f64,
+    pub tangential_damping: f64,
+    pub rotates: bool,
+    pub description: &'static str,
+}
+
+/// Builds the contact stage the case asks for: one monomorphised [`ContactStage`] per
+/// combination of sub-models.
+pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<dyn Stage>, LawSummary) {
+    fn finish<N: NormalModel, T: TangentialModel, D: DampingModel>(
+        law: ContactLaw<N, T, D>,
+        max_overlap_ratio: f64,
+    ) -> (Box<dyn Stage>, LawSummary) {
+        let summary = LawSummary {
+            normal_stiffness: law.normal.max_stiffness(),
+            tangential_stiffness: law.tangential.stiffness(),
+            normal_damping: law.damping.normal_coefficient(),
+            tangential_damping: if T::ROTATES { law.damping.tangential() } else { 0.0 },
+            rotates: T::ROTATES,
+            description: N::NAME,
+        };
+        (Box::new(ContactStage::new(law, max_overlap_ratio)), summary)
+    }
+    fn with_damping<N: NormalModel, T: TangentialModel>(
+        n: N,
+        t: T,
+        c: &ContactSection,
+        m: f64,
+    ) -> (Box<dyn Stage>, LawSummary) {
+        match c.damping.model {
+            DampingModelName::None => finish(ContactLaw { normal: n, tangential: t, damping: Undamped }, m),
+            DampingModelName::Dashpot => finish(
+                ContactLaw {
+                    normal: n,
+                    tangential: t,
+                    damping: Dashpot { normal: c.damping.normal, tangential: c.damping.tangential },
+                },
+                m,
+            ),
+        }
+    }
+    fn with_tangential<N: NormalModel>(n: N, c: &ContactSection, m: f64) -> (Box<dyn Stage>, LawSummary) {
+        let t = &c.tangential;
+        match t.model {
+            TangentialModelName::None => with_damping(n, Frictionless, c, m),
+            TangentialModelName::Coulomb => with_damping(
+                n,
+                CoulombSpring { stiffness: t.stiffness.unwrap_or(0.0), friction: t.friction.unwrap_or(0.0) },
+                c,
+                m,
+            ),
+            TangentialModelName::Stick => with_damping(n, StickSpring { stiffness: t.stiffness.unwrap_or(0.0) }, c, m),
+        }
+    }
+    let n = &c.normal;
+    match n.model {
+        NormalModelName::Linear => with_tangential(LinearSpring { stiffness: n.stiffness }, c, max_overlap_ratio),
+        NormalModelName::Hysteretic => with_tangential(
+            WaltonBraun { loading: n.stiffness, unloading: n.stiffness * n.unloading_ratio.unwrap_or(1.0) },
+            c,
+            max_overlap_ratio,
+        ),
+    }
+}

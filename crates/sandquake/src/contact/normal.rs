@@ -1,0 +1,74 @@
+//! Normal contact sub-models: the elastic part of the normal force as a function of overlap.
+
+/// A normal force law. `State` is the per-contact history it needs (`()` for none, so an elastic
+/// scene stores no plastic state).
+pub trait NormalModel: Copy + Send + Sync + 'static {
+    type State: Copy + Default + Send + Sync + 'static;
+    /// Name used in reports.
+    const NAME: &'static str;
+    /// Elastic normal force, N (before damping and the no-tension clamp), at `overlap` m > 0.
+    fn elastic_force(&self, overlap: f64, state: &mut Self::State) -> f64;
+    /// Elastic energy stored at `overlap`, J (for energy balances).
+    fn elastic_energy(&self, overlap: f64, state: &Self::State) -> f64;
+    /// Stiffest branch, N/m: what bounds the time step.
+    fn max_stiffness(&self) -> f64;
+}
+
+/// Linear spring, F = k delta.
+#[derive(Debug, Clone, Copy)]
+pub struct LinearSpring {
+    /// Stiffness, N/m.
+    pub stiffness: f64,
+}
+
+impl NormalModel for LinearSpring {
+    type State = ();
+    const NAME: &'static str = "linear";
+    #[inline(always)]
+    fn elastic_force(&self, overlap: f64, _: &mut ()) -> f64 {
+        self.stiffness * overlap
+    }
+    fn elastic_energy(&self, overlap: f64, _: &()) -> f64 {
+        0.5 * self.stiffness * overlap * overlap
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.stiffness
+    }
+}
+
+/// Walton-Braun hysteretic spring ("nonlinear inelastic" in the paper): loading along
+/// k1 delta while the overlap grows past its largest value so far; unloading and reloading along
+/// k2 (delta - delta_p), with the plastic overlap delta_p = delta_max (1 - k1/k2). Without a
+/// dashpot, a head-on collision has restitution sqrt(k1/k2).
+#[derive(Debug, Clone, Copy)]
+pub struct WaltonBraun {
+    /// Loading stiffness k1, N/m.
+    pub loading: f64,
+    /// Unloading/reloading stiffness k2 > k1, N/m.
+    pub unloading: f64,
+}
+
+impl NormalModel for WaltonBraun {
+    /// Largest overlap reached in this contact, m.
+    type State = f64;
+    const NAME: &'static str = "hysteretic";
+    #[inline(always)]
+    fn elastic_force(&self, overlap: f64, max_overlap: &mut f64) -> f64 {
+        if overlap >= *max_overlap {
+            *max_overlap = overlap;
+            self.loading * overlap
+        } else {
+            let plastic = *max_overlap * (1.0 - self.loading / self.unloading);
+            (self.unloading * (overlap - plastic)).max(0.0)
+        }
+    }
+    fn elastic_energy(&self, overlap: f64, max_overlap: &f64) -> f64 {
+        // Energy recoverable along the unloading branch from the current state.
+        let plastic = max_overlap * (1.0 - self.loading / self.unloading);
+        let e = (overlap - plastic).max(0.0);
+        0.5 * self.unloading * e * e
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.unloading
+    }
+}

@@ -1,0 +1,97 @@
+//! Tangential contact sub-models.
+
+/// A tangential force law with its per-contact history.
+pub trait TangentialModel: Copy + Send + Sync + 'static {
+    type State: Copy + Default + Send + Sync + 'static;
+    const NAME: &'static str;
+    /// Whether this law produces torque; without it the scene integrates no rotation.
+    const ROTATES: bool;
+    /// Tangential force on the second particle of the pair along the tangent t, N, given the
+    /// tangential velocity `slip_rate` (m/s) of its contact point relative to the first, the
+    /// tangential dashpot `damping` (N s/m), the normal force (N) and the step `dt` (s).
+    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State) -> f64;
+    /// Energy in the tangential spring, J.
+    fn elastic_energy(&self, state: &Self::State) -> f64;
+    /// Stiffness, N/m (0 for none).
+    fn stiffness(&self) -> f64;
+}
+
+/// No tangential force at all.
+#[derive(Debug, Clone, Copy)]
+pub struct Frictionless;
+
+impl TangentialModel for Frictionless {
+    type State = ();
+    const NAME: &'static str = "none";
+    const ROTATES: bool = false;
+    #[inline(always)]
+    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: &mut ()) -> f64 {
+        0.0
+    }
+    fn elastic_energy(&self, _: &()) -> f64 {
+        0.0
+    }
+    fn stiffness(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Incremental spring (Cundall-Strack) with a Coulomb cap |F_t| <= mu F_n. On slip the spring
+/// is reset to the cap (as LAMMPS' gran/hooke/history does), so the history stays consistent.
+#[derive(Debug, Clone, Copy)]
+pub struct CoulombSpring {
+    /// N/m.
+    pub stiffness: f64,
+    /// Friction coefficient.
+    pub friction: f64,
+}
+
+impl TangentialModel for CoulombSpring {
+    /// Tangential spring extension, m.
+    type State = f64;
+    const NAME: &'static str = "coulomb";
+    const ROTATES: bool = true;
+    #[inline(always)]
+    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64) -> f64 {
+        *spring += slip_rate * dt;
+        let trial = -self.stiffness * *spring - damping * slip_rate;
+        let cap = self.friction * normal_force;
+        if trial.abs() > cap {
+            let capped = cap.copysign(trial);
+            *spring = -(capped + damping * slip_rate) / self.stiffness;
+            capped
+        } else {
+            trial
+        }
+    }
+    fn elastic_energy(&self, spring: &f64) -> f64 {
+        0.5 * self.stiffness * spring * spring
+    }
+    fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+}
+
+/// Incremental spring that never slips: the paper's "complete elasticity".
+#[derive(Debug, Clone, Copy)]
+pub struct StickSpring {
+    /// N/m.
+    pub stiffness: f64,
+}
+
+impl TangentialModel for StickSpring {
+    type State = f64;
+    const NAME: &'static str = "stick";
+    const ROTATES: bool = true;
+    #[inline(always)]
+    fn force(&self, slip_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64) -> f64 {
+        *spring += slip_rate * dt;
+        -self.stiffness * *spring - damping * slip_rate
+    }
+    fn elastic_energy(&self, spring: &f64) -> f64 {
+        0.5 * self.stiffness * spring * spring
+    }
+    fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+}

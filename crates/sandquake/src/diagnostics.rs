@@ -1,0 +1,144 @@
+//! Diagnostics of the assembly: porosity (whole and per block), kinetic energy, coordination.
+//!
+//! Porosity is measured the same way in dry and saturated scenes: over the internal region,
+//! from the inner faces of the walls (at rest, shifted with the ground) and the top of the bottom
+//! row up to the free surface. The surface height is the median, over columns one mean grain
+//! diameter wide, of the highest grain top in the column (robust to a grain thrown up by the
+//! shaking). Grain areas are clipped exactly to the region. The blocks are the paper's Fig. 12:
+//! two columns by three rows of that region, numbered 1-2 at the bottom (left, right), 3-4 in the
+//! middle, 5-6 at the surface.
+
+use crate::geometry::disk_rectangle_area;
+use crate::particles::Particles;
+use crate::scene::FrameGeometry;
+use crate::stages::ContactView;
+use std::f64::consts::PI;
+
+/// One sample of the time series.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SeriesSample {
+    /// s.
+    pub time: f64,
+    /// Ground acceleration input, m/s^2.
+    pub input_acceleration: f64,
+    /// Porosity of the internal assembly (void area / region area).
+    pub porosity: f64,
+    /// Porosity of blocks 1..6.
+    pub block_porosity: [f64; 6],
+    /// Kinetic energy of grains and wall particles, J.
+    pub kinetic_energy: f64,
+    /// Mean number of force-carrying contacts per grain (a grain-frame contact counts for the grain).
+    pub coordination_number: f64,
+    /// Mean normal force over force-carrying contacts, N.
+    pub mean_normal_force: f64,
+    /// Height of the free surface, m.
+    pub surface_height: f64,
+}
+
+/// The internal region and its six blocks at the current ground displacement.
+#[derive(Debug, Clone, Copy)]
+pub struct Region {
+    pub x0: f64,
+    pub x1: f64,
+    pub z0: f64,
+    pub z1: f64,
+}
+
+impl Region {
+    /// Block `b` (0-based: 0-1 bottom, 2-3 middle, 4-5 top; even = left).
+    pub fn block(&self, b: usize) -> Region {
+        let (col, row) = (b % 2, b / 2);
+        let xm = 0.5 * (self.x0 + self.x1);
+        let h = (self.z1 - self.z0) / 3.0;
+        Region {
+            x0: if col == 0 { self.x0 } else { xm },
+            x1: if col == 0 { xm } else { self.x1 },
+            z0: self.z0 + row as f64 * h,
+            z1: self.z0 + (row + 1) as f64 * h,
+        }
+    }
+    pub fn area(&self) -> f64 {
+        (self.x1 - self.x0).max(0.0) * (self.z1 - self.z0).max(0.0)
+    }
+}
+
+/// Free-surface height, m (see the module doc).
+pub fn surface_height(p: &Particles, x0: f64, x1: f64) -> f64 {
+    let free = p.free();
+    let mean_d = 2.0 * free.clone().map(|i| p.radius[i]).sum::<f64>() / free.len() as f64;
+    let columns = (((x1 - x0) / mean_d).floor() as usize).max(1);
+    let width = (x1 - x0) / columns as f64;
+    let mut top = vec![f64::NEG_INFINITY; columns];
+    for i in free {
+        let c = ((p.position[i].x - x0) / width).floor();
+        if c >= 0.0 && (c as usize) < columns {
+            let t = &mut top[c as usize];
+            *t = t.max(p.position[i].y + p.radius[i]);
+        }
+    }
+    let mut tops: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    if tops.is_empty() {
+        return f64::NAN;
+    }
+    tops.sort_by(f64::total_cmp);
+    let n = tops.len();
+    if n % 2 == 1 {
+        tops[n / 2]
+    } else {
+        0.5 * (tops[n / 2 - 1] + tops[n / 2])
+    }
+}
+
+/// The internal region at ground displacement `shift`.
+pub fn region(p: &Particles, g: &FrameGeometry, shift: f64) -> Region {
+    let (x0, x1) = (g.inner_left + shift, g.inner_right + shift);
+    Region { x0, x1, z0: g.floor, z1: surface_height(p, x0, x1) }
+}
+
+/// Porosity of the region and of its six blocks.
+pub fn porosity(p: &Particles, region: &Region) -> (f64, [f64; 6]) {
+    let blocks: Vec<Region> = (0..6).map(|b| region.block(b)).collect();
+    let mut solid = 0.0;
+    let mut block_solid = [0.0; 6];
+    for i in p.free() {
+        let (c, r) = (p.position[i], p.radius[i]);
+        solid += disk_rectangle_area(c.x, c.y, r, region.x0, region.x1, region.z0, region.z1);
+        for (b, blk) in blocks.iter().enumerate() {
+            if c.x + r > blk.x0 && c.x - r < blk.x1 && c.y + r > blk.z0 && c.y - r < blk.z1 {
+                block_solid[b] += disk_rectangle_area(c.x, c.y, r, blk.x0, blk.x1, blk.z0, blk.z1);
+            }
+        }
+    }
+    let mut block_porosity = [0.0; 6];
+    for b in 0..6 {
+        block_porosity[b] = 1.0 - block_solid[b] / blocks[b].area();
+    }
+    (1.0 - solid / region.area(), block_porosity)
+}
+
+/// Kinetic energy (translation and rotation) of grains and wall particles, J.
+pub fn kinetic_energy(p: &Particles) -> f64 {
+    p.free()
+        .chain(p.walls())
+        .map(|i| 0.5 * p.mass[i] * p.velocity[i].norm_squared() + 0.5 * p.inertia[i] * p.angular_velocity[i].powi(2))
+        .sum()
+}
+
+/// (coordination number, mean normal force) from a contact list.
+pub fn contact_statistics(view: &ContactView<'_>, n_free: usize) -> (f64, f64) {
+    let (mut ends, mut count, mut sum) = (0usize, 0usize, 0.0);
+    for (k, &[_, j]) in view.pairs.iter().enumerate() {
+        let f = view.normal_force[k];
+        if f > 0.0 {
+            count += 1;
+            sum += f;
+            ends += if (j as usize) < n_free { 2 } else { 1 };
+        }
+    }
+    (ends as f64 / n_free.max(1) as f64, if count > 0 { sum / count as f64 } else { 0.0 })
+}
+
+/// Total grain area, m^2.
+pub fn grain_area(p: &Particles) -> f64 {
+    p.free().map(|i| PI * p.radius[i] * p.radius[i]).sum()
+}

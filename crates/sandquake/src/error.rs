@@ -1,0 +1,51 @@
+//! The core's error type. Every variant carries a message a user can act on; the Python layer
+//! maps each variant to its own exception class.
+
+use thiserror::Error;
+
+/// Errors raised by the core.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Error {
+    /// The case file (or a file it names) is malformed, has an unknown key, or a value out of
+    /// range. `file` and `key` name where; `message` says what is allowed.
+    #[error("{file}: key `{key}`: {message}")]
+    Case { file: String, key: String, message: String },
+
+    /// A setting would make the explicit scheme unstable (time step above a stability limit).
+    #[error("unstable setting: {0}")]
+    Unstable(String),
+
+    /// The run blew up: a non-finite value, a too-large overlap or a too-fast particle.
+    #[error("run stopped at step {step} (t = {time:.9} s): particle {particle}: {quantity} = {value:.6e} (limit {limit:.6e}). {hint}")]
+    BlowUp {
+        step: u64,
+        time: f64,
+        particle: usize,
+        quantity: String,
+        value: f64,
+        limit: f64,
+        hint: String,
+    },
+
+    /// An input data file (accelerogram, packing) could not be read.
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+
+    /// A call from the API with arguments that do not fit (array lengths, indices).
+    #[error("invalid argument: {0}")]
+    InvalidArgument(String),
+
+    /// The run was interrupted from outside (Ctrl-C) between two steps.
+    #[error("interrupted at step {step} (t = {time:.6} s)")]
+    Interrupted { step: u64, time: f64 },
+}
+
+/// Result alias of the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Shorthand for a case error.
+    pub fn case(file: impl Into<String>, key: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Case { file: file.into(), key: key.into(), message: message.into() }
+    }
+}

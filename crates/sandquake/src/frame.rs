@@ -1,0 +1,101 @@
+//! The frame's side walls as a laminar shear box.
+//!
+//! Each wall particle keeps its height and moves horizontally. It is tied to the wall particle
+//! below it (the lowest to the end particle of the bottom row, which moves with the ground) by a
+//! shear spring k_w and a dashpot eta_w acting on the horizontal relative displacement.
+
+use crate::particles::{Kind, Particles};
+use crate::stages::{Stage, World};
+
+/// One side wall: the bottom-row particle it stands on and its particles from bottom to top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallChain {
+    pub anchor: usize,
+    pub members: Vec<usize>,
+}
+
+/// Finds the two wall chains from the particles' kinds and rest positions: wall particles left
+/// and right of the middle, sorted by height, each anchored on the nearest ground particle below
+/// its lowest member.
+pub fn wall_chains(p: &Particles) -> Vec<WallChain> {
+    let walls: Vec<usize> = p.walls().collect();
+    if walls.is_empty() {
+        return Vec::new();
+    }
+    let xs: Vec<f64> = p.ground().map(|i| p.rest_position[i].x).collect();
+    let mid = if xs.is_empty() {
+        walls.iter().map(|&i| p.rest_position[i].x).sum::<f64>() / walls.len() as f64
+    } else {
+        0.5 * (xs.iter().cloned().fold(f64::INFINITY, f64::min) + xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
+    };
+    let mut chains = Vec::new();
+    for left in [true, false] {
+        let mut members: Vec<usize> = walls.iter().copied().filter(|&i| (p.rest_position[i].x < mid) == left).collect();
+        if members.is_empty() {
+            continue;
+        }
+        members.sort_by(|&a, &b| p.rest_position[a].y.total_cmp(&p.rest_position[b].y));
+        let low = p.rest_position[members[0]];
+        let anchor = p
+            .ground()
+            .filter(|&g| p.kind[g] == Kind::Ground && p.rest_position[g].y < low.y)
+            .min_by(|&a, &b| {
+                let da = (p.rest_position[a] - low).norm();
+                let db = (p.rest_position[b] - low).norm();
+                da.total_cmp(&db)
+            });
+        if let Some(anchor) = anchor {
+            chains.push(WallChain { anchor, members });
+        }
+    }
+    chains
+}
+
+/// The shear springs of the laminar walls.
+pub struct WallShear {
+    chains: Vec<WallChain>,
+    /// k_w, N/m.
+    stiffness: f64,
+    /// eta_w, N s/m.
+    damping: f64,
+}
+
+impl WallShear {
+    pub fn new(chains: Vec<WallChain>, stiffness: f64, damping: f64) -> Self {
+        Self { chains, stiffness, damping }
+    }
+}
+
+impl Stage for WallShear {
+    fn name(&self) -> &'static str {
+        "wall_shear"
+    }
+    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+        let p = &world.particles;
+        for chain in &self.chains {
+            let mut below = chain.anchor;
+            for &m in &chain.members {
+                let stretch = (p.position[m].x - p.position[below].x) - (p.rest_position[m].x - p.rest_position[below].x);
+                let rate = p.velocity[m].x - p.velocity[below].x;
+                let f = -self.stiffness * stretch - self.damping * rate;
+                world.force[m].x += f;
+                world.force[below].x -= f;
+                below = m;
+            }
+        }
+        Ok(())
+    }
+    fn potential_energy(&self, world: &World) -> f64 {
+        let p = &world.particles;
+        let mut e = 0.0;
+        for chain in &self.chains {
+            let mut below = chain.anchor;
+            for &m in &chain.members {
+                let s = (p.position[m].x - p.position[below].x) - (p.rest_position[m].x - p.rest_position[below].x);
+                e += 0.5 * self.stiffness * s * s;
+                below = m;
+            }
+        }
+        e
+    }
+}

@@ -1,0 +1,144 @@
+//! Time integration: velocity Verlet (kick-drift-kick leapfrog), second order.
+//!
+//! The step opens with [`KickDrift`] (half kick with the forces of the last step, then a full
+//! drift; frame particles that move with the ground are placed on it) and closes with
+//! [`Kick`] (second half kick with the new forces, then the guard). Damping forces see the
+//! mid-step velocity, as in LAMMPS' `fix nve`. `ROTATES` is fixed by the scene: without a
+//! tangential law, no rotation is integrated.
+
+use crate::error::{Error, Result};
+use crate::particles::Particles;
+use crate::stages::{Stage, World};
+use crate::Vec2;
+
+/// Per-particle constants the integrator needs, precomputed once.
+struct InverseMasses {
+    inv_mass: Vec<f64>,
+    inv_inertia: Vec<f64>,
+}
+
+impl InverseMasses {
+    fn new(p: &Particles) -> Self {
+        Self { inv_mass: p.mass.iter().map(|m| 1.0 / m).collect(), inv_inertia: p.inertia.iter().map(|i| 1.0 / i).collect() }
+    }
+}
+
+/// First half of the velocity-Verlet step.
+pub struct KickDrift<const ROTATES: bool> {
+    inv: InverseMasses,
+}
+
+impl<const ROTATES: bool> KickDrift<ROTATES> {
+    pub fn new(p: &Particles) -> Self {
+        Self { inv: InverseMasses::new(p) }
+    }
+}
+
+impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
+    fn name(&self) -> &'static str {
+        "integrate"
+    }
+    fn run(&mut self, world: &mut World) -> Result<()> {
+        let dt = world.dt;
+        let half = 0.5 * dt;
+        let p = &mut world.particles;
+        for i in p.free() {
+            p.velocity[i] += world.force[i] * (half * self.inv.inv_mass[i]);
+            p.position[i] += p.velocity[i] * dt;
+            if ROTATES {
+                p.angular_velocity[i] += world.torque[i] * half * self.inv.inv_inertia[i];
+                p.rotation[i] += p.angular_velocity[i] * dt;
+            }
+        }
+        for i in p.walls() {
+            p.velocity[i].x += world.force[i].x * half * self.inv.inv_mass[i];
+            p.position[i].x += p.velocity[i].x * dt;
+        }
+        let g = world.ground;
+        for i in p.ground() {
+            p.position[i] = p.rest_position[i] + Vec2::new(g.displacement, 0.0);
+            p.velocity[i] = Vec2::new(g.velocity, 0.0);
+        }
+        Ok(())
+    }
+}
+
+/// Second half of the velocity-Verlet step, followed by the guard on non-finite values and on
+/// particles crossing too much of their radius in one step.
+pub struct Kick<const ROTATES: bool> {
+    inv: InverseMasses,
+    /// (max_step_displacement * r / dt)^2 per particle: the largest allowed squared speed.
+    speed_limit2: Vec<f64>,
+    max_step_fraction: f64,
+}
+
+impl<const ROTATES: bool> Kick<ROTATES> {
+    pub fn new(p: &Particles, dt: f64, max_step_fraction: f64) -> Self {
+        Self {
+            inv: InverseMasses::new(p),
+            speed_limit2: p.radius.iter().map(|r| (max_step_fraction * r / dt).powi(2)).collect(),
+            max_step_fraction,
+        }
+    }
+
+    fn diagnose(&self, world: &World) -> Error {
+        let p = &world.particles;
+        let bad = p
+            .free()
+            .chain(p.walls())
+            .find(|&i| {
+                !(p.velocity[i].norm_squared() <= self.speed_limit2[i]) || !p.position[i].iter().all(|v| v.is_finite())
+            })
+            .unwrap_or(0);
+        let v = p.velocity[bad].norm();
+        let time = world.time + world.dt;
+        if !v.is_finite() || !p.position[bad].iter().all(|x| x.is_finite()) {
+            Error::BlowUp {
+                step: world.step + 1,
+                time,
+                particle: bad,
+                quantity: "velocity (non-finite)".into(),
+                value: v,
+                limit: f64::INFINITY,
+                hint: format!("force = ({:e}, {:e}) N; check the time step against `sandquake check`.", world.force[bad].x, world.force[bad].y),
+            }
+        } else {
+            Error::BlowUp {
+                step: world.step + 1,
+                time,
+                particle: bad,
+                quantity: "displacement in one step / radius".into(),
+                value: v * world.dt / p.radius[bad],
+                limit: self.max_step_fraction,
+                hint: "The run is unstable or a force is far too large: lower dt (see `sandquake check`).".into(),
+            }
+        }
+    }
+}
+
+impl<const ROTATES: bool> Stage for Kick<ROTATES> {
+    fn name(&self) -> &'static str {
+        "integrate"
+    }
+    fn run(&mut self, world: &mut World) -> Result<()> {
+        let half = 0.5 * world.dt;
+        let p = &mut world.particles;
+        let mut ok = true;
+        for i in p.free() {
+            p.velocity[i] += world.force[i] * (half * self.inv.inv_mass[i]);
+            if ROTATES {
+                p.angular_velocity[i] += world.torque[i] * half * self.inv.inv_inertia[i];
+            }
+            ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
+        }
+        for i in p.walls() {
+            p.velocity[i].x += world.force[i].x * half * self.inv.inv_mass[i];
+            ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
+        }
+        if ok {
+            Ok(())
+        } else {
+            Err(self.diagnose(world))
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! Packing by dropping: a loose random arrangement of grains above the floor of the frame,
+//! settled under gravity by the DEM itself until it is at rest. Deterministic from the seed;
+//! the settled state is what every case sharing the packing file starts from (the I/O crate
+//! caches it, keyed by [`cache_key`]).
+
+use crate::case::*;
+use crate::error::{Error, Result};
+use crate::ground_motion::GroundMotion;
+use crate::rng::SplitMix64;
+use crate::scene::SceneSpec;
+use crate::simulation::Simulation;
+use crate::Vec2;
+
+/// Bump when the algorithm changes, so cached packings are rebuilt.
+pub const PACKING_ALGORITHM_VERSION: u32 = 1;
+
+/// What a particle is in the packing; the case decides how it moves (a wall particle is
+/// laminar or rigid).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Role {
+    Free = 0,
+    Wall = 1,
+    Bottom = 2,
+}
+
+impl Role {
+    pub fn from_code(c: u8) -> Option<Role> {
+        match c {
+            0 => Some(Role::Free),
+            1 => Some(Role::Wall),
+            2 => Some(Role::Bottom),
+            _ => None,
+        }
+    }
+}
+
+/// A packing: particles sorted free, wall, bottom.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PackingState {
+    /// m.
+    pub position: Vec<Vec2>,
+    /// m/s.
+    pub velocity: Vec<Vec2>,
+    /// rad/s.
+    pub angular_velocity: Vec<f64>,
+    /// m.
+    pub radius: Vec<f64>,
+    pub role: Vec<Role>,
+}
+
+impl PackingState {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+}
+
+/// Cache key of a packing file: a hash of its canonical form and the algorithm version.
+pub fn cache_key(spec: &PackingFile) -> String {
+    let canonical = toml::to_string(spec).expect("packing spec serialises");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in canonical.bytes().chain(PACKING_ALGORITHM_VERSION.to_le_bytes()) {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Frame particles: the bottom row (touching, at z = 0, from x = 0) and two walls above its end
+/// particles.
+fn frame(f: &FrameLayoutSection) -> (Vec<Vec2>, Vec<Vec2>) {
+    let x_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius;
+    let bottom = (0..f.bottom_particles).map(|k| Vec2::new(k as f64 * 2.0 * f.radius, 0.0)).collect();
+    let mut walls = Vec::new();
+    for x in [0.0, x_right] {
+        for k in 1..=f.wall_particles {
+            walls.push(Vec2::new(x, k as f64 * f.wall_spacing));
+        }
+    }
+    (bottom, walls)
+}
+
+/// Draws the grain radii: log-normal around the median, clipped.
+pub fn grain_radii(s: &PackingSection, rng: &mut SplitMix64) -> Vec<f64> {
+    (0..s.particles)
+        .map(|_| (s.radius_median * (s.radius_log_sd * rng.normal()).exp()).clamp(s.radius_min, s.radius_max))
+        .collect()
+}
+
+/// The loose initial arrangement: rows of grains with gaps and random horizontal offsets, from
+/// just above the floor upwards, inside the walls.
+pub fn initial_arrangement(spec: &PackingFile) -> PackingState {
+    let s = &spec.packing;
+    let f = &spec.frame;
+    let mut rng = SplitMix64::new(s.seed);
+    let radii = grain_radii(s, &mut rng);
+    let (bottom, walls) = frame(f);
+    let inner_left = f.radius;
+    let inner_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius - f.radius;
+    let cell = 2.0 * s.radius_max * (1.0 + s.initial_gap);
+    let columns = (((inner_right - inner_left) / cell).floor() as usize).max(1);
+    let pitch = (inner_right - inner_left) / columns as f64;
+    let mut position = Vec::with_capacity(s.particles);
+    for (k, r) in radii.iter().enumerate() {
+        let (col, row) = (k % columns, k / columns);
+        let room = 0.5 * (pitch - 2.0 * r).max(0.0);
+        let x = inner_left + (col as f64 + 0.5) * pitch + room * (2.0 * rng.uniform() - 1.0);
+        let z = f.radius + (row as f64 + 0.5) * cell;
+        position.push(Vec2::new(x, z));
+    }
+    let mut radius = radii;
+    let mut role = vec![Role::Free; position.len()];
+    for w in &walls {
+        position.push(*w);
+        radius.push(f.radius);
+        role.push(Role::Wall);
+    }
+    for b in &bottom {
+        position.push(*b);
+        radius.push(f.radius);
+        role.push(Role::Bottom);
+    }
+    let n = position.len();
+    PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role }
+}
+
+/// The scene used to settle a packing: linear springs with Coulomb friction and dashpots, rigid
+/// walls, no shaking.
+pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
+    let st = &spec.settle;
+    SceneSpec {
+        material: MaterialSection { density: st.density, mass_model: MassModelName::Sphere, disk_thickness: None, gravity: st.gravity },
+        contact: ContactSection {
+            normal: NormalSection { model: NormalModelName::Linear, stiffness: st.normal_stiffness, unloading_ratio: None },
+            tangential: TangentialSection {
+                model: TangentialModelName::Coulomb,
+                stiffness: Some(st.tangential_stiffness),
+                friction: Some(st.friction),
+            },
+            damping: DampingSection { model: DampingModelName::Dashpot, normal: st.normal_damping, tangential: st.tangential_damping },
+        },
+        frame: FrameSection { walls: WallModelName::Rigid, ..FrameSection::default() },
+        water: None,
+        motion: GroundMotion::still(),
+        broad_phase: BroadPhaseSection::default(),
+        guard: GuardSection::default(),
+        dt: Some(st.dt),
+        dt_safety: 0.5,
+        allow_unstable: false,
+    }
+}
+
+/// Drops and settles the packing. `progress` is called now and then with (time, rms speed).
+pub fn settle(spec: &PackingFile, threads: usize, mut progress: impl FnMut(f64, f64)) -> Result<PackingState> {
+    let init = initial_arrangement(spec);
+    let mut sim = Simulation::new(&init, settle_scene(spec), threads)?;
+    let st = &spec.settle;
+    let chunk = ((1.0e-3 / st.dt).round() as u64).max(1);
+    loop {
+        sim.step(chunk)?;
+        let rms = sim.rms_free_speed();
+        progress(sim.time(), rms);
+        if sim.time() >= st.min_time && rms < st.rms_speed_threshold {
+            break;
+        }
+        if sim.time() >= st.max_time {
+            return Err(Error::case(
+                "packing",
+                "settle.max_time",
+                format!("packing not settled after {} s (rms speed {rms:.3e} m/s > {})", st.max_time, st.rms_speed_threshold),
+            ));
+        }
+    }
+    let state = sim.packing_state(&init.role);
+    let f = &spec.frame;
+    let inner_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius;
+    let top = f.wall_particles as f64 * f.wall_spacing;
+    for i in 0..state.len() {
+        if state.role[i] == Role::Free {
+            let x = state.position[i];
+            if x.x < 0.0 || x.x > inner_right || x.y < 0.0 || x.y > top {
+                return Err(Error::case(
+                    "packing",
+                    "frame.wall_particles",
+                    format!("grain {i} left the box while settling (at {:.4e}, {:.4e} m); raise the walls", x.x, x.y),
+                ));
+            }
+        }
+    }
+    Ok(state)
+}

@@ -1,0 +1,250 @@
+//! Building the step from a scene: which stages exist, with which sub-models, at which time step.
+
+use crate::broad_phase::VerletBroadPhase;
+use crate::case::*;
+use crate::contact::{build_contact_stage, LawSummary};
+use crate::error::{Error, Result};
+use crate::frame::{wall_chains, WallShear};
+use crate::ground_motion::{GroundMotion, GroundMotionStage};
+use crate::integrator::{Kick, KickDrift};
+use crate::packing::{PackingState, Role};
+use crate::particles::{Kind, MassModel, Particles};
+use crate::stages::{Gravity, ResetForces, Stage, World};
+use crate::timestep::{binding, StabilityLimit};
+use std::ops::Range;
+
+/// Everything that defines a scene besides its particles.
+#[derive(Debug, Clone)]
+pub struct SceneSpec {
+    pub material: MaterialSection,
+    pub contact: ContactSection,
+    pub frame: FrameSection,
+    pub water: Option<WaterSection>,
+    pub motion: GroundMotion,
+    pub broad_phase: BroadPhaseSection,
+    pub guard: GuardSection,
+    /// Fixed time step, s; None for automatic.
+    pub dt: Option<f64>,
+    pub dt_safety: f64,
+    pub allow_unstable: bool,
+}
+
+impl SceneSpec {
+    pub fn from_case(case: &Case) -> Result<Self> {
+        let f = &case.file;
+        Ok(Self {
+            material: f.material.clone(),
+            contact: f.contact.clone(),
+            frame: f.frame.clone(),
+            water: f.water.clone(),
+            motion: GroundMotion::from_case(&f.motion, &case.base_dir, &case.path)?,
+            broad_phase: f.broad_phase.clone(),
+            guard: f.guard.clone(),
+            dt: case.dt_fixed,
+            dt_safety: f.simulation.dt_safety,
+            allow_unstable: f.simulation.allow_unstable,
+        })
+    }
+
+    pub fn mass_model(&self) -> MassModel {
+        match self.material.mass_model {
+            MassModelName::Sphere => MassModel::Sphere,
+            MassModelName::Disk => MassModel::Disk { thickness: self.material.disk_thickness.unwrap_or(1.0) },
+        }
+    }
+}
+
+/// The internal region of the frame at rest (ground displacement zero), m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameGeometry {
+    /// Inner face of the left wall.
+    pub inner_left: f64,
+    /// Inner face of the right wall.
+    pub inner_right: f64,
+    /// Top of the bottom row.
+    pub floor: f64,
+}
+
+impl FrameGeometry {
+    /// From the frame particles of a packing (falls back to the grains' extent without a frame).
+    pub fn of(p: &Particles) -> Self {
+        let frame: Vec<usize> = (p.first_frame()..p.len()).collect();
+        let pick = |idx: &[usize], f: &dyn Fn(usize) -> f64, max: bool| {
+            idx.iter().map(|&i| f(i)).fold(if max { f64::NEG_INFINITY } else { f64::INFINITY }, |a, b| if max { a.max(b) } else { a.min(b) })
+        };
+        if frame.is_empty() {
+            let all: Vec<usize> = p.free().collect();
+            return Self {
+                inner_left: pick(&all, &|i| p.rest_position[i].x - p.radius[i], false),
+                inner_right: pick(&all, &|i| p.rest_position[i].x + p.radius[i], true),
+                floor: pick(&all, &|i| p.rest_position[i].y - p.radius[i], false),
+            };
+        }
+        Self {
+            inner_left: pick(&frame, &|i| p.rest_position[i].x + p.radius[i], false),
+            inner_right: pick(&frame, &|i| p.rest_position[i].x - p.radius[i], true),
+            floor: pick(&frame, &|i| p.rest_position[i].y + p.radius[i], false),
+        }
+    }
+}
+
+/// What `check` reports and the simulation keeps about its scene.
+#[derive(Debug, Clone)]
+pub struct SceneInfo {
+    /// Time step used, s.
+    pub dt: f64,
+    pub limits: Vec<StabilityLimit>,
+    pub binding: StabilityLimit,
+    pub law: LawSummary,
+    pub geometry: FrameGeometry,
+    /// Stage names in step order.
+    pub stages: Vec<&'static str>,
+    pub n_free: usize,
+    pub n_wall: usize,
+    pub n_ground: usize,
+    pub motion: String,
+    pub motion_peak_displacement: f64,
+    pub motion_correction_peak: f64,
+    pub warnings: Vec<String>,
+}
+
+/// The assembled step.
+pub struct Assembled {
+    pub world: World,
+    pub stages: Vec<Box<dyn Stage>>,
+    /// Stages that compute forces (run once at start so the first half kick has them).
+    pub force_stages: Range<usize>,
+    /// Index of the contact stage.
+    pub contact_stage: usize,
+    pub info: SceneInfo,
+}
+
+/// Turns a packing and a scene spec into a world and its list of stages.
+pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
+    let rigid = spec.frame.walls == WallModelName::Rigid;
+    let kind: Vec<Kind> = state
+        .role
+        .iter()
+        .map(|r| match r {
+            Role::Free => Kind::Free,
+            Role::Wall if rigid => Kind::Ground,
+            Role::Wall => Kind::Wall,
+            Role::Bottom => Kind::Ground,
+        })
+        .collect();
+    let mut particles = Particles::new(state.position.clone(), state.radius.clone(), kind, spec.material.density, spec.mass_model())?;
+    // Frame particles are at rest in a packing; grains carry their settled velocities.
+    for i in particles.free() {
+        particles.velocity[i] = state.velocity[i];
+        particles.angular_velocity[i] = state.angular_velocity[i];
+    }
+    if particles.free().is_empty() {
+        return Err(Error::InvalidArgument("the scene has no free grains".into()));
+    }
+
+    let (contact, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
+    let limits = stability_limits(&particles, &law, spec);
+    let bind = binding(&limits).expect("at least the normal contact limit").clone();
+    let mut warnings = Vec::new();
+    let dt = match spec.dt {
+        None => spec.dt_safety * bind.dt_max,
+        Some(dt) => {
+            if dt > bind.dt_max {
+                let msg = format!(
+                    "dt = {dt:e} s exceeds the stability limit {:e} s of the {} (k = {:e} N/m, m = {:e} kg, c = {:e} N s/m); use dt <= {:e} s or dt = \"auto\"",
+                    bind.dt_max, bind.name, bind.stiffness, bind.mass, bind.damping, bind.dt_max
+                );
+                if !spec.allow_unstable {
+                    return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));
+                }
+                warnings.push(format!("allow_unstable: {msg}"));
+            }
+            dt
+        }
+    };
+
+    let geometry = FrameGeometry::of(&particles);
+    let buoyancy = spec.water.as_ref().map(|w| (spec.material.density - w.density) / spec.material.density).unwrap_or(1.0);
+    let chains = wall_chains(&particles);
+    let (n_free, n_wall, n_ground) = (particles.free().len(), particles.walls().len(), particles.ground().len());
+
+    let mut stages: Vec<Box<dyn Stage>> = Vec::new();
+    let still = spec.motion.input_peak == 0.0;
+    if !still {
+        stages.push(Box::new(GroundMotionStage { motion: spec.motion.clone() }));
+    }
+    let rotates = law.rotates;
+    if rotates {
+        stages.push(Box::new(KickDrift::<true>::new(&particles)));
+    } else {
+        stages.push(Box::new(KickDrift::<false>::new(&particles)));
+    }
+    let force_start = stages.len();
+    stages.push(Box::new(VerletBroadPhase::new(spec.broad_phase.skin)));
+    stages.push(Box::new(ResetForces));
+    if spec.material.gravity > 0.0 {
+        stages.push(Box::new(Gravity::new(&particles, spec.material.gravity, buoyancy)));
+    }
+    let contact_stage = stages.len();
+    stages.push(contact);
+    if !rigid && !chains.is_empty() {
+        stages.push(Box::new(WallShear::new(chains, spec.frame.wall_shear_stiffness, spec.frame.wall_shear_damping)));
+    }
+    let force_stages = force_start..stages.len();
+    if rotates {
+        stages.push(Box::new(Kick::<true>::new(&particles, dt, spec.guard.max_step_displacement)));
+    } else {
+        stages.push(Box::new(Kick::<false>::new(&particles, dt, spec.guard.max_step_displacement)));
+    }
+    let info = SceneInfo {
+        dt,
+        limits,
+        binding: bind,
+        law,
+        geometry,
+        stages: stages.iter().map(|s| s.name()).collect(),
+        n_free,
+        n_wall,
+        n_ground,
+        motion: spec.motion.description.clone(),
+        motion_peak_displacement: spec.motion.peak_displacement(),
+        motion_correction_peak: spec.motion.correction_peak,
+        warnings,
+    };
+    Ok(Assembled { world: World::new(particles, dt), stages, force_stages, contact_stage, info })
+}
+
+/// Every stability limit of the scene (see [`crate::timestep`]).
+pub fn stability_limits(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> Vec<StabilityLimit> {
+    let mut limits = Vec::new();
+    let free = p.free();
+    let m_min = free.clone().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
+    limits.push(StabilityLimit::new(
+        format!("normal contact ({}) between the two lightest grains", law.description),
+        law.normal_stiffness,
+        0.5 * m_min,
+        law.normal_damping,
+    ));
+    if law.rotates && law.tangential_stiffness > 0.0 {
+        let m_t = free
+            .clone()
+            .map(|i| 1.0 / (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]))
+            .fold(f64::INFINITY, f64::min);
+        limits.push(StabilityLimit::new(
+            "tangential contact with rotation (contact-point mass of the lightest grains)",
+            law.tangential_stiffness,
+            0.5 * m_t,
+            law.tangential_damping,
+        ));
+    }
+    if spec.frame.walls == WallModelName::Laminar && !p.walls().is_empty() {
+        let m_w = p.walls().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
+        limits.push(StabilityLimit::new(
+            "laminar wall shear chain (highest mode, 4 k_w / m)",
+            4.0 * spec.frame.wall_shear_stiffness,
+            m_w,
+            4.0 * spec.frame.wall_shear_damping,
+        ));
+    }
+    limits
+}

@@ -1,0 +1,176 @@
+//! The simulation: a world and its stages, stepped in a thread pool.
+
+use crate::case::Case;
+use crate::diagnostics::{self, SeriesSample};
+use crate::error::{Error, Result};
+use crate::packing::{PackingState, Role};
+use crate::scene::{assemble, SceneInfo, SceneSpec};
+use crate::stages::{ContactView, Stage, World};
+use std::time::{Duration, Instant};
+
+/// A running scene.
+pub struct Simulation {
+    world: World,
+    stages: Vec<Box<dyn Stage>>,
+    contact_stage: usize,
+    info: SceneInfo,
+    pool: Option<rayon::ThreadPool>,
+    /// Wall time spent in each stage, when timing is on.
+    stage_time: Option<Vec<Duration>>,
+}
+
+/// Energies of the scene, J.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Energy {
+    pub kinetic: f64,
+    /// Springs (contacts, walls) and gravity.
+    pub potential: f64,
+}
+
+impl Simulation {
+    /// Assembles the scene. `threads` = 0 uses rayon's global pool, otherwise a pool of that many
+    /// threads. Results do not depend on the thread count.
+    pub fn new(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
+        let a = assemble(state, &spec)?;
+        let pool = if threads == 0 {
+            None
+        } else {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
+            )
+        };
+        let mut sim = Self { world: a.world, stages: a.stages, contact_stage: a.contact_stage, info: a.info, pool, stage_time: None };
+        sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
+        // Forces at t = 0, so the first half kick has them.
+        let range = a.force_stages;
+        let (world, stages) = (&mut sim.world, &mut sim.stages);
+        let run = || -> Result<()> {
+            for s in &mut stages[range] {
+                s.run(world)?;
+            }
+            Ok(())
+        };
+        match &sim.pool {
+            Some(p) => p.install(run)?,
+            None => run()?,
+        }
+        Ok(sim)
+    }
+
+    /// A simulation of a case, from its (settled) packing.
+    pub fn from_case(case: &Case, packing: &PackingState, threads: usize) -> Result<Self> {
+        Self::new(packing, SceneSpec::from_case(case)?, threads)
+    }
+
+    /// Advances `n` steps. On a blow-up the state is left at the failing step.
+    pub fn step(&mut self, n: u64) -> Result<()> {
+        let (world, stages, timing) = (&mut self.world, &mut self.stages, &mut self.stage_time);
+        let mut run = || -> Result<()> {
+            for _ in 0..n {
+                match timing {
+                    None => {
+                        for s in stages.iter_mut() {
+                            s.run(world)?;
+                        }
+                    }
+                    Some(times) => {
+                        for (s, t) in stages.iter_mut().zip(times.iter_mut()) {
+                            let t0 = Instant::now();
+                            s.run(world)?;
+                            *t += t0.elapsed();
+                        }
+                    }
+                }
+                world.step += 1;
+                world.time = world.step as f64 * world.dt;
+            }
+            Ok(())
+        };
+        match &self.pool {
+            Some(p) => p.install(run),
+            None => run(),
+        }
+    }
+
+    /// Turns per-stage timing on (it costs two clock reads per stage and step).
+    pub fn enable_timings(&mut self) {
+        self.stage_time = Some(vec![Duration::ZERO; self.stages.len()]);
+    }
+
+    /// Wall time per stage so far (stage name, time), when timing is on.
+    pub fn timings(&self) -> Option<Vec<(&'static str, Duration)>> {
+        self.stage_time.as_ref().map(|t| self.stages.iter().map(|s| s.name()).zip(t.iter().copied()).collect())
+    }
+
+    pub fn time(&self) -> f64 {
+        self.world.time
+    }
+    pub fn steps(&self) -> u64 {
+        self.world.step
+    }
+    pub fn dt(&self) -> f64 {
+        self.world.dt
+    }
+    pub fn info(&self) -> &SceneInfo {
+        &self.info
+    }
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+    pub fn threads(&self) -> usize {
+        self.world.threads
+    }
+
+    /// The contact list of the last step.
+    pub fn contacts(&self) -> ContactView<'_> {
+        self.stages[self.contact_stage].contacts().expect("the contact stage holds contacts")
+    }
+
+    /// Root-mean-square speed of the grains, m/s.
+    pub fn rms_free_speed(&self) -> f64 {
+        let p = &self.world.particles;
+        let n = p.free().len().max(1);
+        (p.free().map(|i| p.velocity[i].norm_squared()).sum::<f64>() / n as f64).sqrt()
+    }
+
+    /// Kinetic and potential energy.
+    pub fn energy(&self) -> Energy {
+        Energy {
+            kinetic: diagnostics::kinetic_energy(&self.world.particles),
+            potential: self.stages.iter().map(|s| s.potential_energy(&self.world)).sum(),
+        }
+    }
+
+    /// The current state as a packing (for saving a settled state).
+    pub fn packing_state(&self, roles: &[Role]) -> PackingState {
+        let p = &self.world.particles;
+        PackingState {
+            position: p.position.clone(),
+            velocity: p.velocity.clone(),
+            angular_velocity: p.angular_velocity.clone(),
+            radius: p.radius.clone(),
+            role: roles.to_vec(),
+        }
+    }
+
+    /// One time-series sample of the current state.
+    pub fn sample(&self) -> SeriesSample {
+        let p = &self.world.particles;
+        let region = diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
+        let (porosity, block_porosity) = diagnostics::porosity(p, &region);
+        let (coordination_number, mean_normal_force) = diagnostics::contact_statistics(&self.contacts(), p.free().len());
+        SeriesSample {
+            time: self.world.time,
+            input_acceleration: self.world.ground.acceleration,
+            porosity,
+            block_porosity,
+            kinetic_energy: diagnostics::kinetic_energy(p),
+            coordination_number,
+            mean_normal_force,
+            surface_height: region.z1,
+        }
+    }
+}

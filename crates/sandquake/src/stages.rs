@@ -1,0 +1,153 @@
+//! The step as a list of stages.
+//!
+//! [`World`] holds what every stage shares (particle state, accumulated forces, the neighbour
+//! list, the ground state, the clock). Each stage is its own type implementing [`Stage`] and owns
+//! only its private state (a contact stage owns its contact history, the broad phase its BVH).
+//! The list is assembled once from the scene in [`crate::scene`]; a stage the scene does not need
+//! is simply not in the list.
+
+use crate::particles::Particles;
+use crate::Vec2;
+
+/// The ground (shaking table) state at the current time.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GroundState {
+    /// Horizontal displacement, m.
+    pub displacement: f64,
+    /// Horizontal velocity, m/s.
+    pub velocity: f64,
+    /// Horizontal acceleration, m/s^2.
+    pub acceleration: f64,
+}
+
+/// Candidate pairs from the broad phase, sorted by (i, j) with i < j.
+#[derive(Debug, Clone, Default)]
+pub struct NeighborList {
+    pub pairs: Vec<[u32; 2]>,
+    /// Incremented at every rebuild, so stages holding per-pair state know to remap it.
+    pub generation: u64,
+}
+
+/// Per-step quantities the guard and the diagnostics read.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Monitor {
+    /// Largest overlap / smaller radius over all contacts in the last step.
+    pub max_overlap_ratio: f64,
+    /// Largest overlap / smaller radius over the whole run.
+    pub max_overlap_ratio_run: f64,
+    /// Number of neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+}
+
+/// Everything the stages share.
+#[derive(Debug, Clone)]
+pub struct World {
+    pub particles: Particles,
+    /// Force on each particle, N (accumulated by the force stages each step).
+    pub force: Vec<Vec2>,
+    /// Torque on each particle, N m.
+    pub torque: Vec<f64>,
+    pub neighbors: NeighborList,
+    pub ground: GroundState,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps taken.
+    pub step: u64,
+    pub monitor: Monitor,
+    /// Worker threads available to the stages (1 selects the sequential paths; the result is
+    /// bit-identical either way).
+    pub threads: usize,
+}
+
+impl World {
+    pub fn new(particles: Particles, dt: f64) -> Self {
+        let n = particles.len();
+        Self {
+            particles,
+            force: vec![Vec2::zeros(); n],
+            torque: vec![0.0; n],
+            neighbors: NeighborList::default(),
+            ground: GroundState::default(),
+            time: 0.0,
+            dt,
+            step: 0,
+            monitor: Monitor::default(),
+            threads: 1,
+        }
+    }
+}
+
+/// A read-only view of the contact list of a contact stage.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactView<'a> {
+    /// Candidate pairs (i, j); a pair is in contact when its normal force is positive.
+    pub pairs: &'a [[u32; 2]],
+    /// Normal force of each pair in the last step, N (>= 0).
+    pub normal_force: &'a [f64],
+    /// Tangential force on j along the tangent (-n_z, n_x), N.
+    pub tangential_force: &'a [f64],
+}
+
+/// One stage of the step.
+pub trait Stage: Send {
+    /// Short name, for timings and reports.
+    fn name(&self) -> &'static str;
+    /// Advances this stage's part of the step.
+    fn run(&mut self, world: &mut World) -> crate::Result<()>;
+    /// Potential energy held by this stage's springs or fields, J (0 when none).
+    fn potential_energy(&self, _world: &World) -> f64 {
+        0.0
+    }
+    /// The contact list, for stages that hold one.
+    fn contacts(&self) -> Option<ContactView<'_>> {
+        None
+    }
+}
+
+/// Sets forces and torques to zero at the start of the force stages.
+pub struct ResetForces;
+
+impl Stage for ResetForces {
+    fn name(&self) -> &'static str {
+        "reset_forces"
+    }
+    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+        world.force.fill(Vec2::zeros());
+        world.torque.fill(0.0);
+        Ok(())
+    }
+}
+
+/// Weight of the free grains: m g, or the buoyant weight (rho - rho_w)/rho m g in a saturated
+/// scene (the paper's treatment of static water pressure).
+pub struct Gravity {
+    /// Downward force on each free grain, N.
+    weight: Vec<f64>,
+    /// g, m/s^2, for the potential energy.
+    g_effective: Vec<f64>,
+}
+
+impl Gravity {
+    pub fn new(particles: &Particles, gravity: f64, buoyancy_factor: f64) -> Self {
+        let weight = particles.free().map(|i| particles.mass[i] * gravity * buoyancy_factor).collect();
+        Self { weight, g_effective: vec![gravity * buoyancy_factor; particles.free().len()] }
+    }
+}
+
+impl Stage for Gravity {
+    fn name(&self) -> &'static str {
+        "gravity"
+    }
+    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+        for (f, w) in world.force.iter_mut().zip(&self.weight) {
+            f.y -= w;
+        }
+        Ok(())
+    }
+    fn potential_energy(&self, world: &World) -> f64 {
+        let p = &world.particles;
+        p.free().map(|i| p.mass[i] * self.g_effective[i] * p.position[i].y).sum()
+    }
+}
