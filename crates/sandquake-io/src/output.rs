@@ -146,7 +146,7 @@ impl OutputWriter {
         let p = &w.particles;
         let n = p.len();
         let contacts = sim.contacts();
-        let active: Vec<usize> = (0..contacts.pairs.len()).filter(|&k| contacts.normal_force[k] > 0.0).collect();
+        let active: Vec<usize> = (0..contacts.pairs.len()).filter(|&k| contacts.normal_force[k] != 0.0).collect();
         let name = format!("{:06}", self.snapshots);
         (|| -> hdf5::Result<()> {
             let g = self.file.group("snapshots")?.create_group(&name)?;

@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 /// Writes a packing state to `path`, with its key.
 pub fn write_packing(path: &Path, state: &PackingState, key: &str, spec_toml: &str) -> Result<()> {
     let n = state.len();
-    let tmp = path.with_extension("h5.tmp");
+    // Unique per process and thread, so concurrent settles of the same packing do not collide.
+    let tmp = path.with_extension(format!("h5.{}.{:?}.tmp", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""));
     (|| -> hdf5::Result<()> {
         let f = hdf5::File::create(&tmp)?;
         let k: VarLenUnicode = key.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;

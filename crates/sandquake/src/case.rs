@@ -118,6 +118,8 @@ pub enum NormalModelName {
     Linear,
     /// Walton-Braun: loading k, unloading/reloading k * unloading_ratio, plastic overlap.
     Hysteretic,
+    /// Linear, and once touching also in tension: the contact never opens.
+    LinearBonded,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -586,7 +588,9 @@ fn validate_case(f: &CaseFile, file: &str) -> Result<Option<f64>> {
     let n = &f.contact.normal;
     c.positive("contact.normal.stiffness", n.stiffness, "N/m")?;
     match n.model {
-        NormalModelName::Linear => c.forbidden("contact.normal.unloading_ratio", &n.unloading_ratio, "with model = \"linear\"")?,
+        NormalModelName::Linear | NormalModelName::LinearBonded => {
+            c.forbidden("contact.normal.unloading_ratio", &n.unloading_ratio, "with a linear model")?
+        }
         NormalModelName::Hysteretic => {
             let r = c.required("contact.normal.unloading_ratio", n.unloading_ratio, "with model = \"hysteretic\" (k2/k1 > 1)")?;
             c.range("contact.normal.unloading_ratio", r, 1.0, 1e6, "k2/k1")?;

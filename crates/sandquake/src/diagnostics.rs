@@ -27,9 +27,10 @@ pub struct SeriesSample {
     pub block_porosity: [f64; 6],
     /// Kinetic energy of grains and wall particles, J.
     pub kinetic_energy: f64,
-    /// Mean number of force-carrying contacts per grain (a grain-frame contact counts for the grain).
+    /// Mean number of force-carrying contacts (normal force not zero) per grain; a grain-frame
+    /// contact counts for the grain.
     pub coordination_number: f64,
-    /// Mean normal force over force-carrying contacts, N.
+    /// Mean normal force over force-carrying contacts, N (positive in compression).
     pub mean_normal_force: f64,
     /// Height of the free surface, m.
     pub surface_height: f64,
@@ -129,7 +130,7 @@ pub fn contact_statistics(view: &ContactView<'_>, n_free: usize) -> (f64, f64) {
     let (mut ends, mut count, mut sum) = (0usize, 0usize, 0.0);
     for (k, &[_, j]) in view.pairs.iter().enumerate() {
         let f = view.normal_force[k];
-        if f > 0.0 {
+        if f != 0.0 {
             count += 1;
             sum += f;
             ends += if (j as usize) < n_free { 2 } else { 1 };

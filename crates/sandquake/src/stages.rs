@@ -82,9 +82,10 @@ impl World {
 /// A read-only view of the contact list of a contact stage.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactView<'a> {
-    /// Candidate pairs (i, j); a pair is in contact when its normal force is positive.
+    /// Candidate pairs (i, j); a pair is in contact when its normal force is not zero.
     pub pairs: &'a [[u32; 2]],
-    /// Normal force of each pair in the last step, N (>= 0).
+    /// Normal force of each pair in the last step, N (positive in compression; negative only
+    /// for a bonded model in tension).
     pub normal_force: &'a [f64],
     /// Tangential force on j along the tangent (-n_z, n_x), N.
     pub tangential_force: &'a [f64],

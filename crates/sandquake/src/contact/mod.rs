@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::stages::{ContactView, Stage, World};
 use crate::Vec2;
 use damping::{Dashpot, DampingModel, Undamped};
-use normal::{LinearSpring, NormalModel, WaltonBraun};
+use normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
 use rayon::prelude::*;
 use tangential::{CoulombSpring, Frictionless, StickSpring, TangentialModel};
 
@@ -145,7 +145,8 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     let d = p.position[j] - p.position[i];
     let reach = ri + rj;
     let dist2 = d.norm_squared();
-    if dist2 >= reach * reach {
+    // Cheap rejection of separated pairs; a bonded model may still hold them.
+    if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
         *normal_state = N::State::default();
         *tangential_state = T::State::default();
         *normal_force = 0.0;
@@ -162,7 +163,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     let dv = p.velocity[j] - p.velocity[i];
     let approach = -dv.dot(&n);
     let fel = law.normal.elastic_force(overlap, normal_state);
-    let fnorm = (fel + law.damping.normal(approach)).max(0.0);
+    let fnorm = law.normal.total_force(fel, law.damping.normal(approach), normal_state);
     *normal_force = fnorm;
     if T::ROTATES {
         let t = Vec2::new(-n.y, n.x);
@@ -246,7 +247,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
             let overlap = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).norm();
-            if overlap > 0.0 {
+            if self.law.normal.engaged(overlap, &self.normal_state[k]) {
                 e += self.law.normal.elastic_energy(overlap, &self.normal_state[k]);
                 e += self.law.tangential.elastic_energy(&self.tangential_state[k]);
             }
@@ -332,10 +333,34 @@ pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<d
     let n = &c.normal;
     match n.model {
         NormalModelName::Linear => with_tangential(LinearSpring { stiffness: n.stiffness }, c, max_overlap_ratio),
+        NormalModelName::LinearBonded => with_tangential(BondedLinear { stiffness: n.stiffness }, c, max_overlap_ratio),
         NormalModelName::Hysteretic => with_tangential(
             WaltonBraun { loading: n.stiffness, unloading: n.stiffness * n.unloading_ratio.unwrap_or(1.0) },
             c,
             max_overlap_ratio,
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tangential_and_plastic_history_follow_a_contact_across_rebuilds() {
+        let law = ContactLaw {
+            normal: WaltonBraun { loading: 1.0, unloading: 4.0 },
+            tangential: CoulombSpring { stiffness: 1.0, friction: 0.5 },
+            damping: Undamped,
+        };
+        let mut stage = ContactStage::new(law, 0.1);
+        stage.remap(&[[0, 1], [0, 2], [1, 3]]);
+        stage.normal_state.copy_from_slice(&[1.0, 2.0, 3.0]);
+        stage.tangential_state.copy_from_slice(&[10.0, 20.0, 30.0]);
+        // [0, 2] leaves, [0, 3] and [2, 3] arrive; [0, 1] and [1, 3] keep their history.
+        stage.remap(&[[0, 1], [0, 3], [1, 3], [2, 3]]);
+        assert_eq!(stage.pairs, vec![[0, 1], [0, 3], [1, 3], [2, 3]]);
+        assert_eq!(stage.normal_state, vec![1.0, 0.0, 3.0, 0.0]);
+        assert_eq!(stage.tangential_state, vec![10.0, 0.0, 30.0, 0.0]);
     }
 }

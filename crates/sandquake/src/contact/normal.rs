@@ -8,6 +8,16 @@ pub trait NormalModel: Copy + Send + Sync + 'static {
     const NAME: &'static str;
     /// Elastic normal force, N (before damping and the no-tension clamp), at `overlap` m > 0.
     fn elastic_force(&self, overlap: f64, state: &mut Self::State) -> f64;
+    /// Whether the pair interacts: touching (`overlap > 0`), or held by this model's state.
+    #[inline(always)]
+    fn engaged(&self, overlap: f64, _state: &Self::State) -> bool {
+        overlap > 0.0
+    }
+    /// Total normal force, N, from the elastic and the damping part: no tension by default.
+    #[inline(always)]
+    fn total_force(&self, elastic: f64, damping: f64, _state: &Self::State) -> f64 {
+        (elastic + damping).max(0.0)
+    }
     /// Elastic energy stored at `overlap`, J (for energy balances).
     fn elastic_energy(&self, overlap: f64, state: &Self::State) -> f64;
     /// Stiffest branch, N/m: what bounds the time step.
@@ -70,5 +80,40 @@ impl NormalModel for WaltonBraun {
     }
     fn max_stiffness(&self) -> f64 {
         self.unloading
+    }
+}
+
+/// Linear spring that, once two grains touch, also carries tension: the contact never opens.
+/// With a [`super::tangential::StickSpring`] this is the paper's "complete elasticity" of
+/// cases 4 and 5 read as an elastic solid (dense sand that does not rearrange). A pair that
+/// drifts apart by more than the Verlet skin leaves the list and the bond is gone.
+#[derive(Debug, Clone, Copy)]
+pub struct BondedLinear {
+    /// Stiffness in compression and tension, N/m.
+    pub stiffness: f64,
+}
+
+impl NormalModel for BondedLinear {
+    /// Whether the pair has touched (and so is bonded).
+    type State = bool;
+    const NAME: &'static str = "linear_bonded";
+    #[inline(always)]
+    fn elastic_force(&self, overlap: f64, bonded: &mut bool) -> f64 {
+        *bonded = true;
+        self.stiffness * overlap
+    }
+    #[inline(always)]
+    fn engaged(&self, overlap: f64, bonded: &bool) -> bool {
+        *bonded || overlap > 0.0
+    }
+    #[inline(always)]
+    fn total_force(&self, elastic: f64, damping: f64, _: &bool) -> f64 {
+        elastic + damping
+    }
+    fn elastic_energy(&self, overlap: f64, _: &bool) -> f64 {
+        0.5 * self.stiffness * overlap * overlap
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.stiffness
     }
 }

@@ -55,7 +55,7 @@ impl TangentialModel for CoulombSpring {
     fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64) -> f64 {
         *spring += slip_rate * dt;
         let trial = -self.stiffness * *spring - damping * slip_rate;
-        let cap = self.friction * normal_force;
+        let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
             let capped = cap.copysign(trial);
             *spring = -(capped + damping * slip_rate) / self.stiffness;

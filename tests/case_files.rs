@@ -1,0 +1,80 @@
+//! Every shipped case file passes `check`; bad files fail naming the file and the key.
+
+use sandquake::case::Case;
+use sandquake::Error;
+use std::path::{Path, PathBuf};
+
+fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
+}
+
+fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.is_dir() {
+            if !p.file_name().unwrap().to_string_lossy().starts_with('.') {
+                case_files(&p, out);
+            }
+        } else if p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_case_file_passes_check() {
+    let mut files = Vec::new();
+    case_files(&cases_dir(), &mut files);
+    assert!(files.len() >= 3, "{files:?}");
+    for f in files {
+        let report = sandquake_cli::check(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");
+    }
+}
+
+/// A copy of case 2 with one line replaced, checked from the cases/paper directory.
+fn variant(old: &str, new: &str) -> Result<Case, Error> {
+    let base = cases_dir().join("paper");
+    let text = std::fs::read_to_string(base.join("case2.toml")).unwrap();
+    assert!(text.contains(old), "{old}");
+    Case::from_toml(&text.replacen(old, new, 1), "bad.toml", &base)
+}
+
+fn expect_key(r: Result<Case, Error>, want_key: &str, want_msg: &str) {
+    match r {
+        Err(Error::Case { file, key, message }) => {
+            assert_eq!(file, "bad.toml");
+            assert_eq!(key, want_key, "{message}");
+            assert!(message.contains(want_msg), "`{message}` should contain `{want_msg}`");
+        }
+        other => panic!("expected a case error for {want_key}, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_wrong_key_or_value_is_named() {
+    expect_key(variant("stiffness = 1.4e5", "stiffnes = 1.4e5"), "contact.normal.stiffnes", "unknown field");
+    expect_key(variant("stiffness = 1.4e5", "stiffness = -1.4e5"), "contact.normal.stiffness", "positive");
+    expect_key(variant("model = \"hysteretic\"", "model = \"plastic\""), "contact.normal.model", "hysteretic");
+    expect_key(variant("friction = 0.5", "friction = 20.0"), "contact.tangential.friction", "[0, 10]");
+    expect_key(variant("dt = 1.0e-6", "dt = \"fast\""), "simulation.dt", "auto");
+    expect_key(variant("frequency = 50.0", "frequency = \"50 Hz\""), "motion.frequency", "");
+    expect_key(variant("file = \"packing.toml\"", "file = \"missing.toml\""), "packing.file", "missing.toml");
+}
+
+#[test]
+fn a_bad_case_leaves_an_existing_output_untouched() {
+    let dir = std::env::temp_dir().join(format!("sandquake-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("keep.h5");
+    std::fs::write(&out, b"previous results").unwrap();
+    let base = cases_dir().join("paper");
+    let bad = dir.join("bad.toml");
+    let text = std::fs::read_to_string(base.join("case2.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", base.join("packing.toml").display()));
+    std::fs::write(&bad, text.replace("duration = 0.2 ", "duration = -0.2 ")).unwrap();
+    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
+    let err = sandquake_cli::run(&bad, &opts, Default::default()).unwrap_err();
+    assert!(err.to_string().contains("simulation.duration"), "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous results");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,53 @@
+//! Small scenes built directly from arrays, for the physics tests.
+#![allow(dead_code)]
+
+use sandquake::case::*;
+use sandquake::ground_motion::GroundMotion;
+use sandquake::packing::{PackingState, Role};
+use sandquake::scene::SceneSpec;
+use sandquake::Vec2;
+
+/// A packing from positions, radii and roles (already sorted free, wall, bottom), at rest.
+pub fn state(position: Vec<Vec2>, radius: Vec<f64>, role: Vec<Role>) -> PackingState {
+    let n = position.len();
+    PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role }
+}
+
+/// A scene spec: given normal/tangential/damping sections, gravity, time step; rigid frame,
+/// no shaking, default guard.
+pub fn spec(normal: NormalSection, tangential: TangentialSection, damping: DampingSection, gravity: f64, dt: f64) -> SceneSpec {
+    SceneSpec {
+        material: MaterialSection { density: 2700.0, mass_model: MassModelName::Sphere, disk_thickness: None, gravity },
+        contact: ContactSection { normal, tangential, damping },
+        frame: FrameSection { walls: WallModelName::Rigid, ..FrameSection::default() },
+        water: None,
+        motion: GroundMotion::still(),
+        broad_phase: BroadPhaseSection::default(),
+        guard: GuardSection::default(),
+        dt: Some(dt),
+        dt_safety: 0.5,
+        allow_unstable: false,
+    }
+}
+
+pub fn linear(k: f64) -> NormalSection {
+    NormalSection { model: NormalModelName::Linear, stiffness: k, unloading_ratio: None }
+}
+pub fn hysteretic(k: f64, ratio: f64) -> NormalSection {
+    NormalSection { model: NormalModelName::Hysteretic, stiffness: k, unloading_ratio: Some(ratio) }
+}
+pub fn frictionless() -> TangentialSection {
+    TangentialSection { model: TangentialModelName::None, stiffness: None, friction: None }
+}
+pub fn coulomb(k: f64, mu: f64) -> TangentialSection {
+    TangentialSection { model: TangentialModelName::Coulomb, stiffness: Some(k), friction: Some(mu) }
+}
+pub fn stick(k: f64) -> TangentialSection {
+    TangentialSection { model: TangentialModelName::Stick, stiffness: Some(k), friction: None }
+}
+pub fn undamped() -> DampingSection {
+    DampingSection { model: DampingModelName::None, normal: 0.0, tangential: 0.0 }
+}
+pub fn dashpot(normal: f64, tangential: f64) -> DampingSection {
+    DampingSection { model: DampingModelName::Dashpot, normal, tangential }
+}

@@ -1,0 +1,109 @@
+//! Contact laws against analytic solutions.
+
+mod common;
+use common::*;
+use sandquake::packing::Role;
+use sandquake::particles::MassModel;
+use sandquake::{Simulation, Vec2};
+
+/// Two equal free disks approaching head-on at `v0` each (no gravity, no frame). Returns
+/// (restitution, contact duration in s).
+fn head_on(sim_spec: sandquake::scene::SceneSpec, r: f64, v0: f64) -> (f64, f64) {
+    let gap = 1.0e-6;
+    let mut st = state(vec![Vec2::new(-r - gap, 0.0), Vec2::new(r + gap, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
+    st.velocity = vec![Vec2::new(v0, 0.0), Vec2::new(-v0, 0.0)];
+    let dt = sim_spec.dt.unwrap();
+    let mut sim = Simulation::new(&st, sim_spec, 1).unwrap();
+    let mut in_contact_steps = 0u64;
+    let mut touched = false;
+    for _ in 0..2_000_000 {
+        sim.step(1).unwrap();
+        let f = sim.contacts().normal_force.first().copied().unwrap_or(0.0);
+        if f > 0.0 {
+            in_contact_steps += 1;
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    let v = sim.world().particles.velocity[1].x - sim.world().particles.velocity[0].x;
+    (v / (2.0 * v0), in_contact_steps as f64 * dt)
+}
+
+#[test]
+fn head_on_collision_matches_linear_spring_dashpot_restitution_and_duration() {
+    // Linear spring k with dashpot c on the reduced mass m/2, force clamped at zero (no tension):
+    // delta(t) = v/w e^{-g t} sin(w t); the contact ends when k delta + c delta' = 0, i.e.
+    // tan(w t) = -2 g w / (w0^2 - 2 g^2); e = e^{-g t_c} |cos(w t_c) - (g/w) sin(w t_c)|.
+    let r = 1.0e-3;
+    let (k, c) = (1.4e5, 0.5);
+    let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
+    let mu = 0.5 * m;
+    let w0 = (k / mu).sqrt();
+    let g = c / (2.0 * mu);
+    let w = (w0 * w0 - g * g).sqrt();
+    let wt = std::f64::consts::PI - (2.0 * g * w / (w0 * w0 - 2.0 * g * g)).atan();
+    let t_c = wt / w;
+    let e = (-g * t_c).exp() * (wt.cos() - g / w * wt.sin()).abs();
+    let dt = t_c / 4000.0;
+    let (e_sim, t_sim) = head_on(spec(linear(k), frictionless(), dashpot(c, 0.0), 0.0, dt), r, 0.1);
+    assert!((e_sim - e).abs() / e < 2e-3, "restitution {e_sim} vs analytic {e}");
+    assert!((t_sim - t_c).abs() / t_c < 2e-3, "duration {t_sim} vs analytic {t_c}");
+    // and the damping matters: the undamped collision is elastic
+    assert!(e < 0.9);
+}
+
+#[test]
+fn hysteretic_restitution_is_sqrt_k1_over_k2() {
+    let r = 1.0e-3;
+    for ratio in [2.0, 4.0, 9.0] {
+        let (e_sim, _) = head_on(spec(hysteretic(1.4e5, ratio), frictionless(), undamped(), 0.0, 2.0e-8), r, 0.1);
+        let e = (1.0f64 / ratio).sqrt();
+        assert!((e_sim - e).abs() < 2e-3, "k2/k1 = {ratio}: restitution {e_sim} vs {e}");
+    }
+}
+
+#[test]
+fn linear_undamped_collision_is_elastic() {
+    let (e_sim, _) = head_on(spec(linear(1.4e5), frictionless(), undamped(), 0.0, 2.0e-8), 1.0e-3, 0.1);
+    assert!((e_sim - 1.0).abs() < 1e-4, "{e_sim}");
+}
+
+/// A disk launched horizontally on a fixed floor (a ground disk of radius 10 m, so the floor is
+/// flat to 1e-7 over the path): returns (time, velocity, angular velocity) samples.
+fn slide(mu: f64, v0: f64) -> (Vec<(f64, f64, f64)>, f64) {
+    let r = 1.0e-3;
+    let big = 10.0;
+    let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
+    let g = 9.81;
+    let k = 1.4e5;
+    let settle = m * g / k;
+    let mut st = state(vec![Vec2::new(0.0, big + r - settle), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
+    st.velocity[0] = Vec2::new(v0, 0.0);
+    let mut s = spec(linear(k), coulomb(3.5e4, mu), dashpot(2.6, 0.0), g, 2.0e-7);
+    s.guard.max_overlap = 0.5;
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let mut out = Vec::new();
+    for _ in 0..4000 {
+        sim.step(50).unwrap();
+        let p = &sim.world().particles;
+        out.push((sim.time(), p.velocity[0].x, p.angular_velocity[0]));
+    }
+    (out, g)
+}
+
+#[test]
+fn sliding_disk_decelerates_at_mu_g_then_rolls_at_five_sevenths() {
+    let (mu, v0, r) = (0.3, 0.1, 1.0e-3);
+    let (samples, g) = slide(mu, v0);
+    // Sphere inertia: sliding ends when v = -w r, at t = v0 / (3.5 mu g).
+    let t_roll = v0 / (3.5 * mu * g);
+    let sliding: Vec<_> = samples.iter().filter(|s| s.0 > 0.1 * t_roll && s.0 < 0.9 * t_roll).collect();
+    let (t0, v_a, _) = *sliding[0];
+    let (t1, v_b, _) = *sliding[sliding.len() - 1];
+    let decel = (v_a - v_b) / (t1 - t0);
+    assert!((decel - mu * g).abs() / (mu * g) < 0.01, "deceleration {decel} vs mu g {}", mu * g);
+    let (_, v_end, w_end) = *samples.last().unwrap();
+    assert!((v_end - 5.0 / 7.0 * v0).abs() / v0 < 0.01, "rolling speed {v_end} vs 5/7 v0");
+    assert!((v_end + w_end * r).abs() / v0 < 0.01, "rolls without slip: v {v_end}, w r {}", w_end * r);
+}

@@ -1,0 +1,89 @@
+//! The HDF5 output: its schema (docs/output.md), and a readable file after a blow-up.
+
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+
+fn paper(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/paper/{name}"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sandquake-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn attr_str(f: &hdf5::File, name: &str) -> String {
+    let v: VarLenUnicode = f.attr(name).unwrap().read_scalar().unwrap();
+    v.as_str().to_string()
+}
+
+#[test]
+fn output_has_the_documented_schema() {
+    let out = tmp("schema.h5");
+    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
+    let report = sandquake_cli::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
+    assert_eq!(report.steps, 20_000);
+    let f = hdf5::File::open(&out).unwrap();
+    assert!(attr_str(&f, "case_toml").contains("[contact.normal]"));
+    assert_eq!(attr_str(&f, "sandquake_version"), sandquake::VERSION);
+    assert_eq!(attr_str(&f, "status"), "complete");
+    assert_eq!(f.attr("dt").unwrap().read_scalar::<f64>().unwrap(), 1.0e-6);
+    assert_eq!(f.attr("steps").unwrap().read_scalar::<u64>().unwrap(), 20_000);
+    assert!(f.attr("wall_time_s").unwrap().read_scalar::<f64>().unwrap() > 0.0);
+    // 0.02 s at 1e-4 s: 201 samples including t = 0
+    let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
+    assert_eq!(t.len(), 201);
+    assert!((t[200] - 0.02).abs() < 1e-12 && t[0] == 0.0);
+    for name in ["input_acceleration", "porosity", "kinetic_energy", "coordination_number", "mean_normal_force"] {
+        let d = f.dataset(&format!("series/{name}")).unwrap();
+        assert_eq!(d.shape(), vec![201], "{name}");
+    }
+    assert_eq!(f.dataset("series/block_porosity").unwrap().shape(), vec![201, 6]);
+    let a: Vec<f64> = f.dataset("series/input_acceleration").unwrap().read_raw().unwrap();
+    let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(peak > 17.0 && peak < 19.0, "sine input peak {peak}");
+    // snapshots at 0, 0.01 and the end (0.02)
+    let snaps = f.group("snapshots").unwrap().member_names().unwrap();
+    assert_eq!(snaps, vec!["000000", "000001", "000002"]);
+    let s = f.group("snapshots/000001").unwrap();
+    assert!((s.attr("time").unwrap().read_scalar::<f64>().unwrap() - 0.01).abs() < 1e-12);
+    let n = 192 + 47;
+    assert_eq!(s.dataset("position").unwrap().shape(), vec![n, 2]);
+    assert_eq!(s.dataset("velocity").unwrap().shape(), vec![n, 2]);
+    for name in ["angular_velocity", "radius", "kind"] {
+        assert_eq!(s.dataset(name).unwrap().shape(), vec![n], "{name}");
+    }
+    let ci: Vec<u32> = s.dataset("contact_i").unwrap().read_raw().unwrap();
+    let cj: Vec<u32> = s.dataset("contact_j").unwrap().read_raw().unwrap();
+    let fnorm: Vec<f64> = s.dataset("normal_force").unwrap().read_raw().unwrap();
+    let ft: Vec<f64> = s.dataset("tangential_force").unwrap().read_raw().unwrap();
+    assert!(ci.len() > 100 && ci.len() == cj.len() && ci.len() == fnorm.len() && ci.len() == ft.len());
+    assert!(ci.iter().zip(&cj).all(|(i, j)| i < j && (*j as usize) < n));
+    assert!(fnorm.iter().all(|f| *f > 0.0));
+}
+
+#[test]
+fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
+    let dir = tmp("blowup");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("unstable.toml");
+    let text = std::fs::read_to_string(paper("case2.toml"))
+        .unwrap()
+        .replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper("packing.toml").display()))
+        .replace("dt = 1.0e-6 ", "dt = 6.0e-6\nallow_unstable = true ");
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("unstable.h5");
+    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
+    let err = sandquake_cli::run(&case, &opts, Default::default()).unwrap_err();
+    assert!(matches!(err, sandquake::Error::BlowUp { .. }), "{err}");
+    let f = hdf5::File::open(&out).unwrap();
+    assert_eq!(attr_str(&f, "status"), "blown_up");
+    let msg = attr_str(&f, "error");
+    assert!(msg.contains("step") && msg.contains("particle"), "{msg}");
+    let steps = f.attr("steps").unwrap().read_scalar::<u64>().unwrap();
+    assert!(steps < 200_000 / 6);
+    let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
+    assert!(!t.is_empty());
+    assert!(f.group("snapshots").unwrap().member_names().unwrap().len() >= 2, "start and the failing state");
+}

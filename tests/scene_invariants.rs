@@ -1,0 +1,119 @@
+//! Invariants of whole scenes: energy, determinism across threads, the guard, stage selection.
+
+mod common;
+use common::*;
+use sandquake::case::PackingFile;
+use sandquake::packing::{initial_arrangement, Role};
+use sandquake::{bench_scene, Error, Simulation, Vec2};
+
+fn paper_packing_spec() -> PackingFile {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/paper/packing.toml");
+    sandquake::case::parse_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap()
+}
+
+#[test]
+fn energy_is_conserved_without_damping_or_friction() {
+    // The paper's loose initial rows falling into a rigid frame under gravity: hundreds of
+    // collisions. Linear springs, no dashpots, no friction: kinetic + gravitational + spring
+    // energy is conserved up to the O(dt^2) error of velocity Verlet.
+    let st = initial_arrangement(&paper_packing_spec());
+    let s = spec(linear(1.4e5), frictionless(), undamped(), 9.81, 2.0e-7);
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let e0 = sim.energy();
+    let total0 = e0.kinetic + e0.potential;
+    let mut ke_max = 0.0f64;
+    let mut worst = 0.0f64;
+    for _ in 0..250 {
+        sim.step(1000).unwrap();
+        let e = sim.energy();
+        ke_max = ke_max.max(e.kinetic);
+        worst = worst.max((e.kinetic + e.potential - total0).abs());
+    }
+    // 0.05 s: the grains have fallen and collided (kinetic energy is large)
+    assert!(ke_max > 1e-6, "grains should have gained kinetic energy, got {ke_max}");
+    // Bound: 1e-4 of the largest kinetic energy reached (measured: 3e-5).
+    eprintln!("energy error {worst:e} J, peak kinetic energy {ke_max:e} J");
+    assert!(worst < 1e-4 * ke_max, "energy error {worst:e} J against peak kinetic energy {ke_max:e} J");
+}
+
+#[test]
+fn same_numbers_with_one_two_and_three_threads() {
+    // Large enough (over 4096 pairs) that the parallel contact path runs.
+    let st = bench_scene::deposit(3000, 7);
+    let run = |threads| {
+        let mut sim = Simulation::new(&st, bench_scene::spec(true), threads).unwrap();
+        sim.step(400).unwrap();
+        assert!(sim.contacts().pairs.len() > 4096);
+        let p = &sim.world().particles;
+        (p.position.clone(), p.velocity.clone(), p.angular_velocity.clone())
+    };
+    let one = run(1);
+    assert_eq!(one, run(2), "2 threads differ from 1");
+    assert_eq!(one, run(3), "3 threads differ from 1");
+}
+
+#[test]
+fn guard_stops_a_too_fast_particle_with_a_diagnosis() {
+    let r = 1.0e-3;
+    let mut st = state(vec![Vec2::new(0.0, 0.0), Vec2::new(5.0e-3, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
+    st.velocity[1] = Vec2::new(-2.0e3, 0.0); // 2 mm per microsecond step: twice the radius
+    let mut sim = Simulation::new(&st, spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1.0e-6), 1).unwrap();
+    match sim.step(10) {
+        Err(Error::BlowUp { step, particle, quantity, value, limit, .. }) => {
+            assert_eq!(step, 1);
+            assert_eq!(particle, 1);
+            assert!(quantity.contains("displacement"), "{quantity}");
+            assert!(value > limit);
+        }
+        other => panic!("expected a blow-up, got {other:?}"),
+    }
+}
+
+#[test]
+fn guard_catches_an_unstable_time_step_before_any_nan() {
+    // dt 1.01 times the stability limit of a grain between two fixed disks (2 sqrt(m/k); the
+    // pair limit `check` uses is sqrt(2) smaller), forced with allow_unstable: the oscillation
+    // grows over many steps until the guard stops it, naming step and particle.
+    let r = 1.0e-3;
+    // A grain squeezed between two fixed disks, so it cannot escape the growing oscillation.
+    let st = state(
+        vec![Vec2::new(1.0e-6, 0.0), Vec2::new(-2.0 * r + 1.0e-6, 0.0), Vec2::new(2.0 * r - 1.0e-6, 0.0)],
+        vec![r, r, r],
+        vec![Role::Free, Role::Bottom, Role::Bottom],
+    );
+    let mut s = spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1.0e-6);
+    let m = sandquake::particles::MassModel::Sphere.mass_inertia(2700.0, r).0;
+    let limit = 2.0 * (m / 1.4e5f64).sqrt();
+    s.dt = Some(1.01 * limit);
+    let refused = Simulation::new(&st, s.clone(), 1);
+    assert!(matches!(&refused, Err(Error::Unstable(msg)) if msg.contains("normal contact")), "{:?}", refused.err());
+    s.allow_unstable = true;
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    assert!(!sim.info().warnings.is_empty());
+    let err = sim.step(100_000).unwrap_err();
+    eprintln!("{err}");
+    match &err {
+        Error::BlowUp { quantity, value, step, particle, .. } => {
+            assert!(*step > 5, "the instability needs some steps to grow, stopped at {step}");
+            assert_eq!(*particle, 0);
+            assert!(value.is_finite(), "caught before the values became non-finite");
+            assert!(quantity.contains("overlap") || quantity.contains("displacement"), "{quantity}");
+        }
+        other => panic!("expected a blow-up, got {other:?}"),
+    }
+    assert!(err.to_string().contains("step"), "{err}");
+}
+
+#[test]
+fn frictionless_scene_integrates_no_rotation_and_still_scene_has_no_motion_stage() {
+    let st = initial_arrangement(&paper_packing_spec());
+    let sim = Simulation::new(&st, spec(linear(1.4e5), frictionless(), undamped(), 9.81, 1.0e-6), 1).unwrap();
+    let stages = &sim.info().stages;
+    assert!(!stages.contains(&"ground_motion"), "{stages:?}");
+    assert!(!stages.contains(&"wall_shear"), "rigid walls have no shear springs: {stages:?}");
+    assert!(!sim.info().law.rotates);
+    let mut sim = sim;
+    sim.step(2000).unwrap();
+    assert!(sim.world().particles.angular_velocity.iter().all(|w| *w == 0.0));
+    assert!(sim.world().torque.iter().all(|t| *t == 0.0));
+}
