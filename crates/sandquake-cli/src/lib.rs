@@ -178,7 +178,15 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
         info.law.normal_damping,
         info.law.tangential_damping
     );
-    let _ = writeln!(o, "  water        {}", match &f.water { Some(w) => format!("saturated (buoyant weight, rho_w = {} kg/m^3; no pore-pressure network in this version)", w.density), None => "dry".into() });
+    let _ = writeln!(o, "  water        {}", match (&f.water, sim.pores()) {
+        (Some(w), Some(p)) => format!(
+            "saturated, pore pressure: rho_w {} kg/m^3, E_w {:e} N/m, k1 {:e} k2 {:e} k3 {:e} 1/s, eps_m {:e} m, l_m {:e} m; {} pores, {} links, rebuild every {} steps or {:e} m",
+            w.density, p.settings().bulk_modulus, p.settings().permeability_open, p.settings().permeability_contact, p.settings().permeability_frame,
+            p.settings().contact_gap, p.settings().pore_gap, p.area().len(), p.topology().links.len(), p.settings().rebuild_interval, p.settings().rebuild_displacement
+        ),
+        (Some(w), None) => format!("saturated, static water only (buoyant weight, rho_w = {} kg/m^3)", w.density),
+        (None, _) => "dry".into(),
+    });
     let _ = writeln!(o, "  walls        {:?}", f.frame.walls);
     let _ = writeln!(o, "  motion       {}", info.motion);
     let _ = writeln!(o, "               peak ground displacement {:.3e} m, baseline correction peak {:.3e} m/s^2", info.motion_peak_displacement, info.motion_correction_peak);
@@ -186,7 +194,11 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     let _ = writeln!(o, "  time-step limits (velocity Verlet, damped):");
     for l in &info.limits {
         let mark = if l == &info.binding { "  <- binding" } else { "" };
-        let _ = writeln!(o, "    {:<78} k {:>9.3e} N/m  m {:>9.3e} kg  c {:>9.3e} N s/m  dt_max {:>9.3e} s{mark}", l.name, l.stiffness, l.mass, l.damping, l.dt_max);
+        if l.mass > 0.0 {
+            let _ = writeln!(o, "    {:<78} k {:>9.3e} N/m  m {:>9.3e} kg  c {:>9.3e} N s/m  dt_max {:>9.3e} s{mark}", l.name, l.stiffness, l.mass, l.damping, l.dt_max);
+        } else {
+            let _ = writeln!(o, "    {:<78} rate {:>9.3e} 1/s {:>42} dt_max {:>9.3e} s{mark}", l.name, l.stiffness, "", l.dt_max);
+        }
     }
     let _ = writeln!(o, 
         "  dt           {:e} s ({}; {:.2} of the binding limit)",

@@ -34,6 +34,7 @@ impl RunStatus {
 
 const SCALAR_SERIES: [&str; 7] =
     ["time", "input_acceleration", "porosity", "kinetic_energy", "coordination_number", "mean_normal_force", "surface_height"];
+const PORE_SERIES: [&str; 3] = ["total_water", "water_outflow", "max_excess_pore_pressure"];
 const BLOCK: usize = 256;
 
 /// Writes one run's output.
@@ -90,6 +91,12 @@ impl OutputWriter {
                 g.new_dataset::<f64>().shape((0..,)).chunk((BLOCK,)).create(name)?;
             }
             g.new_dataset::<f64>().shape((0.., 6)).chunk((BLOCK, 6)).create("block_porosity")?;
+            if sim.pores().is_some() {
+                for name in PORE_SERIES {
+                    g.new_dataset::<f64>().shape((0..,)).chunk((BLOCK,)).create(name)?;
+                }
+                g.new_dataset::<f64>().shape((0.., 6)).chunk((BLOCK, 6)).create("block_excess_pore_pressure")?;
+            }
             file.create_group("snapshots")?;
             file.flush()
         })()
@@ -133,6 +140,23 @@ impl OutputWriter {
             ds.resize((b, 6))?;
             let blocks = Array2::from_shape_fn((buf.len(), 6), |(k, c)| buf[k].block_porosity[c]);
             ds.write_slice(&blocks, (a..b, ..))?;
+            if buf[0].pore.is_some() {
+                let pore: Vec<_> = buf.iter().map(|s| s.pore.unwrap_or_default()).collect();
+                let columns: [Vec<f64>; 3] = [
+                    pore.iter().map(|s| s.total_water).collect(),
+                    pore.iter().map(|s| s.outflow).collect(),
+                    pore.iter().map(|s| s.max_excess_pore_pressure).collect(),
+                ];
+                for (name, col) in PORE_SERIES.iter().zip(columns) {
+                    let ds = g.dataset(name)?;
+                    ds.resize((b,))?;
+                    ds.write_slice(&Array1::from(col), a..b)?;
+                }
+                let ds = g.dataset("block_excess_pore_pressure")?;
+                ds.resize((b, 6))?;
+                let blocks = Array2::from_shape_fn((buf.len(), 6), |(k, c)| pore[k].block_excess_pore_pressure[c]);
+                ds.write_slice(&blocks, (a..b, ..))?;
+            }
             self.file.flush()
         })()
         .map_err(|e| io_err(&self.path, e))?;
@@ -169,6 +193,17 @@ impl OutputWriter {
             g.new_dataset_builder().with_data(&Array1::from(cj)).create("contact_j")?;
             g.new_dataset_builder().with_data(&Array1::from(fnorm)).create("normal_force")?;
             g.new_dataset_builder().with_data(&Array1::from(ftan)).create("tangential_force")?;
+            if let Some(pores) = sim.pores() {
+                g.new_dataset_builder().with_data(&Array1::from(pores.area().to_vec())).create("pore_area")?;
+                g.new_dataset_builder().with_data(&Array1::from(pores.water().to_vec())).create("pore_water")?;
+                g.new_dataset_builder().with_data(&Array1::from(pores.pressure().to_vec())).create("pore_pressure")?;
+                let c = pores.centroids(p);
+                let cen = Array2::from_shape_fn((c.len(), 2), |(k, d)| c[k][d]);
+                g.new_dataset_builder().with_data(&cen).create("pore_centroid")?;
+                let (vertices, offsets) = pores.polygons();
+                g.new_dataset_builder().with_data(&Array1::from(vertices)).create("pore_polygon_vertices")?;
+                g.new_dataset_builder().with_data(&Array1::from(offsets)).create("pore_polygon_offsets")?;
+            }
             self.file.flush()
         })()
         .map_err(|e| io_err(&self.path, e))?;
@@ -192,6 +227,9 @@ impl OutputWriter {
             f64_attr(&self.file, "particle_steps_per_s", rate)?;
             f64_attr(&self.file, "max_overlap_ratio", w.monitor.max_overlap_ratio_run)?;
             u64_attr(&self.file, "neighbor_rebuilds", w.monitor.rebuilds)?;
+            if let Some(p) = sim.pores() {
+                u64_attr(&self.file, "pore_rebuilds", p.rebuilds)?;
+            }
             self.file.flush()
         })()
         .map_err(|e| io_err(&self.path, e))

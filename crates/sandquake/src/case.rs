@@ -216,14 +216,63 @@ impl Default for FrameSection {
     }
 }
 
-/// Water in the pores. In this version only the static part is modelled: a saturated scene
-/// gives each grain its buoyant weight. The pore-pressure network is a later stage.
+/// Water in the pores: the scene is saturated. Grains get their buoyant weight (static water);
+/// with `pore_pressure = true` (default) the pore network carries excess pressure and Darcy flow.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaterSection {
     /// Water density, kg/m^3.
     #[serde(default = "default_rho_w")]
     pub density: f64,
+    /// Model the excess pore pressure (the pore network); false: static water only.
+    #[serde(default = "yes")]
+    pub pore_pressure: bool,
+    /// E_w, N/m (the paper's water modulus over a unit-depth slab).
+    #[serde(default)]
+    pub bulk_modulus: Option<f64>,
+    /// k1: permeability across a gap wider than contact_gap, 1/s.
+    #[serde(default)]
+    pub permeability_open: Option<f64>,
+    /// k2: permeability between touching disks (within contact_gap), 1/s.
+    #[serde(default)]
+    pub permeability_contact: Option<f64>,
+    /// k3: permeability through the frame (walls and bottom) to the outside, 1/s.
+    #[serde(default)]
+    pub permeability_frame: Option<f64>,
+    /// epsilon_m of Eq. 4, m: disks closer than this count as touching.
+    #[serde(default = "default_contact_gap")]
+    pub contact_gap: f64,
+    /// l_m of Eq. 5, m: a wider gap is not a pore boundary (the triangles on both sides merge).
+    #[serde(default = "default_pore_gap")]
+    pub pore_gap: f64,
+    /// Rebuild the pore diagram at least every this many steps.
+    #[serde(default = "default_rebuild_interval")]
+    pub rebuild_interval: u64,
+    /// ... and when a particle has moved this far since the last rebuild (relative to the ground), m.
+    #[serde(default = "default_rebuild_displacement")]
+    pub rebuild_displacement: f64,
+    /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
+    /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
+    #[serde(default = "default_initial_relaxation")]
+    pub initial_relaxation: f64,
+}
+fn default_initial_relaxation() -> f64 {
+    0.02
+}
+fn yes() -> bool {
+    true
+}
+fn default_contact_gap() -> f64 {
+    2.0e-5
+}
+fn default_pore_gap() -> f64 {
+    5.0e-4
+}
+fn default_rebuild_interval() -> u64 {
+    1000
+}
+fn default_rebuild_displacement() -> f64 {
+    1.0e-4
 }
 fn default_rho_w() -> f64 {
     1000.0
@@ -630,6 +679,37 @@ fn validate_case(f: &CaseFile, file: &str) -> Result<Option<f64>> {
         c.positive("water.density", w.density, "kg/m^3")?;
         if w.density >= m.density {
             return Err(c.err("water.density", format!("must be below material.density ({}) so grains sink", m.density)));
+        }
+        if w.pore_pressure {
+            let ew = c.required("water.bulk_modulus", w.bulk_modulus, "with pore_pressure = true (E_w, N/m)")?;
+            c.positive("water.bulk_modulus", ew, "N/m")?;
+            for (key, v) in [
+                ("water.permeability_open", w.permeability_open),
+                ("water.permeability_contact", w.permeability_contact),
+                ("water.permeability_frame", w.permeability_frame),
+            ] {
+                let k = c.required(key, v, "with pore_pressure = true (1/s)")?;
+                c.non_negative(key, k, "1/s")?;
+            }
+            c.non_negative("water.contact_gap", w.contact_gap, "m")?;
+            c.positive("water.pore_gap", w.pore_gap, "m")?;
+            if w.pore_gap <= w.contact_gap {
+                return Err(c.err("water.pore_gap", format!("must be larger than water.contact_gap ({} m)", w.contact_gap)));
+            }
+            if w.rebuild_interval == 0 {
+                return Err(c.err("water.rebuild_interval", "must be at least 1 step".into()));
+            }
+            c.positive("water.rebuild_displacement", w.rebuild_displacement, "m")?;
+            c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
+        } else {
+            for (key, v) in [
+                ("water.bulk_modulus", w.bulk_modulus),
+                ("water.permeability_open", w.permeability_open),
+                ("water.permeability_contact", w.permeability_contact),
+                ("water.permeability_frame", w.permeability_frame),
+            ] {
+                c.forbidden(key, &v, "with pore_pressure = false (static water only)")?;
+            }
         }
     }
 

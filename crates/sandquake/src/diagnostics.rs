@@ -14,6 +14,19 @@ use crate::scene::FrameGeometry;
 use crate::stages::ContactView;
 use std::f64::consts::PI;
 
+/// The pore-water part of a sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PoreSample {
+    /// Area-weighted mean excess pressure of the pores whose centroid is in blocks 1..6, N/m.
+    pub block_excess_pore_pressure: [f64; 6],
+    /// Water in the pores, m^2.
+    pub total_water: f64,
+    /// Water that has left to the outside since the start, m^2.
+    pub outflow: f64,
+    /// Largest excess pressure of any pore, N/m.
+    pub max_excess_pore_pressure: f64,
+}
+
 /// One sample of the time series.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SeriesSample {
@@ -34,6 +47,8 @@ pub struct SeriesSample {
     pub mean_normal_force: f64,
     /// Height of the free surface, m.
     pub surface_height: f64,
+    /// Pore water, in saturated scenes with pore pressure.
+    pub pore: Option<PoreSample>,
 }
 
 /// The internal region and its six blocks at the current ground displacement.

@@ -29,6 +29,7 @@ pub mod ground_motion;
 pub mod integrator;
 pub mod packing;
 pub mod particles;
+pub mod pore;
 pub mod rng;
 pub mod scene;
 pub mod simulation;

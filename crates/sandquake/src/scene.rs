@@ -8,6 +8,7 @@ use crate::frame::{wall_chains, WallShear};
 use crate::ground_motion::{GroundMotion, GroundMotionStage};
 use crate::integrator::{Kick, KickDrift};
 use crate::packing::{PackingState, Role};
+use crate::pore::{PoreSettings, PoreStage};
 use crate::particles::{Kind, MassModel, Particles};
 use crate::stages::{Gravity, ResetForces, Stage, World};
 use crate::timestep::{binding, StabilityLimit};
@@ -43,6 +44,21 @@ impl SceneSpec {
             dt: case.dt_fixed,
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
+        })
+    }
+
+    /// The pore-water settings, when the scene has pore pressure.
+    pub fn pore_settings(&self) -> Option<PoreSettings> {
+        let w = self.water.as_ref().filter(|w| w.pore_pressure)?;
+        Some(PoreSettings {
+            bulk_modulus: w.bulk_modulus.unwrap_or(0.0),
+            permeability_open: w.permeability_open.unwrap_or(0.0),
+            permeability_contact: w.permeability_contact.unwrap_or(0.0),
+            permeability_frame: w.permeability_frame.unwrap_or(0.0),
+            contact_gap: w.contact_gap,
+            pore_gap: w.pore_gap,
+            rebuild_interval: w.rebuild_interval,
+            rebuild_displacement: w.rebuild_displacement,
         })
     }
 
@@ -116,6 +132,8 @@ pub struct Assembled {
     pub force_stages: Range<usize>,
     /// Index of the contact stage.
     pub contact_stage: usize,
+    /// Index of the pore-water stage, in saturated scenes with pore pressure.
+    pub pore_stage: Option<usize>,
     pub info: SceneInfo,
 }
 
@@ -143,7 +161,25 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     }
 
     let (contact, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
-    let limits = stability_limits(&particles, &law, spec);
+    let mut limits = stability_limits(&particles, &law, spec);
+    // The pore network (saturated scenes with pore pressure) is built on the initial positions;
+    // it adds the water's stiffness and the explicit flow update to the limits.
+    let pores = spec.pore_settings().map(|settings| {
+        let pores = PoreStage::new(settings, &World::new(particles.clone(), 1.0));
+        let k_w = pores.particle_stiffness(&particles);
+        let p = &particles;
+        let stiffest = p.free().filter(|&i| k_w[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k_w[a]).total_cmp(&(p.mass[b] / k_w[b])));
+        if let Some(i) = stiffest {
+            limits.push(StabilityLimit::new(
+                format!("pore water stiffness on grain {i} (E_w sum |S|^2/A over its pores)"),
+                k_w[i],
+                p.mass[i],
+                0.0,
+            ));
+        }
+        limits.push(StabilityLimit::rate("explicit pore-pressure update (largest pore relaxation rate)", pores.flow_rate_bound(p)));
+        pores
+    });
     let bind = binding(&limits).expect("at least the normal contact limit").clone();
     let mut warnings = Vec::new();
     let dt = match spec.dt {
@@ -151,7 +187,7 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         Some(dt) => {
             if dt > bind.dt_max {
                 let msg = format!(
-                    "dt = {dt:e} s exceeds the stability limit {:e} s of the {} (k = {:e} N/m, m = {:e} kg, c = {:e} N s/m); use dt <= {:e} s or dt = \"auto\"",
+                    "dt = {dt:e} s exceeds the stability limit {:e} s of the {} (k = {:e}, m = {:e} kg, c = {:e} N s/m); use dt <= {:e} s or dt = \"auto\"",
                     bind.dt_max, bind.name, bind.stiffness, bind.mass, bind.damping, bind.dt_max
                 );
                 if !spec.allow_unstable {
@@ -187,6 +223,10 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     }
     let contact_stage = stages.len();
     stages.push(contact);
+    let pore_stage = pores.map(|pores| {
+        stages.push(Box::new(pores));
+        stages.len() - 1
+    });
     if !rigid && !chains.is_empty() {
         stages.push(Box::new(WallShear::new(chains, spec.frame.wall_shear_stiffness, spec.frame.wall_shear_damping)));
     }
@@ -211,7 +251,7 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         motion_correction_peak: spec.motion.correction_peak,
         warnings,
     };
-    Ok(Assembled { world: World::new(particles, dt), stages, force_stages, contact_stage, info })
+    Ok(Assembled { world: World::new(particles, dt), stages, force_stages, contact_stage, pore_stage, info })
 }
 
 /// Every stability limit of the scene (see [`crate::timestep`]).

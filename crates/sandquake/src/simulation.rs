@@ -13,6 +13,7 @@ pub struct Simulation {
     world: World,
     stages: Vec<Box<dyn Stage>>,
     contact_stage: usize,
+    pore_stage: Option<usize>,
     info: SceneInfo,
     pool: Option<rayon::ThreadPool>,
     /// Wall time spent in each stage, when timing is on.
@@ -31,6 +32,14 @@ impl Simulation {
     /// Assembles the scene. `threads` = 0 uses rayon's global pool, otherwise a pool of that many
     /// threads. Results do not depend on the thread count.
     pub fn new(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
+        let relaxed;
+        let state = match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
+            Some(w) => {
+                relaxed = Self::relax_under_buoyancy(state, &spec, w.initial_relaxation, threads)?;
+                &relaxed
+            }
+            None => state,
+        };
         let a = assemble(state, &spec)?;
         let pool = if threads == 0 {
             None
@@ -42,7 +51,7 @@ impl Simulation {
                     .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
             )
         };
-        let mut sim = Self { world: a.world, stages: a.stages, contact_stage: a.contact_stage, info: a.info, pool, stage_time: None };
+        let mut sim = Self { world: a.world, stages: a.stages, contact_stage: a.contact_stage, pore_stage: a.pore_stage, info: a.info, pool, stage_time: None };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
         // Forces at t = 0, so the first half kick has them.
         let range = a.force_stages;
@@ -58,6 +67,19 @@ impl Simulation {
             None => run()?,
         }
         Ok(sim)
+    }
+
+    /// The packing relaxed for `duration` s under buoyant weight with static water and no
+    /// shaking: the state a saturated run closes its pores on.
+    fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
+        let mut s = spec.clone();
+        if let Some(w) = s.water.as_mut() {
+            w.pore_pressure = false;
+        }
+        s.motion = crate::ground_motion::GroundMotion::still();
+        let mut sim = Self::new(state, s, threads)?;
+        sim.step((duration / sim.dt()).round() as u64)?;
+        Ok(sim.packing_state(&state.role))
     }
 
     /// A simulation of a case, from its (settled) packing.
@@ -129,6 +151,23 @@ impl Simulation {
         self.stages[self.contact_stage].contacts().expect("the contact stage holds contacts")
     }
 
+    /// The pore network, in saturated scenes with pore pressure.
+    pub fn pores(&self) -> Option<&crate::pore::PoreStage> {
+        self.pore_stage.and_then(|k| self.stages[k].pores())
+    }
+
+    /// Sets the excess pressure of every pore, N/m (saturated scenes with pore pressure).
+    pub fn set_pore_pressure(&mut self, pressure: &[f64]) -> Result<()> {
+        let k = self.pore_stage.ok_or_else(|| Error::InvalidArgument("the scene has no pore network".into()))?;
+        self.stages[k].pores_mut().expect("pore stage").set_pressure(pressure)
+    }
+
+    /// Sets the water of every pore, m^2 (saturated scenes with pore pressure).
+    pub fn set_pore_water(&mut self, water: &[f64]) -> Result<()> {
+        let k = self.pore_stage.ok_or_else(|| Error::InvalidArgument("the scene has no pore network".into()))?;
+        self.stages[k].pores_mut().expect("pore stage").set_water(water)
+    }
+
     /// Root-mean-square speed of the grains, m/s.
     pub fn rms_free_speed(&self) -> f64 {
         let p = &self.world.particles;
@@ -171,6 +210,12 @@ impl Simulation {
             coordination_number,
             mean_normal_force,
             surface_height: region.z1,
+            pore: self.pores().map(|pores| diagnostics::PoreSample {
+                block_excess_pore_pressure: pores.block_pressure(p, &region),
+                total_water: pores.total_water(),
+                outflow: pores.outflow(),
+                max_excess_pore_pressure: pores.pressure().iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            }),
         }
     }
 }

@@ -105,6 +105,13 @@ pub trait Stage: Send {
     fn contacts(&self) -> Option<ContactView<'_>> {
         None
     }
+    /// The pore network, for the pore-water stage.
+    fn pores(&self) -> Option<&crate::pore::PoreStage> {
+        None
+    }
+    fn pores_mut(&mut self) -> Option<&mut crate::pore::PoreStage> {
+        None
+    }
 }
 
 /// Sets forces and torques to zero at the start of the force stages.

@@ -37,6 +37,13 @@ pub fn damped_limit(k: f64, m: f64, c: f64) -> f64 {
 }
 
 impl StabilityLimit {
+    /// A limit from a relaxation rate of a first-order explicit update (forward Euler on
+    /// dU/dt = -L U is stable for dt < 2 / lambda_max; `rate` bounds lambda_max / 2, so
+    /// dt_max = 1 / rate). Stored with `stiffness` = rate (1/s) and `mass` = 0.
+    pub fn rate(name: impl Into<String>, rate: f64) -> Self {
+        Self { name: name.into(), stiffness: rate, mass: 0.0, damping: 0.0, dt_max: if rate > 0.0 { 1.0 / rate } else { f64::INFINITY } }
+    }
+
     pub fn new(name: impl Into<String>, stiffness: f64, mass: f64, damping: f64) -> Self {
         Self { name: name.into(), stiffness, mass, damping, dt_max: damped_limit(stiffness, mass, damping) }
     }

@@ -1,0 +1,635 @@
+//! Pore water: the network of pores between the grains, their excess pressure, Darcy flow
+//! between them, and the pressure forces on the grains (the paper's Section 2, MODEL.md's
+//! reading of Eqs. 1-12).
+//!
+//! Each pore K holds water W_K (its area at zero excess pressure) and has area A_K (its polygon
+//! minus the disk sectors at its corners). Its excess pressure is U_K = E_w (W_K - A_K) / W_K
+//! (Eq. 1). Across a boundary edge to pore L water flows at q = K A_KL (U_K - U_L) / E_w with
+//! A_KL = W_K W_L / (A_K + A_L) (Eqs. 8-10), and W_K changes by -q dt (Eq. 11). The permeability
+//! K of an edge (Eq. 12) is k2 when its two disks are within epsilon_m of touching, k1 otherwise,
+//! and k3 for an edge of the frame. The outside is a reservoir at U = 0 (A_KL = W_K there).
+//! Pore K pushes on particle i with -U_K r_i times the integral of the outward normal over the
+//! arc of i inside K (Eq. 3).
+//!
+//! Areas and forces are computed every step from the current positions on a fixed topology; the
+//! triangulation is rebuilt every `rebuild_interval` steps, when a particle has moved more than
+//! `rebuild_displacement` since the last rebuild, or at once when a triangle turns over.
+//!
+//! Corner angles are tracked per edge: each edge keeps its direction angle, advanced every step
+//! by the small rotation between its old and new direction (a series for atan, exact to round-off
+//! for rotations below 1e-3 rad, atan2 beyond), so a step needs one square root per edge and no
+//! trigonometric call; the angles are reset exactly (atan2) at every rebuild.
+//!
+//! A rebuild maps the old pressure field onto the new pores: each new pore takes the
+//! area-weighted mean of the old pressures sampled at the centroids of its triangles (located in
+//! the old triangulation at the current positions; U = 0 where that was the outside), and its
+//! water follows from that pressure, so the pressure field stays continuous. In a closed scene
+//! (no outside at all) the difference between the water before and after, which is the sampling
+//! error of that mean, is spread over the pores in proportion to their area: the total water is
+//! exactly the same (round-off) and the pressures shift uniformly by about E_w times that
+//! relative error. In an open scene the difference is exchanged with the outside reservoir and
+//! booked (`rebuild_exchange`), so `total water + outflow` is conserved exactly either way;
+//! spreading it instead would shift every pressure by E_w times a triangle's share of the total
+//! area each time a surface triangle changes sides.
+
+pub mod network;
+pub mod triangulation;
+
+use crate::diagnostics::Region;
+use crate::error::Result;
+use crate::particles::Particles;
+use crate::stages::{Stage, World};
+use crate::Vec2;
+use network::{Topology, OUTSIDE};
+use triangulation::{regular_triangulation, Triangulation};
+
+/// Settings of the pore-water model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoreSettings {
+    /// E_w, N/m.
+    pub bulk_modulus: f64,
+    /// k1 (gap wider than epsilon_m), 1/s.
+    pub permeability_open: f64,
+    /// k2 (disks within epsilon_m: touching), 1/s.
+    pub permeability_contact: f64,
+    /// k3 (through the frame), 1/s.
+    pub permeability_frame: f64,
+    /// epsilon_m, m.
+    pub contact_gap: f64,
+    /// l_m, m.
+    pub pore_gap: f64,
+    /// Rebuild at least every this many steps.
+    pub rebuild_interval: u64,
+    /// Rebuild when a particle has moved this far (relative to the ground) since the last, m.
+    pub rebuild_displacement: f64,
+}
+
+/// The pore-water stage.
+pub struct PoreStage {
+    settings: PoreSettings,
+    topo: Topology,
+    /// Previous edge vector, its direction angle (unwrapped), current unit vector and length.
+    edge_prev: Vec<Vec2>,
+    edge_angle: Vec<f64>,
+    edge_unit: Vec<Vec2>,
+    edge_length: Vec<f64>,
+    /// Per pore triangle: constants turning edge angles into corner angles.
+    corner_offset: Vec<[f64; 3]>,
+    /// Per pore: area A (m^2), water W (m^2), excess pressure U (N/m).
+    area: Vec<f64>,
+    water: Vec<f64>,
+    pressure: Vec<f64>,
+    /// Water change of the current step, m^2 (scratch).
+    dwater: Vec<f64>,
+    /// Water that has left through the outside (flow and rebuild exchange), m^2.
+    outflow: f64,
+    /// Of which exchanged at rebuilds, m^2.
+    rebuild_exchange: f64,
+    /// Positions (ground frame) at the last rebuild.
+    reference: Vec<Vec2>,
+    steps_since_rebuild: u64,
+    inverted: bool,
+    pub rebuilds: u64,
+}
+
+/// Small-angle atan, exact to round-off for |t| < 1e-3.
+#[inline(always)]
+fn rotation_angle(prev: Vec2, now: Vec2) -> f64 {
+    let cross = prev.perp(&now);
+    let dot = prev.dot(&now);
+    let t = cross / dot;
+    if t.abs() < 1e-3 && dot > 0.0 {
+        let t2 = t * t;
+        t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)))
+    } else {
+        cross.atan2(dot)
+    }
+}
+
+impl PoreStage {
+    /// Builds the network on the current positions, with W = A (zero excess pressure).
+    pub fn new(settings: PoreSettings, world: &World) -> Self {
+        let mut s = Self {
+            settings,
+            topo: Topology::default(),
+            edge_prev: Vec::new(),
+            edge_angle: Vec::new(),
+            edge_unit: Vec::new(),
+            edge_length: Vec::new(),
+            corner_offset: Vec::new(),
+            area: Vec::new(),
+            water: Vec::new(),
+            pressure: Vec::new(),
+            dwater: Vec::new(),
+            outflow: 0.0,
+            rebuild_exchange: 0.0,
+            reference: Vec::new(),
+            steps_since_rebuild: 0,
+            inverted: false,
+            rebuilds: 0,
+        };
+        s.rebuild(world);
+        s
+    }
+
+    pub fn settings(&self) -> &PoreSettings {
+        &self.settings
+    }
+    pub fn topology(&self) -> &Topology {
+        &self.topo
+    }
+    /// Pore areas A, m^2.
+    pub fn area(&self) -> &[f64] {
+        &self.area
+    }
+    /// Pore water W, m^2.
+    pub fn water(&self) -> &[f64] {
+        &self.water
+    }
+    /// Excess pore pressures U, N/m.
+    pub fn pressure(&self) -> &[f64] {
+        &self.pressure
+    }
+    /// Total water in the pores, m^2.
+    pub fn total_water(&self) -> f64 {
+        self.water.iter().sum()
+    }
+    /// Water that has left to the outside so far, m^2 (negative: came in), by flow and by
+    /// rebuilds.
+    pub fn outflow(&self) -> f64 {
+        self.outflow
+    }
+    /// The part of [`Self::outflow`] exchanged at rebuilds of an open scene, m^2.
+    pub fn rebuild_exchange(&self) -> f64 {
+        self.rebuild_exchange
+    }
+
+    /// Sets the water of every pore (m^2), e.g. from Python.
+    pub fn set_water(&mut self, water: &[f64]) -> Result<()> {
+        if water.len() != self.water.len() {
+            return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.water.len(), water.len())));
+        }
+        self.water.copy_from_slice(water);
+        self.update_pressure();
+        Ok(())
+    }
+
+    /// Sets the excess pressure of every pore (N/m) by setting its water.
+    pub fn set_pressure(&mut self, pressure: &[f64]) -> Result<()> {
+        if pressure.len() != self.water.len() {
+            return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.water.len(), pressure.len())));
+        }
+        let ew = self.settings.bulk_modulus;
+        for k in 0..self.water.len() {
+            self.water[k] = self.area[k] / (1.0 - pressure[k] / ew);
+        }
+        self.update_pressure();
+        Ok(())
+    }
+
+    fn update_pressure(&mut self) {
+        let ew = self.settings.bulk_modulus;
+        for ((u, w), a) in self.pressure.iter_mut().zip(&self.water).zip(&self.area) {
+            *u = ew * (w - a) / w;
+        }
+    }
+
+    /// Edge vectors: exact angles (after a rebuild).
+    fn reset_edges(&mut self, p: &Particles) {
+        let n = self.topo.edges.len();
+        self.edge_prev.clear();
+        self.edge_angle.clear();
+        self.edge_unit.resize(n, Vec2::zeros());
+        self.edge_length.resize(n, 0.0);
+        for (k, &[i, j]) in self.topo.edges.iter().enumerate() {
+            let d = p.position[j as usize] - p.position[i as usize];
+            self.edge_prev.push(d);
+            self.edge_angle.push(d.y.atan2(d.x));
+            self.edge_length[k] = d.norm();
+            self.edge_unit[k] = d / self.edge_length[k];
+        }
+    }
+
+    /// Advances edge directions to the current positions.
+    fn update_edges(&mut self, p: &Particles) {
+        for (k, &[i, j]) in self.topo.edges.iter().enumerate() {
+            let d = p.position[j as usize] - p.position[i as usize];
+            self.edge_angle[k] += rotation_angle(self.edge_prev[k], d);
+            self.edge_prev[k] = d;
+            let len = d.norm();
+            self.edge_length[k] = len;
+            self.edge_unit[k] = d / len;
+        }
+    }
+
+    /// Corner angles of pore triangle k, in (0, pi) while it keeps its orientation.
+    #[inline(always)]
+    fn corner_angles(&self, k: usize) -> [f64; 3] {
+        let e = &self.topo.side_edge[k];
+        let c = &self.corner_offset[k];
+        let (a0, a1, a2) = (self.edge_angle[e[0] as usize], self.edge_angle[e[1] as usize], self.edge_angle[e[2] as usize]);
+        [a2 - a0 + c[0], a0 - a1 + c[1], a1 - a2 + c[2]]
+    }
+
+    /// Pore areas from the current positions (and the turned-over flag).
+    fn compute_areas(&mut self, p: &Particles) {
+        self.area.iter_mut().for_each(|a| *a = 0.0);
+        let mut inverted = false;
+        for k in 0..self.topo.pore_triangles.len() {
+            let t = self.topo.pore_triangles[k] as usize;
+            let [v0, v1, v2] = self.topo.triangles[t].map(|v| v as usize);
+            let tri_area = 0.5 * (p.position[v1] - p.position[v0]).perp(&(p.position[v2] - p.position[v0]));
+            inverted |= tri_area <= 0.0;
+            let th = self.corner_angles(k);
+            let (r0, r1, r2) = (p.radius[v0], p.radius[v1], p.radius[v2]);
+            let sectors = 0.5 * (th[0] * r0 * r0 + th[1] * r1 * r1 + th[2] * r2 * r2);
+            self.area[self.topo.triangle_pore[t] as usize] += tri_area - sectors;
+        }
+        self.inverted = inverted;
+    }
+
+    /// Per-triangle void area (triangle minus sectors) at the current positions, from exact
+    /// angles, for any triangle (used by rebuilds).
+    fn triangle_void_area(p: &Particles, v: [u32; 3]) -> (f64, Vec2) {
+        let [v0, v1, v2] = v.map(|x| x as usize);
+        let (a, b, c) = (p.position[v0], p.position[v1], p.position[v2]);
+        let area = 0.5 * (b - a).perp(&(c - a));
+        let ang = |o: Vec2, x: Vec2, y: Vec2| {
+            let (u, w) = (x - o, y - o);
+            u.perp(&w).atan2(u.dot(&w))
+        };
+        let sectors = 0.5
+            * (ang(a, b, c) * p.radius[v0].powi(2) + ang(b, c, a) * p.radius[v1].powi(2) + ang(c, a, b) * p.radius[v2].powi(2));
+        (area - sectors, (a + b + c) / 3.0)
+    }
+
+    /// Rebuilds the triangulation and pores on the current positions, mapping the water.
+    pub fn rebuild(&mut self, world: &World) {
+        let p = &world.particles;
+        let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
+        let topo = network::build(&tri, p, self.settings.pore_gap);
+        let old_topo = std::mem::replace(&mut self.topo, topo);
+        self.reset_edges(p);
+        // corner offsets from exact angles
+        self.corner_offset.clear();
+        for k in 0..self.topo.pore_triangles.len() {
+            let t = self.topo.pore_triangles[k] as usize;
+            let [v0, v1, v2] = self.topo.triangles[t].map(|v| v as usize);
+            let exact = |o: usize, x: usize, y: usize| {
+                let (u, w) = (p.position[x] - p.position[o], p.position[y] - p.position[o]);
+                u.perp(&w).atan2(u.dot(&w))
+            };
+            // corner v0 lies between side 0 and side 2 (reversed), and so on round the triangle
+            let base0 = self.edge_angle[self.topo.side_edge[k][2] as usize] - self.edge_angle[self.topo.side_edge[k][0] as usize];
+            let base1 = self.edge_angle[self.topo.side_edge[k][0] as usize] - self.edge_angle[self.topo.side_edge[k][1] as usize];
+            let base2 = self.edge_angle[self.topo.side_edge[k][1] as usize] - self.edge_angle[self.topo.side_edge[k][2] as usize];
+            self.corner_offset.push([exact(v0, v1, v2) - base0, exact(v1, v2, v0) - base1, exact(v2, v0, v1) - base2]);
+        }
+        let n = self.topo.n_pores;
+        self.area = vec![0.0; n];
+        self.compute_areas(p);
+        if self.rebuilds == 0 {
+            self.water = self.area.clone();
+        } else {
+            self.map_water(&old_topo, p);
+        }
+        self.pressure = vec![0.0; n];
+        self.update_pressure();
+        let shift = Vec2::new(world.ground.displacement, 0.0);
+        self.reference = p.position.iter().map(|x| x - shift).collect();
+        self.steps_since_rebuild = 0;
+        self.inverted = false;
+        self.rebuilds += 1;
+    }
+
+    /// Maps the old pressures onto the new pores (see the module doc).
+    fn map_water(&mut self, old: &Topology, p: &Particles) {
+        let ew = self.settings.bulk_modulus;
+        let old_pressure = std::mem::take(&mut self.pressure);
+        let old_water = std::mem::take(&mut self.water);
+        let locator = Locator::new(old, p);
+        let n = self.topo.n_pores;
+        // area-weighted old pressure over each new pore's triangles (outside counts as U = 0)
+        let mut weighted = vec![0.0; n];
+        for &t in &self.topo.pore_triangles {
+            let (a, c) = Self::triangle_void_area(p, self.topo.triangles[t as usize]);
+            let q = locator.pore_at(old, p, c);
+            if q != OUTSIDE {
+                weighted[self.topo.triangle_pore[t as usize] as usize] += a * old_pressure[q as usize];
+            }
+        }
+        let mut water: Vec<f64> = (0..n).map(|k| self.area[k] / (1.0 - weighted[k] / self.area[k] / ew)).collect();
+        let residual = old_water.iter().sum::<f64>() - water.iter().sum::<f64>();
+        if old.is_closed() && self.topo.is_closed() {
+            // Closed scene: the same water, spread in proportion to area (a uniform shift of
+            // about E_w residual / total area, at the level of the sampling error).
+            let total: f64 = self.area.iter().sum();
+            for (w, a) in water.iter_mut().zip(&self.area) {
+                *w += residual * a / total;
+            }
+        } else {
+            // Open scene: the difference is exchanged with the outside reservoir, and booked.
+            self.outflow += residual;
+            self.rebuild_exchange += residual;
+        }
+        self.water = water;
+    }
+
+    /// Largest particle displacement (ground frame) since the last rebuild exceeds the setting.
+    fn moved_too_far(&self, world: &World) -> bool {
+        let shift = Vec2::new(world.ground.displacement, 0.0);
+        let limit2 = self.settings.rebuild_displacement.powi(2);
+        let mut far = false;
+        for (x, r) in world.particles.position.iter().zip(&self.reference) {
+            far |= (x - shift - r).norm_squared() > limit2;
+        }
+        far
+    }
+
+    /// Water stiffness felt by each particle, N/m: E_w sum over its pores of |S|^2 / A, with S
+    /// the integral of r n over its arcs in the pore (what the pressure force is proportional to).
+    pub fn particle_stiffness(&self, p: &Particles) -> Vec<f64> {
+        use std::collections::HashMap;
+        let mut s: HashMap<(u32, u32), Vec2> = HashMap::new();
+        for k in 0..self.topo.pore_triangles.len() {
+            let t = self.topo.pore_triangles[k] as usize;
+            let pore = self.topo.triangle_pore[t];
+            for (v, f) in self.corner_integrals(k, p) {
+                *s.entry((v, pore)).or_insert(Vec2::zeros()) += f;
+            }
+        }
+        let mut k_w = vec![0.0; p.len()];
+        let ew = self.settings.bulk_modulus;
+        for ((v, pore), sv) in s {
+            let a = self.area[pore as usize];
+            if a > 0.0 {
+                k_w[v as usize] += ew * sv.norm_squared() / a;
+            }
+        }
+        k_w
+    }
+
+    /// For pore triangle k: (vertex, r times the integral of the outward normal over its arc).
+    #[inline(always)]
+    fn corner_integrals(&self, k: usize, p: &Particles) -> [(u32, Vec2); 3] {
+        let t = self.topo.pore_triangles[k] as usize;
+        let v = self.topo.triangles[t];
+        let e = &self.topo.side_edge[k];
+        let rev = &self.topo.side_reversed[k];
+        let dir = |s: usize| if rev[s] { -self.edge_unit[e[s] as usize] } else { self.edge_unit[e[s] as usize] };
+        let (u01, u12, u20) = (dir(0), dir(1), dir(2));
+        // corner v0 spans from u01 to -u20; v1 from u12 to -u01; v2 from u20 to -u12
+        let arc = |from: Vec2, to: Vec2, r: f64| Vec2::new(to.y - from.y, from.x - to.x) * r;
+        [
+            (v[0], arc(u01, -u20, p.radius[v[0] as usize])),
+            (v[1], arc(u12, -u01, p.radius[v[1] as usize])),
+            (v[2], arc(u20, -u12, p.radius[v[2] as usize])),
+        ]
+    }
+
+    /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
+    pub fn flow_rate_bound(&self, p: &Particles) -> f64 {
+        let mut d = vec![0.0; self.topo.n_pores];
+        for l in &self.topo.links {
+            let k = self.permeability(l.edge as usize, p);
+            let (a, b) = (l.a as usize, l.b);
+            if b == OUTSIDE {
+                d[a] += k * self.water[a] / self.area[a];
+            } else {
+                let b = b as usize;
+                let akl = self.water[a] * self.water[b] / (self.area[a] + self.area[b]);
+                d[a] += k * akl / self.area[a];
+                d[b] += k * akl / self.area[b];
+            }
+        }
+        d.into_iter().fold(0.0, f64::max)
+    }
+
+    #[inline(always)]
+    fn permeability(&self, e: usize, p: &Particles) -> f64 {
+        let s = &self.settings;
+        if self.topo.edge_frame[e] {
+            s.permeability_frame
+        } else {
+            let [i, j] = self.topo.edges[e];
+            let gap = self.edge_length[e] - p.radius[i as usize] - p.radius[j as usize];
+            if gap <= s.contact_gap {
+                s.permeability_contact
+            } else {
+                s.permeability_open
+            }
+        }
+    }
+
+    /// Pore centroids (area-weighted centroids of their triangles), m.
+    pub fn centroids(&self, p: &Particles) -> Vec<Vec2> {
+        let n = self.topo.n_pores;
+        let mut sum = vec![Vec2::zeros(); n];
+        let mut w = vec![0.0; n];
+        for &t in &self.topo.pore_triangles {
+            let [a, b, c] = self.topo.triangles[t as usize].map(|v| p.position[v as usize]);
+            let area = 0.5 * (b - a).perp(&(c - a));
+            let k = self.topo.triangle_pore[t as usize] as usize;
+            sum[k] += (a + b + c) * (area / 3.0);
+            w[k] += area;
+        }
+        sum.iter().zip(&w).map(|(s, w)| s / *w).collect()
+    }
+
+    /// Area-weighted mean excess pressure of the pores whose centroid lies in each of the six
+    /// blocks of `region` (N/m); 0 for a block without pores.
+    pub fn block_pressure(&self, p: &Particles, region: &Region) -> [f64; 6] {
+        let c = self.centroids(p);
+        let mut num = [0.0; 6];
+        let mut den = [0.0; 6];
+        for b in 0..6 {
+            let blk = region.block(b);
+            for k in 0..self.topo.n_pores {
+                if c[k].x >= blk.x0 && c[k].x < blk.x1 && c[k].y >= blk.z0 && c[k].y < blk.z1 {
+                    num[b] += self.area[k] * self.pressure[k];
+                    den[b] += self.area[k];
+                }
+            }
+        }
+        let mut out = [0.0; 6];
+        for b in 0..6 {
+            out[b] = if den[b] > 0.0 { num[b] / den[b] } else { 0.0 };
+        }
+        out
+    }
+
+    /// Pore polygons: the corner particles of each pore's boundary loop(s), flattened, with
+    /// offsets (pore k is `vertices[offsets[k]..offsets[k + 1]]`; a pore with several loops, a
+    /// rare merged shape, has them one after the other).
+    pub fn polygons(&self) -> (Vec<u32>, Vec<u32>) {
+        use std::collections::HashMap;
+        let n = self.topo.n_pores;
+        // directed boundary sides of each pore: sides that appear once within the pore
+        let mut directed: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
+        let mut interior: HashMap<(u32, u32, u32), u32> = HashMap::new();
+        for &t in &self.topo.pore_triangles {
+            let v = self.topo.triangles[t as usize];
+            let k = self.topo.triangle_pore[t as usize];
+            for s in 0..3 {
+                let (a, b) = (v[s], v[(s + 1) % 3]);
+                *interior.entry((k, a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        for &t in &self.topo.pore_triangles {
+            let v = self.topo.triangles[t as usize];
+            let k = self.topo.triangle_pore[t as usize];
+            for s in 0..3 {
+                let (a, b) = (v[s], v[(s + 1) % 3]);
+                if interior[&(k, a.min(b), a.max(b))] == 1 {
+                    directed[k as usize].push((a, b));
+                }
+            }
+        }
+        let mut vertices = Vec::new();
+        let mut offsets = vec![0u32];
+        for mut edges in directed {
+            edges.sort_unstable();
+            let mut used = vec![false; edges.len()];
+            for start in 0..edges.len() {
+                if used[start] {
+                    continue;
+                }
+                let mut cur = start;
+                loop {
+                    used[cur] = true;
+                    vertices.push(edges[cur].0);
+                    let next_from = edges[cur].1;
+                    match (0..edges.len()).find(|&m| !used[m] && edges[m].0 == next_from) {
+                        Some(m) => cur = m,
+                        None => break,
+                    }
+                }
+            }
+            offsets.push(vertices.len() as u32);
+        }
+        (vertices, offsets)
+    }
+}
+
+/// Point location in a (possibly slightly distorted) old triangulation, by a bucket grid.
+struct Locator {
+    origin: Vec2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    buckets: Vec<Vec<u32>>,
+}
+
+impl Locator {
+    fn new(old: &Topology, p: &Particles) -> Self {
+        let (mut lo, mut hi) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
+        for x in &p.position {
+            lo = lo.inf(x);
+            hi = hi.sup(x);
+        }
+        let mean_r = p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
+        let cell = (2.0 * mean_r).max(1e-12);
+        let nx = (((hi.x - lo.x) / cell).ceil() as usize).max(1) + 1;
+        let ny = (((hi.y - lo.y) / cell).ceil() as usize).max(1) + 1;
+        let mut buckets = vec![Vec::new(); nx * ny];
+        for (t, v) in old.triangles.iter().enumerate() {
+            let pts = v.map(|i| p.position[i as usize]);
+            let (mut a, mut b) = (pts[0], pts[0]);
+            for q in &pts[1..] {
+                a = a.inf(q);
+                b = b.sup(q);
+            }
+            let (x0, x1) = (((a.x - lo.x) / cell) as usize, (((b.x - lo.x) / cell) as usize).min(nx - 1));
+            let (y0, y1) = (((a.y - lo.y) / cell) as usize, (((b.y - lo.y) / cell) as usize).min(ny - 1));
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    buckets[y * nx + x].push(t as u32);
+                }
+            }
+        }
+        Self { origin: lo, cell, nx, ny, buckets }
+    }
+
+    /// The old pore containing `c` ([`OUTSIDE`] if none, or if it is an outside triangle).
+    fn pore_at(&self, old: &Topology, p: &Particles, c: Vec2) -> u32 {
+        let x = ((c.x - self.origin.x) / self.cell).floor();
+        let y = ((c.y - self.origin.y) / self.cell).floor();
+        if x < 0.0 || y < 0.0 || x as usize >= self.nx || y as usize >= self.ny {
+            return OUTSIDE;
+        }
+        let mut best = (f64::NEG_INFINITY, OUTSIDE);
+        for &t in &self.buckets[y as usize * self.nx + x as usize] {
+            let [a, b, d] = old.triangles[t as usize].map(|i| p.position[i as usize]);
+            // smallest signed barycentric-like margin; > 0 inside
+            let m = (b - a).perp(&(c - a)).min((d - b).perp(&(c - b))).min((a - d).perp(&(c - d)));
+            if m > best.0 {
+                best = (m, old.triangle_pore[t as usize]);
+                if m >= 0.0 {
+                    break;
+                }
+            }
+        }
+        best.1
+    }
+}
+
+impl Stage for PoreStage {
+    fn name(&self) -> &'static str {
+        "pore_water"
+    }
+
+    fn run(&mut self, world: &mut World) -> Result<()> {
+        self.steps_since_rebuild += 1;
+        if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || self.moved_too_far(world) {
+            self.rebuild(world);
+        } else {
+            self.update_edges(&world.particles);
+            self.compute_areas(&world.particles);
+            self.update_pressure();
+        }
+        let p = &world.particles;
+        // Pressure forces (Eq. 3).
+        for k in 0..self.topo.pore_triangles.len() {
+            let t = self.topo.pore_triangles[k] as usize;
+            let u = self.pressure[self.topo.triangle_pore[t] as usize];
+            for (v, s) in self.corner_integrals(k, p) {
+                world.force[v as usize] -= s * u;
+            }
+        }
+        // Darcy flow (Eqs. 8-11), explicit: all fluxes from this step's pressures.
+        let (ew, dt) = (self.settings.bulk_modulus, world.dt);
+        self.dwater.clear();
+        self.dwater.resize(self.water.len(), 0.0);
+        for l in &self.topo.links {
+            let k = self.permeability(l.edge as usize, p);
+            let a = l.a as usize;
+            if l.b == OUTSIDE {
+                let q = k * self.water[a] * self.pressure[a] / ew * dt;
+                self.dwater[a] -= q;
+                self.outflow += q;
+            } else {
+                let b = l.b as usize;
+                let akl = self.water[a] * self.water[b] / (self.area[a] + self.area[b]);
+                let q = k * akl * (self.pressure[a] - self.pressure[b]) / ew * dt;
+                self.dwater[a] -= q;
+                self.dwater[b] += q;
+            }
+        }
+        for (w, d) in self.water.iter_mut().zip(&self.dwater) {
+            *w += d;
+        }
+        Ok(())
+    }
+
+    fn potential_energy(&self, _world: &World) -> f64 {
+        let ew = self.settings.bulk_modulus;
+        self.water.iter().zip(&self.area).map(|(w, a)| 0.5 * ew * (w - a) * (w - a) / w).sum()
+    }
+
+    fn pores(&self) -> Option<&PoreStage> {
+        Some(self)
+    }
+    fn pores_mut(&mut self) -> Option<&mut PoreStage> {
+        Some(self)
+    }
+}
