@@ -251,10 +251,18 @@ pub struct WaterSection {
     /// ... and when a particle has moved this far since the last rebuild (relative to the ground), m.
     #[serde(default = "default_rebuild_displacement")]
     pub rebuild_displacement: f64,
+    /// Update the water by Darcy flow every this many steps (with that many time steps at once);
+    /// pressures and forces follow the grains every step. Must keep flow_interval x dt below the
+    /// explicit flow limit that `check` prints.
+    #[serde(default = "default_flow_interval")]
+    pub flow_interval: u64,
     /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
     /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
     #[serde(default = "default_initial_relaxation")]
     pub initial_relaxation: f64,
+}
+fn default_flow_interval() -> u64 {
+    1
 }
 fn default_initial_relaxation() -> f64 {
     0.02
@@ -701,6 +709,9 @@ fn validate_case(f: &CaseFile, file: &str) -> Result<Option<f64>> {
             }
             c.positive("water.rebuild_displacement", w.rebuild_displacement, "m")?;
             c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
+            if w.flow_interval == 0 {
+                return Err(c.err("water.flow_interval", "must be at least 1 step".into()));
+            }
         } else {
             for (key, v) in [
                 ("water.bulk_modulus", w.bulk_modulus),

@@ -59,6 +59,7 @@ impl SceneSpec {
             pore_gap: w.pore_gap,
             rebuild_interval: w.rebuild_interval,
             rebuild_displacement: w.rebuild_displacement,
+            flow_interval: w.flow_interval,
         })
     }
 
@@ -177,7 +178,12 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
                 0.0,
             ));
         }
-        limits.push(StabilityLimit::rate("explicit pore-pressure update (largest pore relaxation rate)", pores.flow_rate_bound(p)));
+        // the flow advances flow_interval steps at once: its limit on dt is that much smaller
+        let interval = settings.flow_interval as f64;
+        limits.push(StabilityLimit::rate(
+            format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
+            pores.flow_rate_bound(p) * interval,
+        ));
         pores
     });
     let bind = binding(&limits).expect("at least the normal contact limit").clone();

@@ -16,9 +16,10 @@
 //! `rebuild_displacement` since the last rebuild, or at once when a triangle turns over.
 //!
 //! Corner angles are tracked per edge: each edge keeps its direction angle, advanced every step
-//! by the small rotation between its old and new direction (a series for atan, exact to round-off
-//! for rotations below 1e-3 rad, atan2 beyond), so a step needs one square root per edge and no
-//! trigonometric call; the angles are reset exactly (atan2) at every rebuild.
+//! by the small rotation between its old and new direction (a series for asin of the normalised
+//! cross product, exact to round-off for rotations below 1e-3 rad, atan2 beyond), so a step needs
+//! one square root and one division per edge and no trigonometric call; the angles are reset
+//! exactly (atan2) at every rebuild.
 //!
 //! A rebuild maps the old pressure field onto the new pores: each new pore takes the
 //! area-weighted mean of the old pressures sampled at the centroids of its triangles (located in
@@ -62,19 +63,52 @@ pub struct PoreSettings {
     pub rebuild_interval: u64,
     /// Rebuild when a particle has moved this far (relative to the ground) since the last, m.
     pub rebuild_displacement: f64,
+    /// Update the water by Darcy flow every this many steps, with that many time steps at once
+    /// (pressures and forces are updated every step). 1: every step.
+    pub flow_interval: u64,
+}
+
+/// Darcy flux from pore a to pore b, m^2/s (Eqs. 8-10): K A_ab (U_a - U_b) / E_w with
+/// A_ab = W_a W_b / (A_a + A_b). With K dt = 1 one step moves exactly the W' of Eq. 7, which
+/// makes the two pressures equal (Eq. 6).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn darcy_flux(permeability: f64, water_a: f64, area_a: f64, pressure_a: f64, water_b: f64, area_b: f64, pressure_b: f64, bulk_modulus: f64) -> f64 {
+    permeability * (water_a * water_b / (area_a + area_b)) * (pressure_a - pressure_b) / bulk_modulus
+}
+
+/// Darcy flux from pore a to the outside reservoir (U = 0, A_ab = W_a), m^2/s.
+#[inline(always)]
+pub fn darcy_flux_to_outside(permeability: f64, water_a: f64, pressure_a: f64, bulk_modulus: f64) -> f64 {
+    permeability * water_a * pressure_a / bulk_modulus
+}
+
+/// A pore triangle, with what the per-step loops need in one place.
+#[derive(Debug, Clone, Copy)]
+struct PoreTriangle {
+    /// Corner particles, counter-clockwise.
+    v: [u32; 3],
+    pore: u32,
+    /// Edge of side s (v_s to v_{s+1}) and +1 / -1 as the side runs along / against it.
+    edge: [u32; 3],
+    sign: [f64; 3],
+    /// Constants turning edge angles into corner angles.
+    offset: [f64; 3],
+    /// Corner radii, m.
+    r: [f64; 3],
 }
 
 /// The pore-water stage.
 pub struct PoreStage {
     settings: PoreSettings,
     topo: Topology,
-    /// Previous edge vector, its direction angle (unwrapped), current unit vector and length.
-    edge_prev: Vec<Vec2>,
+    triangles: Vec<PoreTriangle>,
+    /// Per edge: direction angle (unwrapped), unit vector (of the last step until updated),
+    /// length, r_i + r_j.
     edge_angle: Vec<f64>,
     edge_unit: Vec<Vec2>,
     edge_length: Vec<f64>,
-    /// Per pore triangle: constants turning edge angles into corner angles.
-    corner_offset: Vec<[f64; 3]>,
+    edge_reach: Vec<f64>,
     /// Per pore: area A (m^2), water W (m^2), excess pressure U (N/m).
     area: Vec<f64>,
     water: Vec<f64>,
@@ -92,18 +126,26 @@ pub struct PoreStage {
     pub rebuilds: u64,
 }
 
-/// Small-angle atan, exact to round-off for |t| < 1e-3.
+/// Rotation angle from the unit vector `prev` to `now` (of inverse length `inv_now`): asin of
+/// the normalised cross product by its series (exact to round-off below 1e-3 rad), atan2
+/// beyond. No division.
 #[inline(always)]
-fn rotation_angle(prev: Vec2, now: Vec2) -> f64 {
-    let cross = prev.perp(&now);
-    let dot = prev.dot(&now);
-    let t = cross / dot;
-    if t.abs() < 1e-3 && dot > 0.0 {
-        let t2 = t * t;
-        t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)))
+fn rotation_angle(prev: Vec2, now: Vec2, inv_now: f64) -> f64 {
+    let sine = prev.perp(&now) * inv_now;
+    // (a rotation near pi in one step is impossible: the guard stops any particle crossing a
+    // tenth of its radius per step)
+    if sine.abs() < 1e-3 {
+        let s2 = sine * sine;
+        sine * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0)))
     } else {
-        cross.atan2(dot)
+        prev.perp(&now).atan2(prev.dot(&now))
     }
+}
+
+/// Angle at corner `o` of the triangle (o, x, y), from exact atan2.
+fn exact_corner(o: Vec2, x: Vec2, y: Vec2) -> f64 {
+    let (u, w) = (x - o, y - o);
+    u.perp(&w).atan2(u.dot(&w))
 }
 
 impl PoreStage {
@@ -112,11 +154,11 @@ impl PoreStage {
         let mut s = Self {
             settings,
             topo: Topology::default(),
-            edge_prev: Vec::new(),
+            triangles: Vec::new(),
             edge_angle: Vec::new(),
             edge_unit: Vec::new(),
             edge_length: Vec::new(),
-            corner_offset: Vec::new(),
+            edge_reach: Vec::new(),
             area: Vec::new(),
             water: Vec::new(),
             pressure: Vec::new(),
@@ -164,10 +206,13 @@ impl PoreStage {
         self.rebuild_exchange
     }
 
-    /// Sets the water of every pore (m^2), e.g. from Python.
+    /// Sets the water of every pore, m^2.
     pub fn set_water(&mut self, water: &[f64]) -> Result<()> {
         if water.len() != self.water.len() {
             return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.water.len(), water.len())));
+        }
+        if let Some(k) = water.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(crate::Error::InvalidArgument(format!("pore {k}: water must be a positive area in m^2, got {}", water[k])));
         }
         self.water.copy_from_slice(water);
         self.update_pressure();
@@ -180,6 +225,9 @@ impl PoreStage {
             return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.water.len(), pressure.len())));
         }
         let ew = self.settings.bulk_modulus;
+        if let Some(k) = pressure.iter().position(|u| !(u.is_finite() && *u < ew)) {
+            return Err(crate::Error::InvalidArgument(format!("pore {k}: pressure must be finite and below E_w = {ew} N/m, got {}", pressure[k])));
+        }
         for k in 0..self.water.len() {
             self.water[k] = self.area[k] / (1.0 - pressure[k] / ew);
         }
@@ -194,96 +242,91 @@ impl PoreStage {
         }
     }
 
-    /// Edge vectors: exact angles (after a rebuild).
+    /// Edge vectors with exact angles (after a rebuild).
     fn reset_edges(&mut self, p: &Particles) {
         let n = self.topo.edges.len();
-        self.edge_prev.clear();
         self.edge_angle.clear();
-        self.edge_unit.resize(n, Vec2::zeros());
-        self.edge_length.resize(n, 0.0);
-        for (k, &[i, j]) in self.topo.edges.iter().enumerate() {
-            let d = p.position[j as usize] - p.position[i as usize];
-            self.edge_prev.push(d);
+        self.edge_unit.clear();
+        self.edge_length.clear();
+        self.edge_reach.clear();
+        for &[i, j] in &self.topo.edges {
+            let (i, j) = (i as usize, j as usize);
+            let d = p.position[j] - p.position[i];
+            let len = d.norm();
             self.edge_angle.push(d.y.atan2(d.x));
-            self.edge_length[k] = d.norm();
-            self.edge_unit[k] = d / self.edge_length[k];
+            self.edge_length.push(len);
+            self.edge_unit.push(d / len);
+            self.edge_reach.push(p.radius[i] + p.radius[j]);
         }
+        debug_assert_eq!(self.edge_angle.len(), n);
     }
 
     /// Advances edge directions to the current positions.
     fn update_edges(&mut self, p: &Particles) {
         for (k, &[i, j]) in self.topo.edges.iter().enumerate() {
             let d = p.position[j as usize] - p.position[i as usize];
-            self.edge_angle[k] += rotation_angle(self.edge_prev[k], d);
-            self.edge_prev[k] = d;
             let len = d.norm();
+            let inv = 1.0 / len;
+            self.edge_angle[k] += rotation_angle(self.edge_unit[k], d, inv);
             self.edge_length[k] = len;
-            self.edge_unit[k] = d / len;
+            self.edge_unit[k] = d * inv;
         }
-    }
-
-    /// Corner angles of pore triangle k, in (0, pi) while it keeps its orientation.
-    #[inline(always)]
-    fn corner_angles(&self, k: usize) -> [f64; 3] {
-        let e = &self.topo.side_edge[k];
-        let c = &self.corner_offset[k];
-        let (a0, a1, a2) = (self.edge_angle[e[0] as usize], self.edge_angle[e[1] as usize], self.edge_angle[e[2] as usize]);
-        [a2 - a0 + c[0], a0 - a1 + c[1], a1 - a2 + c[2]]
     }
 
     /// Pore areas from the current positions (and the turned-over flag).
     fn compute_areas(&mut self, p: &Particles) {
         self.area.iter_mut().for_each(|a| *a = 0.0);
         let mut inverted = false;
-        for k in 0..self.topo.pore_triangles.len() {
-            let t = self.topo.pore_triangles[k] as usize;
-            let [v0, v1, v2] = self.topo.triangles[t].map(|v| v as usize);
-            let tri_area = 0.5 * (p.position[v1] - p.position[v0]).perp(&(p.position[v2] - p.position[v0]));
+        for t in &self.triangles {
+            let [x0, x1, x2] = t.v.map(|v| p.position[v as usize]);
+            let tri_area = 0.5 * (x1 - x0).perp(&(x2 - x0));
             inverted |= tri_area <= 0.0;
-            let th = self.corner_angles(k);
-            let (r0, r1, r2) = (p.radius[v0], p.radius[v1], p.radius[v2]);
-            let sectors = 0.5 * (th[0] * r0 * r0 + th[1] * r1 * r1 + th[2] * r2 * r2);
-            self.area[self.topo.triangle_pore[t] as usize] += tri_area - sectors;
+            let (a0, a1, a2) = (self.edge_angle[t.edge[0] as usize], self.edge_angle[t.edge[1] as usize], self.edge_angle[t.edge[2] as usize]);
+            let (th0, th1, th2) = (a2 - a0 + t.offset[0], a0 - a1 + t.offset[1], a1 - a2 + t.offset[2]);
+            let sectors = 0.5 * (th0 * t.r[0] * t.r[0] + th1 * t.r[1] * t.r[1] + th2 * t.r[2] * t.r[2]);
+            self.area[t.pore as usize] += tri_area - sectors;
         }
         self.inverted = inverted;
     }
 
-    /// Per-triangle void area (triangle minus sectors) at the current positions, from exact
-    /// angles, for any triangle (used by rebuilds).
-    fn triangle_void_area(p: &Particles, v: [u32; 3]) -> (f64, Vec2) {
-        let [v0, v1, v2] = v.map(|x| x as usize);
-        let (a, b, c) = (p.position[v0], p.position[v1], p.position[v2]);
-        let area = 0.5 * (b - a).perp(&(c - a));
-        let ang = |o: Vec2, x: Vec2, y: Vec2| {
-            let (u, w) = (x - o, y - o);
-            u.perp(&w).atan2(u.dot(&w))
-        };
-        let sectors = 0.5
-            * (ang(a, b, c) * p.radius[v0].powi(2) + ang(b, c, a) * p.radius[v1].powi(2) + ang(c, a, b) * p.radius[v2].powi(2));
-        (area - sectors, (a + b + c) / 3.0)
+    /// r times the integral of the outward normal over each corner's arc, of a pore triangle.
+    #[inline(always)]
+    fn corner_integrals(&self, t: &PoreTriangle) -> [Vec2; 3] {
+        let dir = |s: usize| self.edge_unit[t.edge[s] as usize] * t.sign[s];
+        let (u01, u12, u20) = (dir(0), dir(1), dir(2));
+        // corner v0 spans from u01 to -u20; v1 from u12 to -u01; v2 from u20 to -u12
+        let arc = |from: Vec2, to: Vec2, r: f64| Vec2::new(to.y - from.y, from.x - to.x) * r;
+        [arc(u01, -u20, t.r[0]), arc(u12, -u01, t.r[1]), arc(u20, -u12, t.r[2])]
     }
 
     /// Rebuilds the triangulation and pores on the current positions, mapping the water.
     pub fn rebuild(&mut self, world: &World) {
         let p = &world.particles;
         let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
-        let topo = network::build(&tri, p, self.settings.pore_gap);
+        let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.permeability_frame > 0.0);
         let old_topo = std::mem::replace(&mut self.topo, topo);
         self.reset_edges(p);
-        // corner offsets from exact angles
-        self.corner_offset.clear();
+        self.triangles.clear();
         for k in 0..self.topo.pore_triangles.len() {
             let t = self.topo.pore_triangles[k] as usize;
-            let [v0, v1, v2] = self.topo.triangles[t].map(|v| v as usize);
-            let exact = |o: usize, x: usize, y: usize| {
-                let (u, w) = (p.position[x] - p.position[o], p.position[y] - p.position[o]);
-                u.perp(&w).atan2(u.dot(&w))
-            };
-            // corner v0 lies between side 0 and side 2 (reversed), and so on round the triangle
-            let base0 = self.edge_angle[self.topo.side_edge[k][2] as usize] - self.edge_angle[self.topo.side_edge[k][0] as usize];
-            let base1 = self.edge_angle[self.topo.side_edge[k][0] as usize] - self.edge_angle[self.topo.side_edge[k][1] as usize];
-            let base2 = self.edge_angle[self.topo.side_edge[k][1] as usize] - self.edge_angle[self.topo.side_edge[k][2] as usize];
-            self.corner_offset.push([exact(v0, v1, v2) - base0, exact(v1, v2, v0) - base1, exact(v2, v0, v1) - base2]);
+            let v = self.topo.triangles[t];
+            let [x0, x1, x2] = v.map(|i| p.position[i as usize]);
+            let edge = self.topo.side_edge[k];
+            let sign = self.topo.side_reversed[k].map(|r| if r { -1.0 } else { 1.0 });
+            let a = edge.map(|e| self.edge_angle[e as usize]);
+            let offset = [
+                exact_corner(x0, x1, x2) - (a[2] - a[0]),
+                exact_corner(x1, x2, x0) - (a[0] - a[1]),
+                exact_corner(x2, x0, x1) - (a[1] - a[2]),
+            ];
+            self.triangles.push(PoreTriangle {
+                v,
+                pore: self.topo.triangle_pore[t],
+                edge,
+                sign,
+                offset,
+                r: v.map(|i| p.radius[i as usize]),
+            });
         }
         let n = self.topo.n_pores;
         self.area = vec![0.0; n];
@@ -300,6 +343,18 @@ impl PoreStage {
         self.steps_since_rebuild = 0;
         self.inverted = false;
         self.rebuilds += 1;
+    }
+
+    /// Void area (triangle minus corner sectors) and centroid of any triangle, from exact angles.
+    fn triangle_void_area(p: &Particles, v: [u32; 3]) -> (f64, Vec2) {
+        let [v0, v1, v2] = v.map(|x| x as usize);
+        let (a, b, c) = (p.position[v0], p.position[v1], p.position[v2]);
+        let area = 0.5 * (b - a).perp(&(c - a));
+        let sectors = 0.5
+            * (exact_corner(a, b, c) * p.radius[v0].powi(2)
+                + exact_corner(b, c, a) * p.radius[v1].powi(2)
+                + exact_corner(c, a, b) * p.radius[v2].powi(2));
+        (area - sectors, (a + b + c) / 3.0)
     }
 
     /// Maps the old pressures onto the new pores (see the module doc).
@@ -349,13 +404,10 @@ impl PoreStage {
     /// Water stiffness felt by each particle, N/m: E_w sum over its pores of |S|^2 / A, with S
     /// the integral of r n over its arcs in the pore (what the pressure force is proportional to).
     pub fn particle_stiffness(&self, p: &Particles) -> Vec<f64> {
-        use std::collections::HashMap;
-        let mut s: HashMap<(u32, u32), Vec2> = HashMap::new();
-        for k in 0..self.topo.pore_triangles.len() {
-            let t = self.topo.pore_triangles[k] as usize;
-            let pore = self.topo.triangle_pore[t];
-            for (v, f) in self.corner_integrals(k, p) {
-                *s.entry((v, pore)).or_insert(Vec2::zeros()) += f;
+        let mut s: std::collections::BTreeMap<(u32, u32), Vec2> = Default::default();
+        for t in &self.triangles {
+            for (c, f) in self.corner_integrals(t).into_iter().enumerate() {
+                *s.entry((t.v[c], t.pore)).or_insert(Vec2::zeros()) += f;
             }
         }
         let mut k_w = vec![0.0; p.len()];
@@ -369,34 +421,29 @@ impl PoreStage {
         k_w
     }
 
-    /// For pore triangle k: (vertex, r times the integral of the outward normal over its arc).
+    /// Permeability of a grain edge by its current gap: k2 touching, k1 otherwise.
     #[inline(always)]
-    fn corner_integrals(&self, k: usize, p: &Particles) -> [(u32, Vec2); 3] {
-        let t = self.topo.pore_triangles[k] as usize;
-        let v = self.topo.triangles[t];
-        let e = &self.topo.side_edge[k];
-        let rev = &self.topo.side_reversed[k];
-        let dir = |s: usize| if rev[s] { -self.edge_unit[e[s] as usize] } else { self.edge_unit[e[s] as usize] };
-        let (u01, u12, u20) = (dir(0), dir(1), dir(2));
-        // corner v0 spans from u01 to -u20; v1 from u12 to -u01; v2 from u20 to -u12
-        let arc = |from: Vec2, to: Vec2, r: f64| Vec2::new(to.y - from.y, from.x - to.x) * r;
-        [
-            (v[0], arc(u01, -u20, p.radius[v[0] as usize])),
-            (v[1], arc(u12, -u01, p.radius[v[1] as usize])),
-            (v[2], arc(u20, -u12, p.radius[v[2] as usize])),
-        ]
+    fn grain_permeability(&self, e: usize) -> f64 {
+        if self.edge_length[e] - self.edge_reach[e] <= self.settings.contact_gap {
+            self.settings.permeability_contact
+        } else {
+            self.settings.permeability_open
+        }
     }
 
     /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
-    pub fn flow_rate_bound(&self, p: &Particles) -> f64 {
+    pub fn flow_rate_bound(&self, _p: &Particles) -> f64 {
         let mut d = vec![0.0; self.topo.n_pores];
-        for l in &self.topo.links {
-            let k = self.permeability(l.edge as usize, p);
-            let (a, b) = (l.a as usize, l.b);
-            if b == OUTSIDE {
+        let s = &self.settings;
+        let links = self.topo.links.iter().map(|l| (l, self.grain_permeability(l.edge as usize)));
+        let surface = self.topo.surface_links.iter().map(|l| (l, self.grain_permeability(l.edge as usize)));
+        let frame = self.topo.frame_links.iter().map(|l| (l, s.permeability_frame));
+        for (l, k) in links.chain(surface).chain(frame) {
+            let a = l.a as usize;
+            if l.b == OUTSIDE {
                 d[a] += k * self.water[a] / self.area[a];
             } else {
-                let b = b as usize;
+                let b = l.b as usize;
                 let akl = self.water[a] * self.water[b] / (self.area[a] + self.area[b]);
                 d[a] += k * akl / self.area[a];
                 d[b] += k * akl / self.area[b];
@@ -405,33 +452,16 @@ impl PoreStage {
         d.into_iter().fold(0.0, f64::max)
     }
 
-    #[inline(always)]
-    fn permeability(&self, e: usize, p: &Particles) -> f64 {
-        let s = &self.settings;
-        if self.topo.edge_frame[e] {
-            s.permeability_frame
-        } else {
-            let [i, j] = self.topo.edges[e];
-            let gap = self.edge_length[e] - p.radius[i as usize] - p.radius[j as usize];
-            if gap <= s.contact_gap {
-                s.permeability_contact
-            } else {
-                s.permeability_open
-            }
-        }
-    }
-
     /// Pore centroids (area-weighted centroids of their triangles), m.
     pub fn centroids(&self, p: &Particles) -> Vec<Vec2> {
         let n = self.topo.n_pores;
         let mut sum = vec![Vec2::zeros(); n];
         let mut w = vec![0.0; n];
-        for &t in &self.topo.pore_triangles {
-            let [a, b, c] = self.topo.triangles[t as usize].map(|v| p.position[v as usize]);
+        for t in &self.triangles {
+            let [a, b, c] = t.v.map(|v| p.position[v as usize]);
             let area = 0.5 * (b - a).perp(&(c - a));
-            let k = self.topo.triangle_pore[t as usize] as usize;
-            sum[k] += (a + b + c) * (area / 3.0);
-            w[k] += area;
+            sum[t.pore as usize] += (a + b + c) * (area / 3.0);
+            w[t.pore as usize] += area;
         }
         sum.iter().zip(&w).map(|(s, w)| s / *w).collect()
     }
@@ -462,26 +492,22 @@ impl PoreStage {
     /// offsets (pore k is `vertices[offsets[k]..offsets[k + 1]]`; a pore with several loops, a
     /// rare merged shape, has them one after the other).
     pub fn polygons(&self) -> (Vec<u32>, Vec<u32>) {
-        use std::collections::HashMap;
+        use std::collections::BTreeMap;
         let n = self.topo.n_pores;
-        // directed boundary sides of each pore: sides that appear once within the pore
-        let mut directed: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
-        let mut interior: HashMap<(u32, u32, u32), u32> = HashMap::new();
-        for &t in &self.topo.pore_triangles {
-            let v = self.topo.triangles[t as usize];
-            let k = self.topo.triangle_pore[t as usize];
+        // a side is on the pore's boundary when it appears once among the pore's triangles
+        let mut count: BTreeMap<(u32, u32, u32), u32> = BTreeMap::new();
+        for t in &self.triangles {
             for s in 0..3 {
-                let (a, b) = (v[s], v[(s + 1) % 3]);
-                *interior.entry((k, a.min(b), a.max(b))).or_insert(0) += 1;
+                let (a, b) = (t.v[s], t.v[(s + 1) % 3]);
+                *count.entry((t.pore, a.min(b), a.max(b))).or_insert(0) += 1;
             }
         }
-        for &t in &self.topo.pore_triangles {
-            let v = self.topo.triangles[t as usize];
-            let k = self.topo.triangle_pore[t as usize];
+        let mut directed: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
+        for t in &self.triangles {
             for s in 0..3 {
-                let (a, b) = (v[s], v[(s + 1) % 3]);
-                if interior[&(k, a.min(b), a.max(b))] == 1 {
-                    directed[k as usize].push((a, b));
+                let (a, b) = (t.v[s], t.v[(s + 1) % 3]);
+                if count[&(t.pore, a.min(b), a.max(b))] == 1 {
+                    directed[t.pore as usize].push((a, b));
                 }
             }
         }
@@ -587,30 +613,46 @@ impl Stage for PoreStage {
             self.compute_areas(&world.particles);
             self.update_pressure();
         }
-        let p = &world.particles;
-        // Pressure forces (Eq. 3).
-        for k in 0..self.topo.pore_triangles.len() {
-            let t = self.topo.pore_triangles[k] as usize;
-            let u = self.pressure[self.topo.triangle_pore[t] as usize];
-            for (v, s) in self.corner_integrals(k, p) {
-                world.force[v as usize] -= s * u;
+        // Pressure forces (Eq. 3): -U_K times the arc integrals, on each corner particle.
+        for t in &self.triangles {
+            let u = self.pressure[t.pore as usize];
+            let s = self.corner_integrals(t);
+            for c in 0..3 {
+                world.force[t.v[c] as usize] -= s[c] * u;
             }
         }
-        // Darcy flow (Eqs. 8-11), explicit: all fluxes from this step's pressures.
-        let (ew, dt) = (self.settings.bulk_modulus, world.dt);
+        // Darcy flow (Eqs. 8-11), explicit: every flux from this step's W, A and U, every
+        // `flow_interval` steps with that many time steps.
+        if world.step % self.settings.flow_interval != 0 {
+            return Ok(());
+        }
+        let (ew, dt) = (self.settings.bulk_modulus, world.dt * self.settings.flow_interval as f64);
         self.dwater.clear();
         self.dwater.resize(self.water.len(), 0.0);
         for l in &self.topo.links {
-            let k = self.permeability(l.edge as usize, p);
+            let (a, b) = (l.a as usize, l.b as usize);
+            let k = self.grain_permeability(l.edge as usize);
+            let q = dt * darcy_flux(k, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
+            self.dwater[a] -= q;
+            self.dwater[b] += q;
+        }
+        for l in &self.topo.surface_links {
+            let a = l.a as usize;
+            let k = self.grain_permeability(l.edge as usize);
+            let q = dt * darcy_flux_to_outside(k, self.water[a], self.pressure[a], ew);
+            self.dwater[a] -= q;
+            self.outflow += q;
+        }
+        let k3 = self.settings.permeability_frame;
+        for l in &self.topo.frame_links {
             let a = l.a as usize;
             if l.b == OUTSIDE {
-                let q = k * self.water[a] * self.pressure[a] / ew * dt;
+                let q = dt * darcy_flux_to_outside(k3, self.water[a], self.pressure[a], ew);
                 self.dwater[a] -= q;
                 self.outflow += q;
             } else {
                 let b = l.b as usize;
-                let akl = self.water[a] * self.water[b] / (self.area[a] + self.area[b]);
-                let q = k * akl * (self.pressure[a] - self.pressure[b]) / ew * dt;
+                let q = dt * darcy_flux(k3, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
                 self.dwater[a] -= q;
                 self.dwater[b] += q;
             }
@@ -631,5 +673,44 @@ impl Stage for PoreStage {
     }
     fn pores_mut(&mut self) -> Option<&mut PoreStage> {
         Some(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_step_with_k_dt_one_equalises_two_pores_as_eq_6_7() {
+        // Eq. 6-9: with K dt = 1 the transfer A_KL I_KL is the W' that makes U_K = U_L.
+        let ew = 2.4e3;
+        let (mut wk, ak, mut wl, al) = (1.3e-7, 1.2e-7, 0.9e-7, 1.0e-7);
+        let (uk, ul) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
+        let w_prime = (al * wk - ak * wl) / (ak + al); // Eq. 7
+        let q = darcy_flux(1.0, wk, ak, uk, wl, al, ul, ew) * 1.0;
+        assert!((q - w_prime).abs() < 1e-12 * w_prime.abs(), "{q} vs {w_prime}");
+        wk -= q;
+        wl += q;
+        let (uk2, ul2) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
+        assert!((uk2 - ul2).abs() < 1e-9 * uk.abs().max(ul.abs()), "{uk2} vs {ul2}");
+        assert!(uk > ul && uk2 < uk && ul2 > ul);
+    }
+
+    #[test]
+    fn small_steps_relax_two_pores_to_the_common_pressure() {
+        let ew = 2.4e3;
+        let (mut wk, ak, mut wl, al) = (1.3e-7, 1.2e-7, 0.9e-7, 1.0e-7);
+        let total = wk + wl;
+        for _ in 0..2000 {
+            let (uk, ul) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
+            let q = darcy_flux(1.0e3, wk, ak, uk, wl, al, ul, ew) * 1.0e-5;
+            wk -= q;
+            wl += q;
+        }
+        // common pressure of the pair with its total water: W/A equal for both (Eq. 6)
+        let u_common = ew * (1.0 - (ak + al) / total);
+        assert!((ew * (wk - ak) / wk - u_common).abs() < 1e-9 * u_common.abs());
+        assert!((ew * (wl - al) / wl - u_common).abs() < 1e-9 * u_common.abs());
+        assert!((wk + wl - total).abs() < 1e-22);
     }
 }

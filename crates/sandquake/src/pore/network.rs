@@ -41,15 +41,28 @@ pub struct Topology {
     pub side_reversed: Vec<[bool; 3]>,
     /// Edges of the pore triangles, (i, j) with i < j.
     pub edges: Vec<[u32; 2]>,
-    /// Whether both ends of an edge are frame particles (the frame's permeability k3 applies).
-    pub edge_frame: Vec<bool>,
+    /// Links across an edge between two grains, or a grain and a frame particle, to another
+    /// pore (permeability k1 or k2 by the gap).
     pub links: Vec<Link>,
+    /// The same, to the outside: the free surface.
+    pub surface_links: Vec<Link>,
+    /// Links across an edge of the frame (both ends frame particles; permeability k3), to a
+    /// pore or the outside. Empty when k3 = 0: an impermeable frame carries no links at all.
+    pub frame_links: Vec<Link>,
 }
 
 impl Topology {
-    /// Whether the network has no outside at all (no outside triangles, no outside links).
+    /// Whether no water can reach the outside: no outside triangles, no free surface, and no
+    /// permeable frame edge to the outside.
     pub fn is_closed(&self) -> bool {
-        self.triangle_pore.iter().all(|&p| p != OUTSIDE) && self.links.iter().all(|l| l.b != OUTSIDE)
+        self.triangle_pore.iter().all(|&p| p != OUTSIDE)
+            && self.surface_links.is_empty()
+            && self.frame_links.iter().all(|l| l.b != OUTSIDE)
+    }
+
+    /// Number of links of all kinds.
+    pub fn link_count(&self) -> usize {
+        self.links.len() + self.surface_links.len() + self.frame_links.len()
     }
 }
 
@@ -74,7 +87,8 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
 const SIDE_NEIGHBOR: [usize; 3] = [2, 0, 1];
 
 /// Builds pores and links from a triangulation of the particles' current positions.
-pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64) -> Topology {
+/// `frame_permeable` is whether k3 > 0 (frame links are only built then).
+pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable: bool) -> Topology {
     let nt = tri.triangles.len();
     let out_node = nt as u32;
     let mut parent: Vec<u32> = (0..=nt as u32).collect();
@@ -108,10 +122,9 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64) -> Topology {
     let first_frame = p.first_frame() as u32;
     let mut edge_index: HashMap<(u32, u32), u32> = HashMap::new();
     let mut edges = Vec::new();
-    let mut edge_frame = Vec::new();
     let mut side_edge = Vec::with_capacity(pore_triangles.len());
     let mut side_reversed = Vec::with_capacity(pore_triangles.len());
-    let mut links = Vec::new();
+    let (mut links, mut surface_links, mut frame_links) = (Vec::new(), Vec::new(), Vec::new());
     for &t in &pore_triangles {
         let v = tri.triangles[t as usize];
         let mut se = [0u32; 3];
@@ -121,7 +134,6 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64) -> Topology {
             let key = (a.min(b), a.max(b));
             let e = *edge_index.entry(key).or_insert_with(|| {
                 edges.push([key.0, key.1]);
-                edge_frame.push(key.0 >= first_frame);
                 (edges.len() - 1) as u32
             });
             se[s] = e;
@@ -137,7 +149,16 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64) -> Topology {
             }
             // each pore-pore edge once (from its lower triangle); pore-outside edges always
             if other == OUTSIDE || t < n {
-                links.push(Link { edge: e, a: mine, b: other });
+                let link = Link { edge: e, a: mine, b: other };
+                if key.0 >= first_frame {
+                    if frame_permeable {
+                        frame_links.push(link);
+                    }
+                } else if other == OUTSIDE {
+                    surface_links.push(link);
+                } else {
+                    links.push(link);
+                }
             }
         }
         side_edge.push(se);
@@ -151,7 +172,8 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64) -> Topology {
         side_edge,
         side_reversed,
         edges,
-        edge_frame,
         links,
+        surface_links,
+        frame_links,
     }
 }
