@@ -699,9 +699,10 @@ mod tests {
     #[test]
     fn small_steps_relax_two_pores_to_the_common_pressure() {
         let ew = 2.4e3;
-        let (mut wk, ak, mut wl, al) = (1.3e-7, 1.2e-7, 0.9e-7, 1.0e-7);
+        let (mut wk, ak, mut wl, al) = (1.3e-7, 1.2e-7, 1.0e-7, 1.0e-7);
         let total = wk + wl;
-        for _ in 0..2000 {
+        // K dt = 0.01 per step; the pair relaxes at about K/2: 10,000 steps are 50 time constants
+        for _ in 0..10_000 {
             let (uk, ul) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
             let q = darcy_flux(1.0e3, wk, ak, uk, wl, al, ul, ew) * 1.0e-5;
             wk -= q;
@@ -709,8 +710,9 @@ mod tests {
         }
         // common pressure of the pair with its total water: W/A equal for both (Eq. 6)
         let u_common = ew * (1.0 - (ak + al) / total);
+        assert!(u_common > 50.0);
         assert!((ew * (wk - ak) / wk - u_common).abs() < 1e-9 * u_common.abs());
         assert!((ew * (wl - al) / wl - u_common).abs() < 1e-9 * u_common.abs());
-        assert!((wk + wl - total).abs() < 1e-22);
+        assert!((wk + wl - total).abs() < 1e-13 * total, "water is conserved to round-off");
     }
 }

@@ -1,0 +1,304 @@
+//! The pore-water model (Eqs. 1-12) against independent computations.
+
+mod common;
+use sandquake::case::Case;
+use sandquake::packing::{PackingState, Role};
+use sandquake::particles::{Kind, MassModel, Particles};
+use sandquake::pore::network::OUTSIDE;
+use sandquake::pore::{PoreSettings, PoreStage};
+use sandquake::scene::{FrameGeometry, SceneSpec};
+use sandquake::stages::{Stage, World};
+use sandquake::{bench_scene, Simulation, Vec2};
+use std::f64::consts::PI;
+use std::path::Path;
+
+fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
+    PoreSettings {
+        bulk_modulus: 2.4e3,
+        permeability_open: k1,
+        permeability_contact: k2,
+        permeability_frame: k3,
+        contact_gap: 2.0e-5,
+        pore_gap: 5.0e-4,
+        rebuild_interval: u64::MAX,
+        rebuild_displacement: f64::INFINITY,
+        flow_interval: 1,
+    }
+}
+
+/// A world of `packing` (roles mapped to kinds, laminar walls).
+fn world_of(packing: &PackingState) -> World {
+    let kind = packing.role.iter().map(|r| match r {
+        Role::Free => Kind::Free,
+        Role::Wall => Kind::Wall,
+        Role::Bottom => Kind::Ground,
+    });
+    let p = Particles::new(packing.position.clone(), packing.radius.clone(), kind.collect(), 2700.0, MassModel::Sphere).unwrap();
+    World::new(p, 1.0e-6)
+}
+
+fn exact_corner(o: Vec2, x: Vec2, y: Vec2) -> f64 {
+    let (u, w) = (x - o, y - o);
+    u.perp(&w).atan2(u.dot(&w))
+}
+
+/// Convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped.
+fn hull(points: &[Vec2]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..points.len()).collect();
+    idx.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x).then(points[a].y.total_cmp(&points[b].y)));
+    let cross = |o: usize, a: usize, b: usize| (points[a] - points[o]).perp(&(points[b] - points[o]));
+    let mut lower: Vec<usize> = Vec::new();
+    for &i in &idx {
+        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], i) <= 0.0 {
+            lower.pop();
+        }
+        lower.push(i);
+    }
+    let mut upper: Vec<usize> = Vec::new();
+    for &i in idx.iter().rev() {
+        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], i) <= 0.0 {
+            upper.pop();
+        }
+        upper.push(i);
+    }
+    lower.pop();
+    upper.pop();
+    lower.extend(upper);
+    lower
+}
+
+#[test]
+fn pore_areas_plus_sectors_equal_the_triangulated_area() {
+    for seed in [1u64, 2, 3] {
+        let packing = bench_scene::deposit(300, seed);
+        let mut world = world_of(&packing);
+        let stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world);
+        let topo = stage.topology();
+        let p = &world.particles;
+        // (1) all triangles tile the convex hull: their areas sum to the hull's
+        let h = hull(&p.position);
+        let hull_area: f64 = (0..h.len()).map(|k| 0.5 * p.position[h[k]].perp(&p.position[h[(k + 1) % h.len()]])).sum();
+        let (mut tri_area, mut sectors) = (0.0, 0.0);
+        for v in &topo.triangles {
+            let [a, b, c] = v.map(|i| p.position[i as usize]);
+            tri_area += 0.5 * (b - a).perp(&(c - a));
+            sectors += 0.5 * exact_corner(a, b, c) * p.radius[v[0] as usize].powi(2);
+            sectors += 0.5 * exact_corner(b, c, a) * p.radius[v[1] as usize].powi(2);
+            sectors += 0.5 * exact_corner(c, a, b) * p.radius[v[2] as usize].powi(2);
+        }
+        assert!((tri_area - hull_area).abs() < 1e-9 * hull_area, "seed {seed}: triangles {tri_area} vs hull {hull_area}");
+        // (2) the sectors at each particle add up to its disk inside the hull: pi r^2 inside,
+        // the hull's interior angle at a hull corner, half a disk on a hull edge
+        let on_hull: std::collections::HashMap<usize, f64> = (0..h.len())
+            .map(|k| {
+                let (prev, cur, next) = (h[(k + h.len() - 1) % h.len()], h[k], h[(k + 1) % h.len()]);
+                (cur, exact_corner(p.position[cur], p.position[next], p.position[prev]))
+            })
+            .collect();
+        let expected: f64 = (0..p.len())
+            .map(|i| {
+                let r2 = p.radius[i].powi(2);
+                let hull_edge = |x: Vec2| (0..h.len()).any(|k| {
+                    let (a, b) = (p.position[h[k]], p.position[h[(k + 1) % h.len()]]);
+                    ((b - a).perp(&(x - a))).abs() < 1e-12 * (b - a).norm_squared() && (x - a).dot(&(x - b)) < 0.0
+                });
+                match on_hull.get(&i) {
+                    Some(theta) => 0.5 * theta * r2,
+                    None if hull_edge(p.position[i]) => 0.5 * PI * r2,
+                    None => PI * r2,
+                }
+            })
+            .sum();
+        assert!((sectors - expected).abs() < 1e-9 * expected, "seed {seed}: sectors {sectors} vs disks {expected}");
+        // (3) the stage's pore areas (tracked angles) equal the exact void of the pore triangles,
+        // also after the grains have moved for many steps without a rebuild
+        let mut stage = stage;
+        let mut rng = sandquake::rng::SplitMix64::new(seed);
+        let moves: Vec<Vec2> = p.free().map(|_| Vec2::new(rng.normal(), rng.normal()) * 2e-9).collect();
+        for _ in 0..2000 {
+            for (i, m) in moves.iter().enumerate() {
+                world.particles.position[i] += *m;
+            }
+            stage.run(&mut world).unwrap();
+        }
+        let p = &world.particles;
+        let topo = stage.topology();
+        let mut exact = vec![0.0; topo.n_pores];
+        for (t, v) in topo.triangles.iter().enumerate() {
+            let k = topo.triangle_pore[t];
+            if k == OUTSIDE {
+                continue;
+            }
+            let [a, b, c] = v.map(|i| p.position[i as usize]);
+            let r = v.map(|i| p.radius[i as usize].powi(2));
+            exact[k as usize] += 0.5 * (b - a).perp(&(c - a))
+                - 0.5 * (exact_corner(a, b, c) * r[0] + exact_corner(b, c, a) * r[1] + exact_corner(c, a, b) * r[2]);
+        }
+        for (k, (a, e)) in stage.area().iter().zip(&exact).enumerate() {
+            assert!((a - e).abs() < 1e-12 * e.abs().max(1e-8), "seed {seed} pore {k}: tracked {a} vs exact {e}");
+        }
+    }
+}
+
+/// The pressure force on particle `i` by brute-force integration of -U r n around its circle.
+fn brute_force_pressure_force(stage: &PoreStage, p: &Particles, i: usize) -> Vec2 {
+    let topo = stage.topology();
+    let incident: Vec<usize> = (0..topo.triangles.len()).filter(|&t| topo.triangles[t].contains(&(i as u32))).collect();
+    let n = 200_000;
+    let mut f = Vec2::zeros();
+    for k in 0..n {
+        let th = (k as f64 + 0.5) * 2.0 * PI / n as f64;
+        let normal = Vec2::new(th.cos(), th.sin());
+        let q = p.position[i] + normal * p.radius[i];
+        let inside = |t: usize| {
+            let [a, b, c] = topo.triangles[t].map(|v| p.position[v as usize]);
+            (b - a).perp(&(q - a)) >= 0.0 && (c - b).perp(&(q - b)) >= 0.0 && (a - c).perp(&(q - c)) >= 0.0
+        };
+        let t = incident.iter().copied().find(|&t| inside(t)).expect("the circle point lies in an incident triangle");
+        let pore = topo.triangle_pore[t];
+        let u = if pore == OUTSIDE { 0.0 } else { stage.pressure()[pore as usize] };
+        f -= normal * (u * p.radius[i] * 2.0 * PI / n as f64);
+    }
+    f
+}
+
+#[test]
+fn equal_pressure_gives_no_net_force_and_a_pressure_step_pushes_toward_the_low_side() {
+    let packing = bench_scene::deposit(300, 5);
+    let mut world = world_of(&packing);
+    let mut stage = PoreStage::new(settings(0.0, 0.0, 0.0), &world);
+    // an interior grain: all its triangles are pores
+    let topo = stage.topology().clone();
+    let p = world.particles.clone();
+    let i = p
+        .free()
+        .filter(|&i| p.position[i].y > 0.01 && p.position[i].y < 0.03)
+        .find(|&i| (0..topo.triangles.len()).filter(|&t| topo.triangles[t].contains(&(i as u32))).all(|t| topo.triangle_pore[t] != OUTSIDE))
+        .unwrap();
+    let n = stage.area().len();
+    stage.set_pressure(&vec![1.0; n]).unwrap();
+    world.force.fill(Vec2::zeros());
+    stage.run(&mut world).unwrap();
+    // zero to round-off against the scale U r of one arc's force
+    assert!(world.force[i].norm() < 1e-10 * 1.0 * p.radius[i], "equal pressure all round: {:?}", world.force[i]);
+    // high (2 N/m) on the pores right of the grain, low (0.5 N/m) on the left
+    let c = stage.centroids(&p);
+    let u: Vec<f64> = c.iter().map(|c| if c.x > p.position[i].x { 2.0 } else { 0.5 }).collect();
+    stage.set_pressure(&u).unwrap();
+    world.force.fill(Vec2::zeros());
+    stage.run(&mut world).unwrap();
+    // the stage's pressures for the force are those just set (no flow: permeabilities 0)
+    let f = world.force[i];
+    let brute = brute_force_pressure_force(&stage, &p, i);
+    eprintln!("pressure step: Eq. 3 {f:?}, integral {brute:?}");
+    assert!(f.x < 0.0, "pushed toward the low side: {f:?}");
+    assert!((f - brute).norm() < 1e-4 * brute.norm(), "Eq. 3 {f:?} vs integral {brute:?}");
+    // magnitude scale: the step of 1.5 N/m across a diameter
+    assert!(f.norm() > 0.5 * 1.5 * p.radius[i] && f.norm() < 4.0 * 1.5 * p.radius[i], "{f:?}");
+}
+
+fn paper_case(name: &str) -> (Case, PackingState) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/paper/{name}.toml"));
+    let case = Case::from_path(&path).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    (case, packing)
+}
+
+#[test]
+fn closed_box_keeps_its_water_through_shaking_and_rebuilds() {
+    let (case, mut packing) = paper_case("case1");
+    // a lid of frame particles above the wall tops closes the box
+    let f = &case.packing.frame;
+    let z_lid = (f.wall_particles + 1) as f64 * f.wall_spacing;
+    for k in 0..f.bottom_particles {
+        packing.position.push(Vec2::new(k as f64 * 2.0 * f.radius, z_lid));
+        packing.velocity.push(Vec2::zeros());
+        packing.angular_velocity.push(0.0);
+        packing.radius.push(f.radius);
+        packing.role.push(Role::Bottom);
+    }
+    let mut spec = SceneSpec::from_case(&case).unwrap();
+    // a rigid box (laminar walls would shear away from the rigid lid and open its corners)
+    spec.frame.walls = sandquake::case::WallModelName::Rigid;
+    let w = spec.water.as_mut().unwrap();
+    w.rebuild_interval = 150;
+    w.permeability_frame = Some(0.0);
+    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+    assert!(sim.pores().unwrap().topology().is_closed(), "the lid closes the box");
+    let w0 = sim.pores().unwrap().total_water();
+    let r0 = sim.pores().unwrap().rebuilds;
+    let mut worst = 0.0f64;
+    for _ in 0..40 {
+        sim.step(150).unwrap();
+        let p = sim.pores().unwrap();
+        worst = worst.max((p.total_water() - w0).abs() / w0);
+        assert!(p.topology().is_closed());
+    }
+    let p = sim.pores().unwrap();
+    assert!(p.rebuilds - r0 >= 40, "rebuilds {}", p.rebuilds - r0);
+    eprintln!("closed box: {} rebuilds, worst relative water drift {worst:e}", p.rebuilds - r0);
+    assert!(worst < 1e-12, "total water drifted by {worst:e} (relative)");
+    assert_eq!(p.outflow(), 0.0);
+    // and the grains did move: shaking at 18 m/s^2 for 6 ms
+    let max_u = p.pressure().iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(max_u > 1e-3, "pressures respond to the shaking: {max_u}");
+}
+
+#[test]
+fn saturated_column_dissipates_monotonically_top_first() {
+    // Grains held still: the network alone. A uniform excess pressure drains through the free
+    // surface only (walls and bottom impermeable).
+    let (_, packing) = paper_case("case1");
+    let mut world = world_of(&packing);
+    world.dt = 1.0e-5; // the explicit flow limit is ~6e-4 s here
+    let mut stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world);
+    let n = stage.area().len();
+    stage.set_pressure(&vec![1.0; n]).unwrap();
+    let geometry = FrameGeometry::of(&world.particles);
+    let region = sandquake::diagnostics::region(&world.particles, &geometry, 0.0);
+    let still = world.particles.clone();
+    let rows = |stage: &PoreStage| {
+        let b = stage.block_pressure(&still, &region);
+        [(b[0] + b[1]) / 2.0, (b[2] + b[3]) / 2.0, (b[4] + b[5]) / 2.0] // bottom, middle, top
+    };
+    let mut last = rows(&stage);
+    let total0 = stage.total_water();
+    for k in 0..40 {
+        for _ in 0..500 {
+            world.force.fill(Vec2::zeros());
+            stage.run(&mut world).unwrap();
+        }
+        let now = rows(&stage);
+        for r in 0..3 {
+            assert!(now[r] <= last[r] + 1e-12, "sample {k}: row {r} rose from {} to {}", last[r], now[r]);
+        }
+        assert!(now[2] < now[1] && now[1] < now[0], "sample {k}: top drains first: {now:?}");
+        last = now;
+    }
+    assert!(last[2] < 0.5 && last[0] > 0.0, "after 0.2 s: {last:?}");
+    // every drop of water left through the surface
+    assert!((total0 - stage.total_water() - stage.outflow()).abs() < 1e-12 * total0);
+}
+
+#[test]
+fn buoyancy_reduces_contact_forces_by_the_density_ratio() {
+    let (dry_case, packing) = paper_case("case2");
+    let (wet_case, _) = paper_case("case3");
+    let mut dry = SceneSpec::from_case(&dry_case).unwrap();
+    dry.motion = sandquake::ground_motion::GroundMotion::still();
+    let mut wet = SceneSpec::from_case(&wet_case).unwrap();
+    wet.motion = sandquake::ground_motion::GroundMotion::still();
+    // no relaxation under static water: the pores close on the dry state and the water must
+    // drain in for the grains to unload
+    wet.water.as_mut().unwrap().initial_relaxation = 0.0;
+    let mean_force = |spec: SceneSpec| {
+        let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+        sim.step(100_000).unwrap();
+        sim.sample().mean_normal_force
+    };
+    let (f_dry, f_wet) = (mean_force(dry), mean_force(wet));
+    let ratio = f_wet / f_dry;
+    let expected = (2700.0 - 1000.0) / 2700.0;
+    eprintln!("buoyancy: mean normal force dry {f_dry:e} N, saturated {f_wet:e} N, ratio {ratio:.4} (expected {expected:.4})");
+    assert!((ratio - expected).abs() < 0.03 * expected, "contact forces wet/dry {ratio:.4} vs {expected:.4}");
+}
