@@ -214,20 +214,35 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
 }
 
 /// Times the step on a generated shaking scene; returns the result line.
-pub fn bench(particles: usize, steps: u64, threads: usize, settle_steps: u64) -> sandquake::Result<String> {
+/// With `saturated`, the same settled packing is shaken with the paper's undrained pore water.
+/// `flow_interval` sets the saturated scene's Darcy-flow interval (steps).
+pub fn bench(particles: usize, steps: u64, threads: usize, settle_steps: u64, saturated: bool, flow_interval: u64) -> sandquake::Result<String> {
     let packing = bench_scene::deposit(particles, 12345);
     let mut settle = Simulation::new(&packing, bench_scene::spec(false), threads)?;
     settle.step(settle_steps)?;
     let roles = packing.role.clone();
     let settled = settle.packing_state(&roles);
-    let mut sim = Simulation::new(&settled, bench_scene::spec(true), threads)?;
+    let mut spec = if saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
+    if let Some(w) = spec.water.as_mut() {
+        w.flow_interval = flow_interval.max(1);
+    }
+    let mut sim = Simulation::new(&settled, spec, threads)?;
+    if std::env::var_os("SANDQUAKE_BENCH_TIMINGS").is_some() {
+        sim.enable_timings();
+    }
     let t0 = Instant::now();
     sim.step(steps)?;
     let wall = t0.elapsed().as_secs_f64();
+    if let Some(t) = sim.timings() {
+        for (name, d) in t {
+            eprintln!("  {name:<16} {:>9.4} s", d.as_secs_f64());
+        }
+    }
     let (z, _) = sandquake::diagnostics::contact_statistics(&sim.contacts(), particles);
     let rate = particles as f64 * steps as f64 / wall;
     Ok(format!(
-        "sandquake N={particles} threads={} steps={steps} wall_s={wall:.3} contacts_per_grain={z:.2} rebuilds={} particle_steps_per_s={rate:.4e}",
+        "sandquake N={particles} {} threads={} steps={steps} wall_s={wall:.3} contacts_per_grain={z:.2} rebuilds={} particle_steps_per_s={rate:.4e}",
+        if saturated { "saturated" } else { "dry" },
         sim.threads(),
         sim.world().monitor.rebuilds
     ))

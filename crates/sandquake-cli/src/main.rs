@@ -46,8 +46,14 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         threads: usize,
         /// Untimed settling steps before the timed ones.
-        #[arg(long, default_value_t = 3000)]
+        #[arg(long, default_value_t = 10000)]
         settle_steps: u64,
+        /// Shake it saturated, with the paper's undrained pore water.
+        #[arg(long)]
+        saturated: bool,
+        /// Saturated: steps between Darcy-flow updates of the water.
+        #[arg(long, default_value_t = 1)]
+        flow_interval: u64,
     },
 }
 
@@ -63,7 +69,9 @@ fn main() -> ExitCode {
             run(&case, &RunOptions { output, until, threads, quiet, timings }, stop).map(|_| ())
         }
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
-        Command::Bench { particles, steps, threads, settle_steps } => bench(particles, steps, threads, settle_steps).map(|l| println!("{l}")),
+        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval } => {
+            bench(particles, steps, threads, settle_steps, saturated, flow_interval).map(|l| println!("{l}"))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -190,6 +190,27 @@ impl Deposit {
     }
 }
 
+/// The saturated variant of [`spec`]: the same scene with the paper's undrained pore water
+/// (Table 2 and 3, cases 1, 4, 6: E_w 2.4e3 N/m, k1 1e3, k2 1e2, k3 0 1/s).
+pub fn saturated_spec(shaking: bool) -> SceneSpec {
+    let mut s = spec(shaking);
+    s.water = Some(WaterSection {
+        density: 1000.0,
+        pore_pressure: true,
+        bulk_modulus: Some(2.4e3),
+        permeability_open: Some(1.0e3),
+        permeability_contact: Some(1.0e2),
+        permeability_frame: Some(0.0),
+        contact_gap: 2.0e-5,
+        pore_gap: 5.0e-4,
+        rebuild_interval: 1000,
+        rebuild_displacement: 1.0e-4,
+        flow_interval: 1,
+        initial_relaxation: 0.0,
+    });
+    s
+}
+
 /// The benchmark's scene, with the LAMMPS peer's contact law: linear normal spring 1.4e5 N/m,
 /// Coulomb tangential spring 3.5e4 N/m with mu = 0.5, a normal dashpot of 0.38 N s/m (LAMMPS'
 /// gamma_n = 6.78e4 1/s times the reduced mass of two 1 mm grains: restitution 0.5), no
