@@ -4,26 +4,20 @@ fn main() {
     let path = std::env::args().nth(1).unwrap();
     let case = Case::from_path(std::path::Path::new(&path)).unwrap();
     let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
-    let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
-    spec.motion = sandquake::ground_motion::GroundMotion::still();
-    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
-    let n = sim.pores().unwrap().area().len();
-    println!("pores {n} links {}", sim.pores().unwrap().topology().links.len());
-    let outl = sim.pores().unwrap().topology().links.iter().filter(|l| l.b == u32::MAX).count();
-    println!("outside links {outl}");
-    let n0 = sim.pores().unwrap().area().len();
-    let _ = n0;
-    // uniform excess pressure of 1 N/m
-    let ones = vec![1.0; n];
-    // need mutable access: via a helper on Simulation
-    sim.set_pore_pressure(&ones).unwrap();
-    for k in 0..20 {
-        let s = sim.sample();
+    let mut sim = Simulation::from_case(&case, &packing, 1).unwrap();
+    {
         let p = sim.pores().unwrap();
-        let u = p.pressure();
-        let mx = u.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let mn = u.iter().cloned().fold(f64::INFINITY, f64::min);
-        println!("t={:.4} blocks {:?} min {mn:.3} max {mx:.3} W {:.6e} out {:.3e} rebuilds {}", sim.time(), s.pore.unwrap().block_excess_pore_pressure.map(|x| (x*100.0).round()/100.0), p.total_water(), p.outflow(), p.rebuilds);
-        sim.step(if k < 10 { 100 } else { 2000 }).unwrap();
+        let t = p.topology();
+        let w = &sim.world().particles;
+        let eps = p.settings().contact_gap;
+        let touching = t.links.iter().filter(|l| { let [i, j] = t.edges[l.edge as usize]; (w.position[j as usize] - w.position[i as usize]).norm() - w.radius[i as usize] - w.radius[j as usize] <= eps }).count();
+        println!("links {} (touching {}), surface {}, frame {}", t.links.len(), touching, t.surface_links.len(), t.frame_links.len());
+    }
+    for _ in 0..30 {
+        sim.step(1000).unwrap();
+        let s = sim.sample();
+        let p = &sim.world().particles;
+        let vz: f64 = p.free().map(|i| p.velocity[i].y).sum::<f64>() / p.free().len() as f64;
+        println!("t={:.3} vz_mean={:+.2e} por={:.4} U={:?} z={:.2}", sim.time(), vz, s.porosity, s.pore.unwrap().block_excess_pore_pressure.map(|x| (x * 100.0).round() / 100.0), s.coordination_number);
     }
 }

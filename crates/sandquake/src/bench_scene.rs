@@ -32,7 +32,13 @@ pub fn deposit(n: usize, seed: u64) -> PackingState {
         let p = dep.drop_and_roll(x, r, side);
         dep.insert(p, r);
     }
-    let pos: Vec<Vec2> = dep.centre[n_bottom..].to_vec();
+    // Grains in spatial (Hilbert) order, as LAMMPS' default atom sorting does: neighbours in
+    // space are neighbours in memory.
+    let mut grains: Vec<(Vec2, f64)> = dep.centre[n_bottom..].iter().copied().zip(radii.iter().copied()).collect();
+    let span = x_right.max(grains.iter().map(|g| g.0.y).fold(0.0, f64::max)) * 1.001;
+    grains.sort_by_key(|(c, _)| crate::pore::triangulation::hilbert(c.x / span, c.y / span));
+    let pos: Vec<Vec2> = grains.iter().map(|g| g.0).collect();
+    let radii: Vec<f64> = grains.iter().map(|g| g.1).collect();
     let top = pos.iter().zip(&radii).map(|(p, r)| p.y + r).fold(0.0f64, f64::max);
     let spacing = 2.2e-3;
     let n_wall = ((1.2 * top) / spacing).ceil() as usize;

@@ -161,7 +161,7 @@ impl Builder {
 }
 
 /// Hilbert-curve index of (x, y) in [0, 1)^2 at 16-bit resolution (insertion order).
-fn hilbert(x: f64, y: f64) -> u64 {
+pub(crate) fn hilbert(x: f64, y: f64) -> u64 {
     let n: u32 = 1 << 16;
     let (mut x, mut y) = ((x * n as f64) as u32 % n, (y * n as f64) as u32 % n);
     let mut d: u64 = 0;
