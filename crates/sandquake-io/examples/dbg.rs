@@ -2,22 +2,21 @@ use sandquake::case::Case;
 use sandquake::Simulation;
 fn main() {
     let path = std::env::args().nth(1).unwrap();
+    let u0: f64 = std::env::args().nth(2).unwrap().parse().unwrap();
     let case = Case::from_path(std::path::Path::new(&path)).unwrap();
     let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
-    let mut sim = Simulation::from_case(&case, &packing, 1).unwrap();
-    {
-        let p = sim.pores().unwrap();
-        let t = p.topology();
-        let w = &sim.world().particles;
-        let eps = p.settings().contact_gap;
-        let touching = t.links.iter().filter(|l| { let [i, j] = t.edges[l.edge as usize]; (w.position[j as usize] - w.position[i as usize]).norm() - w.radius[i as usize] - w.radius[j as usize] <= eps }).count();
-        println!("links {} (touching {}), surface {}, frame {}", t.links.len(), touching, t.surface_links.len(), t.frame_links.len());
-    }
-    for _ in 0..30 {
-        sim.step(1000).unwrap();
+    let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
+    spec.motion = sandquake::ground_motion::GroundMotion::still();
+    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+    sim.step(5000).unwrap();
+    let n = sim.pores().unwrap().area().len();
+    sim.set_pore_pressure(&vec![u0; n]).unwrap();
+    let mut line = String::new();
+    for k in 0..40 {
         let s = sim.sample();
-        let p = &sim.world().particles;
-        let vz: f64 = p.free().map(|i| p.velocity[i].y).sum::<f64>() / p.free().len() as f64;
-        println!("t={:.3} vz_mean={:+.2e} por={:.4} U={:?} z={:.2}", sim.time(), vz, s.porosity, s.pore.unwrap().block_excess_pore_pressure.map(|x| (x * 100.0).round() / 100.0), s.coordination_number);
+        let b = s.pore.unwrap().block_excess_pore_pressure;
+        line += &format!("t={:.4}ms mean={:.4} | ", (sim.time() - 0.005) * 1e3, (b[0] + b[1] + b[2] + b[3]) / 4.0 / u0);
+        if k % 4 == 3 { println!("{line}"); line.clear(); }
+        sim.step(if k < 20 { 100 } else { 1000 }).unwrap();
     }
 }
