@@ -87,3 +87,40 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
     assert!(!t.is_empty());
     assert!(f.group("snapshots").unwrap().member_names().unwrap().len() >= 2, "start and the failing state");
 }
+
+#[test]
+fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
+    let out = tmp("saturated.h5");
+    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), until: Some(0.01), quiet: true, threads: 1, ..Default::default() };
+    sandquake_cli::run(&paper("case1.toml"), &opts, Default::default()).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
+    assert_eq!(f.dataset("series/block_excess_pore_pressure").unwrap().shape(), vec![t.len(), 6]);
+    let water: Vec<f64> = f.dataset("series/total_water").unwrap().read_raw().unwrap();
+    let outflow: Vec<f64> = f.dataset("series/water_outflow").unwrap().read_raw().unwrap();
+    let umax: Vec<f64> = f.dataset("series/max_excess_pore_pressure").unwrap().read_raw().unwrap();
+    assert_eq!((water.len(), outflow.len(), umax.len()), (t.len(), t.len(), t.len()));
+    for k in 0..t.len() {
+        assert!((water[k] + outflow[k] - water[0]).abs() < 1e-12 * water[0], "water balance at sample {k}");
+    }
+    assert!(f.attr("pore_rebuilds").unwrap().read_scalar::<u64>().unwrap() >= 10);
+    let s = f.group("snapshots/000001").unwrap();
+    let area: Vec<f64> = s.dataset("pore_area").unwrap().read_raw().unwrap();
+    let p = area.len();
+    assert!(p > 100 && area.iter().all(|a| *a > 0.0));
+    for name in ["pore_water", "pore_pressure"] {
+        assert_eq!(s.dataset(name).unwrap().shape(), vec![p], "{name}");
+    }
+    assert_eq!(s.dataset("pore_centroid").unwrap().shape(), vec![p, 2]);
+    let offsets: Vec<u32> = s.dataset("pore_polygon_offsets").unwrap().read_raw().unwrap();
+    let vertices: Vec<u32> = s.dataset("pore_polygon_vertices").unwrap().read_raw().unwrap();
+    assert_eq!(offsets.len(), p + 1);
+    assert_eq!(*offsets.last().unwrap() as usize, vertices.len());
+    assert!(offsets.windows(2).all(|w| w[1] >= w[0] + 3), "every pore has at least three corners");
+    // a dry run has none of them
+    let dry = tmp("dry.h5");
+    let opts = sandquake_cli::RunOptions { output: Some(dry.clone()), until: Some(0.001), quiet: true, threads: 1, ..Default::default() };
+    sandquake_cli::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
+    let f = hdf5::File::open(&dry).unwrap();
+    assert!(f.dataset("series/total_water").is_err() && f.dataset("snapshots/000000/pore_area").is_err());
+}

@@ -68,6 +68,25 @@ fn u64_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
     }
 }
 
+/// Grows the named 1-D series to `rows.end` and writes `columns` into `rows`.
+fn append_columns<const N: usize>(g: &hdf5::Group, names: &[&str; N], columns: [Vec<f64>; N], rows: std::ops::Range<usize>) -> hdf5::Result<()> {
+    for (name, col) in names.iter().zip(columns) {
+        let ds = g.dataset(name)?;
+        ds.resize((rows.end,))?;
+        ds.write_slice(&Array1::from(col), rows.clone())?;
+    }
+    Ok(())
+}
+
+/// Grows the named (T, 6) block series to `rows.end` and writes `blocks` into `rows`.
+fn append_blocks(g: &hdf5::Group, name: &str, blocks: impl Iterator<Item = [f64; 6]>, rows: std::ops::Range<usize>) -> hdf5::Result<()> {
+    let flat: Vec<f64> = blocks.flat_map(|b| b.into_iter()).collect();
+    let ds = g.dataset(name)?;
+    ds.resize((rows.end, 6))?;
+    let arr = Array2::from_shape_vec((rows.len(), 6), flat).map_err(|e| hdf5::Error::from(e.to_string()))?;
+    ds.write_slice(&arr, (rows, ..))
+}
+
 impl OutputWriter {
     /// Creates (truncates) the output file and writes the run's metadata.
     pub fn create(path: &Path, case_toml: &str, sim: &Simulation) -> Result<Self> {
@@ -131,15 +150,8 @@ impl OutputWriter {
                 buf.iter().map(|s| s.mean_normal_force).collect(),
                 buf.iter().map(|s| s.surface_height).collect(),
             ];
-            for (name, col) in SCALAR_SERIES.iter().zip(columns) {
-                let ds = g.dataset(name)?;
-                ds.resize((b,))?;
-                ds.write_slice(&Array1::from(col), a..b)?;
-            }
-            let ds = g.dataset("block_porosity")?;
-            ds.resize((b, 6))?;
-            let blocks = Array2::from_shape_fn((buf.len(), 6), |(k, c)| buf[k].block_porosity[c]);
-            ds.write_slice(&blocks, (a..b, ..))?;
+            append_columns(&g, &SCALAR_SERIES, columns, a..b)?;
+            append_blocks(&g, "block_porosity", buf.iter().map(|s| s.block_porosity), a..b)?;
             if buf[0].pore.is_some() {
                 let pore: Vec<_> = buf.iter().map(|s| s.pore.unwrap_or_default()).collect();
                 let columns: [Vec<f64>; 3] = [
@@ -147,15 +159,8 @@ impl OutputWriter {
                     pore.iter().map(|s| s.outflow).collect(),
                     pore.iter().map(|s| s.max_excess_pore_pressure).collect(),
                 ];
-                for (name, col) in PORE_SERIES.iter().zip(columns) {
-                    let ds = g.dataset(name)?;
-                    ds.resize((b,))?;
-                    ds.write_slice(&Array1::from(col), a..b)?;
-                }
-                let ds = g.dataset("block_excess_pore_pressure")?;
-                ds.resize((b, 6))?;
-                let blocks = Array2::from_shape_fn((buf.len(), 6), |(k, c)| pore[k].block_excess_pore_pressure[c]);
-                ds.write_slice(&blocks, (a..b, ..))?;
+                append_columns(&g, &PORE_SERIES, columns, a..b)?;
+                append_blocks(&g, "block_excess_pore_pressure", pore.iter().map(|s| s.block_excess_pore_pressure), a..b)?;
             }
             self.file.flush()
         })()
