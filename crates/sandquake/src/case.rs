@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 #[serde(deny_unknown_fields)]
 pub struct CaseFile {
     pub simulation: SimulationSection,
-    pub packing: PackingRef,
+    /// Required for a case run from a file; a scene built from arrays has none.
+    #[serde(default)]
+    pub packing: Option<PackingRef>,
     #[serde(default)]
     pub material: MaterialSection,
     pub contact: ContactSection,
@@ -528,14 +530,17 @@ impl Case {
     /// Parses and validates case text; `name` is used in error messages, `base_dir` resolves
     /// relative paths.
     pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
-        let file: CaseFile = parse_toml(text, name)?;
-        let packing_path = base_dir.join(&file.packing.file);
+        let (file, dt_fixed) = parse_case_file(text, name)?;
+        let packing_ref = file
+            .packing
+            .as_ref()
+            .ok_or_else(|| Error::case(name, "packing.file", "is required: the packing file (TOML) the case starts from"))?;
+        let packing_path = base_dir.join(&packing_ref.file);
         let packing_text = std::fs::read_to_string(&packing_path).map_err(|e| {
             Error::case(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display()))
         })?;
         let packing: PackingFile = parse_toml(&packing_text, &packing_path.display().to_string())?;
         validate_packing(&packing, &packing_path.display().to_string())?;
-        let dt_fixed = validate_case(&file, name)?;
         Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), file, packing_path, packing, dt_fixed })
     }
 
@@ -543,6 +548,14 @@ impl Case {
     pub fn resolve(&self, relative: &str) -> PathBuf {
         self.base_dir.join(relative)
     }
+}
+
+/// Parses and validates case text (without loading its packing); returns the case and its fixed
+/// time step (None for "auto").
+pub fn parse_case_file(text: &str, name: &str) -> Result<(CaseFile, Option<f64>)> {
+    let file: CaseFile = parse_toml(text, name)?;
+    let dt = validate_case(&file, name)?;
+    Ok((file, dt))
 }
 
 /// Parses TOML into `T`, turning serde's message into an error naming the dotted key.

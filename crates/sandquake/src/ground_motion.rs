@@ -254,6 +254,9 @@ impl Stage for GroundMotionStage {
         world.ground = self.motion.state(world.time + world.dt);
         Ok(())
     }
+    fn ground_motion_mut(&mut self) -> Option<&mut GroundMotion> {
+        Some(&mut self.motion)
+    }
 }
 
 #[cfg(test)]

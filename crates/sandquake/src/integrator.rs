@@ -4,33 +4,20 @@
 //! drift; frame particles that move with the ground are placed on it) and closes with
 //! [`Kick`] (second half kick with the new forces, then the guard). Damping forces see the
 //! mid-step velocity, as in LAMMPS' `fix nve`. `ROTATES` is fixed by the scene: without a
-//! tangential law, no rotation is integrated.
+//! tangential law, no rotation is integrated. Inverse masses come from the particle state, so a
+//! particle held fixed (inverse mass and inertia zero) stays put with no test in the loops.
 
 use crate::error::{Error, Result};
 use crate::particles::Particles;
 use crate::stages::{Stage, World};
 use crate::Vec2;
 
-/// Per-particle constants the integrator needs, precomputed once.
-struct InverseMasses {
-    inv_mass: Vec<f64>,
-    inv_inertia: Vec<f64>,
-}
-
-impl InverseMasses {
-    fn new(p: &Particles) -> Self {
-        Self { inv_mass: p.mass.iter().map(|m| 1.0 / m).collect(), inv_inertia: p.inertia.iter().map(|i| 1.0 / i).collect() }
-    }
-}
-
 /// First half of the velocity-Verlet step.
-pub struct KickDrift<const ROTATES: bool> {
-    inv: InverseMasses,
-}
+pub struct KickDrift<const ROTATES: bool>;
 
 impl<const ROTATES: bool> KickDrift<ROTATES> {
-    pub fn new(p: &Particles) -> Self {
-        Self { inv: InverseMasses::new(p) }
+    pub fn new(_p: &Particles) -> Self {
+        Self
     }
 }
 
@@ -43,15 +30,15 @@ impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
         let half = 0.5 * dt;
         let p = &mut world.particles;
         for i in p.free() {
-            p.velocity[i] += world.force[i] * (half * self.inv.inv_mass[i]);
+            p.velocity[i] += world.force[i] * (half * p.inv_mass[i]);
             p.position[i] += p.velocity[i] * dt;
             if ROTATES {
-                p.angular_velocity[i] += world.torque[i] * half * self.inv.inv_inertia[i];
+                p.angular_velocity[i] += world.torque[i] * half * p.inv_inertia[i];
                 p.rotation[i] += p.angular_velocity[i] * dt;
             }
         }
         for i in p.walls() {
-            p.velocity[i].x += world.force[i].x * half * self.inv.inv_mass[i];
+            p.velocity[i].x += world.force[i].x * half * p.inv_mass[i];
             p.position[i].x += p.velocity[i].x * dt;
         }
         let g = world.ground;
@@ -66,7 +53,6 @@ impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
 /// Second half of the velocity-Verlet step, followed by the guard on non-finite values and on
 /// particles crossing too much of their radius in one step.
 pub struct Kick<const ROTATES: bool> {
-    inv: InverseMasses,
     /// (max_step_displacement * r / dt)^2 per particle: the largest allowed squared speed.
     speed_limit2: Vec<f64>,
     max_step_fraction: f64,
@@ -75,7 +61,6 @@ pub struct Kick<const ROTATES: bool> {
 impl<const ROTATES: bool> Kick<ROTATES> {
     pub fn new(p: &Particles, dt: f64, max_step_fraction: f64) -> Self {
         Self {
-            inv: InverseMasses::new(p),
             speed_limit2: p.radius.iter().map(|r| (max_step_fraction * r / dt).powi(2)).collect(),
             max_step_fraction,
         }
@@ -125,14 +110,14 @@ impl<const ROTATES: bool> Stage for Kick<ROTATES> {
         let p = &mut world.particles;
         let mut ok = true;
         for i in p.free() {
-            p.velocity[i] += world.force[i] * (half * self.inv.inv_mass[i]);
+            p.velocity[i] += world.force[i] * (half * p.inv_mass[i]);
             if ROTATES {
-                p.angular_velocity[i] += world.torque[i] * half * self.inv.inv_inertia[i];
+                p.angular_velocity[i] += world.torque[i] * half * p.inv_inertia[i];
             }
             ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
         }
         for i in p.walls() {
-            p.velocity[i].x += world.force[i].x * half * self.inv.inv_mass[i];
+            p.velocity[i].x += world.force[i].x * half * p.inv_mass[i];
             ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
         }
         if ok {

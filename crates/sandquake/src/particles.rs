@@ -77,6 +77,10 @@ pub struct Particles {
     pub mass: Vec<f64>,
     /// Moment of inertia, kg m^2.
     pub inertia: Vec<f64>,
+    /// 1 / mass, 1/kg: zero for a particle held fixed.
+    pub inv_mass: Vec<f64>,
+    /// 1 / inertia, 1/(kg m^2): zero for a particle held fixed.
+    pub inv_inertia: Vec<f64>,
     /// Kind of each particle (sorted: free, wall, ground).
     pub kind: Vec<Kind>,
     /// Position with the ground at rest (zero displacement); frame particles are driven
@@ -119,6 +123,8 @@ impl Particles {
         let n_free = kind.iter().filter(|k| **k == Kind::Free).count();
         let n_wall = kind.iter().filter(|k| **k == Kind::Wall).count();
         Ok(Self {
+            inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
+            inv_inertia: inertia.iter().map(|i| 1.0 / i).collect(),
             rest_position: position.clone(),
             position,
             velocity: vec![Vec2::zeros(); n],
@@ -151,6 +157,24 @@ impl Particles {
     pub fn ground(&self) -> Range<usize> {
         self.n_free + self.n_wall..self.len()
     }
+    /// Holds particle `i` fixed (it keeps its position and does not rotate) or releases it.
+    pub fn set_fixed(&mut self, i: usize, fixed: bool) {
+        if fixed {
+            self.inv_mass[i] = 0.0;
+            self.inv_inertia[i] = 0.0;
+            self.velocity[i] = Vec2::zeros();
+            self.angular_velocity[i] = 0.0;
+        } else {
+            self.inv_mass[i] = 1.0 / self.mass[i];
+            self.inv_inertia[i] = 1.0 / self.inertia[i];
+        }
+    }
+
+    /// Whether particle `i` is held fixed.
+    pub fn is_fixed(&self, i: usize) -> bool {
+        self.inv_mass[i] == 0.0
+    }
+
     /// Index of the first frame (non-free) particle: pairs of two indices at or above it are
     /// frame-frame pairs, which carry no contact.
     pub fn first_frame(&self) -> usize {

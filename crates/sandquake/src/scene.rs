@@ -32,16 +32,21 @@ pub struct SceneSpec {
 
 impl SceneSpec {
     pub fn from_case(case: &Case) -> Result<Self> {
-        let f = &case.file;
+        Self::from_case_file(&case.file, case.dt_fixed, &case.base_dir, &case.path)
+    }
+
+    /// From a parsed case (see [`crate::case::parse_case_file`]); `base_dir` resolves the
+    /// accelerogram path, `name` is used in error messages.
+    pub fn from_case_file(f: &CaseFile, dt_fixed: Option<f64>, base_dir: &std::path::Path, name: &str) -> Result<Self> {
         Ok(Self {
             material: f.material.clone(),
             contact: f.contact.clone(),
             frame: f.frame.clone(),
             water: f.water.clone(),
-            motion: GroundMotion::from_case(&f.motion, &case.base_dir, &case.path)?,
+            motion: GroundMotion::from_case(&f.motion, base_dir, name)?,
             broad_phase: f.broad_phase.clone(),
             guard: f.guard.clone(),
-            dt: case.dt_fixed,
+            dt: dt_fixed,
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
         })

@@ -168,6 +168,48 @@ impl Simulation {
         self.stages[k].pores_mut().expect("pore stage").set_water(water)
     }
 
+    /// Sets the velocity of every particle (m/s). Frame particles moving with the ground are
+    /// set again by the ground motion at the next step.
+    pub fn set_velocities(&mut self, velocity: &[crate::Vec2]) -> Result<()> {
+        let p = &mut self.world.particles;
+        if velocity.len() != p.len() {
+            return Err(Error::InvalidArgument(format!("{} particles, got {} velocities", p.len(), velocity.len())));
+        }
+        if velocity.iter().any(|v| !(v.x.is_finite() && v.y.is_finite())) {
+            return Err(Error::InvalidArgument("velocities must be finite".into()));
+        }
+        p.velocity.copy_from_slice(velocity);
+        Ok(())
+    }
+
+    /// Holds the given particles fixed (or releases them).
+    pub fn set_fixed(&mut self, indices: &[usize], fixed: bool) -> Result<()> {
+        let n = self.world.particles.len();
+        if let Some(i) = indices.iter().find(|&&i| i >= n) {
+            return Err(Error::InvalidArgument(format!("particle index {i} out of range (N = {n})")));
+        }
+        for &i in indices {
+            self.world.particles.set_fixed(i, fixed);
+        }
+        Ok(())
+    }
+
+    /// Replaces the ground motion from now on (the motion's own times are absolute). A scene
+    /// built still gets a ground-motion stage at the head of its step.
+    pub fn set_ground_motion(&mut self, motion: crate::ground_motion::GroundMotion) {
+        if let Some(m) = self.stages.iter_mut().find_map(|s| s.ground_motion_mut()) {
+            *m = motion;
+            return;
+        }
+        self.stages.insert(0, Box::new(crate::ground_motion::GroundMotionStage { motion }));
+        self.contact_stage += 1;
+        self.pore_stage = self.pore_stage.map(|k| k + 1);
+        if let Some(t) = self.stage_time.as_mut() {
+            t.insert(0, Duration::ZERO);
+        }
+        self.info.stages.insert(0, "ground_motion");
+    }
+
     /// Root-mean-square speed of the grains, m/s.
     pub fn rms_free_speed(&self) -> f64 {
         let p = &self.world.particles;

@@ -112,6 +112,10 @@ pub trait Stage: Send {
     fn pores_mut(&mut self) -> Option<&mut crate::pore::PoreStage> {
         None
     }
+    /// The ground motion, for the ground-motion stage.
+    fn ground_motion_mut(&mut self) -> Option<&mut crate::ground_motion::GroundMotion> {
+        None
+    }
 }
 
 /// Sets forces and torques to zero at the start of the force stages.

@@ -1,0 +1,325 @@
+//! `sandquake._native`: the stepper for Python. A thin layer: every method forwards to the
+//! core crate's `Simulation`; arrays go out as numpy arrays; the core's errors arrive as the
+//! exception classes below.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sandquake::case::{parse_case_file, Case};
+use sandquake::packing::{PackingState, Role};
+use sandquake::scene::SceneSpec;
+use sandquake::{Error, Vec2};
+use std::path::Path;
+
+create_exception!(_native, SandquakeError, PyException, "Base class of sandquake's errors.");
+create_exception!(_native, CaseError, SandquakeError, "A case file or setting is malformed or out of range (names the file and key).");
+create_exception!(_native, UnstableError, SandquakeError, "A setting would make the explicit scheme unstable.");
+create_exception!(_native, BlowUpError, SandquakeError, "The run blew up; the message names step, time, particle and quantity.");
+create_exception!(_native, InputError, SandquakeError, "An input file could not be read.");
+create_exception!(_native, ArgumentError, SandquakeError, "Arguments that do not fit (lengths, indices, values).");
+create_exception!(_native, InterruptedError, SandquakeError, "The run was interrupted.");
+
+fn to_py(e: Error) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        Error::Case { .. } => CaseError::new_err(msg),
+        Error::Unstable(_) => UnstableError::new_err(msg),
+        Error::BlowUp { .. } => BlowUpError::new_err(msg),
+        Error::Io { .. } => InputError::new_err(msg),
+        Error::InvalidArgument(_) => ArgumentError::new_err(msg),
+        Error::Interrupted { .. } => InterruptedError::new_err(msg),
+    }
+}
+
+fn vec2_array<'py>(py: Python<'py>, v: &[Vec2]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y]).collect();
+    PyArray1::from_vec(py, flat).reshape([v.len(), 2]).expect("reshape to (n, 2)")
+}
+
+fn read_vec2(a: &PyReadonlyArray2<f64>, what: &str) -> PyResult<Vec<Vec2>> {
+    let shape = a.shape();
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(ArgumentError::new_err(format!("{what} must have shape (N, 2), got {shape:?}")));
+    }
+    let v = a.as_array();
+    Ok((0..shape[0]).map(|i| Vec2::new(v[[i, 0]], v[[i, 1]])).collect())
+}
+
+/// A running scene.
+#[pyclass(module = "sandquake._native", unsendable)]
+struct Simulation {
+    inner: sandquake::Simulation,
+    /// The case's duration, s (default horizon of `run`).
+    duration: f64,
+}
+
+#[pymethods]
+impl Simulation {
+    /// A simulation of a case file (its packing is settled and cached on first use).
+    #[staticmethod]
+    #[pyo3(signature = (path, threads = 1))]
+    fn from_case(py: Python<'_>, path: &str, threads: usize) -> PyResult<Self> {
+        py.detach(|| {
+            let case = Case::from_path(Path::new(path))?;
+            let (packing, _) = sandquake_io::load_or_settle(&case, threads, |_, _| {})?;
+            let inner = sandquake::Simulation::from_case(&case, &packing, threads)?;
+            Ok(Self { inner, duration: case.file.simulation.duration })
+        })
+        .map_err(to_py)
+    }
+
+    /// A simulation of case text; relative paths resolve against `base_dir`.
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir = ".", threads = 1))]
+    fn from_toml(py: Python<'_>, text: &str, base_dir: &str, threads: usize) -> PyResult<Self> {
+        py.detach(|| {
+            let case = Case::from_toml(text, "<toml>", Path::new(base_dir))?;
+            let (packing, _) = sandquake_io::load_or_settle(&case, threads, |_, _| {})?;
+            let inner = sandquake::Simulation::from_case(&case, &packing, threads)?;
+            Ok(Self { inner, duration: case.file.simulation.duration })
+        })
+        .map_err(to_py)
+    }
+
+    /// A scene from arrays: positions (N, 2) m, radii (N,) m, kinds (N,) 0 grain / 1 laminar
+    /// wall / 2 bottom (moves with the ground), sorted in that order; `case_toml` is a case
+    /// without a [packing] section.
+    #[staticmethod]
+    #[pyo3(signature = (positions, radii, kinds, case_toml, base_dir = ".", threads = 1))]
+    fn from_arrays(
+        positions: PyReadonlyArray2<f64>,
+        radii: PyReadonlyArray1<f64>,
+        kinds: PyReadonlyArray1<u8>,
+        case_toml: &str,
+        base_dir: &str,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let position = read_vec2(&positions, "positions")?;
+        let radius: Vec<f64> = radii.as_array().to_vec();
+        let role: Vec<Role> = kinds
+            .as_array()
+            .iter()
+            .map(|&k| Role::from_code(k).ok_or_else(|| ArgumentError::new_err(format!("kind {k}: allowed are 0 (grain), 1 (wall), 2 (bottom)"))))
+            .collect::<PyResult<_>>()?;
+        if radius.len() != position.len() || role.len() != position.len() {
+            return Err(ArgumentError::new_err(format!(
+                "positions ({}), radii ({}) and kinds ({}) must have the same length",
+                position.len(),
+                radius.len(),
+                role.len()
+            )));
+        }
+        let (file, dt) = parse_case_file(case_toml, "<case_toml>").map_err(to_py)?;
+        let spec = SceneSpec::from_case_file(&file, dt, Path::new(base_dir), "<case_toml>").map_err(to_py)?;
+        let n = position.len();
+        let state = PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role };
+        let inner = sandquake::Simulation::new(&state, spec, threads).map_err(to_py)?;
+        Ok(Self { inner, duration: file.simulation.duration })
+    }
+
+    /// Advances `n` steps with the GIL released.
+    #[pyo3(signature = (n = 1))]
+    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(n)).map_err(to_py)
+    }
+
+    /// Runs to `until` s (default: the case's duration) in chunks of `every` steps (default:
+    /// 1000); after each chunk calls `callback(sim)` if given (a truthy return value stops the
+    /// run) and checks for Ctrl-C (KeyboardInterrupt, between chunks only).
+    #[pyo3(signature = (until = None, every = None, callback = None))]
+    fn run(slf: Bound<'_, Self>, until: Option<f64>, every: Option<u64>, callback: Option<Bound<'_, PyAny>>) -> PyResult<()> {
+        let py = slf.py();
+        let (total, every) = {
+            let s = slf.borrow();
+            let until = until.unwrap_or(s.duration);
+            ((until / s.inner.dt()).round() as u64, every.unwrap_or(1000).max(1))
+        };
+        loop {
+            let done = slf.borrow().inner.steps();
+            if done >= total {
+                return Ok(());
+            }
+            let n = every.min(total - done);
+            {
+                let mut s = slf.borrow_mut();
+                let inner = &mut s.inner;
+                py.detach(|| inner.step(n)).map_err(to_py)?;
+            }
+            py.check_signals()?;
+            if let Some(cb) = &callback {
+                if cb.call1((slf.clone(),))?.is_truthy()? {
+                    return Ok(());
+                }
+            }
+        }
+    }
+
+    /// Simulated time, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    /// Time step, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps()
+    }
+    /// The case's duration, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+    /// Stage names of the step, in order.
+    #[getter]
+    fn stages(&self) -> Vec<&'static str> {
+        self.inner.info().stages.clone()
+    }
+    /// Particle centres, (N, 2) m.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, &self.inner.world().particles.position)
+    }
+    /// Velocities, (N, 2) m/s.
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, &self.inner.world().particles.velocity)
+    }
+    /// Angular velocities, (N,) rad/s.
+    #[getter]
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.world().particles.angular_velocity)
+    }
+    /// Radii, (N,) m.
+    #[getter]
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.world().particles.radius)
+    }
+    /// Kinds, (N,) uint8: 0 grain, 1 laminar wall, 2 moves with the ground.
+    #[getter]
+    fn kinds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
+        let k: Vec<u8> = self.inner.world().particles.kind.iter().map(|k| k.code()).collect();
+        PyArray1::from_vec(py, k)
+    }
+    /// Forces of the last step, (N, 2) N.
+    #[getter]
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, &self.inner.world().force)
+    }
+    /// Which particles are held fixed, (N,) bool.
+    #[getter]
+    fn fixed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        let p = &self.inner.world().particles;
+        PyArray1::from_vec(py, (0..p.len()).map(|i| p.is_fixed(i)).collect())
+    }
+    /// Force-carrying contacts: dict of i, j (uint32), normal_force, tangential_force (N).
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.contacts();
+        let k: Vec<usize> = (0..c.pairs.len()).filter(|&k| c.normal_force[k] != 0.0).collect();
+        let d = PyDict::new(py);
+        d.set_item("i", PyArray1::from_vec(py, k.iter().map(|&k| c.pairs[k][0]).collect()))?;
+        d.set_item("j", PyArray1::from_vec(py, k.iter().map(|&k| c.pairs[k][1]).collect()))?;
+        d.set_item("normal_force", PyArray1::from_vec(py, k.iter().map(|&k| c.normal_force[k]).collect()))?;
+        d.set_item("tangential_force", PyArray1::from_vec(py, k.iter().map(|&k| c.tangential_force[k]).collect()))?;
+        Ok(d)
+    }
+    /// The pores (saturated scenes with pore pressure), or None: dict of area (m^2), water
+    /// (m^2), pressure (N/m), centroid (P, 2) m, polygon_vertices, polygon_offsets.
+    fn pores<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(p) = self.inner.pores() else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("area", PyArray1::from_slice(py, p.area()))?;
+        d.set_item("water", PyArray1::from_slice(py, p.water()))?;
+        d.set_item("pressure", PyArray1::from_slice(py, p.pressure()))?;
+        d.set_item("centroid", vec2_array(py, &p.centroids(&self.inner.world().particles)))?;
+        let (v, o) = p.polygons();
+        d.set_item("polygon_vertices", PyArray1::from_vec(py, v))?;
+        d.set_item("polygon_offsets", PyArray1::from_vec(py, o))?;
+        Ok(Some(d))
+    }
+    /// One sample of the time series as a dict (the same quantities as the HDF5 series).
+    fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.sample();
+        let d = PyDict::new(py);
+        d.set_item("time", s.time)?;
+        d.set_item("input_acceleration", s.input_acceleration)?;
+        d.set_item("porosity", s.porosity)?;
+        d.set_item("block_porosity", PyArray1::from_slice(py, &s.block_porosity))?;
+        d.set_item("kinetic_energy", s.kinetic_energy)?;
+        d.set_item("coordination_number", s.coordination_number)?;
+        d.set_item("mean_normal_force", s.mean_normal_force)?;
+        d.set_item("surface_height", s.surface_height)?;
+        if let Some(p) = s.pore {
+            d.set_item("block_excess_pore_pressure", PyArray1::from_slice(py, &p.block_excess_pore_pressure))?;
+            d.set_item("total_water", p.total_water)?;
+            d.set_item("water_outflow", p.outflow)?;
+            d.set_item("max_excess_pore_pressure", p.max_excess_pore_pressure)?;
+        }
+        Ok(d)
+    }
+    /// Sets every particle's velocity, (N, 2) m/s.
+    fn set_velocities(&mut self, velocities: PyReadonlyArray2<f64>) -> PyResult<()> {
+        let v = read_vec2(&velocities, "velocities")?;
+        self.inner.set_velocities(&v).map_err(to_py)
+    }
+    /// Holds the given particles fixed (or releases them with fixed=False).
+    #[pyo3(signature = (indices, fixed = true))]
+    fn set_fixed(&mut self, indices: Vec<usize>, fixed: bool) -> PyResult<()> {
+        self.inner.set_fixed(&indices, fixed).map_err(to_py)
+    }
+    /// Sets the excess pressure of every pore, (P,) N/m.
+    fn set_pore_pressure(&mut self, pressure: PyReadonlyArray1<f64>) -> PyResult<()> {
+        self.inner.set_pore_pressure(&pressure.as_array().to_vec()).map_err(to_py)
+    }
+    /// Sets the water of every pore, (P,) m^2.
+    fn set_pore_water(&mut self, water: PyReadonlyArray1<f64>) -> PyResult<()> {
+        self.inner.set_pore_water(&water.as_array().to_vec()).map_err(to_py)
+    }
+    /// Replaces the ground motion by a sine of `amplitude` m/s^2 and `frequency` Hz over
+    /// `duration` s from `start` s (default: now), with a cosine `taper` s at both ends.
+    #[pyo3(signature = (amplitude, frequency, duration, start = None, taper = 0.0))]
+    fn set_sine_motion(&mut self, amplitude: f64, frequency: f64, duration: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
+        if !(frequency > 0.0 && duration > 0.0 && amplitude.is_finite() && taper >= 0.0 && 2.0 * taper <= duration) {
+            return Err(ArgumentError::new_err("need frequency > 0 Hz, duration > 0 s, finite amplitude, 0 <= taper <= duration/2"));
+        }
+        let start = start.unwrap_or(self.inner.time());
+        self.inner.set_ground_motion(sandquake::ground_motion::GroundMotion::sine(amplitude, frequency, start, duration, taper));
+        Ok(())
+    }
+    fn __repr__(&self) -> String {
+        let i = self.inner.info();
+        format!("Simulation({} grains, {} wall, {} ground; t = {:.6} s, dt = {:e} s; stages {})", i.n_free, i.n_wall, i.n_ground, self.inner.time(), self.inner.dt(), i.stages.join(" -> "))
+    }
+}
+
+/// Runs a case file exactly as `sandquake run` does, writing HDF5 to `output`.
+#[pyfunction]
+#[pyo3(signature = (path, output, until = None, threads = 1))]
+fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, threads: usize) -> PyResult<()> {
+    let opts = sandquake_cli::RunOptions { output: Some(output.into()), until, threads, quiet: true, timings: false };
+    py.detach(|| sandquake_cli::run(Path::new(path), &opts, Default::default())).map(|_| ()).map_err(to_py)
+}
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Simulation>()?;
+    m.add_function(wrap_pyfunction!(run_case, m)?)?;
+    let py = m.py();
+    m.add("SandquakeError", py.get_type::<SandquakeError>())?;
+    m.add("CaseError", py.get_type::<CaseError>())?;
+    m.add("UnstableError", py.get_type::<UnstableError>())?;
+    m.add("BlowUpError", py.get_type::<BlowUpError>())?;
+    m.add("InputError", py.get_type::<InputError>())?;
+    m.add("ArgumentError", py.get_type::<ArgumentError>())?;
+    m.add("InterruptedError", py.get_type::<InterruptedError>())?;
+    m.add("__version__", sandquake::VERSION)?;
+    Ok(())
+}

@@ -1,0 +1,37 @@
+"""sandquake: 2D DEM of saturated sand under seismic shaking.
+
+The stepper (`Simulation`) is the Rust core, through a thin native module; `results` reads
+HDF5 output files as numpy arrays, `plot` draws the paper's kinds of figure.
+"""
+
+from ._native import (
+    ArgumentError,
+    BlowUpError,
+    CaseError,
+    InputError,
+    InterruptedError,
+    SandquakeError,
+    UnstableError,
+    __version__,
+    run_case,
+)
+from ._native import Simulation as _NativeSimulation
+from . import results
+from ._arrays import from_arrays
+
+Simulation = _NativeSimulation
+
+__all__ = [
+    "Simulation",
+    "from_arrays",
+    "run_case",
+    "results",
+    "SandquakeError",
+    "CaseError",
+    "UnstableError",
+    "BlowUpError",
+    "InputError",
+    "ArgumentError",
+    "InterruptedError",
+    "__version__",
+]

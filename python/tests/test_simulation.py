@@ -1,0 +1,117 @@
+import numpy as np
+import pytest
+
+import sandquake
+from sandquake import results
+
+
+def test_arrays_have_shapes_dtypes_and_units(paper):
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    n = 192 + 47
+    assert s.positions.shape == (n, 2) and s.positions.dtype == np.float64
+    assert s.velocities.shape == (n, 2) and s.angular_velocities.shape == (n,)
+    assert s.radii.shape == (n,) and s.kinds.dtype == np.uint8 and s.forces.shape == (n, 2)
+    grains = s.kinds == 0
+    assert grains.sum() == 192 and np.all(np.diff(s.kinds) >= 0)
+    # metres: radii 0.8-1.25 mm, the box 32 mm wide
+    assert 0.8e-3 <= s.radii[grains].min() and s.radii[grains].max() <= 1.25e-3
+    assert 0.0 <= s.positions[:, 0].min() and s.positions[:, 0].max() <= 0.0321
+    assert s.dt == 1e-6 and s.time == 0.0 and s.duration == pytest.approx(0.2)
+    c = s.contacts()
+    assert set(c) == {"i", "j", "normal_force", "tangential_force"}
+    assert c["i"].dtype == np.uint32 and np.all(c["i"] < c["j"]) and np.all(c["normal_force"] > 0)
+    assert s.pores() is None  # dry
+    sample = s.sample()
+    assert 0.1 < sample["porosity"] < 0.4 and sample["block_porosity"].shape == (6,)
+
+
+def test_stepping_in_python_matches_the_cli(paper, tmp_path):
+    out = tmp_path / "case2.h5"
+    sandquake.run_case(str(paper / "case2.toml"), str(out), until=0.002)
+    r = results.open_result(str(out))
+    assert r.attrs["status"] == "complete" and r.attrs["steps"] == 2000
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    s.step(2000)
+    last = r.snapshots[-1]
+    assert last.time == pytest.approx(s.time)
+    np.testing.assert_array_equal(last.position, s.positions)
+    np.testing.assert_array_equal(last.velocity, s.velocities)
+
+
+def test_run_with_callback_and_every(paper):
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    seen = []
+    s.run(until=0.003, every=500, callback=lambda sim: seen.append(sim.steps))
+    assert seen == [500, 1000, 1500, 2000, 2500, 3000] and s.steps == 3000
+    s2 = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    s2.run(until=0.003, every=500, callback=lambda sim: sim.steps >= 1000)  # truthy stops
+    assert s2.steps == 1000
+
+
+def test_writes_take_effect(paper):
+    s = sandquake.Simulation.from_case(str(paper / "case1.toml"))
+    grain = 100
+    before = s.positions[grain].copy()
+    s.set_fixed([grain])
+    assert s.fixed[grain] and not s.fixed[grain + 1]
+    s.step(2000)
+    np.testing.assert_array_equal(s.positions[grain], before)
+    assert np.any(s.positions[grain + 1] != before)
+    p = s.pores()
+    u = np.linspace(-0.1, 0.1, p["area"].size)
+    s.set_pore_pressure(u)
+    np.testing.assert_allclose(s.pores()["pressure"], u, rtol=0, atol=1e-12)
+    w = s.pores()["water"] * 1.0001
+    s.set_pore_water(w)
+    np.testing.assert_array_equal(s.pores()["water"], w)
+    v = np.zeros_like(s.velocities)
+    v[0] = [0.01, 0.0]
+    s.set_velocities(v)
+    np.testing.assert_array_equal(s.velocities, v)
+    s.set_sine_motion(5.0, 50.0, 0.02)
+    s.step(5000)
+    assert abs(s.sample()["input_acceleration"]) > 0.1
+
+
+def test_from_arrays_scene_runs_dry_and_saturated():
+    # three grains resting above a bottom row of five disks
+    r = 1e-3
+    bottom = [[2 * r * k, 0.0] for k in range(5)]
+    grains = [[2 * r, 2.2 * r], [3.05 * r, 4.0 * r], [5.0 * r, 2.3 * r]]
+    pos = np.array(grains + bottom)
+    kinds = np.array([0] * 3 + [2] * 5, dtype=np.uint8)
+    radii = np.full(len(pos), r)
+    s = sandquake.from_arrays(pos, radii, kinds, simulation={"duration": 0.01, "dt": "auto"})
+    z0 = s.positions[:3, 1].copy()
+    s.run()
+    assert abs(s.time - 0.01) <= s.dt  # the nearest whole number of steps
+    assert np.all(s.positions[:3, 1] < z0), "grains settle under gravity"
+    wet = sandquake.from_arrays(
+        pos,
+        radii,
+        kinds,
+        water={"bulk_modulus": 2.4e3, "permeability_open": 1e3, "permeability_contact": 1e2, "permeability_frame": 0.0, "initial_relaxation": 0.0},
+    )
+    assert "pore_water" in wet.stages and wet.pores() is not None
+    wet.step(100)
+
+
+def test_errors_are_typed(paper, tmp_path):
+    with pytest.raises(sandquake.CaseError, match="contact.normal.stiffnes"):
+        bad = (paper / "case2.toml").read_text().replace("stiffness = 1.4e5", "stiffnes = 1.4e5")
+        sandquake.Simulation.from_toml(bad, base_dir=str(paper))
+    with pytest.raises(sandquake.UnstableError, match="stability limit"):
+        sandquake.Simulation.from_toml((paper / "case2.toml").read_text().replace("dt = 1.0e-6 ", "dt = 1.0e-4 "), base_dir=str(paper))
+    with pytest.raises(sandquake.InputError):
+        sandquake.Simulation.from_case(str(tmp_path / "missing.toml"))
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    with pytest.raises(sandquake.ArgumentError, match=r"\(N, 2\)"):
+        s.set_velocities(np.zeros((3, 3)))
+    with pytest.raises(sandquake.ArgumentError, match="no pore network"):
+        s.set_pore_pressure(np.zeros(3))
+    v = np.zeros_like(s.velocities)
+    v[0] = [1.0e4, 0.0]  # ten metres per step
+    s.set_velocities(v)
+    with pytest.raises(sandquake.BlowUpError, match="particle 0"):
+        s.step(10)
+    assert issubclass(sandquake.BlowUpError, sandquake.SandquakeError)
