@@ -302,3 +302,29 @@ fn buoyancy_reduces_contact_forces_by_the_density_ratio() {
     eprintln!("buoyancy: mean normal force dry {f_dry:e} N, saturated {f_wet:e} N, ratio {ratio:.4} (expected {expected:.4})");
     assert!((ratio - expected).abs() < 0.03 * expected, "contact forces wet/dry {ratio:.4} vs {expected:.4}");
 }
+
+#[test]
+fn an_unstable_pore_flow_is_refused_then_caught_with_a_diagnosis() {
+    let (case, packing) = paper_case("case3");
+    let mut spec = SceneSpec::from_case(&case).unwrap();
+    spec.motion = sandquake::ground_motion::GroundMotion::still();
+    // 30 steps of flow at once: 3e-5 s against the explicit limit of about 6e-6 s
+    spec.water.as_mut().unwrap().flow_interval = 30;
+    match Simulation::new(&packing, spec.clone(), 1) {
+        Err(sandquake::Error::Unstable(msg)) => assert!(msg.contains("pore-pressure update"), "{msg}"),
+        other => panic!("expected a refusal, got {:?}", other.err()),
+    }
+    spec.allow_unstable = true;
+    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+    let n = sim.pores().unwrap().area().len();
+    sim.set_pore_pressure(&vec![0.05; n]).unwrap();
+    let err = sim.step(20_000).unwrap_err();
+    eprintln!("{err}");
+    match &err {
+        sandquake::Error::BlowUp { quantity, step, .. } => {
+            assert!(quantity.contains("water of pore"), "{quantity}");
+            assert!(*step > 30, "grew over several flow updates before it was caught");
+        }
+        other => panic!("expected a blow-up, got {other:?}"),
+    }
+}

@@ -215,7 +215,7 @@ impl PoreStage {
             return Err(crate::Error::InvalidArgument(format!("pore {k}: water must be a positive area in m^2, got {}", water[k])));
         }
         self.water.copy_from_slice(water);
-        self.update_pressure();
+        let _ = self.update_pressure();
         Ok(())
     }
 
@@ -231,14 +231,33 @@ impl PoreStage {
         for k in 0..self.water.len() {
             self.water[k] = self.area[k] / (1.0 - pressure[k] / ew);
         }
-        self.update_pressure();
+        let _ = self.update_pressure();
         Ok(())
     }
 
-    fn update_pressure(&mut self) {
+    /// U = E_w (W - A) / W for every pore; returns false if some pore has lost its water
+    /// (W <= 0) or its pressure is not finite.
+    fn update_pressure(&mut self) -> bool {
         let ew = self.settings.bulk_modulus;
+        let mut ok = true;
         for ((u, w), a) in self.pressure.iter_mut().zip(&self.water).zip(&self.area) {
             *u = ew * (w - a) / w;
+            ok &= *w > 0.0 && u.is_finite();
+        }
+        ok
+    }
+
+    /// The diagnosis when [`Self::update_pressure`] failed.
+    fn pressure_error(&self, world: &World) -> crate::Error {
+        let k = (0..self.water.len()).find(|&k| !(self.water[k] > 0.0 && self.pressure[k].is_finite())).unwrap_or(0);
+        crate::Error::BlowUp {
+            step: world.step + 1,
+            time: world.time + world.dt,
+            particle: self.triangles.iter().find(|t| t.pore as usize == k).map(|t| t.v[0] as usize).unwrap_or(0),
+            quantity: format!("water of pore {k} (m^2; its pressure {:e} N/m)", self.pressure[k]),
+            value: self.water[k],
+            limit: 0.0,
+            hint: "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed.".into(),
         }
     }
 
@@ -337,7 +356,7 @@ impl PoreStage {
             self.map_water(&old_topo, p);
         }
         self.pressure = vec![0.0; n];
-        self.update_pressure();
+        let _ = self.update_pressure();
         let shift = Vec2::new(world.ground.displacement, 0.0);
         self.reference = p.position.iter().map(|x| x - shift).collect();
         self.steps_since_rebuild = 0;
@@ -611,7 +630,9 @@ impl Stage for PoreStage {
         } else {
             self.update_edges(&world.particles);
             self.compute_areas(&world.particles);
-            self.update_pressure();
+            if !self.update_pressure() {
+                return Err(self.pressure_error(world));
+            }
         }
         // Pressure forces (Eq. 3): -U_K times the arc integrals, on each corner particle.
         for t in &self.triangles {
