@@ -107,3 +107,44 @@ fn sliding_disk_decelerates_at_mu_g_then_rolls_at_five_sevenths() {
     assert!((v_end - 5.0 / 7.0 * v0).abs() / v0 < 0.01, "rolling speed {v_end} vs 5/7 v0");
     assert!((v_end + w_end * r).abs() / v0 < 0.01, "rolls without slip: v {v_end}, w r {}", w_end * r);
 }
+
+/// Two bonded grains (linear spring in tension and compression, no damping) oscillating about
+/// their touching distance: the separation is harmonic about d = 2r with w = sqrt(k / (m/2)).
+fn bonded_oscillator_velocity_error(integrator: sandquake::case::IntegratorName, dt: f64) -> f64 {
+    let r = 1.0e-3;
+    let k = 1.4e5;
+    let v = 0.01; // relative speed, m/s
+    let mut st = state(vec![Vec2::new(-r, 0.0), Vec2::new(r - 1e-12, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
+    st.velocity = vec![Vec2::new(0.5 * v, 0.0), Vec2::new(-0.5 * v, 0.0)];
+    let normal = sandquake::case::NormalSection { model: sandquake::case::NormalModelName::LinearBonded, stiffness: k, unloading_ratio: None };
+    let mut s = spec(normal, frictionless(), undamped(), 0.0, dt);
+    s.integrator = integrator;
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
+    let w = (k / (0.5 * m)).sqrt();
+    let t_end = 1.3 * 2.0 * std::f64::consts::PI / w;
+    let steps = (t_end / dt).round() as u64;
+    sim.step(steps).unwrap();
+    let t = steps as f64 * dt;
+    let p = &sim.world().particles;
+    // Velocity: symplectic Euler's positions are those of leapfrog (up to its first kick), its
+    // velocities are the half-step ones, so the order shows in the velocity.
+    // d(t) = 2r - 1e-12 cos(w t) - (v/w) sin(w t)
+    let rel = p.velocity[1].x - p.velocity[0].x;
+    let exact = 1e-12 * w * (w * t).sin() - v * (w * t).cos();
+    (rel - exact).abs()
+}
+
+#[test]
+fn velocity_verlet_is_second_order_and_symplectic_euler_first() {
+    use sandquake::case::IntegratorName::*;
+    let base = 1.0e-6; // w dt = 0.16
+    for (integrator, order) in [(VelocityVerlet, 2.0), (SymplecticEuler, 1.0)] {
+        let e: Vec<f64> = [1.0, 0.5, 0.25].iter().map(|f| bonded_oscillator_velocity_error(integrator, base * f)).collect();
+        let observed = [(e[0] / e[1]).log2(), (e[1] / e[2]).log2()];
+        eprintln!("{integrator:?}: errors {e:?}, observed order {observed:?}");
+        for o in observed {
+            assert!((o - order).abs() < 0.25, "{integrator:?}: observed order {o}, expected {order}");
+        }
+    }
+}

@@ -27,6 +27,7 @@ pub fn spec(normal: NormalSection, tangential: TangentialSection, damping: Dampi
         dt: Some(dt),
         dt_safety: 0.5,
         allow_unstable: false,
+        integrator: IntegratorName::VelocityVerlet,
     }
 }
 

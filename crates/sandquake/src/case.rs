@@ -59,6 +59,8 @@ pub enum IntegratorName {
     /// Velocity Verlet (kick-drift-kick leapfrog), second order.
     #[default]
     VelocityVerlet,
+    /// Symplectic (semi-implicit) Euler, first order: the classic DEM update.
+    SymplecticEuler,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -1,4 +1,5 @@
-//! Time integration: velocity Verlet (kick-drift-kick leapfrog), second order.
+//! Time integration: velocity Verlet (kick-drift-kick leapfrog, second order) or symplectic
+//! Euler (kick-drift with full steps, first order: the classic DEM update).
 //!
 //! The step opens with [`KickDrift`] (half kick with the forces of the last step, then a full
 //! drift; frame particles that move with the ground are placed on it) and closes with
@@ -124,6 +125,67 @@ impl<const ROTATES: bool> Stage for Kick<ROTATES> {
             Ok(())
         } else {
             Err(self.diagnose(world))
+        }
+    }
+}
+
+/// First-order symplectic (semi-implicit) Euler: v += dt f/m with the forces of the last step,
+/// then x += dt v; the forces of the step then see the new positions and velocities.
+pub struct EulerKickDrift<const ROTATES: bool>;
+
+impl<const ROTATES: bool> Stage for EulerKickDrift<ROTATES> {
+    fn name(&self) -> &'static str {
+        "integrate"
+    }
+    fn run(&mut self, world: &mut World) -> Result<()> {
+        let dt = world.dt;
+        let p = &mut world.particles;
+        for i in p.free() {
+            p.velocity[i] += world.force[i] * (dt * p.inv_mass[i]);
+            p.position[i] += p.velocity[i] * dt;
+            if ROTATES {
+                p.angular_velocity[i] += world.torque[i] * dt * p.inv_inertia[i];
+                p.rotation[i] += p.angular_velocity[i] * dt;
+            }
+        }
+        for i in p.walls() {
+            p.velocity[i].x += world.force[i].x * dt * p.inv_mass[i];
+            p.position[i].x += p.velocity[i].x * dt;
+        }
+        let g = world.ground;
+        for i in p.ground() {
+            p.position[i] = p.rest_position[i] + Vec2::new(g.displacement, 0.0);
+            p.velocity[i] = Vec2::new(g.velocity, 0.0);
+        }
+        Ok(())
+    }
+}
+
+/// The end of a symplectic-Euler step: the same guard as [`Kick`], without a kick.
+pub struct EulerGuard {
+    check: Kick<false>,
+}
+
+impl EulerGuard {
+    pub fn new(p: &Particles, dt: f64, max_step_fraction: f64) -> Self {
+        Self { check: Kick::new(p, dt, max_step_fraction) }
+    }
+}
+
+impl Stage for EulerGuard {
+    fn name(&self) -> &'static str {
+        "integrate"
+    }
+    fn run(&mut self, world: &mut World) -> Result<()> {
+        let p = &world.particles;
+        let mut ok = true;
+        for i in p.free().chain(p.walls()) {
+            ok &= p.velocity[i].norm_squared() <= self.check.speed_limit2[i];
+        }
+        if ok {
+            Ok(())
+        } else {
+            Err(self.check.diagnose(world))
         }
     }
 }

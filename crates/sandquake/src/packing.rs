@@ -150,6 +150,7 @@ pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
         dt: Some(st.dt),
         dt_safety: 0.5,
         allow_unstable: false,
+        integrator: IntegratorName::VelocityVerlet,
     }
 }
 

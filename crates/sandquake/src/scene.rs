@@ -6,7 +6,7 @@ use crate::contact::{build_contact_stage, LawSummary};
 use crate::error::{Error, Result};
 use crate::frame::{wall_chains, WallShear};
 use crate::ground_motion::{GroundMotion, GroundMotionStage};
-use crate::integrator::{Kick, KickDrift};
+use crate::integrator::{EulerGuard, EulerKickDrift, Kick, KickDrift};
 use crate::packing::{PackingState, Role};
 use crate::pore::{PoreSettings, PoreStage};
 use crate::particles::{Kind, MassModel, Particles};
@@ -28,6 +28,7 @@ pub struct SceneSpec {
     pub dt: Option<f64>,
     pub dt_safety: f64,
     pub allow_unstable: bool,
+    pub integrator: IntegratorName,
 }
 
 impl SceneSpec {
@@ -47,6 +48,7 @@ impl SceneSpec {
             broad_phase: f.broad_phase.clone(),
             guard: f.guard.clone(),
             dt: dt_fixed,
+            integrator: f.simulation.integrator,
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
         })
@@ -221,11 +223,13 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         stages.push(Box::new(GroundMotionStage { motion: spec.motion.clone() }));
     }
     let rotates = law.rotates;
-    if rotates {
-        stages.push(Box::new(KickDrift::<true>::new(&particles)));
-    } else {
-        stages.push(Box::new(KickDrift::<false>::new(&particles)));
-    }
+    let euler = spec.integrator == IntegratorName::SymplecticEuler;
+    stages.push(match (euler, rotates) {
+        (false, true) => Box::new(KickDrift::<true>::new(&particles)),
+        (false, false) => Box::new(KickDrift::<false>::new(&particles)),
+        (true, true) => Box::new(EulerKickDrift::<true>),
+        (true, false) => Box::new(EulerKickDrift::<false>),
+    });
     let force_start = stages.len();
     stages.push(Box::new(VerletBroadPhase::new(spec.broad_phase.skin)));
     stages.push(Box::new(ResetForces));
@@ -242,11 +246,12 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         stages.push(Box::new(WallShear::new(chains, spec.frame.wall_shear_stiffness, spec.frame.wall_shear_damping)));
     }
     let force_stages = force_start..stages.len();
-    if rotates {
-        stages.push(Box::new(Kick::<true>::new(&particles, dt, spec.guard.max_step_displacement)));
-    } else {
-        stages.push(Box::new(Kick::<false>::new(&particles, dt, spec.guard.max_step_displacement)));
-    }
+    let guard = spec.guard.max_step_displacement;
+    stages.push(match (euler, rotates) {
+        (false, true) => Box::new(Kick::<true>::new(&particles, dt, guard)),
+        (false, false) => Box::new(Kick::<false>::new(&particles, dt, guard)),
+        (true, _) => Box::new(EulerGuard::new(&particles, dt, guard)),
+    });
     let info = SceneInfo {
         dt,
         limits,
