@@ -23,6 +23,7 @@ fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
         rebuild_interval: u64::MAX,
         rebuild_displacement: f64::INFINITY,
         flow_interval: 1,
+        solver: sandquake::pore::PoreSolver::Explicit,
     }
 }
 
@@ -326,5 +327,58 @@ fn an_unstable_pore_flow_is_refused_then_caught_with_a_diagnosis() {
             assert!(*step > 30, "grew over several flow updates before it was caught");
         }
         other => panic!("expected a blow-up, got {other:?}"),
+    }
+}
+
+/// Block rows (bottom, middle, top) of a still network after `steps` flow steps from U = 1.
+fn drain(solver: sandquake::pore::PoreSolver, k1: f64, dt: f64, steps: usize) -> Result<([f64; 3], f64, f64), sandquake::Error> {
+    let (_, packing) = paper_case("case1");
+    let mut world = world_of(&packing);
+    world.dt = dt;
+    let mut s = settings(k1, 0.1 * k1, 0.0);
+    s.solver = solver;
+    let mut stage = PoreStage::new(s, &world);
+    let n = stage.area().len();
+    stage.set_pressure(&vec![1.0; n]).unwrap();
+    let total0 = stage.total_water();
+    for _ in 0..steps {
+        world.force.fill(Vec2::zeros());
+        stage.run(&mut world)?;
+    }
+    let geometry = FrameGeometry::of(&world.particles);
+    let region = sandquake::diagnostics::region(&world.particles, &geometry, 0.0);
+    let b = stage.block_pressure(&world.particles, &region);
+    let balance = (total0 - stage.total_water() - stage.outflow()).abs() / total0;
+    Ok(([(b[0] + b[1]) / 2.0, (b[2] + b[3]) / 2.0, (b[4] + b[5]) / 2.0], balance, stage.pressure().iter().fold(0.0f64, |m, u| m.max(u.abs()))))
+}
+
+#[test]
+fn implicit_pore_solver_matches_explicit_where_both_are_stable() {
+    let implicit = sandquake::pore::PoreSolver::Implicit { tolerance: 1e-12, max_iterations: 500 };
+    // 0.05 s of drainage at k1 = 1e3 1/s, dt = 2e-6 s (explicit limit ~6e-4 s)
+    let (e, be, _) = drain(sandquake::pore::PoreSolver::Explicit, 1e3, 2e-6, 25_000).unwrap();
+    let (i, bi, _) = drain(implicit, 1e3, 2e-6, 25_000).unwrap();
+    eprintln!("explicit {e:?}, implicit {i:?}");
+    for r in 0..3 {
+        // both first order in time; their difference is O(rate dt) ~ 3e-3 of the pressure
+        // (measured 1e-5)
+        assert!((e[r] - i[r]).abs() < 3e-3, "row {r}: explicit {} vs implicit {}", e[r], i[r]);
+    }
+    assert!(e[2] < 0.6 && e[2] < e[1] && e[1] < e[0], "the top drained first: {e:?}");
+    assert!(be < 1e-12 && bi < 1e-12, "water balance {be:e} {bi:e}");
+}
+
+#[test]
+fn implicit_pore_solver_is_stable_for_gravel_where_explicit_is_not() {
+    // k1 = 1e8 1/s: the explicit limit is ~6e-9 s, 170 times below dt = 1e-6 s
+    let implicit = sandquake::pore::PoreSolver::Implicit { tolerance: 1e-10, max_iterations: 2000 };
+    let (rows, balance, umax) = drain(implicit, 1e8, 1e-6, 2000).unwrap();
+    eprintln!("gravel, implicit: rows {rows:?}, largest |U| {umax:e}, balance {balance:e}");
+    assert!(umax < 1e-3, "drained almost at once: {umax}");
+    assert!(balance < 1e-12);
+    // the explicit update on the same network is caught blowing up at once
+    match drain(sandquake::pore::PoreSolver::Explicit, 1e8, 1e-6, 50) {
+        Err(sandquake::Error::BlowUp { quantity, .. }) => assert!(quantity.contains("pore"), "{quantity}"),
+        other => panic!("expected the explicit update to blow up, got {other:?}"),
     }
 }

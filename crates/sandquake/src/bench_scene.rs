@@ -212,6 +212,9 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
         rebuild_interval: 1000,
         rebuild_displacement: 1.0e-4,
         flow_interval: 1,
+        pore_solver: PoreSolverName::Explicit,
+        solver_tolerance: 1.0e-10,
+        solver_max_iterations: 500,
         initial_relaxation: 0.0,
     });
     s

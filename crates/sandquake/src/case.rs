@@ -260,10 +260,33 @@ pub struct WaterSection {
     /// explicit flow limit that `check` prints.
     #[serde(default = "default_flow_interval")]
     pub flow_interval: u64,
+    /// "explicit" (forward Euler, limited by the flow limit `check` prints) or "implicit"
+    /// (linearised backward Euler with a CG solve: stable at any permeability and E_w).
+    #[serde(default)]
+    pub pore_solver: PoreSolverName,
+    /// Implicit: relative residual at which the CG solve stops.
+    #[serde(default = "default_solver_tolerance")]
+    pub solver_tolerance: f64,
+    /// Implicit: CG iteration cap per solve.
+    #[serde(default = "default_solver_max_iterations")]
+    pub solver_max_iterations: usize,
     /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
     /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
     #[serde(default = "default_initial_relaxation")]
     pub initial_relaxation: f64,
+}
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PoreSolverName {
+    #[default]
+    Explicit,
+    Implicit,
+}
+fn default_solver_tolerance() -> f64 {
+    1.0e-10
+}
+fn default_solver_max_iterations() -> usize {
+    500
 }
 fn default_flow_interval() -> u64 {
     1
@@ -724,6 +747,10 @@ fn validate_case(f: &CaseFile, file: &str) -> Result<Option<f64>> {
             }
             c.positive("water.rebuild_displacement", w.rebuild_displacement, "m")?;
             c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
+            c.range("water.solver_tolerance", w.solver_tolerance, 1e-16, 1e-2, "a relative residual")?;
+            if w.solver_max_iterations == 0 {
+                return Err(c.err("water.solver_max_iterations", "must be at least 1".into()));
+            }
             if w.flow_interval == 0 {
                 return Err(c.err("water.flow_interval", "must be at least 1 step".into()));
             }

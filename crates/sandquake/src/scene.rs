@@ -67,6 +67,12 @@ impl SceneSpec {
             rebuild_interval: w.rebuild_interval,
             rebuild_displacement: w.rebuild_displacement,
             flow_interval: w.flow_interval,
+            solver: match w.pore_solver {
+                PoreSolverName::Explicit => crate::pore::PoreSolver::Explicit,
+                PoreSolverName::Implicit => {
+                    crate::pore::PoreSolver::Implicit { tolerance: w.solver_tolerance, max_iterations: w.solver_max_iterations }
+                }
+            },
         })
     }
 
@@ -185,12 +191,15 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
                 0.0,
             ));
         }
-        // the flow advances flow_interval steps at once: its limit on dt is that much smaller
-        let interval = settings.flow_interval as f64;
-        limits.push(StabilityLimit::rate(
-            format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
-            pores.flow_rate_bound(p) * interval,
-        ));
+        // the flow advances flow_interval steps at once: its limit on dt is that much smaller;
+        // the implicit solver has none
+        if settings.solver == crate::pore::PoreSolver::Explicit {
+            let interval = settings.flow_interval as f64;
+            limits.push(StabilityLimit::rate(
+                format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
+                pores.flow_rate_bound(p) * interval,
+            ));
+        }
         pores
     });
     let bind = binding(&limits).expect("at least the normal contact limit").clone();

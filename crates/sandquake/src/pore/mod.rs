@@ -66,6 +66,25 @@ pub struct PoreSettings {
     /// Update the water by Darcy flow every this many steps, with that many time steps at once
     /// (pressures and forces are updated every step). 1: every step.
     pub flow_interval: u64,
+    /// How the flow is advanced.
+    pub solver: PoreSolver,
+}
+
+/// The time integration of the pore flow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PoreSolver {
+    /// Forward Euler on the fluxes: cheap, stable below the explicit flow limit.
+    Explicit,
+    /// Backward Euler, linearised about the current state (dU/dW = E_w A / W^2, link
+    /// conductances frozen), solved by conjugate gradients with a Jacobi preconditioner on the
+    /// symmetric positive-definite network matrix; stable at any permeability and E_w. The water
+    /// is then moved by the resulting fluxes, so it is conserved whatever the solver residual.
+    Implicit {
+        /// Relative residual at which CG stops.
+        tolerance: f64,
+        /// Iteration cap (reaching it is counted, see `PoreStage::solver_stats`).
+        max_iterations: usize,
+    },
 }
 
 /// Darcy flux from pore a to pore b, m^2/s (Eqs. 8-10): K A_ab (U_a - U_b) / E_w with
@@ -115,6 +134,8 @@ pub struct PoreStage {
     pressure: Vec<f64>,
     /// Water change of the current step, m^2 (scratch).
     dwater: Vec<f64>,
+    /// Implicit solver scratch and statistics.
+    implicit: ImplicitScratch,
     /// Water that has left through the outside (flow and rebuild exchange), m^2.
     outflow: f64,
     /// Of which exchanged at rebuilds, m^2.
@@ -163,6 +184,7 @@ impl PoreStage {
             water: Vec::new(),
             pressure: Vec::new(),
             dwater: Vec::new(),
+            implicit: ImplicitScratch::default(),
             outflow: 0.0,
             rebuild_exchange: 0.0,
             reference: Vec::new(),
@@ -556,6 +578,196 @@ impl PoreStage {
     }
 }
 
+#[derive(Debug, Default, Clone)]
+struct ImplicitScratch {
+    /// Per link (all kinds, in order): ends (b = OUTSIDE for the outside) and conductance
+    /// C = K A_ab / E_w, m^2 s / (N/m) ... per unit pressure.
+    a: Vec<u32>,
+    b: Vec<u32>,
+    c: Vec<f64>,
+    /// CG vectors.
+    x: Vec<f64>,
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    diag: Vec<f64>,
+    inv_s: Vec<f64>,
+    solves: u64,
+    iterations: u64,
+    unconverged: u64,
+}
+
+impl PoreStage {
+    /// Forward Euler: every flux from this step's W, A and U.
+    fn explicit_flow(&mut self, dt: f64) {
+        let ew = self.settings.bulk_modulus;
+        self.dwater.clear();
+        self.dwater.resize(self.water.len(), 0.0);
+        for l in &self.topo.links {
+            let (a, b) = (l.a as usize, l.b as usize);
+            let k = self.grain_permeability(l.edge as usize);
+            let q = dt * darcy_flux(k, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
+            self.dwater[a] -= q;
+            self.dwater[b] += q;
+        }
+        for l in &self.topo.surface_links {
+            let a = l.a as usize;
+            let k = self.grain_permeability(l.edge as usize);
+            let q = dt * darcy_flux_to_outside(k, self.water[a], self.pressure[a], ew);
+            self.dwater[a] -= q;
+            self.outflow += q;
+        }
+        let k3 = self.settings.permeability_frame;
+        for l in &self.topo.frame_links {
+            let a = l.a as usize;
+            if l.b == OUTSIDE {
+                let q = dt * darcy_flux_to_outside(k3, self.water[a], self.pressure[a], ew);
+                self.dwater[a] -= q;
+                self.outflow += q;
+            } else {
+                let b = l.b as usize;
+                let q = dt * darcy_flux(k3, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
+                self.dwater[a] -= q;
+                self.dwater[b] += q;
+            }
+        }
+        for (w, d) in self.water.iter_mut().zip(&self.dwater) {
+            *w += d;
+        }
+    }
+
+    /// y = M x for the implicit network matrix M = diag(1/s) + dt (conductance Laplacian).
+    fn apply(sc: &ImplicitScratch, dt: f64, x: &[f64], y: &mut [f64]) {
+        for k in 0..x.len() {
+            y[k] = sc.inv_s[k] * x[k];
+        }
+        for l in 0..sc.c.len() {
+            let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
+            if b == OUTSIDE {
+                y[a] += c * x[a];
+            } else {
+                let b = b as usize;
+                let f = c * (x[a] - x[b]);
+                y[a] += f;
+                y[b] -= f;
+            }
+        }
+    }
+
+    /// Backward Euler on the pressures, linearised; the water then moves by the fluxes of the
+    /// solved pressures (conservative whatever the residual).
+    fn implicit_flow(&mut self, dt: f64, tolerance: f64, max_iterations: usize) {
+        let ew = self.settings.bulk_modulus;
+        let n = self.water.len();
+        let mut sc = std::mem::take(&mut self.implicit);
+        sc.a.clear();
+        sc.b.clear();
+        sc.c.clear();
+        let k3 = self.settings.permeability_frame;
+        let grain = self.topo.links.iter().chain(&self.topo.surface_links).map(|l| (l, self.grain_permeability(l.edge as usize)));
+        let frame = self.topo.frame_links.iter().map(|l| (l, k3));
+        for (l, k) in grain.chain(frame) {
+            let a = l.a as usize;
+            let akl = if l.b == OUTSIDE { self.water[a] } else { self.water[a] * self.water[l.b as usize] / (self.area[a] + self.area[l.b as usize]) };
+            sc.a.push(l.a);
+            sc.b.push(l.b);
+            sc.c.push(k * akl / ew);
+        }
+        // 1/s with s = dU/dW = E_w A / W^2
+        sc.inv_s.clear();
+        sc.inv_s.extend((0..n).map(|k| self.water[k] * self.water[k] / (ew * self.area[k])));
+        sc.diag.clear();
+        sc.diag.extend_from_slice(&sc.inv_s);
+        for l in 0..sc.c.len() {
+            let c = dt * sc.c[l];
+            sc.diag[sc.a[l] as usize] += c;
+            if sc.b[l] != OUTSIDE {
+                sc.diag[sc.b[l] as usize] += c;
+            }
+        }
+        // b = -dt L U (the explicit fluxes)
+        for v in [&mut sc.x, &mut sc.r, &mut sc.z, &mut sc.p, &mut sc.q] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        for l in 0..sc.c.len() {
+            let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
+            if b == OUTSIDE {
+                sc.r[a] -= c * self.pressure[a];
+            } else {
+                let b = b as usize;
+                let f = c * (self.pressure[a] - self.pressure[b]);
+                sc.r[a] -= f;
+                sc.r[b] += f;
+            }
+        }
+        // PCG from x = 0 (r = b)
+        let norm_b = sc.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut iterations = 0;
+        if norm_b > 0.0 {
+            for k in 0..n {
+                sc.z[k] = sc.r[k] / sc.diag[k];
+            }
+            sc.p.copy_from_slice(&sc.z);
+            let mut rz: f64 = sc.r.iter().zip(&sc.z).map(|(a, b)| a * b).sum();
+            while iterations < max_iterations {
+                iterations += 1;
+                let mut q = std::mem::take(&mut sc.q);
+                Self::apply(&sc, dt, &sc.p, &mut q);
+                sc.q = q;
+                let alpha = rz / sc.p.iter().zip(&sc.q).map(|(a, b)| a * b).sum::<f64>();
+                for k in 0..n {
+                    sc.x[k] += alpha * sc.p[k];
+                    sc.r[k] -= alpha * sc.q[k];
+                }
+                if sc.r.iter().map(|v| v * v).sum::<f64>().sqrt() <= tolerance * norm_b {
+                    break;
+                }
+                for k in 0..n {
+                    sc.z[k] = sc.r[k] / sc.diag[k];
+                }
+                let rz_new: f64 = sc.r.iter().zip(&sc.z).map(|(a, b)| a * b).sum();
+                let beta = rz_new / rz;
+                rz = rz_new;
+                for k in 0..n {
+                    sc.p[k] = sc.z[k] + beta * sc.p[k];
+                }
+            }
+            if iterations >= max_iterations {
+                sc.unconverged += 1;
+            }
+        }
+        sc.solves += 1;
+        sc.iterations += iterations as u64;
+        // fluxes of the new pressures U + dU
+        self.dwater.clear();
+        self.dwater.resize(n, 0.0);
+        for l in 0..sc.c.len() {
+            let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
+            if b == OUTSIDE {
+                let q = c * (self.pressure[a] + sc.x[a]);
+                self.dwater[a] -= q;
+                self.outflow += q;
+            } else {
+                let b = b as usize;
+                let q = c * (self.pressure[a] + sc.x[a] - self.pressure[b] - sc.x[b]);
+                self.dwater[a] -= q;
+                self.dwater[b] += q;
+            }
+        }
+        for (w, d) in self.water.iter_mut().zip(&self.dwater) {
+            *w += d;
+        }
+        self.implicit = sc;
+    }
+
+    /// Implicit solver statistics: (solves, total CG iterations, solves that hit the cap).
+    pub fn solver_stats(&self) -> (u64, u64, u64) {
+        (self.implicit.solves, self.implicit.iterations, self.implicit.unconverged)
+    }
+}
+
 /// Point location in a (possibly slightly distorted) old triangulation, by a bucket grid.
 struct Locator {
     origin: Vec2,
@@ -647,39 +859,10 @@ impl Stage for PoreStage {
         if world.step % self.settings.flow_interval != 0 {
             return Ok(());
         }
-        let (ew, dt) = (self.settings.bulk_modulus, world.dt * self.settings.flow_interval as f64);
-        self.dwater.clear();
-        self.dwater.resize(self.water.len(), 0.0);
-        for l in &self.topo.links {
-            let (a, b) = (l.a as usize, l.b as usize);
-            let k = self.grain_permeability(l.edge as usize);
-            let q = dt * darcy_flux(k, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
-            self.dwater[a] -= q;
-            self.dwater[b] += q;
-        }
-        for l in &self.topo.surface_links {
-            let a = l.a as usize;
-            let k = self.grain_permeability(l.edge as usize);
-            let q = dt * darcy_flux_to_outside(k, self.water[a], self.pressure[a], ew);
-            self.dwater[a] -= q;
-            self.outflow += q;
-        }
-        let k3 = self.settings.permeability_frame;
-        for l in &self.topo.frame_links {
-            let a = l.a as usize;
-            if l.b == OUTSIDE {
-                let q = dt * darcy_flux_to_outside(k3, self.water[a], self.pressure[a], ew);
-                self.dwater[a] -= q;
-                self.outflow += q;
-            } else {
-                let b = l.b as usize;
-                let q = dt * darcy_flux(k3, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
-                self.dwater[a] -= q;
-                self.dwater[b] += q;
-            }
-        }
-        for (w, d) in self.water.iter_mut().zip(&self.dwater) {
-            *w += d;
+        let dt = world.dt * self.settings.flow_interval as f64;
+        match self.settings.solver {
+            PoreSolver::Explicit => self.explicit_flow(dt),
+            PoreSolver::Implicit { tolerance, max_iterations } => self.implicit_flow(dt, tolerance, max_iterations),
         }
         Ok(())
     }
