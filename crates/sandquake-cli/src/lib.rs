@@ -134,6 +134,16 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         sim.world().monitor.rebuilds,
         out.display()
     );
+    if let Some(p) = sim.pores() {
+        let (solves, iterations, unconverged) = p.solver_stats();
+        eprintln!(
+            "pore water: {} rebuilds, water balance residual {:.2e} (relative), exchanged at rebuilds {:.3e} m^2{}",
+            p.rebuilds,
+            p.water_balance_residual(),
+            p.rebuild_exchange(),
+            if solves > 0 { format!(", implicit solver {:.1} CG iterations per solve, {unconverged} unconverged", iterations as f64 / solves as f64) } else { String::new() }
+        );
+    }
     if let Some(t) = sim.timings() {
         let sum: f64 = t.iter().map(|(_, d)| d.as_secs_f64()).sum();
         eprintln!("stage timings (wall s, share of the step):");

@@ -234,6 +234,13 @@ impl OutputWriter {
             u64_attr(&self.file, "neighbor_rebuilds", w.monitor.rebuilds)?;
             if let Some(p) = sim.pores() {
                 u64_attr(&self.file, "pore_rebuilds", p.rebuilds)?;
+                f64_attr(&self.file, "water_balance_residual", p.water_balance_residual())?;
+                f64_attr(&self.file, "rebuild_water_exchange", p.rebuild_exchange())?;
+                let (solves, iterations, unconverged) = p.solver_stats();
+                if solves > 0 {
+                    u64_attr(&self.file, "pore_solver_iterations", iterations)?;
+                    u64_attr(&self.file, "pore_solver_unconverged", unconverged)?;
+                }
             }
             self.file.flush()
         })()

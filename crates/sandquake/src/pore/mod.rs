@@ -140,6 +140,8 @@ pub struct PoreStage {
     outflow: f64,
     /// Of which exchanged at rebuilds, m^2.
     rebuild_exchange: f64,
+    /// Water when the pores closed, m^2.
+    initial_water: f64,
     /// Positions (ground frame) at the last rebuild.
     reference: Vec<Vec2>,
     steps_since_rebuild: u64,
@@ -187,6 +189,7 @@ impl PoreStage {
             implicit: ImplicitScratch::default(),
             outflow: 0.0,
             rebuild_exchange: 0.0,
+            initial_water: 0.0,
             reference: Vec::new(),
             steps_since_rebuild: 0,
             inverted: false,
@@ -223,6 +226,12 @@ impl PoreStage {
     pub fn outflow(&self) -> f64 {
         self.outflow
     }
+    /// Water balance residual: (water now + outflow - water at the start) / water at the start.
+    /// Round-off only, by construction; a run reports it as its water-balance error.
+    pub fn water_balance_residual(&self) -> f64 {
+        (self.total_water() + self.outflow - self.initial_water) / self.initial_water
+    }
+
     /// The part of [`Self::outflow`] exchanged at rebuilds of an open scene, m^2.
     pub fn rebuild_exchange(&self) -> f64 {
         self.rebuild_exchange
@@ -374,6 +383,7 @@ impl PoreStage {
         self.compute_areas(p);
         if self.rebuilds == 0 {
             self.water = self.area.clone();
+            self.initial_water = self.water.iter().sum();
         } else {
             self.map_water(&old_topo, p);
         }
