@@ -847,14 +847,16 @@ impl Stage for PoreStage {
 
     fn run(&mut self, world: &mut World) -> Result<()> {
         self.steps_since_rebuild += 1;
-        if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || self.moved_too_far(world) {
+        let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || self.moved_too_far(world) {
             self.rebuild(world);
+            self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
             self.update_edges(&world.particles);
             self.compute_areas(&world.particles);
-            if !self.update_pressure() {
-                return Err(self.pressure_error(world));
-            }
+            self.update_pressure()
+        };
+        if !valid {
+            return Err(self.pressure_error(world));
         }
         // Pressure forces (Eq. 3): -U_K times the arc integrals, on each corner particle.
         for t in &self.triangles {
