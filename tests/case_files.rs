@@ -27,8 +27,16 @@ fn every_case_file_passes_check() {
     case_files(&cases_dir(), &mut files);
     assert!(files.len() >= 3, "{files:?}");
     for f in files {
-        let report = sandquake_cli::check(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-        assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");
+        // stress cases may be meant to be refused (their first line says so)
+        let refused = std::fs::read_to_string(&f).unwrap().starts_with("# expect: refused");
+        match sandquake_cli::check(&f) {
+            Ok(report) => {
+                assert!(!refused, "{}: should be refused", f.display());
+                assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");
+            }
+            Err(sandquake::Error::Unstable(msg)) if refused => assert!(msg.contains("stability limit"), "{msg}"),
+            Err(e) => panic!("{}: {e}", f.display()),
+        }
     }
 }
 

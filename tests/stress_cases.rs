@@ -1,0 +1,39 @@
+//! The stiff and extreme cases of cases/stress/: each runs stably (CI-sized: 2000 steps) or is
+//! refused before the first step with a message naming the limit, as its first line declares.
+
+use sandquake::case::Case;
+use sandquake::Simulation;
+use std::path::Path;
+
+#[test]
+fn every_stress_case_is_stable_or_refused_as_declared() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/stress");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "toml")).collect();
+    files.sort();
+    assert!(files.len() >= 14);
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let expect = text.lines().next().unwrap().trim_start_matches("# expect:").trim().to_string();
+        let case = Case::from_path(&f).unwrap();
+        let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        match (expect.as_str(), Simulation::from_case(&case, &packing, 1)) {
+            ("refused", Err(sandquake::Error::Unstable(msg))) => {
+                eprintln!("{name}: refused: {msg}");
+                assert!(msg.contains("exceeds the stability limit"), "{name}: {msg}");
+            }
+            ("stable", Ok(mut sim)) => {
+                sim.step(2000).unwrap_or_else(|e| panic!("{name}: {e}"));
+                let p = &sim.world().particles;
+                assert!(p.position.iter().chain(&p.velocity).all(|v| v.x.is_finite() && v.y.is_finite()), "{name}");
+                let overlap = sim.world().monitor.max_overlap_ratio_run;
+                eprintln!("{name}: stable, dt {:e} s, largest overlap {overlap:.2e} of the smaller radius", sim.dt());
+                assert!(overlap < 0.05, "{name}: overlap {overlap}");
+                if let Some(pores) = sim.pores() {
+                    assert!(pores.water_balance_residual().abs() < 1e-12, "{name}: water balance");
+                }
+            }
+            (e, r) => panic!("{name}: expected {e}, got {:?}", r.err()),
+        }
+    }
+}
