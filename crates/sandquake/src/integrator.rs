@@ -13,12 +13,22 @@ use crate::particles::Particles;
 use crate::stages::{Stage, World};
 use crate::Vec2;
 
-/// First half of the velocity-Verlet step.
-pub struct KickDrift<const ROTATES: bool>;
+/// The opening of a step: a kick with the forces of the last step (half a step for velocity
+/// Verlet, a whole one for symplectic Euler), then a full drift; particles moving with the
+/// ground are placed on it.
+pub struct KickDrift<const ROTATES: bool> {
+    /// Fraction of the time step the kick spans: 0.5 (velocity Verlet) or 1 (symplectic Euler).
+    kick: f64,
+}
 
 impl<const ROTATES: bool> KickDrift<ROTATES> {
-    pub fn new(_p: &Particles) -> Self {
-        Self
+    /// Velocity Verlet's first half.
+    pub fn verlet() -> Self {
+        Self { kick: 0.5 }
+    }
+    /// Symplectic Euler's whole step.
+    pub fn euler() -> Self {
+        Self { kick: 1.0 }
     }
 }
 
@@ -28,18 +38,18 @@ impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
     }
     fn run(&mut self, world: &mut World) -> Result<()> {
         let dt = world.dt;
-        let half = 0.5 * dt;
+        let kick = self.kick * dt;
         let p = &mut world.particles;
         for i in p.free() {
-            p.velocity[i] += world.force[i] * (half * p.inv_mass[i]);
+            p.velocity[i] += world.force[i] * (kick * p.inv_mass[i]);
             p.position[i] += p.velocity[i] * dt;
             if ROTATES {
-                p.angular_velocity[i] += world.torque[i] * half * p.inv_inertia[i];
+                p.angular_velocity[i] += world.torque[i] * kick * p.inv_inertia[i];
                 p.rotation[i] += p.angular_velocity[i] * dt;
             }
         }
         for i in p.walls() {
-            p.velocity[i].x += world.force[i].x * half * p.inv_mass[i];
+            p.velocity[i].x += world.force[i].x * kick * p.inv_mass[i];
             p.position[i].x += p.velocity[i].x * dt;
         }
         let g = world.ground;
@@ -126,38 +136,6 @@ impl<const ROTATES: bool> Stage for Kick<ROTATES> {
         } else {
             Err(self.diagnose(world))
         }
-    }
-}
-
-/// First-order symplectic (semi-implicit) Euler: v += dt f/m with the forces of the last step,
-/// then x += dt v; the forces of the step then see the new positions and velocities.
-pub struct EulerKickDrift<const ROTATES: bool>;
-
-impl<const ROTATES: bool> Stage for EulerKickDrift<ROTATES> {
-    fn name(&self) -> &'static str {
-        "integrate"
-    }
-    fn run(&mut self, world: &mut World) -> Result<()> {
-        let dt = world.dt;
-        let p = &mut world.particles;
-        for i in p.free() {
-            p.velocity[i] += world.force[i] * (dt * p.inv_mass[i]);
-            p.position[i] += p.velocity[i] * dt;
-            if ROTATES {
-                p.angular_velocity[i] += world.torque[i] * dt * p.inv_inertia[i];
-                p.rotation[i] += p.angular_velocity[i] * dt;
-            }
-        }
-        for i in p.walls() {
-            p.velocity[i].x += world.force[i].x * dt * p.inv_mass[i];
-            p.position[i].x += p.velocity[i].x * dt;
-        }
-        let g = world.ground;
-        for i in p.ground() {
-            p.position[i] = p.rest_position[i] + Vec2::new(g.displacement, 0.0);
-            p.velocity[i] = Vec2::new(g.velocity, 0.0);
-        }
-        Ok(())
     }
 }
 

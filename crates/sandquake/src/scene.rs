@@ -6,7 +6,7 @@ use crate::contact::{build_contact_stage, LawSummary};
 use crate::error::{Error, Result};
 use crate::frame::{wall_chains, WallShear};
 use crate::ground_motion::{GroundMotion, GroundMotionStage};
-use crate::integrator::{EulerGuard, EulerKickDrift, Kick, KickDrift};
+use crate::integrator::{EulerGuard, Kick, KickDrift};
 use crate::packing::{PackingState, Role};
 use crate::pore::{PoreSettings, PoreStage};
 use crate::particles::{Kind, MassModel, Particles};
@@ -234,10 +234,10 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     let rotates = law.rotates;
     let euler = spec.integrator == IntegratorName::SymplecticEuler;
     stages.push(match (euler, rotates) {
-        (false, true) => Box::new(KickDrift::<true>::new(&particles)),
-        (false, false) => Box::new(KickDrift::<false>::new(&particles)),
-        (true, true) => Box::new(EulerKickDrift::<true>),
-        (true, false) => Box::new(EulerKickDrift::<false>),
+        (false, true) => Box::new(KickDrift::<true>::verlet()),
+        (false, false) => Box::new(KickDrift::<false>::verlet()),
+        (true, true) => Box::new(KickDrift::<true>::euler()),
+        (true, false) => Box::new(KickDrift::<false>::euler()),
     });
     let force_start = stages.len();
     stages.push(Box::new(VerletBroadPhase::new(spec.broad_phase.skin)));
