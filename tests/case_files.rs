@@ -86,3 +86,26 @@ fn a_bad_case_leaves_an_existing_output_untouched() {
     assert_eq!(std::fs::read(&out).unwrap(), b"previous results");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn convergence_reports_every_knob_against_the_finest_run() {
+    use sandquake::case::{IntegratorName, PoreSolverName};
+    let case = cases_dir().join("paper/case5.toml");
+    let knobs = sandquake_cli::convergence::Knobs {
+        dts: vec![1e-6, 5e-7, 2.5e-7],
+        integrators: vec![IntegratorName::VelocityVerlet, IntegratorName::SymplecticEuler],
+        pore_solvers: vec![PoreSolverName::Explicit],
+        rebuild_intervals: vec![],
+        horizon: 0.001,
+        until: Some(0.002),
+        sample_interval: 1e-4,
+    };
+    let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs).unwrap();
+    assert_eq!(rows.len(), 6, "{table}"); // the reference + 2 + 3 (dry: no pore knobs)
+    let err = |label: &str| rows.iter().find(|r| r.label == label).unwrap().position_error;
+    // first order: symplectic Euler's error halves with dt; both fall with dt
+    let (e1, e2) = (err("SymplecticEuler dt=1e-6"), err("SymplecticEuler dt=5e-7"));
+    assert!(e1 > 1.5 * e2 && e2 > 0.0, "{table}");
+    assert!(err("VelocityVerlet dt=1e-6") > err("VelocityVerlet dt=5e-7"), "{table}");
+    assert!(sandquake_cli::convergence::to_csv(&rows).lines().count() == 7);
+}

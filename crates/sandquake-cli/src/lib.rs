@@ -1,5 +1,7 @@
 //! The commands of the `sandquake` binary, as a library so tests can call them directly.
 
+pub mod convergence;
+
 use indicatif::{ProgressBar, ProgressStyle};
 use sandquake::case::Case;
 use sandquake::{bench_scene, Error, Simulation};

@@ -37,6 +37,35 @@ enum Command {
     },
     /// Validate a case and print its scene summary and time-step limits.
     Check { case: PathBuf },
+    /// Error against run time of each accuracy knob (time step, integrator, pore solver, rebuild
+    /// interval) against the finest second-order run; prints a table, writes a CSV.
+    Convergence {
+        case: PathBuf,
+        /// Time steps, s (each must divide --sample-interval).
+        #[arg(long, value_delimiter = ',', default_value = "1e-6,5e-7,2.5e-7,1.25e-7")]
+        dt: Vec<f64>,
+        /// Integrators: velocity_verlet, symplectic_euler.
+        #[arg(long, value_delimiter = ',', default_value = "velocity_verlet,symplectic_euler")]
+        integrators: Vec<String>,
+        /// Pore solvers (saturated cases): explicit, implicit.
+        #[arg(long, value_delimiter = ',', default_value = "explicit,implicit")]
+        pore_solvers: Vec<String>,
+        /// Pore rebuild intervals (steps, saturated cases).
+        #[arg(long, value_delimiter = ',', default_value = "250,1000,4000")]
+        rebuild_intervals: Vec<u64>,
+        /// Horizon of the position error, s.
+        #[arg(long, default_value_t = 0.002)]
+        horizon: f64,
+        /// Simulated time of each run, s (default: the case's duration).
+        #[arg(long)]
+        until: Option<f64>,
+        /// Interval of the compared histories, s.
+        #[arg(long, default_value_t = 1e-4)]
+        sample_interval: f64,
+        /// CSV output.
+        #[arg(short, long, default_value = "convergence.csv")]
+        output: PathBuf,
+    },
     /// Time the step on a generated dry shaking scene of N grains.
     Bench {
         #[arg(long, default_value_t = 20000)]
@@ -57,6 +86,16 @@ enum Command {
     },
 }
 
+#[derive(serde::Deserialize)]
+struct IntegratorOnly {
+    integrator: sandquake::case::IntegratorName,
+}
+
+#[derive(serde::Deserialize)]
+struct SolverOnly {
+    pore_solver: sandquake::case::PoreSolverName,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -69,6 +108,29 @@ fn main() -> ExitCode {
             run(&case, &RunOptions { output, until, threads, quiet, timings }, stop).map(|_| ())
         }
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
+        Command::Convergence { case, dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval, output } => {
+            let parse = |what: &str, v: &str| -> sandquake::Result<String> {
+                Ok(format!("{what} = \"{v}\""))
+            };
+            let result = (|| -> sandquake::Result<()> {
+                let integrators = integrators
+                    .iter()
+                    .map(|s| parse("integrator", s).and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--integrators").map(|x| x.integrator)))
+                    .collect::<sandquake::Result<Vec<_>>>()?;
+                let pore_solvers = pore_solvers
+                    .iter()
+                    .map(|s| parse("pore_solver", s).and_then(|t| sandquake::case::parse_toml::<SolverOnly>(&t, "--pore-solvers").map(|x| x.pore_solver)))
+                    .collect::<sandquake::Result<Vec<_>>>()?;
+                let knobs = sandquake_cli::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval };
+                let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs)?;
+                print!("{table}");
+                std::fs::write(&output, sandquake_cli::convergence::to_csv(&rows))
+                    .map_err(|e| sandquake::Error::Io { path: output.display().to_string(), message: e.to_string() })?;
+                eprintln!("wrote {}", output.display());
+                Ok(())
+            })();
+            result
+        }
         Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval } => {
             bench(particles, steps, threads, settle_steps, saturated, flow_interval).map(|l| println!("{l}"))
         }

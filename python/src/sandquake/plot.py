@@ -96,3 +96,28 @@ def porosity(results: Iterable[Tuple[str, Result]], title: Optional[str] = None)
     ax.set_title(title if title is not None else "porosity of the internal assembly")
     fig.tight_layout()
     return fig
+
+
+def error_vs_runtime(csv_path: str, error: str = "position_error_over_mean_radius", title: Optional[str] = None):
+    """Error against wall time, log-log, one line per knob (and per integrator for dt), from the
+    CSV `sandquake convergence` writes."""
+    import csv
+
+    rows = list(csv.DictReader(open(csv_path)))
+    groups: dict = {}
+    for r in rows:
+        if r["knob"] == "reference":
+            continue
+        key = r["knob"] if r["knob"] != "dt" else r["variant"].split(" ")[0]
+        groups.setdefault(key, []).append((float(r["wall_time_s"]), float(r[error]), r["variant"]))
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for key, pts in groups.items():
+        pts.sort()
+        xs, ys = [p[0] for p in pts], [max(p[1], 1e-300) for p in pts]
+        ax.loglog(xs, ys, "o-", label=key)
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel(error.replace("_", " "))
+    ax.legend(fontsize=8)
+    ax.set_title(title if title is not None else "error against run time")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,175 @@
+//! `sandquake convergence`: error against run time for each accuracy knob of a case.
+//!
+//! Variants: every integrator at every time step; every other pore solver and every rebuild
+//! interval at the case's own time step. The reference is the variant with the finest time step
+//! and the second-order integrator. For each variant: wall time, steps, and the error against
+//! the reference of (a) grain positions at a short horizon (before the assembly's chaos
+//! separates trajectories), as RMS over grains in units of the mean radius; (b) the block
+//! excess-pressure histories over the whole run, RMS over samples and blocks relative to the
+//! reference's RMS; (c) the porosity history, RMS difference.
+
+use sandquake::case::{Case, IntegratorName, PoreSolverName};
+use sandquake::scene::SceneSpec;
+use sandquake::{Error, Result, Simulation, Vec2};
+use sandquake_io::load_or_settle;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// What to vary.
+#[derive(Debug, Clone)]
+pub struct Knobs {
+    pub dts: Vec<f64>,
+    pub integrators: Vec<IntegratorName>,
+    pub pore_solvers: Vec<PoreSolverName>,
+    pub rebuild_intervals: Vec<u64>,
+    /// Horizon of the position error, s.
+    pub horizon: f64,
+    /// Simulated time of each run, s (default: the case's duration).
+    pub until: Option<f64>,
+    /// Interval of the compared histories, s.
+    pub sample_interval: f64,
+}
+
+/// One variant's result.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub knob: &'static str,
+    pub label: String,
+    pub dt: f64,
+    pub steps: u64,
+    pub wall_time_s: f64,
+    pub position_error: f64,
+    pub pressure_error: f64,
+    pub porosity_error: f64,
+}
+
+struct Trace {
+    positions_at_horizon: Vec<Vec2>,
+    pressure: Vec<[f64; 6]>,
+    porosity: Vec<f64>,
+    steps: u64,
+    wall: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Variant {
+    knob: &'static str,
+    label: String,
+    dt: f64,
+    integrator: IntegratorName,
+    solver: Option<PoreSolverName>,
+    rebuild: Option<u64>,
+}
+
+fn run_variant(case: &Case, packing: &sandquake::packing::PackingState, v: &Variant, knobs: &Knobs, until: f64) -> Result<Trace> {
+    let mut spec = SceneSpec::from_case(case)?;
+    spec.dt = Some(v.dt);
+    spec.integrator = v.integrator;
+    if let Some(w) = spec.water.as_mut() {
+        if let Some(s) = v.solver {
+            w.pore_solver = s;
+        }
+        if let Some(r) = v.rebuild {
+            w.rebuild_interval = r;
+        }
+    }
+    let mut sim = Simulation::new(packing, spec, 1)?;
+    let per_sample = (knobs.sample_interval / v.dt).round() as u64;
+    if per_sample == 0 || ((per_sample as f64) * v.dt - knobs.sample_interval).abs() > 1e-9 * knobs.sample_interval {
+        return Err(Error::InvalidArgument(format!("dt {:e} s must divide the sample interval {:e} s", v.dt, knobs.sample_interval)));
+    }
+    let horizon_step = (knobs.horizon / v.dt).round() as u64;
+    let total = (until / v.dt).round() as u64;
+    let mut trace = Trace { positions_at_horizon: Vec::new(), pressure: Vec::new(), porosity: Vec::new(), steps: 0, wall: 0.0 };
+    let t0 = Instant::now();
+    while sim.steps() < total {
+        let next = (sim.steps() + per_sample).min(total);
+        let to_horizon = if sim.steps() < horizon_step && next > horizon_step { horizon_step } else { next };
+        sim.step(to_horizon - sim.steps())?;
+        if sim.steps() == horizon_step {
+            trace.positions_at_horizon = sim.world().particles.position.clone();
+        }
+        if sim.steps() % per_sample == 0 {
+            let s = sim.sample();
+            trace.porosity.push(s.porosity);
+            trace.pressure.push(s.pore.map(|p| p.block_excess_pore_pressure).unwrap_or([0.0; 6]));
+        }
+    }
+    trace.wall = t0.elapsed().as_secs_f64();
+    trace.steps = sim.steps();
+    Ok(trace)
+}
+
+fn rms(x: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = x.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+/// Runs every variant; returns the rows and a printable table.
+pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
+    let case = Case::from_path(path)?;
+    let (packing, _) = load_or_settle(&case, 1, |_, _| {})?;
+    let until = knobs.until.unwrap_or(case.file.simulation.duration);
+    let base_dt = case.dt_fixed.ok_or_else(|| Error::InvalidArgument("convergence needs a case with a fixed dt".into()))?;
+    let mut variants = Vec::new();
+    for &integ in &knobs.integrators {
+        for &dt in &knobs.dts {
+            variants.push(Variant { knob: "dt", label: format!("{integ:?} dt={dt:e}"), dt, integrator: integ, solver: None, rebuild: None });
+        }
+    }
+    let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
+    if saturated {
+        for &s in &knobs.pore_solvers {
+            variants.push(Variant { knob: "pore_solver", label: format!("{s:?}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: Some(s), rebuild: None });
+        }
+        for &r in &knobs.rebuild_intervals {
+            variants.push(Variant { knob: "rebuild_interval", label: format!("rebuild every {r}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: None, rebuild: Some(r) });
+        }
+    }
+    let finest = knobs.dts.iter().cloned().fold(f64::INFINITY, f64::min);
+    let reference = Variant { knob: "reference", label: format!("VelocityVerlet dt={finest:e}"), dt: finest, integrator: IntegratorName::VelocityVerlet, solver: None, rebuild: None };
+    let r = run_variant(&case, &packing, &reference, knobs, until)?;
+    let mean_r = {
+        let p = &packing;
+        let grains: Vec<f64> = (0..p.len()).filter(|&i| p.role[i] == sandquake::packing::Role::Free).map(|i| p.radius[i]).collect();
+        grains.iter().sum::<f64>() / grains.len() as f64
+    };
+    let n_grains = packing.role.iter().filter(|r| **r == sandquake::packing::Role::Free).count();
+    let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);
+    let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0 }];
+    for v in variants {
+        if v.knob == "dt" && v.dt == finest && v.integrator == IntegratorName::VelocityVerlet {
+            continue; // that is the reference
+        }
+        let t = run_variant(&case, &packing, &v, knobs, until)?;
+        let pos = rms((0..n_grains).map(|i| (t.positions_at_horizon[i] - r.positions_at_horizon[i]).norm() / mean_r));
+        let n = t.pressure.len().min(r.pressure.len());
+        let pre = if saturated { rms((0..n).flat_map(|k| (0..6).map(move |b| (k, b))).map(|(k, b)| t.pressure[k][b] - r.pressure[k][b])) / u_scale } else { 0.0 };
+        let por = rms((0..n).map(|k| t.porosity[k] - r.porosity[k]));
+        rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: t.steps, wall_time_s: t.wall, position_error: pos, pressure_error: pre, porosity_error: por });
+    }
+    let mut table = String::new();
+    let _ = writeln!(table, "{:<17} {:<36} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}", "knob", "variant", "dt (s)", "steps", "wall (s)", "pos/r_mean", "pressure", "porosity");
+    for row in &rows {
+        let _ = writeln!(
+            table,
+            "{:<17} {:<36} {:>10.3e} {:>9} {:>9.2} {:>12.3e} {:>12.3e} {:>12.3e}",
+            row.knob, row.label, row.dt, row.steps, row.wall_time_s, row.position_error, row.pressure_error, row.porosity_error
+        );
+    }
+    Ok((rows, table))
+}
+
+/// The rows as CSV.
+pub fn to_csv(rows: &[Row]) -> String {
+    let mut s = String::from("knob,variant,dt_s,steps,wall_time_s,position_error_over_mean_radius,pressure_error_relative,porosity_error\n");
+    for r in rows {
+        let _ = writeln!(s, "{},{},{:e},{},{},{:e},{:e},{:e}", r.knob, r.label, r.dt, r.steps, r.wall_time_s, r.position_error, r.pressure_error, r.porosity_error);
+    }
+    s
+}
