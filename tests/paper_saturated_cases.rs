@@ -113,7 +113,7 @@ fn case1_pressure_accumulates_in_blocks_1_to_4() {
 }
 
 #[test]
-#[ignore = "not reproduced: with Table 3's drained permeabilities the network drains in ~15 ms, not fast against 50 Hz; see docs/model-notes.md"]
+#[ignore = "not reproduced: with Table 3's drained permeabilities the coupled consolidation takes ~5 ms, not short against 50 Hz; see docs/model-notes.md"]
 fn case3_pressure_stays_near_zero() {
     let (c1, c3) = (case("case1"), case("case3"));
     eprintln!("largest |block pressure|: case 1 {:.4}, case 3 {:.4} N/m", c1.largest_magnitude(), c3.largest_magnitude());
