@@ -119,11 +119,21 @@ impl Simulation {
         Ok(Self { inner, duration: file.simulation.duration })
     }
 
-    /// Advances `n` steps with the GIL released.
+    /// Advances `n` steps with the GIL released, in chunks of at most 10,000 steps between
+    /// which Ctrl-C (KeyboardInterrupt) stops it cleanly.
     #[pyo3(signature = (n = 1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        let inner = &mut self.inner;
-        py.detach(|| inner.step(n)).map_err(to_py)
+        let mut left = n;
+        while left > 0 {
+            let chunk = left.min(10_000);
+            let inner = &mut self.inner;
+            py.detach(|| inner.step(chunk)).map_err(to_py)?;
+            left -= chunk;
+            if left > 0 {
+                py.check_signals()?;
+            }
+        }
+        Ok(())
     }
 
     /// Runs to `until` s (default: the case's duration) in chunks of `every` steps (default:
