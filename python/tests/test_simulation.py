@@ -115,3 +115,21 @@ def test_errors_are_typed(paper, tmp_path):
     with pytest.raises(sandquake.BlowUpError, match="particle 0"):
         s.step(10)
     assert issubclass(sandquake.BlowUpError, sandquake.SandquakeError)
+
+
+def test_ctrl_c_stops_a_run_cleanly_between_chunks(paper):
+    import signal
+
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+
+    def interrupt(sim):
+        if sim.steps == 1000:
+            signal.raise_signal(signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        s.run(until=0.01, every=500, callback=interrupt)
+        s.step(1)  # the pending signal is seen at the next check
+    steps = s.steps
+    assert 1000 <= steps <= 1500
+    s.step(100)  # the simulation is intact and goes on
+    assert s.steps == steps + 100
