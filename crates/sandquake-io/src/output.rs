@@ -5,7 +5,7 @@
 //! with everything up to that point, and a root attribute `status` saying how it ended.
 
 use crate::io_err;
-use hdf5::types::VarLenUnicode;
+use crate::{scalar_attr, string_attr};
 use ndarray::{Array1, Array2};
 use sandquake::diagnostics::SeriesSample;
 use sandquake::{Result, Simulation};
@@ -46,26 +46,12 @@ pub struct OutputWriter {
     snapshots: usize,
 }
 
-fn string_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
-    match loc.attr(name) {
-        Ok(a) => a.write_scalar(&v),
-        Err(_) => loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v),
-    }
-}
-
 fn f64_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
-    match loc.attr(name) {
-        Ok(a) => a.write_scalar(&value),
-        Err(_) => loc.new_attr::<f64>().create(name)?.write_scalar(&value),
-    }
+    scalar_attr(loc, name, &value)
 }
 
 fn u64_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
-    match loc.attr(name) {
-        Ok(a) => a.write_scalar(&value),
-        Err(_) => loc.new_attr::<u64>().create(name)?.write_scalar(&value),
-    }
+    scalar_attr(loc, name, &value)
 }
 
 /// Grows the named 1-D series to `rows.end` and writes `columns` into `rows`.

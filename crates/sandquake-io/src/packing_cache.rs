@@ -2,7 +2,7 @@
 //! packing file in `.sandquake-cache/`. A case naming a packing reuses the settled state; a
 //! change of any packing setting (or of the packing algorithm) changes the key and rebuilds it.
 
-use crate::io_err;
+use crate::{io_err, string_attr};
 use hdf5::types::VarLenUnicode;
 use ndarray::{Array1, Array2};
 use sandquake::case::Case;
@@ -17,10 +17,8 @@ pub fn write_packing(path: &Path, state: &PackingState, key: &str, spec_toml: &s
     let tmp = path.with_extension(format!("h5.{}.{:?}.tmp", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""));
     (|| -> hdf5::Result<()> {
         let f = hdf5::File::create(&tmp)?;
-        let k: VarLenUnicode = key.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
-        f.new_attr::<VarLenUnicode>().create("key")?.write_scalar(&k)?;
-        let t: VarLenUnicode = spec_toml.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
-        f.new_attr::<VarLenUnicode>().create("packing_toml")?.write_scalar(&t)?;
+        string_attr(&f, "key", key)?;
+        string_attr(&f, "packing_toml", spec_toml)?;
         let pos = Array2::from_shape_fn((n, 2), |(i, c)| state.position[i][c]);
         let vel = Array2::from_shape_fn((n, 2), |(i, c)| state.velocity[i][c]);
         f.new_dataset_builder().with_data(&pos).create("position")?;

@@ -8,7 +8,7 @@
 
 use crate::case::*;
 use crate::ground_motion::GroundMotion;
-use crate::packing::{PackingState, Role};
+use crate::packing::PackingState;
 use crate::rng::SplitMix64;
 use crate::scene::SceneSpec;
 use crate::Vec2;
@@ -21,7 +21,8 @@ pub fn deposit(n: usize, seed: u64) -> PackingState {
     let n_bottom = (width / (2.0 * r_frame)).ceil() as usize + 2;
     let x_right = (n_bottom - 1) as f64 * 2.0 * r_frame;
     let radii: Vec<f64> = (0..n).map(|_| 1.0e-3 * (0.15 * rng.normal()).exp().clamp(0.5, 1.5)).collect();
-    let bottom: Vec<Vec2> = (0..n_bottom).map(|k| Vec2::new(k as f64 * 2.0 * r_frame, 0.0)).collect();
+    let mut frame = FrameLayoutSection { bottom_particles: n_bottom, wall_particles: 0, radius: r_frame, wall_spacing: 2.2e-3 };
+    let bottom = crate::packing::bottom_row(&frame);
     let mut dep = Deposit::new(r_frame, x_right - r_frame, 3.0e-3);
     for b in &bottom {
         dep.insert(*b, r_frame);
@@ -40,25 +41,8 @@ pub fn deposit(n: usize, seed: u64) -> PackingState {
     let pos: Vec<Vec2> = grains.iter().map(|g| g.0).collect();
     let radii: Vec<f64> = grains.iter().map(|g| g.1).collect();
     let top = pos.iter().zip(&radii).map(|(p, r)| p.y + r).fold(0.0f64, f64::max);
-    let spacing = 2.2e-3;
-    let n_wall = ((1.2 * top) / spacing).ceil() as usize;
-    let mut position = pos;
-    let mut radius = radii;
-    let mut role = vec![Role::Free; n];
-    for x in [0.0, x_right] {
-        for k in 1..=n_wall {
-            position.push(Vec2::new(x, k as f64 * spacing));
-            radius.push(r_frame);
-            role.push(Role::Wall);
-        }
-    }
-    for b in bottom {
-        position.push(b);
-        radius.push(r_frame);
-        role.push(Role::Bottom);
-    }
-    let total = position.len();
-    PackingState { position, velocity: vec![Vec2::zeros(); total], angular_velocity: vec![0.0; total], radius, role }
+    frame.wall_particles = ((1.2 * top) / frame.wall_spacing).ceil() as usize;
+    crate::packing::in_frame(pos, radii, &frame)
 }
 
 /// Sequential drop-and-roll deposition (Visscher-Bolsterli): a disk falls until it touches one,

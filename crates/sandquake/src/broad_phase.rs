@@ -35,13 +35,7 @@ impl VerletBroadPhase {
         if !self.built || self.reference.len() != world.particles.len() {
             return true;
         }
-        let shift = Vec2::new(world.ground.displacement, 0.0);
-        let limit2 = 0.25 * self.skin * self.skin;
-        let mut moved = false;
-        for (x, r) in world.particles.position.iter().zip(&self.reference) {
-            moved |= (x - shift - r).norm_squared() > limit2;
-        }
-        moved
+        world.moved_beyond(&self.reference, 0.5 * self.skin)
     }
 
     /// Rebuilds the list from the current positions.
@@ -76,9 +70,7 @@ impl VerletBroadPhase {
         pairs.extend(keys.iter().map(|k| [(k >> 32) as u32, *k as u32]));
         world.neighbors.generation = world.neighbors.generation.wrapping_add(1);
         world.monitor.rebuilds += 1;
-        let shift = Vec2::new(world.ground.displacement, 0.0);
-        self.reference.clear();
-        self.reference.extend(world.particles.position.iter().map(|x| x - shift));
+        self.reference = world.ground_frame_positions();
         self.built = true;
     }
 }

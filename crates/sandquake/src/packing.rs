@@ -69,18 +69,32 @@ pub fn cache_key(spec: &PackingFile) -> String {
     format!("{h:016x}")
 }
 
-/// Frame particles: the bottom row (touching, at z = 0, from x = 0) and two walls above its end
-/// particles.
-fn frame(f: &FrameLayoutSection) -> (Vec<Vec2>, Vec<Vec2>) {
+/// Centres of the bottom row: touching, at z = 0, from x = 0.
+pub(crate) fn bottom_row(f: &FrameLayoutSection) -> Vec<Vec2> {
+    (0..f.bottom_particles).map(|k| Vec2::new(k as f64 * 2.0 * f.radius, 0.0)).collect()
+}
+
+/// A packing of the given grains (at rest) in the frame `f`: the grains, the two walls above
+/// the bottom row's end particles (left wall bottom to top, then right), the bottom row.
+pub(crate) fn in_frame(grains: Vec<Vec2>, grain_radii: Vec<f64>, f: &FrameLayoutSection) -> PackingState {
     let x_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius;
-    let bottom = (0..f.bottom_particles).map(|k| Vec2::new(k as f64 * 2.0 * f.radius, 0.0)).collect();
-    let mut walls = Vec::new();
+    let mut position = grains;
+    let mut radius = grain_radii;
+    let mut role = vec![Role::Free; position.len()];
     for x in [0.0, x_right] {
         for k in 1..=f.wall_particles {
-            walls.push(Vec2::new(x, k as f64 * f.wall_spacing));
+            position.push(Vec2::new(x, k as f64 * f.wall_spacing));
+            radius.push(f.radius);
+            role.push(Role::Wall);
         }
     }
-    (bottom, walls)
+    for b in bottom_row(f) {
+        position.push(b);
+        radius.push(f.radius);
+        role.push(Role::Bottom);
+    }
+    let n = position.len();
+    PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role }
 }
 
 /// Draws the grain radii: log-normal around the median, clipped.
@@ -97,7 +111,6 @@ pub fn initial_arrangement(spec: &PackingFile) -> PackingState {
     let f = &spec.frame;
     let mut rng = SplitMix64::new(s.seed);
     let radii = grain_radii(s, &mut rng);
-    let (bottom, walls) = frame(f);
     let inner_left = f.radius;
     let inner_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius - f.radius;
     let cell = 2.0 * s.radius_max * (1.0 + s.initial_gap);
@@ -111,20 +124,7 @@ pub fn initial_arrangement(spec: &PackingFile) -> PackingState {
         let z = f.radius + (row as f64 + 0.5) * cell;
         position.push(Vec2::new(x, z));
     }
-    let mut radius = radii;
-    let mut role = vec![Role::Free; position.len()];
-    for w in &walls {
-        position.push(*w);
-        radius.push(f.radius);
-        role.push(Role::Wall);
-    }
-    for b in &bottom {
-        position.push(*b);
-        radius.push(f.radius);
-        role.push(Role::Bottom);
-    }
-    let n = position.len();
-    PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role }
+    in_frame(position, radii, f)
 }
 
 /// The scene used to settle a packing: linear springs with Coulomb friction and dashpots, rigid

@@ -197,7 +197,7 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
             let interval = settings.flow_interval as f64;
             limits.push(StabilityLimit::rate(
                 format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
-                pores.flow_rate_bound(p) * interval,
+                pores.flow_rate_bound() * interval,
             ));
         }
         pores

@@ -158,14 +158,17 @@ impl Simulation {
 
     /// Sets the excess pressure of every pore, N/m (saturated scenes with pore pressure).
     pub fn set_pore_pressure(&mut self, pressure: &[f64]) -> Result<()> {
-        let k = self.pore_stage.ok_or_else(|| Error::InvalidArgument("the scene has no pore network".into()))?;
-        self.stages[k].pores_mut().expect("pore stage").set_pressure(pressure)
+        self.pores_mut()?.set_pressure(pressure)
     }
 
     /// Sets the water of every pore, m^2 (saturated scenes with pore pressure).
     pub fn set_pore_water(&mut self, water: &[f64]) -> Result<()> {
+        self.pores_mut()?.set_water(water)
+    }
+
+    fn pores_mut(&mut self) -> Result<&mut crate::pore::PoreStage> {
         let k = self.pore_stage.ok_or_else(|| Error::InvalidArgument("the scene has no pore network".into()))?;
-        self.stages[k].pores_mut().expect("pore stage").set_water(water)
+        Ok(self.stages[k].pores_mut().expect("the pore stage holds the network"))
     }
 
     /// Sets the velocity of every particle (m/s). Frame particles moving with the ground are

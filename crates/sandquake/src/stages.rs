@@ -62,6 +62,25 @@ pub struct World {
 }
 
 impl World {
+    /// Positions in the frame moving with the ground (a common translation changes no
+    /// distance), for the displacement checks of stages that cache geometry.
+    pub fn ground_frame_positions(&self) -> Vec<Vec2> {
+        let shift = Vec2::new(self.ground.displacement, 0.0);
+        self.particles.position.iter().map(|x| x - shift).collect()
+    }
+
+    /// Whether some particle has moved more than `distance` (m, ground frame) from `reference`
+    /// (taken by [`Self::ground_frame_positions`]).
+    pub fn moved_beyond(&self, reference: &[Vec2], distance: f64) -> bool {
+        let shift = Vec2::new(self.ground.displacement, 0.0);
+        let limit2 = distance * distance;
+        let mut moved = false;
+        for (x, r) in self.particles.position.iter().zip(reference) {
+            moved |= (x - shift - r).norm_squared() > limit2;
+        }
+        moved
+    }
+
     pub fn new(particles: Particles, dt: f64) -> Self {
         let n = particles.len();
         Self {
@@ -137,14 +156,14 @@ impl Stage for ResetForces {
 pub struct Gravity {
     /// Downward force on each free grain, N.
     weight: Vec<f64>,
-    /// g, m/s^2, for the potential energy.
-    g_effective: Vec<f64>,
+    /// Effective gravity (buoyancy included), m/s^2, for the potential energy.
+    g_effective: f64,
 }
 
 impl Gravity {
     pub fn new(particles: &Particles, gravity: f64, buoyancy_factor: f64) -> Self {
         let weight = particles.free().map(|i| particles.mass[i] * gravity * buoyancy_factor).collect();
-        Self { weight, g_effective: vec![gravity * buoyancy_factor; particles.free().len()] }
+        Self { weight, g_effective: gravity * buoyancy_factor }
     }
 }
 
@@ -160,6 +179,6 @@ impl Stage for Gravity {
     }
     fn potential_energy(&self, world: &World) -> f64 {
         let p = &world.particles;
-        p.free().map(|i| p.mass[i] * self.g_effective[i] * p.position[i].y).sum()
+        p.free().map(|i| p.mass[i] * self.g_effective * p.position[i].y).sum()
     }
 }

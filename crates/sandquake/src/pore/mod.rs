@@ -389,8 +389,7 @@ impl PoreStage {
         }
         self.pressure = vec![0.0; n];
         let _ = self.update_pressure();
-        let shift = Vec2::new(world.ground.displacement, 0.0);
-        self.reference = p.position.iter().map(|x| x - shift).collect();
+        self.reference = world.ground_frame_positions();
         self.steps_since_rebuild = 0;
         self.inverted = false;
         self.rebuilds += 1;
@@ -443,13 +442,7 @@ impl PoreStage {
 
     /// Largest particle displacement (ground frame) since the last rebuild exceeds the setting.
     fn moved_too_far(&self, world: &World) -> bool {
-        let shift = Vec2::new(world.ground.displacement, 0.0);
-        let limit2 = self.settings.rebuild_displacement.powi(2);
-        let mut far = false;
-        for (x, r) in world.particles.position.iter().zip(&self.reference) {
-            far |= (x - shift - r).norm_squared() > limit2;
-        }
-        far
+        world.moved_beyond(&self.reference, self.settings.rebuild_displacement)
     }
 
     /// Water stiffness felt by each particle, N/m: E_w sum over its pores of |S|^2 / A, with S
@@ -483,7 +476,7 @@ impl PoreStage {
     }
 
     /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
-    pub fn flow_rate_bound(&self, _p: &Particles) -> f64 {
+    pub fn flow_rate_bound(&self) -> f64 {
         let mut d = vec![0.0; self.topo.n_pores];
         let s = &self.settings;
         let links = self.topo.links.iter().map(|l| (l, self.grain_permeability(l.edge as usize)));
