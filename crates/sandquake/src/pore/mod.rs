@@ -15,11 +15,16 @@
 //! triangulation is rebuilt every `rebuild_interval` steps, when a particle has moved more than
 //! `rebuild_displacement` since the last rebuild, or at once when a triangle turns over.
 //!
-//! Corner angles are tracked per edge: each edge keeps its direction angle, advanced every step
-//! by the small rotation between its old and new direction (a series for asin of the normalised
-//! cross product, exact to round-off for rotations below 1e-3 rad, atan2 beyond), so a step needs
-//! one square root and one division per edge and no trigonometric call; the angles are reset
-//! exactly (atan2) at every rebuild.
+//! A step works on the pore *faces* only (see [`faces`]): the edges between two different pores
+//! or a pore and the outside. Each keeps its direction angle, advanced every step by the small
+//! rotation between its old and new direction (a series for asin of the normalised cross
+//! product, exact to round-off for rotations below 1e-3 rad, atan2 beyond), so a step needs one
+//! square root and one division per face and no trigonometric call. A pore's area is then a
+//! constant fixed at the rebuild (from the exact, atan2, triangle voids) plus a sum over its
+//! faces; the force and the Darcy flux of a face are one pressure difference each. Whether a
+//! triangle has turned over is checked every step only for the triangles thin enough to do so
+//! before the displacement rebuild (`2A <= d P + 4 d^2`, d = `rebuild_displacement`, P the
+//! perimeter: no vertex moving less than d can change the sign of a thicker one).
 //!
 //! A rebuild maps the old pressure field onto the new pores: each new pore takes the
 //! area-weighted mean of the old pressures sampled at the centroids of its triangles (located in
@@ -33,6 +38,7 @@
 //! spreading it instead would shift every pressure by E_w times a triangle's share of the total
 //! area each time a surface triangle changes sides.
 
+pub mod faces;
 pub mod network;
 pub mod triangulation;
 
@@ -41,6 +47,7 @@ use crate::error::Result;
 use crate::particles::Particles;
 use crate::stages::{Stage, World};
 use crate::Vec2;
+use faces::Faces;
 use network::{Topology, OUTSIDE};
 use triangulation::{regular_triangulation, Triangulation};
 
@@ -102,19 +109,12 @@ pub fn darcy_flux_to_outside(permeability: f64, water_a: f64, pressure_a: f64, b
     permeability * water_a * pressure_a / bulk_modulus
 }
 
-/// A pore triangle, with what the per-step loops need in one place.
+/// A pore triangle: its corners and its pore.
 #[derive(Debug, Clone, Copy)]
 struct PoreTriangle {
     /// Corner particles, counter-clockwise.
     v: [u32; 3],
     pore: u32,
-    /// Edge of side s (v_s to v_{s+1}) and +1 / -1 as the side runs along / against it.
-    edge: [u32; 3],
-    sign: [f64; 3],
-    /// Constants turning edge angles into corner angles.
-    offset: [f64; 3],
-    /// Corner radii, m.
-    r: [f64; 3],
 }
 
 /// The pore-water stage.
@@ -122,12 +122,13 @@ pub struct PoreStage {
     settings: PoreSettings,
     topo: Topology,
     triangles: Vec<PoreTriangle>,
-    /// Per edge: direction angle (unwrapped), unit vector (of the last step until updated),
-    /// length, r_i + r_j.
-    edge_angle: Vec<f64>,
-    edge_unit: Vec<Vec2>,
-    edge_length: Vec<f64>,
-    edge_reach: Vec<f64>,
+    faces: Faces,
+    /// Per pore: the area minus its faces' contributions, fixed at the rebuild, m^2.
+    area_constant: Vec<f64>,
+    /// Origin of the shoelace sums (the centroid at the rebuild), m.
+    origin: Vec2,
+    /// Pore triangles thin enough to turn over before a displacement rebuild.
+    watch: Vec<u32>,
     /// Per pore: area A (m^2), water W (m^2), excess pressure U (N/m).
     area: Vec<f64>,
     water: Vec<f64>,
@@ -149,22 +150,6 @@ pub struct PoreStage {
     pub rebuilds: u64,
 }
 
-/// Rotation angle from the unit vector `prev` to `now` (of inverse length `inv_now`): asin of
-/// the normalised cross product by its series (exact to round-off below 1e-3 rad), atan2
-/// beyond. No division.
-#[inline(always)]
-fn rotation_angle(prev: Vec2, now: Vec2, inv_now: f64) -> f64 {
-    let sine = prev.perp(&now) * inv_now;
-    // (a rotation near pi in one step is impossible: the guard stops any particle crossing a
-    // tenth of its radius per step)
-    if sine.abs() < 1e-3 {
-        let s2 = sine * sine;
-        sine * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0)))
-    } else {
-        prev.perp(&now).atan2(prev.dot(&now))
-    }
-}
-
 /// Angle at corner `o` of the triangle (o, x, y), from exact atan2.
 fn exact_corner(o: Vec2, x: Vec2, y: Vec2) -> f64 {
     let (u, w) = (x - o, y - o);
@@ -178,10 +163,10 @@ impl PoreStage {
             settings,
             topo: Topology::default(),
             triangles: Vec::new(),
-            edge_angle: Vec::new(),
-            edge_unit: Vec::new(),
-            edge_length: Vec::new(),
-            edge_reach: Vec::new(),
+            faces: Faces::default(),
+            area_constant: Vec::new(),
+            origin: Vec2::zeros(),
+            watch: Vec::new(),
             area: Vec::new(),
             water: Vec::new(),
             pressure: Vec::new(),
@@ -292,61 +277,125 @@ impl PoreStage {
         }
     }
 
-    /// Edge vectors with exact angles (after a rebuild).
-    fn reset_edges(&mut self, p: &Particles) {
-        let n = self.topo.edges.len();
-        self.edge_angle.clear();
-        self.edge_unit.clear();
-        self.edge_length.clear();
-        self.edge_reach.clear();
-        for &[i, j] in &self.topo.edges {
-            let (i, j) = (i as usize, j as usize);
-            let d = p.position[j] - p.position[i];
-            let len = d.norm();
-            self.edge_angle.push(d.y.atan2(d.x));
-            self.edge_length.push(len);
-            self.edge_unit.push(d / len);
-            self.edge_reach.push(p.radius[i] + p.radius[j]);
+    /// Pore areas on the current positions: advances every face and sums its contributions
+    /// (see [`faces`]); sets the turned-over flag from the watched triangles.
+    fn update_areas(&mut self, p: &Particles) {
+        self.area.copy_from_slice(&self.area_constant);
+        let (f, area, o) = (&mut self.faces, &mut self.area, self.origin);
+        for k in 0..f.internal {
+            let c = f.advance(k, p, o);
+            let [l, r] = f.sides[k];
+            area[l as usize] += c;
+            area[r as usize] -= c;
         }
-        debug_assert_eq!(self.edge_angle.len(), n);
-    }
-
-    /// Advances edge directions to the current positions.
-    fn update_edges(&mut self, p: &Particles) {
-        for (k, &[i, j]) in self.topo.edges.iter().enumerate() {
-            let d = p.position[j as usize] - p.position[i as usize];
-            let len = d.norm();
-            let inv = 1.0 / len;
-            self.edge_angle[k] += rotation_angle(self.edge_unit[k], d, inv);
-            self.edge_length[k] = len;
-            self.edge_unit[k] = d * inv;
+        for k in f.internal..f.len() {
+            let c = f.advance(k, p, o);
+            let [l, r] = f.sides[k];
+            if l != OUTSIDE {
+                area[l as usize] += c;
+            }
+            if r != OUTSIDE {
+                area[r as usize] -= c;
+            }
         }
-    }
-
-    /// Pore areas from the current positions (and the turned-over flag).
-    fn compute_areas(&mut self, p: &Particles) {
-        self.area.iter_mut().for_each(|a| *a = 0.0);
         let mut inverted = false;
-        for t in &self.triangles {
-            let [x0, x1, x2] = t.v.map(|v| p.position[v as usize]);
-            let tri_area = 0.5 * (x1 - x0).perp(&(x2 - x0));
-            inverted |= tri_area <= 0.0;
-            let (a0, a1, a2) = (self.edge_angle[t.edge[0] as usize], self.edge_angle[t.edge[1] as usize], self.edge_angle[t.edge[2] as usize]);
-            let (th0, th1, th2) = (a2 - a0 + t.offset[0], a0 - a1 + t.offset[1], a1 - a2 + t.offset[2]);
-            let sectors = 0.5 * (th0 * t.r[0] * t.r[0] + th1 * t.r[1] * t.r[1] + th2 * t.r[2] * t.r[2]);
-            self.area[t.pore as usize] += tri_area - sectors;
+        for &t in &self.watch {
+            let [x0, x1, x2] = self.triangles[t as usize].v.map(|v| p.position[v as usize]);
+            inverted |= (x1 - x0).perp(&(x2 - x0)) <= 0.0;
         }
         self.inverted = inverted;
     }
 
-    /// r times the integral of the outward normal over each corner's arc, of a pore triangle.
-    #[inline(always)]
-    fn corner_integrals(&self, t: &PoreTriangle) -> [Vec2; 3] {
-        let dir = |s: usize| self.edge_unit[t.edge[s] as usize] * t.sign[s];
-        let (u01, u12, u20) = (dir(0), dir(1), dir(2));
+    /// r times the integral of the outward normal over each corner's arc of a pore triangle,
+    /// on the current positions.
+    fn corner_integrals(t: &PoreTriangle, p: &Particles) -> [Vec2; 3] {
+        let x = t.v.map(|v| p.position[v as usize]);
+        let r = t.v.map(|v| p.radius[v as usize]);
+        let dir = |a: usize, b: usize| (x[b] - x[a]).normalize();
+        let (u01, u12, u20) = (dir(0, 1), dir(1, 2), dir(2, 0));
         // corner v0 spans from u01 to -u20; v1 from u12 to -u01; v2 from u20 to -u12
         let arc = |from: Vec2, to: Vec2, r: f64| Vec2::new(to.y - from.y, from.x - to.x) * r;
-        [arc(u01, -u20, t.r[0]), arc(u12, -u01, t.r[1]), arc(u20, -u12, t.r[2])]
+        [arc(u01, -u20, r[0]), arc(u12, -u01, r[1]), arc(u20, -u12, r[2])]
+    }
+
+    /// Pressure forces (Eq. 3) on the face particles and, with `FLOW`, the explicit Darcy
+    /// fluxes of this step's W, A and U over `dt` into `dwater` (and `outflow`).
+    fn push_and_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64) {
+        let s = &self.settings;
+        let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
+        let dt_ew = dt / ew;
+        let (f, u, w, a) = (&self.faces, &self.pressure, &self.water, &self.area);
+        if FLOW {
+            self.dwater.clear();
+            self.dwater.resize(w.len(), 0.0);
+        }
+        let dwater = &mut self.dwater;
+        for k in 0..f.internal {
+            let [l, r] = f.sides[k].map(|x| x as usize);
+            let du = u[l] - u[r];
+            let n = f.unit[k];
+            let push = Vec2::new(n.y, -n.x) * du;
+            let [i, j] = f.ends[k];
+            force[i as usize] += push * f.radius[k][0];
+            force[j as usize] += push * f.radius[k][1];
+            if FLOW {
+                let q = dt_ew * f.grain_permeability(k, eps, k1, k2) * (w[l] * w[r] / (a[l] + a[r])) * du;
+                dwater[l] -= q;
+                dwater[r] += q;
+            }
+        }
+        let mut outflow = 0.0;
+        for k in f.internal..f.len() {
+            let [l, r] = f.sides[k];
+            let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u[x as usize] };
+            let du = pressure(l) - pressure(r);
+            let n = f.unit[k];
+            let push = Vec2::new(n.y, -n.x) * du;
+            let [i, j] = f.ends[k];
+            force[i as usize] += push * f.radius[k][0];
+            force[j as usize] += push * f.radius[k][1];
+            if FLOW {
+                let perm = if f.frame[k] { k3 } else { f.grain_permeability(k, eps, k1, k2) };
+                if perm == 0.0 {
+                    continue;
+                }
+                let akl = match (l, r) {
+                    (OUTSIDE, r) => w[r as usize],
+                    (l, OUTSIDE) => w[l as usize],
+                    (l, r) => w[l as usize] * w[r as usize] / (a[l as usize] + a[r as usize]),
+                };
+                let q = dt_ew * perm * akl * du;
+                if l == OUTSIDE {
+                    outflow -= q;
+                } else {
+                    dwater[l as usize] -= q;
+                }
+                if r == OUTSIDE {
+                    outflow += q;
+                } else {
+                    dwater[r as usize] += q;
+                }
+            }
+        }
+        if FLOW {
+            self.outflow += outflow;
+            for (w, d) in self.water.iter_mut().zip(&self.dwater) {
+                *w += d;
+            }
+        }
+    }
+
+    /// The Darcy links: (pore, other pore or [`OUTSIDE`], permeability) of every face that
+    /// carries flow (frame faces only when k3 > 0), on the current gaps.
+    fn links(&self) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
+        let s = &self.settings;
+        let f = &self.faces;
+        (0..f.len()).filter_map(move |k| {
+            let perm = if f.frame[k] { s.permeability_frame } else { f.grain_permeability(k, s.contact_gap, s.permeability_open, s.permeability_contact) };
+            let [l, r] = f.sides[k];
+            let (a, b) = if l == OUTSIDE { (r, l) } else { (l, r) };
+            (perm > 0.0).then_some((a, b, perm))
+        })
     }
 
     /// Rebuilds the triangulation and pores on the current positions, mapping the water.
@@ -355,32 +404,38 @@ impl PoreStage {
         let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
         let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.permeability_frame > 0.0);
         let old_topo = std::mem::replace(&mut self.topo, topo);
-        self.reset_edges(p);
         self.triangles.clear();
-        for k in 0..self.topo.pore_triangles.len() {
-            let t = self.topo.pore_triangles[k] as usize;
-            let v = self.topo.triangles[t];
+        self.watch.clear();
+        let d = self.settings.rebuild_displacement * (1.0 + 1e-9);
+        for &t in &self.topo.pore_triangles {
+            let v = self.topo.triangles[t as usize];
             let [x0, x1, x2] = v.map(|i| p.position[i as usize]);
-            let edge = self.topo.side_edge[k];
-            let sign = self.topo.side_reversed[k].map(|r| if r { -1.0 } else { 1.0 });
-            let a = edge.map(|e| self.edge_angle[e as usize]);
-            let offset = [
-                exact_corner(x0, x1, x2) - (a[2] - a[0]),
-                exact_corner(x1, x2, x0) - (a[0] - a[1]),
-                exact_corner(x2, x0, x1) - (a[1] - a[2]),
-            ];
-            self.triangles.push(PoreTriangle {
-                v,
-                pore: self.topo.triangle_pore[t],
-                edge,
-                sign,
-                offset,
-                r: v.map(|i| p.radius[i as usize]),
-            });
+            let twice_area = (x1 - x0).perp(&(x2 - x0));
+            let perimeter = (x1 - x0).norm() + (x2 - x1).norm() + (x0 - x2).norm();
+            if twice_area <= d * perimeter + 4.0 * d * d {
+                self.watch.push(self.triangles.len() as u32);
+            }
+            self.triangles.push(PoreTriangle { v, pore: self.topo.triangle_pore[t as usize] });
         }
+        // exact areas, and the constants that make the face sums equal them
         let n = self.topo.n_pores;
         self.area = vec![0.0; n];
-        self.compute_areas(p);
+        for t in &self.triangles {
+            self.area[t.pore as usize] += Self::triangle_void_area(p, t.v).0;
+        }
+        self.faces = Faces::build(&self.topo, p);
+        self.origin = p.position.iter().sum::<Vec2>() / p.len().max(1) as f64;
+        self.area_constant = self.area.clone();
+        for k in 0..self.faces.len() {
+            let c = self.faces.contribution(k, p, self.origin);
+            let [l, r] = self.faces.sides[k];
+            if l != OUTSIDE {
+                self.area_constant[l as usize] -= c;
+            }
+            if r != OUTSIDE {
+                self.area_constant[r as usize] += c;
+            }
+        }
         if self.rebuilds == 0 {
             self.water = self.area.clone();
             self.initial_water = self.water.iter().sum();
@@ -450,7 +505,7 @@ impl PoreStage {
     pub fn particle_stiffness(&self, p: &Particles) -> Vec<f64> {
         let mut s: std::collections::BTreeMap<(u32, u32), Vec2> = Default::default();
         for t in &self.triangles {
-            for (c, f) in self.corner_integrals(t).into_iter().enumerate() {
+            for (c, f) in Self::corner_integrals(t, p).into_iter().enumerate() {
                 *s.entry((t.v[c], t.pore)).or_insert(Vec2::zeros()) += f;
             }
         }
@@ -465,29 +520,15 @@ impl PoreStage {
         k_w
     }
 
-    /// Permeability of a grain edge by its current gap: k2 touching, k1 otherwise.
-    #[inline(always)]
-    fn grain_permeability(&self, e: usize) -> f64 {
-        if self.edge_length[e] - self.edge_reach[e] <= self.settings.contact_gap {
-            self.settings.permeability_contact
-        } else {
-            self.settings.permeability_open
-        }
-    }
-
     /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
     pub fn flow_rate_bound(&self) -> f64 {
         let mut d = vec![0.0; self.topo.n_pores];
-        let s = &self.settings;
-        let links = self.topo.links.iter().map(|l| (l, self.grain_permeability(l.edge as usize)));
-        let surface = self.topo.surface_links.iter().map(|l| (l, self.grain_permeability(l.edge as usize)));
-        let frame = self.topo.frame_links.iter().map(|l| (l, s.permeability_frame));
-        for (l, k) in links.chain(surface).chain(frame) {
-            let a = l.a as usize;
-            if l.b == OUTSIDE {
+        for (a, b, k) in self.links() {
+            let a = a as usize;
+            if b == OUTSIDE {
                 d[a] += k * self.water[a] / self.area[a];
             } else {
-                let b = l.b as usize;
+                let b = b as usize;
                 let akl = self.water[a] * self.water[b] / (self.area[a] + self.area[b]);
                 d[a] += k * akl / self.area[a];
                 d[b] += k * akl / self.area[b];
@@ -602,44 +643,6 @@ struct ImplicitScratch {
 }
 
 impl PoreStage {
-    /// Forward Euler: every flux from this step's W, A and U.
-    fn explicit_flow(&mut self, dt: f64) {
-        let ew = self.settings.bulk_modulus;
-        self.dwater.clear();
-        self.dwater.resize(self.water.len(), 0.0);
-        for l in &self.topo.links {
-            let (a, b) = (l.a as usize, l.b as usize);
-            let k = self.grain_permeability(l.edge as usize);
-            let q = dt * darcy_flux(k, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
-            self.dwater[a] -= q;
-            self.dwater[b] += q;
-        }
-        for l in &self.topo.surface_links {
-            let a = l.a as usize;
-            let k = self.grain_permeability(l.edge as usize);
-            let q = dt * darcy_flux_to_outside(k, self.water[a], self.pressure[a], ew);
-            self.dwater[a] -= q;
-            self.outflow += q;
-        }
-        let k3 = self.settings.permeability_frame;
-        for l in &self.topo.frame_links {
-            let a = l.a as usize;
-            if l.b == OUTSIDE {
-                let q = dt * darcy_flux_to_outside(k3, self.water[a], self.pressure[a], ew);
-                self.dwater[a] -= q;
-                self.outflow += q;
-            } else {
-                let b = l.b as usize;
-                let q = dt * darcy_flux(k3, self.water[a], self.area[a], self.pressure[a], self.water[b], self.area[b], self.pressure[b], ew);
-                self.dwater[a] -= q;
-                self.dwater[b] += q;
-            }
-        }
-        for (w, d) in self.water.iter_mut().zip(&self.dwater) {
-            *w += d;
-        }
-    }
-
     /// y = M x for the implicit network matrix M = diag(1/s) + dt (conductance Laplacian).
     fn apply(sc: &ImplicitScratch, dt: f64, x: &[f64], y: &mut [f64]) {
         for k in 0..x.len() {
@@ -667,14 +670,11 @@ impl PoreStage {
         sc.a.clear();
         sc.b.clear();
         sc.c.clear();
-        let k3 = self.settings.permeability_frame;
-        let grain = self.topo.links.iter().chain(&self.topo.surface_links).map(|l| (l, self.grain_permeability(l.edge as usize)));
-        let frame = self.topo.frame_links.iter().map(|l| (l, k3));
-        for (l, k) in grain.chain(frame) {
-            let a = l.a as usize;
-            let akl = if l.b == OUTSIDE { self.water[a] } else { self.water[a] * self.water[l.b as usize] / (self.area[a] + self.area[l.b as usize]) };
-            sc.a.push(l.a);
-            sc.b.push(l.b);
+        let links: Vec<(u32, u32, f64)> = self.links().collect();
+        for (a, b, k) in links {
+            let akl = if b == OUTSIDE { self.water[a as usize] } else { self.water[a as usize] * self.water[b as usize] / (self.area[a as usize] + self.area[b as usize]) };
+            sc.a.push(a);
+            sc.b.push(b);
             sc.c.push(k * akl / ew);
         }
         // 1/s with s = dU/dW = E_w A / W^2
@@ -844,30 +844,23 @@ impl Stage for PoreStage {
             self.rebuild(world);
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
-            self.update_edges(&world.particles);
-            self.compute_areas(&world.particles);
+            self.update_areas(&world.particles);
             self.update_pressure()
         };
         if !valid {
             return Err(self.pressure_error(world));
         }
-        // Pressure forces (Eq. 3): -U_K times the arc integrals, on each corner particle.
-        for t in &self.triangles {
-            let u = self.pressure[t.pore as usize];
-            let s = self.corner_integrals(t);
-            for c in 0..3 {
-                world.force[t.v[c] as usize] -= s[c] * u;
-            }
-        }
-        // Darcy flow (Eqs. 8-11), explicit: every flux from this step's W, A and U, every
-        // `flow_interval` steps with that many time steps.
-        if world.step % self.settings.flow_interval != 0 {
-            return Ok(());
-        }
+        // Pressure forces (Eq. 3) and Darcy flow (Eqs. 8-11), explicit: every flux from this
+        // step's W, A and U, every `flow_interval` steps with that many time steps.
+        let flow_step = world.step % self.settings.flow_interval == 0;
         let dt = world.dt * self.settings.flow_interval as f64;
-        match self.settings.solver {
-            PoreSolver::Explicit => self.explicit_flow(dt),
-            PoreSolver::Implicit { tolerance, max_iterations } => self.implicit_flow(dt, tolerance, max_iterations),
+        match (flow_step, self.settings.solver) {
+            (true, PoreSolver::Explicit) => self.push_and_flow::<true>(&mut world.force, dt),
+            (true, PoreSolver::Implicit { tolerance, max_iterations }) => {
+                self.push_and_flow::<false>(&mut world.force, dt);
+                self.implicit_flow(dt, tolerance, max_iterations);
+            }
+            (false, _) => self.push_and_flow::<false>(&mut world.force, dt),
         }
         Ok(())
     }
