@@ -136,6 +136,15 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         sim.world().monitor.rebuilds,
         out.display()
     );
+    let e = sim.energy();
+    eprintln!(
+        "energy (J/m): work input {:.4e}, dissipated {:.4e}, kinetic {:.3e}; balance residual {:.3e} ({:.2e} of the energy turned over)",
+        e.work_input,
+        e.dissipated,
+        e.kinetic,
+        sim.energy_residual(),
+        sim.energy_residual_relative()
+    );
     if let Some(p) = sim.pores() {
         let (solves, iterations, unconverged) = p.solver_stats();
         eprintln!(

@@ -218,10 +218,17 @@ impl OutputWriter {
             f64_attr(&self.file, "particle_steps_per_s", rate)?;
             f64_attr(&self.file, "max_overlap_ratio", w.monitor.max_overlap_ratio_run)?;
             u64_attr(&self.file, "neighbor_rebuilds", w.monitor.rebuilds)?;
+            let e = sim.energy();
+            f64_attr(&self.file, "work_input", e.work_input)?;
+            f64_attr(&self.file, "dissipated_energy", e.dissipated)?;
+            f64_attr(&self.file, "energy_residual", sim.energy_residual())?;
+            f64_attr(&self.file, "energy_residual_relative", sim.energy_residual_relative())?;
             if let Some(p) = sim.pores() {
                 u64_attr(&self.file, "pore_rebuilds", p.rebuilds)?;
                 f64_attr(&self.file, "water_balance_residual", p.water_balance_residual())?;
                 f64_attr(&self.file, "rebuild_water_exchange", p.rebuild_exchange())?;
+                f64_attr(&self.file, "darcy_dissipation", p.darcy_dissipation())?;
+                f64_attr(&self.file, "rebuild_water_energy", p.rebuild_energy())?;
                 let (solves, iterations, unconverged) = p.solver_stats();
                 if solves > 0 {
                     u64_attr(&self.file, "pore_solver_iterations", iterations)?;

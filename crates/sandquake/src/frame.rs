@@ -58,11 +58,13 @@ pub struct WallShear {
     stiffness: f64,
     /// eta_w, N s/m.
     damping: f64,
+    /// Energy the wall dashpots have dissipated, J.
+    dissipated: f64,
 }
 
 impl WallShear {
     pub fn new(chains: Vec<WallChain>, stiffness: f64, damping: f64) -> Self {
-        Self { chains, stiffness, damping }
+        Self { chains, stiffness, damping, dissipated: 0.0 }
     }
 }
 
@@ -72,6 +74,7 @@ impl Stage for WallShear {
     }
     fn run(&mut self, world: &mut World) -> crate::Result<()> {
         let p = &world.particles;
+        let mut dissipated = 0.0;
         for chain in &self.chains {
             let mut below = chain.anchor;
             for &m in &chain.members {
@@ -80,10 +83,15 @@ impl Stage for WallShear {
                 let f = -self.stiffness * stretch - self.damping * rate;
                 world.force[m].x += f;
                 world.force[below].x -= f;
+                dissipated += self.damping * rate * rate * world.dt;
                 below = m;
             }
         }
+        self.dissipated += dissipated;
         Ok(())
+    }
+    fn dissipated_energy(&self) -> f64 {
+        self.dissipated
     }
     fn potential_energy(&self, world: &World) -> f64 {
         let p = &world.particles;

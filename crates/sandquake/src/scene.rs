@@ -10,7 +10,7 @@ use crate::integrator::{EulerGuard, Kick, KickDrift};
 use crate::packing::{PackingState, Role};
 use crate::pore::{PoreSettings, PoreStage};
 use crate::particles::{Kind, MassModel, Particles};
-use crate::stages::{Gravity, ResetForces, Stage, World};
+use crate::stages::{Gravity, GroundWork, ResetForces, Stage, World};
 use crate::timestep::{binding, StabilityLimit};
 use std::ops::Range;
 
@@ -261,6 +261,7 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         (false, false) => Box::new(Kick::<false>::new(&particles, dt, guard)),
         (true, _) => Box::new(EulerGuard::new(&particles, dt, guard)),
     });
+    stages.push(Box::new(GroundWork::default()));
     let info = SceneInfo {
         dt,
         limits,

@@ -18,14 +18,31 @@ pub struct Simulation {
     pool: Option<rayon::ThreadPool>,
     /// Wall time spent in each stage, when timing is on.
     stage_time: Option<Vec<Duration>>,
+    /// kinetic + potential + dissipated energy at the start of the ledger, J.
+    initial_energy: f64,
+    /// Initial kinetic + contact elastic energy, J: the smallest scale of the relative residual.
+    energy_scale: f64,
 }
 
-/// Energies of the scene, J.
+/// Energies of the scene, J (per metre of depth: the scene is 2D).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Energy {
+    /// Grains and wall particles, translation and rotation.
     pub kinetic: f64,
-    /// Springs (contacts, walls) and gravity.
+    /// Stored: contact springs, wall springs, gravity (buoyant weight), pore water.
     pub potential: f64,
+    /// Dissipated since the start: contact dashpots, plastic flow and slip, wall dashpots,
+    /// Darcy flow (less what pore rebuilds added).
+    pub dissipated: f64,
+    /// Work done by the prescribed ground motion since the start.
+    pub work_input: f64,
+}
+
+impl Energy {
+    /// kinetic + potential + dissipated: what the work input must account for.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.potential + self.dissipated
+    }
 }
 
 impl Simulation {
@@ -51,7 +68,7 @@ impl Simulation {
                     .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
             )
         };
-        let mut sim = Self { world: a.world, stages: a.stages, contact_stage: a.contact_stage, pore_stage: a.pore_stage, info: a.info, pool, stage_time: None };
+        let mut sim = Self { world: a.world, stages: a.stages, contact_stage: a.contact_stage, pore_stage: a.pore_stage, info: a.info, pool, stage_time: None, initial_energy: 0.0, energy_scale: 0.0 };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
         // Forces at t = 0, so the first half kick has them.
         let range = a.force_stages;
@@ -66,6 +83,9 @@ impl Simulation {
             Some(p) => p.install(run)?,
             None => run()?,
         }
+        // the ledger starts here (what the first force evaluation booked is in it)
+        sim.initial_energy = sim.energy().total();
+        sim.energy_scale = diagnostics::kinetic_energy(&sim.world.particles) + sim.stages[sim.contact_stage].potential_energy(&sim.world);
         Ok(sim)
     }
 
@@ -220,12 +240,38 @@ impl Simulation {
         (p.free().map(|i| p.velocity[i].norm_squared()).sum::<f64>() / n as f64).sqrt()
     }
 
-    /// Kinetic and potential energy.
+    /// The energy ledger now.
     pub fn energy(&self) -> Energy {
         Energy {
             kinetic: diagnostics::kinetic_energy(&self.world.particles),
             potential: self.stages.iter().map(|s| s.potential_energy(&self.world)).sum(),
+            dissipated: self.stages.iter().map(|s| s.dissipated_energy()).sum(),
+            work_input: self.stages.iter().map(|s| s.work_input()).sum(),
         }
+    }
+
+    /// The ledger per stage of the step: (name, potential, dissipated, work input), J.
+    pub fn energy_by_stage(&self) -> Vec<(&'static str, f64, f64, f64)> {
+        self.stages.iter().map(|s| (s.name(), s.potential_energy(&self.world), s.dissipated_energy(), s.work_input())).collect()
+    }
+
+    /// Energy-balance residual, J: kinetic + potential + dissipated - work input, less the same
+    /// at the start. Zero for exact time integration; what is left is the integration error
+    /// of the step (and of the ledger's own quadrature), and a blow-up shows as a jump.
+    pub fn energy_residual(&self) -> f64 {
+        let e = self.energy();
+        e.total() - e.work_input - self.initial_energy
+    }
+
+    /// [`Self::energy_residual`] relative to the energy turned over: the largest of the work
+    /// the ground has moved in and out (the integral of |power|), the dissipated energy, and
+    /// the initial kinetic + contact elastic energy (not the potential energy: gravity's zero
+    /// is arbitrary).
+    pub fn energy_residual_relative(&self) -> f64 {
+        let e = self.energy();
+        let turnover: f64 = self.stages.iter().map(|s| s.work_turnover()).sum();
+        let scale = turnover.max(e.dissipated.abs()).max(self.energy_scale);
+        self.energy_residual() / scale.max(f64::MIN_POSITIVE)
     }
 
     /// The current state as a packing (for saving a settled state).

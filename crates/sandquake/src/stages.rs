@@ -120,6 +120,21 @@ pub trait Stage: Send {
     fn potential_energy(&self, _world: &World) -> f64 {
         0.0
     }
+    /// Energy this stage has dissipated since the start, J (dashpots, plastic flow, friction,
+    /// Darcy flow; 0 when none): the `dissipated` term of the energy balance.
+    fn dissipated_energy(&self) -> f64 {
+        0.0
+    }
+    /// Work done on the scene by the prescribed ground motion since the start, J: the
+    /// `work input` of the energy balance (only the ground-work stage has it).
+    fn work_input(&self) -> f64 {
+        0.0
+    }
+    /// The same with the power's magnitude, J: the energy the ground has moved in and out,
+    /// the scale of the relative energy residual.
+    fn work_turnover(&self) -> f64 {
+        0.0
+    }
     /// The contact list, for stages that hold one.
     fn contacts(&self) -> Option<ContactView<'_>> {
         None
@@ -180,5 +195,36 @@ impl Stage for Gravity {
     fn potential_energy(&self, world: &World) -> f64 {
         let p = &world.particles;
         p.free().map(|i| p.mass[i] * self.g_effective * p.position[i].y).sum()
+    }
+}
+
+/// The work the prescribed ground motion does on the scene, J: at the end of each step, the
+/// power -v_ground sum F_x over the ground particles (the forces of this step on them, from
+/// contacts, wall anchors and pore water), integrated by the trapezoidal rule. The last stage of
+/// the step; it adds no force. It starts at zero power: the ground starts at rest.
+#[derive(Debug, Default)]
+pub struct GroundWork {
+    power: f64,
+    work: f64,
+    turnover: f64,
+}
+
+impl Stage for GroundWork {
+    fn name(&self) -> &'static str {
+        "ground_work"
+    }
+    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+        let pushed: f64 = world.force[world.particles.ground()].iter().map(|f| f.x).sum();
+        let power = -world.ground.velocity * pushed;
+        self.work += 0.5 * world.dt * (self.power + power);
+        self.turnover += 0.5 * world.dt * (self.power.abs() + power.abs());
+        self.power = power;
+        Ok(())
+    }
+    fn work_input(&self) -> f64 {
+        self.work
+    }
+    fn work_turnover(&self) -> f64 {
+        self.turnover
     }
 }

@@ -51,6 +51,9 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     pair_force: Vec<PairForce>,
     /// Overlap guard: largest allowed overlap / smaller radius.
     max_overlap_ratio: f64,
+    /// Energy dissipated by the contacts so far, J (summed per chunk of `CHUNK` pairs, then
+    /// over the chunks in order, so it does not depend on the thread count).
+    dissipated: f64,
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
@@ -65,6 +68,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             tangential_force: Vec::new(),
             pair_force: Vec::new(),
             max_overlap_ratio,
+            dissipated: 0.0,
         }
     }
 
@@ -126,7 +130,9 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 }
 
 /// Force of one candidate pair; updates its history. Returns the pair force and records normal
-/// and tangential force magnitudes. Pairs not touching have their history reset.
+/// and tangential force magnitudes. Pairs not touching have their history reset. Adds the
+/// energy the contact dissipates over the step (dashpots at the approach rate, plastic flow,
+/// Coulomb slip, and the tangential spring's energy when the contact opens) to `dissipated`, J.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
@@ -138,6 +144,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     normal_force: &mut f64,
     tangential_force: &mut f64,
     max_ratio: &mut f64,
+    dissipated: &mut f64,
 ) -> PairForce {
     let p = &world.particles;
     let (i, j) = (pair[0] as usize, pair[1] as usize);
@@ -147,6 +154,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     let dist2 = d.norm_squared();
     // Cheap rejection of separated pairs; a bonded model may still hold them.
     if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
+        if T::ROTATES {
+            *dissipated += law.tangential.elastic_energy(tangential_state);
+        }
         *normal_state = N::State::default();
         *tangential_state = T::State::default();
         *normal_force = 0.0;
@@ -162,13 +172,16 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     }
     let dv = p.velocity[j] - p.velocity[i];
     let approach = -dv.dot(&n);
+    let history = *normal_state;
     let fel = law.normal.elastic_force(overlap, normal_state);
     let fnorm = law.normal.total_force(fel, law.damping.normal(approach), normal_state);
     *normal_force = fnorm;
+    // the dashpot's share of the force actually applied (after the no-tension clamp)
+    *dissipated += (fnorm - fel) * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
     if T::ROTATES {
         let t = Vec2::new(-n.y, n.x);
         let slip = dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri;
-        let ft = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state);
+        let ft = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
         *tangential_force = ft;
         PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj }
     } else {
@@ -190,27 +203,33 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
         }
         let law = self.law;
         let mut max_ratio = 0.0f64;
+        let mut dissipated = 0.0;
         if world.threads <= 1 || self.pairs.len() < 2 * CHUNK {
             // Sequential: compute and scatter in one pass, in pair order.
-            for k in 0..self.pairs.len() {
-                let pf = pair_kernel(
-                    &law,
-                    world,
-                    self.pairs[k],
-                    &mut self.normal_state[k],
-                    &mut self.tangential_state[k],
-                    &mut self.normal_force[k],
-                    &mut self.tangential_force[k],
-                    &mut max_ratio,
-                );
-                let [i, j] = self.pairs[k];
-                scatter(world, i as usize, j as usize, &pf, T::ROTATES);
+            for start in (0..self.pairs.len()).step_by(CHUNK) {
+                let mut chunk = 0.0;
+                for k in start..(start + CHUNK).min(self.pairs.len()) {
+                    let pf = pair_kernel(
+                        &law,
+                        world,
+                        self.pairs[k],
+                        &mut self.normal_state[k],
+                        &mut self.tangential_state[k],
+                        &mut self.normal_force[k],
+                        &mut self.tangential_force[k],
+                        &mut max_ratio,
+                        &mut chunk,
+                    );
+                    let [i, j] = self.pairs[k];
+                    scatter(world, i as usize, j as usize, &pf, T::ROTATES);
+                }
+                dissipated += chunk;
             }
         } else {
             // Parallel: pair forces in chunks, then the same scatter in pair order, so the sums
             // are bit-identical to the sequential path.
             let w: &World = world;
-            max_ratio = self
+            let chunks: Vec<(f64, f64)> = self
                 .pairs
                 .par_chunks(CHUNK)
                 .zip(self.normal_state.par_chunks_mut(CHUNK))
@@ -219,18 +238,23 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
                 .zip(self.tangential_force.par_chunks_mut(CHUNK))
                 .zip(self.pair_force.par_chunks_mut(CHUNK))
                 .map(|(((((pairs, ns), ts), nf), tf), out)| {
-                    let mut m = 0.0f64;
+                    let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m);
+                        out[k] = pair_kernel(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d);
                     }
-                    m
+                    (m, d)
                 })
-                .reduce(|| 0.0, f64::max);
+                .collect();
+            for (m, d) in chunks {
+                max_ratio = max_ratio.max(m);
+                dissipated += d;
+            }
             for (k, pf) in self.pair_force.iter().enumerate() {
                 let [i, j] = self.pairs[k];
                 scatter(world, i as usize, j as usize, pf, T::ROTATES);
             }
         }
+        self.dissipated += dissipated;
         world.monitor.max_overlap_ratio = max_ratio;
         if max_ratio > world.monitor.max_overlap_ratio_run {
             world.monitor.max_overlap_ratio_run = max_ratio;
@@ -253,6 +277,10 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
             }
         }
         e
+    }
+
+    fn dissipated_energy(&self) -> f64 {
+        self.dissipated
     }
 
     fn contacts(&self) -> Option<ContactView<'_>> {

@@ -20,6 +20,12 @@ pub trait NormalModel: Copy + Send + Sync + 'static {
     }
     /// Elastic energy stored at `overlap`, J (for energy balances).
     fn elastic_energy(&self, overlap: f64, state: &Self::State) -> f64;
+    /// Energy dissipated by plastic flow between the history `before` and `after` a force
+    /// evaluation, J (0 for an elastic law).
+    #[inline(always)]
+    fn plastic_dissipation(&self, _before: &Self::State, _after: &Self::State) -> f64 {
+        0.0
+    }
     /// Stiffest branch, N/m: what bounds the time step.
     fn max_stiffness(&self) -> f64;
 }
@@ -71,6 +77,12 @@ impl NormalModel for WaltonBraun {
             let plastic = *max_overlap * (1.0 - self.loading / self.unloading);
             (self.unloading * (overlap - plastic)).max(0.0)
         }
+    }
+    /// Loading from delta_max to delta_max' along k1 takes 1/2 k1 (delta_max'^2 - delta_max^2),
+    /// of which the unloading branch stores 1/2 k1^2/k2 times the same: the rest is lost.
+    #[inline(always)]
+    fn plastic_dissipation(&self, before: &f64, after: &f64) -> f64 {
+        0.5 * self.loading * (1.0 - self.loading / self.unloading) * (after * after - before * before)
     }
     fn elastic_energy(&self, overlap: f64, max_overlap: &f64) -> f64 {
         // Energy recoverable along the unloading branch from the current state.

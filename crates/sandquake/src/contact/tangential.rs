@@ -8,8 +8,9 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     const ROTATES: bool;
     /// Tangential force on the second particle of the pair along the tangent t, N, given the
     /// tangential velocity `slip_rate` (m/s) of its contact point relative to the first, the
-    /// tangential dashpot `damping` (N s/m), the normal force (N) and the step `dt` (s).
-    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State) -> f64;
+    /// tangential dashpot `damping` (N s/m), the normal force (N) and the step `dt` (s). Adds
+    /// the energy the dashpot and the Coulomb slider dissipate over the step to `dissipated`, J.
+    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> f64;
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
     /// Stiffness, N/m (0 for none).
@@ -25,7 +26,7 @@ impl TangentialModel for Frictionless {
     const NAME: &'static str = "none";
     const ROTATES: bool = false;
     #[inline(always)]
-    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: &mut ()) -> f64 {
+    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> f64 {
         0.0
     }
     fn elastic_energy(&self, _: &()) -> f64 {
@@ -52,15 +53,19 @@ impl TangentialModel for CoulombSpring {
     const NAME: &'static str = "coulomb";
     const ROTATES: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64) -> f64 {
+    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
         *spring += slip_rate * dt;
         let trial = -self.stiffness * *spring - damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
             let capped = cap.copysign(trial);
-            *spring = -(capped + damping * slip_rate) / self.stiffness;
+            let relaxed = -(capped + damping * slip_rate) / self.stiffness;
+            // slipping: what the contact absorbs, -F slip dt, less what its spring keeps
+            *dissipated += -capped * slip_rate * dt - 0.5 * self.stiffness * (relaxed * relaxed - (*spring - slip_rate * dt).powi(2));
+            *spring = relaxed;
             capped
         } else {
+            *dissipated += damping * slip_rate * slip_rate * dt;
             trial
         }
     }
@@ -84,8 +89,9 @@ impl TangentialModel for StickSpring {
     const NAME: &'static str = "stick";
     const ROTATES: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64) -> f64 {
+    fn force(&self, slip_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
         *spring += slip_rate * dt;
+        *dissipated += damping * slip_rate * slip_rate * dt;
         -self.stiffness * *spring - damping * slip_rate
     }
     fn elastic_energy(&self, spring: &f64) -> f64 {

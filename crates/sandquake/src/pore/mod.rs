@@ -141,6 +141,12 @@ pub struct PoreStage {
     outflow: f64,
     /// Of which exchanged at rebuilds, m^2.
     rebuild_exchange: f64,
+    /// Energy dissipated by Darcy flow, J: -sum over pores of mu dW per flow update, with
+    /// mu = dE/dW = U (1 - U / 2 E_w) the derivative of the water's energy
+    /// 1/2 E_w (W - A)^2 / W, so E + D changes only through the grains' work.
+    darcy_dissipation: f64,
+    /// Energy the rebuild mapping has added to the water (the pressure field is resampled), J.
+    rebuild_energy: f64,
     /// Water when the pores closed, m^2.
     initial_water: f64,
     /// Positions (ground frame) at the last rebuild.
@@ -174,6 +180,8 @@ impl PoreStage {
             implicit: ImplicitScratch::default(),
             outflow: 0.0,
             rebuild_exchange: 0.0,
+            darcy_dissipation: 0.0,
+            rebuild_energy: 0.0,
             initial_water: 0.0,
             reference: Vec::new(),
             steps_since_rebuild: 0,
@@ -379,9 +387,7 @@ impl PoreStage {
         }
         if FLOW {
             self.outflow += outflow;
-            for (w, d) in self.water.iter_mut().zip(&self.dwater) {
-                *w += d;
-            }
+            self.move_water();
         }
     }
 
@@ -401,6 +407,14 @@ impl PoreStage {
     /// Rebuilds the triangulation and pores on the current positions, mapping the water.
     pub fn rebuild(&mut self, world: &World) {
         let p = &world.particles;
+        // the water's energy on the old network at the current positions (the pressures the
+        // mapping samples stay those of the last step)
+        let energy_before = if self.rebuilds > 0 {
+            self.update_areas(p);
+            self.water_energy()
+        } else {
+            0.0
+        };
         let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
         let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.permeability_frame > 0.0);
         let old_topo = std::mem::replace(&mut self.topo, topo);
@@ -444,6 +458,9 @@ impl PoreStage {
         }
         self.pressure = vec![0.0; n];
         let _ = self.update_pressure();
+        if self.rebuilds > 0 {
+            self.rebuild_energy += self.water_energy() - energy_before;
+        }
         self.reference = world.ground_frame_positions();
         self.steps_since_rebuild = 0;
         self.inverted = false;
@@ -759,10 +776,36 @@ impl PoreStage {
                 self.dwater[b] += q;
             }
         }
-        for (w, d) in self.water.iter_mut().zip(&self.dwater) {
+        self.implicit = sc;
+        self.move_water();
+    }
+
+    /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).
+    fn move_water(&mut self) {
+        let half_inv_ew = 0.5 / self.settings.bulk_modulus;
+        let mut dissipated = 0.0;
+        for ((w, d), u) in self.water.iter_mut().zip(&self.dwater).zip(&self.pressure) {
+            dissipated -= u * (1.0 - u * half_inv_ew) * d;
             *w += d;
         }
-        self.implicit = sc;
+        self.darcy_dissipation += dissipated;
+    }
+
+    /// Energy of the water, J: sum of 1/2 E_w (W - A)^2 / W.
+    pub fn water_energy(&self) -> f64 {
+        let ew = self.settings.bulk_modulus;
+        self.water.iter().zip(&self.area).map(|(w, a)| 0.5 * ew * (w - a) * (w - a) / w).sum()
+    }
+
+    /// Energy dissipated by Darcy flow so far, J.
+    pub fn darcy_dissipation(&self) -> f64 {
+        self.darcy_dissipation
+    }
+
+    /// Energy the rebuild mapping has added to the water so far, J (booked in the energy
+    /// balance as an exchange, like the water of `rebuild_exchange`).
+    pub fn rebuild_energy(&self) -> f64 {
+        self.rebuild_energy
     }
 
     /// Implicit solver statistics: (solves, total CG iterations, solves that hit the cap).
@@ -866,8 +909,13 @@ impl Stage for PoreStage {
     }
 
     fn potential_energy(&self, _world: &World) -> f64 {
-        let ew = self.settings.bulk_modulus;
-        self.water.iter().zip(&self.area).map(|(w, a)| 0.5 * ew * (w - a) * (w - a) / w).sum()
+        self.water_energy()
+    }
+
+    /// Darcy dissipation less the energy the rebuilds added, so that the balance stays closed
+    /// across a rebuild.
+    fn dissipated_energy(&self) -> f64 {
+        self.darcy_dissipation - self.rebuild_energy
     }
 
     fn pores(&self) -> Option<&PoreStage> {

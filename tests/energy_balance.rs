@@ -1,0 +1,88 @@
+//! The energy ledger (kinetic + potential + dissipated against the work input) on small scenes
+//! where every term is known: it must close to the time-integration error.
+
+mod common;
+use common::*;
+use sandquake::packing::Role;
+use sandquake::{Simulation, Vec2};
+
+/// Two equal free disks approaching head-on at `v0` each; runs `steps` steps.
+fn head_on(spec: sandquake::scene::SceneSpec, v0: f64, steps: u64) -> Simulation {
+    let r = 1.0e-3;
+    let gap = 1.0e-6;
+    let mut st = state(vec![Vec2::new(-r - gap, 0.0), Vec2::new(r + gap, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
+    st.velocity = vec![Vec2::new(v0, 0.0), Vec2::new(-v0, 0.0)];
+    let mut sim = Simulation::new(&st, spec, 1).unwrap();
+    sim.step(steps).unwrap();
+    sim
+}
+
+fn report(label: &str, sim: &Simulation) {
+    let e = sim.energy();
+    eprintln!(
+        "{label}: kinetic {:.6e} potential {:.6e} dissipated {:.6e} work {:.6e} residual {:.3e} ({:.3e})",
+        e.kinetic,
+        e.potential,
+        e.dissipated,
+        e.work_input,
+        sim.energy_residual(),
+        sim.energy_residual_relative()
+    );
+}
+
+#[test]
+fn energy_ledger_closes_for_an_elastic_collision() {
+    let sim = head_on(spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1e-7), 0.1, 20_000);
+    report("elastic", &sim);
+    let e = sim.energy();
+    let e0 = 2.0 * 0.5 * sandquake::particles::MassModel::Sphere.mass_inertia(2700.0, 1e-3).0 * 0.01;
+    // velocity Verlet through a contact that switches on and off: 5.5e-5 relative at this dt
+    assert!((e.kinetic - e0).abs() < 2e-4 * e0, "the disks separate with their energy");
+    // nothing dissipated: the residual is exactly the kinetic energy error
+    assert!((sim.energy_residual() - (e.kinetic - e0)).abs() < 1e-9 * e0);
+}
+
+#[test]
+fn energy_ledger_books_the_dashpot_loss_to_first_order_in_dt() {
+    // The dashpot acts at the mid-step velocity (the half-kicked one), so what it is booked to
+    // dissipate differs from the kinetic energy it removes by O(dt): the residual halves with dt.
+    let e0 = 2.0 * 0.5 * sandquake::particles::MassModel::Sphere.mass_inertia(2700.0, 1e-3).0 * 0.01;
+    let residual = |dt: f64| {
+        let sim = head_on(spec(linear(1.4e5), frictionless(), dashpot(0.5, 0.0), 0.0, dt), 0.1, (2e-3 / dt) as u64);
+        report(&format!("dashpot dt {dt:e}"), &sim);
+        assert!(sim.energy().dissipated > 0.5 * e0, "a lossy collision");
+        sim.energy_residual() / e0
+    };
+    let (coarse, fine) = (residual(1e-7), residual(5e-8));
+    assert!(coarse.abs() < 5e-3, "{coarse}");
+    let ratio = coarse / fine;
+    assert!((1.6..2.5).contains(&ratio), "first order: {ratio}");
+}
+
+#[test]
+fn energy_ledger_books_the_plastic_loss() {
+    let sim = head_on(spec(hysteretic(1.4e5, 4.0), frictionless(), undamped(), 0.0, 1e-7), 0.1, 20_000);
+    report("hysteretic", &sim);
+    let e = sim.energy();
+    let e0 = 2.0 * 0.5 * sandquake::particles::MassModel::Sphere.mass_inertia(2700.0, 1e-3).0 * 0.01;
+    // restitution sqrt(k1/k2) = 1/2: three quarters of the energy is lost
+    assert!((e.dissipated - 0.75 * e0).abs() < 1e-3 * e0);
+    assert!(sim.energy_residual().abs() < 1e-3 * e0);
+}
+
+#[test]
+fn energy_ledger_books_friction_on_a_sliding_disk() {
+    // a disk resting on two fixed disks (a ground), launched sideways: friction stops it
+    let r = 1.0e-3;
+    let x = [Vec2::new(0.0, 2.0 * r * 0.866), Vec2::new(-r, 0.0), Vec2::new(r, 0.0), Vec2::new(3.0 * r, 0.0), Vec2::new(5.0 * r, 0.0)];
+    let mut st = state(x.to_vec(), vec![r; 5], vec![Role::Free, Role::Bottom, Role::Bottom, Role::Bottom, Role::Bottom]);
+    st.velocity[0] = Vec2::new(0.05, 0.0);
+    let mut sim = Simulation::new(&st, spec(linear(1.4e5), coulomb(3.5e4, 0.3), dashpot(0.5, 0.1), 9.81, 2e-7), 1).unwrap();
+    sim.step(50_000).unwrap();
+    report("friction", &sim);
+    let e = sim.energy();
+    assert!(e.dissipated > 0.0);
+    // the initial kinetic energy 1.4e-8 J goes to friction, the dashpots and the settling
+    assert!(sim.energy_residual().abs() < 5e-3 * e.dissipated, "{}", sim.energy_residual_relative());
+}
+
