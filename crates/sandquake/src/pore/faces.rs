@@ -125,6 +125,17 @@ impl Faces {
         0.5 * (xi - origin).perp(&(p.position[j as usize] - xi)) - self.half_r2_diff[k] * self.angle[k]
     }
 
+    /// The pressure force of face `k` (Eq. 3 summed over its corners) on both its grains:
+    /// r (U_left - U_right) J(w), with `pressure_jump` = U_left - U_right, N.
+    #[inline(always)]
+    pub fn push(&self, k: usize, pressure_jump: f64, force: &mut [Vec2]) {
+        let n = self.unit[k];
+        let push = Vec2::new(n.y, -n.x) * pressure_jump;
+        let [i, j] = self.ends[k];
+        force[i as usize] += push * self.radius[k][0];
+        force[j as usize] += push * self.radius[k][1];
+    }
+
     /// Permeability of grain face `k` by its current gap: k2 within `contact_gap`, else k1.
     /// Without a branch: which of the two it is changes from face to face unpredictably.
     #[inline(always)]

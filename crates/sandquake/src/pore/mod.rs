@@ -341,11 +341,7 @@ impl PoreStage {
         for k in 0..f.internal {
             let [l, r] = f.sides[k].map(|x| x as usize);
             let du = u[l] - u[r];
-            let n = f.unit[k];
-            let push = Vec2::new(n.y, -n.x) * du;
-            let [i, j] = f.ends[k];
-            force[i as usize] += push * f.radius[k][0];
-            force[j as usize] += push * f.radius[k][1];
+            f.push(k, du, force);
             if FLOW {
                 let q = dt_ew * f.grain_permeability(k, eps, k1, k2) * (w[l] * w[r] / (a[l] + a[r])) * du;
                 dwater[l] -= q;
@@ -357,11 +353,7 @@ impl PoreStage {
             let [l, r] = f.sides[k];
             let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u[x as usize] };
             let du = pressure(l) - pressure(r);
-            let n = f.unit[k];
-            let push = Vec2::new(n.y, -n.x) * du;
-            let [i, j] = f.ends[k];
-            force[i as usize] += push * f.radius[k][0];
-            force[j as usize] += push * f.radius[k][1];
+            f.push(k, du, force);
             if FLOW {
                 let perm = if f.frame[k] { k3 } else { f.grain_permeability(k, eps, k1, k2) };
                 if perm == 0.0 {
