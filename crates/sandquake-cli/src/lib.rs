@@ -203,7 +203,7 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
         (Some(w), Some(p)) => format!(
             "saturated, pore pressure: rho_w {} kg/m^3, E_w {:e} N/m, k1 {:e} k2 {:e} k3 {:e} 1/s, eps_m {:e} m, l_m {:e} m; {} pores, {} links, rebuild every {} steps or {:e} m",
             w.density, p.settings().bulk_modulus, p.settings().permeability_open, p.settings().permeability_contact, p.settings().permeability_frame,
-            p.settings().contact_gap, p.settings().pore_gap, p.area().len(), p.topology().link_count(), p.settings().rebuild_interval, p.settings().rebuild_displacement
+            p.settings().contact_gap, p.settings().pore_gap, p.area().len(), p.link_count(), p.settings().rebuild_interval, p.settings().rebuild_displacement
         ),
         (Some(w), None) => format!("saturated, static water only (buoyant weight, rho_w = {} kg/m^3)", w.density),
         (None, _) => "dry".into(),

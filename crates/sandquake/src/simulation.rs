@@ -259,7 +259,10 @@ impl Simulation {
     /// at the start. Zero for exact time integration; what is left is the integration error
     /// of the step (and of the ledger's own quadrature), and a blow-up shows as a jump.
     pub fn energy_residual(&self) -> f64 {
-        let e = self.energy();
+        self.residual_of(&self.energy())
+    }
+
+    fn residual_of(&self, e: &Energy) -> f64 {
         e.total() - e.work_input - self.initial_energy
     }
 
@@ -271,7 +274,7 @@ impl Simulation {
         let e = self.energy();
         let turnover: f64 = self.stages.iter().map(|s| s.work_turnover()).sum();
         let scale = turnover.max(e.dissipated.abs()).max(self.energy_scale);
-        self.energy_residual() / scale.max(f64::MIN_POSITIVE)
+        self.residual_of(&e) / scale.max(f64::MIN_POSITIVE)
     }
 
     /// The current state as a packing (for saving a settled state).

@@ -54,6 +54,7 @@ impl TangentialModel for CoulombSpring {
     const ROTATES: bool = true;
     #[inline(always)]
     fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
+        let before = *spring;
         *spring += slip_rate * dt;
         let trial = -self.stiffness * *spring - damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
@@ -61,7 +62,7 @@ impl TangentialModel for CoulombSpring {
             let capped = cap.copysign(trial);
             let relaxed = -(capped + damping * slip_rate) / self.stiffness;
             // slipping: what the contact absorbs, -F slip dt, less what its spring keeps
-            *dissipated += -capped * slip_rate * dt - 0.5 * self.stiffness * (relaxed * relaxed - (*spring - slip_rate * dt).powi(2));
+            *dissipated += -capped * slip_rate * dt - 0.5 * self.stiffness * (relaxed * relaxed - before * before);
             *spring = relaxed;
             capped
         } else {

@@ -125,6 +125,19 @@ impl Faces {
         0.5 * (xi - origin).perp(&(p.position[j as usize] - xi)) - self.half_r2_diff[k] * self.angle[k]
     }
 
+    /// Adds `value` to the pore on face `k`'s left and subtracts it from the one on its
+    /// right, skipping the outside.
+    #[inline(always)]
+    pub fn add_across(&self, k: usize, value: f64, per_pore: &mut [f64]) {
+        let [l, r] = self.sides[k];
+        if l != OUTSIDE {
+            per_pore[l as usize] += value;
+        }
+        if r != OUTSIDE {
+            per_pore[r as usize] -= value;
+        }
+    }
+
     /// The pressure force of face `k` (Eq. 3 summed over its corners) on both its grains:
     /// r (U_left - U_right) J(w), with `pressure_jump` = U_left - U_right, N.
     #[inline(always)]

@@ -109,6 +109,18 @@ pub fn darcy_flux_to_outside(permeability: f64, water_a: f64, pressure_a: f64, b
     permeability * water_a * pressure_a / bulk_modulus
 }
 
+/// A_ab of Eq. 10 between pore `a` and pore `b` or the [`OUTSIDE`] (m^2): W_a W_b / (A_a + A_b),
+/// or W_a to the outside.
+#[inline(always)]
+fn coupling_area(water: &[f64], area: &[f64], a: u32, b: u32) -> f64 {
+    let a = a as usize;
+    if b == OUTSIDE {
+        water[a]
+    } else {
+        water[a] * water[b as usize] / (area[a] + area[b as usize])
+    }
+}
+
 /// A pore triangle: its corners and its pore.
 #[derive(Debug, Clone, Copy)]
 struct PoreTriangle {
@@ -298,13 +310,7 @@ impl PoreStage {
         }
         for k in f.internal..f.len() {
             let c = f.advance(k, p, o);
-            let [l, r] = f.sides[k];
-            if l != OUTSIDE {
-                area[l as usize] += c;
-            }
-            if r != OUTSIDE {
-                area[r as usize] -= c;
-            }
+            f.add_across(k, c, area);
         }
         let mut inverted = false;
         for &t in &self.watch {
@@ -359,11 +365,7 @@ impl PoreStage {
                 if perm == 0.0 {
                     continue;
                 }
-                let akl = match (l, r) {
-                    (OUTSIDE, r) => w[r as usize],
-                    (l, OUTSIDE) => w[l as usize],
-                    (l, r) => w[l as usize] * w[r as usize] / (a[l as usize] + a[r as usize]),
-                };
+                let akl = if l == OUTSIDE { coupling_area(w, a, r, l) } else { coupling_area(w, a, l, r) };
                 let q = dt_ew * perm * akl * du;
                 if l == OUTSIDE {
                     outflow -= q;
@@ -433,14 +435,7 @@ impl PoreStage {
         self.origin = p.position.iter().sum::<Vec2>() / p.len().max(1) as f64;
         self.area_constant = self.area.clone();
         for k in 0..self.faces.len() {
-            let c = self.faces.contribution(k, p, self.origin);
-            let [l, r] = self.faces.sides[k];
-            if l != OUTSIDE {
-                self.area_constant[l as usize] -= c;
-            }
-            if r != OUTSIDE {
-                self.area_constant[r as usize] += c;
-            }
+            self.faces.add_across(k, -self.faces.contribution(k, p, self.origin), &mut self.area_constant);
         }
         if self.rebuilds == 0 {
             self.water = self.area.clone();
@@ -529,18 +524,20 @@ impl PoreStage {
         k_w
     }
 
+    /// Number of Darcy links: the faces of the network, less the frame's when k3 = 0.
+    pub fn link_count(&self) -> usize {
+        let f = &self.faces;
+        (0..f.len()).filter(|&k| !f.frame[k] || self.settings.permeability_frame > 0.0).count()
+    }
+
     /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
     pub fn flow_rate_bound(&self) -> f64 {
         let mut d = vec![0.0; self.topo.n_pores];
         for (a, b, k) in self.links() {
-            let a = a as usize;
-            if b == OUTSIDE {
-                d[a] += k * self.water[a] / self.area[a];
-            } else {
-                let b = b as usize;
-                let akl = self.water[a] * self.water[b] / (self.area[a] + self.area[b]);
-                d[a] += k * akl / self.area[a];
-                d[b] += k * akl / self.area[b];
+            let akl = coupling_area(&self.water, &self.area, a, b);
+            d[a as usize] += k * akl / self.area[a as usize];
+            if b != OUTSIDE {
+                d[b as usize] += k * akl / self.area[b as usize];
             }
         }
         d.into_iter().fold(0.0, f64::max)
@@ -681,7 +678,7 @@ impl PoreStage {
         sc.c.clear();
         let links: Vec<(u32, u32, f64)> = self.links().collect();
         for (a, b, k) in links {
-            let akl = if b == OUTSIDE { self.water[a as usize] } else { self.water[a as usize] * self.water[b as usize] / (self.area[a as usize] + self.area[b as usize]) };
+            let akl = coupling_area(&self.water, &self.area, a, b);
             sc.a.push(a);
             sc.b.push(b);
             sc.c.push(k * akl / ew);

@@ -16,16 +16,6 @@ use std::collections::HashMap;
 pub const OUTSIDE: u32 = u32::MAX;
 const NONE: u32 = u32::MAX;
 
-/// A Darcy link across a boundary edge.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Link {
-    /// Index into [`Topology::edges`].
-    pub edge: u32,
-    pub a: u32,
-    /// A pore, or [`OUTSIDE`].
-    pub b: u32,
-}
-
 /// The pore network for a fixed triangulation.
 #[derive(Debug, Clone, Default)]
 pub struct Topology {
@@ -41,28 +31,15 @@ pub struct Topology {
     pub side_reversed: Vec<[bool; 3]>,
     /// Edges of the pore triangles, (i, j) with i < j.
     pub edges: Vec<[u32; 2]>,
-    /// Links across an edge between two grains, or a grain and a frame particle, to another
-    /// pore (permeability k1 or k2 by the gap).
-    pub links: Vec<Link>,
-    /// The same, to the outside: the free surface.
-    pub surface_links: Vec<Link>,
-    /// Links across an edge of the frame (both ends frame particles; permeability k3), to a
-    /// pore or the outside. Empty when k3 = 0: an impermeable frame carries no links at all.
-    pub frame_links: Vec<Link>,
+    /// Whether no water can reach the outside: no outside triangles, no free surface, and no
+    /// permeable frame edge to the outside.
+    pub closed: bool,
 }
 
 impl Topology {
-    /// Whether no water can reach the outside: no outside triangles, no free surface, and no
-    /// permeable frame edge to the outside.
+    /// Whether no water can reach the outside (see [`Topology::closed`]).
     pub fn is_closed(&self) -> bool {
-        self.triangle_pore.iter().all(|&p| p != OUTSIDE)
-            && self.surface_links.is_empty()
-            && self.frame_links.iter().all(|l| l.b != OUTSIDE)
-    }
-
-    /// Number of links of all kinds.
-    pub fn link_count(&self) -> usize {
-        self.links.len() + self.surface_links.len() + self.frame_links.len()
+        self.closed
     }
 }
 
@@ -86,8 +63,8 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
 /// Side s of a triangle (v_s -> v_{s+1}) is opposite vertex s+2: its neighbour slot.
 const SIDE_NEIGHBOR: [usize; 3] = [2, 0, 1];
 
-/// Builds pores and links from a triangulation of the particles' current positions.
-/// `frame_permeable` is whether k3 > 0 (frame links are only built then).
+/// Builds the pores from a triangulation of the particles' current positions. `frame_permeable`
+/// is whether k3 > 0 (whether a frame edge to the outside opens the scene).
 pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable: bool) -> Topology {
     let nt = tri.triangles.len();
     let out_node = nt as u32;
@@ -124,7 +101,7 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable:
     let mut edges = Vec::new();
     let mut side_edge = Vec::with_capacity(pore_triangles.len());
     let mut side_reversed = Vec::with_capacity(pore_triangles.len());
-    let (mut links, mut surface_links, mut frame_links) = (Vec::new(), Vec::new(), Vec::new());
+    let mut open = triangle_pore.contains(&OUTSIDE);
     for &t in &pore_triangles {
         let v = tri.triangles[t as usize];
         let mut se = [0u32; 3];
@@ -142,24 +119,9 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable:
                 continue; // inside one pore (or opening to the outside)
             }
             let n = tri.neighbors[t as usize][SIDE_NEIGHBOR[s]];
-            let mine = triangle_pore[t as usize];
             let other = if n == NONE { OUTSIDE } else { triangle_pore[n as usize] };
-            if other == mine {
-                continue;
-            }
-            // each pore-pore edge once (from its lower triangle); pore-outside edges always
-            if other == OUTSIDE || t < n {
-                let link = Link { edge: e, a: mine, b: other };
-                if key.0 >= first_frame {
-                    if frame_permeable {
-                        frame_links.push(link);
-                    }
-                } else if other == OUTSIDE {
-                    surface_links.push(link);
-                } else {
-                    links.push(link);
-                }
-            }
+            // a free-surface edge, or a permeable frame edge, to the outside
+            open |= other == OUTSIDE && (key.0 < first_frame || frame_permeable);
         }
         side_edge.push(se);
         side_reversed.push(sr);
@@ -172,8 +134,6 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable:
         side_edge,
         side_reversed,
         edges,
-        links,
-        surface_links,
-        frame_links,
+        closed: !open,
     }
 }
