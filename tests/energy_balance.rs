@@ -86,3 +86,51 @@ fn energy_ledger_books_friction_on_a_sliding_disk() {
     assert!(sim.energy_residual().abs() < 5e-3 * e.dissipated, "{}", sim.energy_residual_relative());
 }
 
+
+/// A free grain in static water (no pore network), no gravity, in a shaken scene: the water
+/// accelerates with the ground, and its buoyancy (the Froude-Krylov force) gives the grain
+/// exactly (rho_w/rho) of the ground's velocity; the work booked for it is the grain's kinetic
+/// energy. With `accelerates_with_ground = false` the grain stays at rest.
+#[test]
+fn shaken_static_water_carries_a_free_grain_with_its_displaced_mass() {
+    let r = 1.0e-3;
+    let st = state(
+        vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, -0.05)],
+        vec![r, r],
+        vec![Role::Free, Role::Bottom],
+    );
+    let run = |accelerates: bool| {
+        let mut s = spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1e-6);
+        let mut water: sandquake::case::WaterSection =
+            toml::from_str("pore_pressure = false").unwrap();
+        water.accelerates_with_ground = accelerates;
+        s.water = Some(water);
+        s.motion = sandquake::ground_motion::GroundMotion::sine(18.0, 50.0, 0.0, 0.2, 0.01);
+        let mut sim = Simulation::new(&st, s, 1).unwrap();
+        sim.step(13_000).unwrap(); // t = 13 ms: mid-cycle, the ground moving
+        sim
+    };
+    let sim = run(true);
+    let ground_velocity = sim.world().ground.velocity;
+    let v = sim.world().particles.velocity[0];
+    let fraction = 1000.0 / 2700.0;
+    eprintln!("grain {:?}, ground {ground_velocity}", v);
+    assert!(ground_velocity.abs() > 0.02, "the ground is moving");
+    assert!(
+        (v.x - fraction * ground_velocity).abs() < 1e-6 * ground_velocity.abs(),
+        "grain velocity {} vs {}",
+        v.x,
+        fraction * ground_velocity
+    );
+    assert_eq!(v.y, 0.0);
+    let e = sim.energy();
+    report("shaken water", &sim);
+    assert!(
+        e.kinetic > 0.0 && (e.work_input - e.kinetic).abs() < 1e-6 * e.kinetic,
+        "work {} vs kinetic {}",
+        e.work_input,
+        e.kinetic
+    );
+    let still = run(false);
+    assert_eq!(still.world().particles.velocity[0], Vec2::zeros());
+}

@@ -1,9 +1,9 @@
 //! The paper's saturated cases (Table 1: 1, 3, 4, 6), full 0.2 s runs of the shipped case files
 //! through the CLI's `run`, against what the paper reports (MODEL.md's table and issue 3).
 //!
-//! Two of the paper's findings are not reproduced at its 1800 gal (see docs/model-notes.md,
-//! "Saturated cases"); their checks are kept here, marked `#[ignore]` with the reason, and run
-//! with `cargo test --release -p sandquake-tests --test paper_saturated_cases -- --ignored`.
+//! One of the paper's findings, case 3's near-zero pressure, is not reproduced (see
+//! docs/model-notes.md, "Saturated cases"); its check is kept here, marked `#[ignore]` with the
+//! reason, and runs with `cargo test --release -p sandquake-tests --test paper_saturated_cases -- --ignored`.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -24,7 +24,15 @@ impl Run {
     /// Mean over the last quarter of the run of the mean of the given blocks (0-based).
     fn last_quarter(&self, blocks: &[usize]) -> f64 {
         let t_end = self.time[self.time.len() - 1];
-        let rows: Vec<&[f64; 6]> = self.time.iter().zip(&self.blocks).filter(|(t, _)| **t >= 0.75 * t_end).map(|(_, b)| b).collect();
+        self.window_mean(blocks, |t| t >= 0.75 * t_end)
+    }
+    /// Mean over the first quarter of the run of the mean of the given blocks (0-based).
+    fn first_quarter(&self, blocks: &[usize]) -> f64 {
+        let t_end = self.time[self.time.len() - 1];
+        self.window_mean(blocks, |t| t <= 0.25 * t_end)
+    }
+    fn window_mean(&self, blocks: &[usize], within: impl Fn(f64) -> bool) -> f64 {
+        let rows: Vec<&[f64; 6]> = self.time.iter().zip(&self.blocks).filter(|(t, _)| within(**t)).map(|(_, b)| b).collect();
         rows.iter().map(|b| blocks.iter().map(|&k| b[k]).sum::<f64>() / blocks.len() as f64).sum::<f64>() / rows.len() as f64
     }
     fn lower(&self) -> Vec<f64> {
@@ -104,7 +112,6 @@ fn case1_porosity_falls_less_than_dry_case2() {
 }
 
 #[test]
-#[ignore = "not reproduced at 1800 gal: the undrained assembly dilates (suction in blocks 3-6); at 500 gal it is reproduced. See docs/model-notes.md"]
 fn case1_pressure_accumulates_in_blocks_1_to_4() {
     let c1 = case("case1");
     let (low, top) = (c1.last_quarter(&[0, 1, 2, 3]), c1.last_quarter(&[4, 5]));
@@ -126,7 +133,13 @@ fn case4_elastic_has_no_accumulation_and_negative_pressures() {
     let (l1, l4) = (c1.last_quarter(&[0, 1, 2, 3]), c4.last_quarter(&[0, 1, 2, 3]));
     let min4 = c4.blocks.iter().flat_map(|b| b.iter()).fold(f64::INFINITY, |m, u| m.min(*u));
     eprintln!("case 4: last quarter blocks 1-4 {l4:.4} (case 1 {l1:.4}), lowest block pressure {min4:.4}, porosity change {:+.6}", c4.porosity_change());
-    assert!(l4.abs() < l1.abs() / 5.0, "no accumulation: {l4} vs case 1 {l1}");
+    // "No accumulation", read two ways, both required: the last-quarter mean is under a fifth of
+    // case 1's (the issue's wording; a negative mean, suction, is no accumulation), and the mean
+    // rises, first quarter to last, by under a fifth of case 1's rise (a DC part that builds up).
+    let (r1, r4) = (l1 - c1.first_quarter(&[0, 1, 2, 3]), l4 - c4.first_quarter(&[0, 1, 2, 3]));
+    eprintln!("case 4: rise of blocks 1-4, first to last quarter, {r4:.4} (case 1 {r1:.4})");
+    assert!(l1 > 0.0 && l4 < l1 / 5.0, "no accumulation: {l4} vs case 1 {l1}");
+    assert!(r1 > 0.0 && r4 < r1 / 5.0, "no build-up: rise {r4} vs case 1 {r1}");
     assert!(min4 < 0.0, "pressure takes negative values");
     assert!(c4.porosity_change().abs() < 1e-4, "porosity almost unchanged");
 }

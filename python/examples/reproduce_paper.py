@@ -38,6 +38,12 @@ def last_quarter(r, blocks):
     return float(r.series["block_excess_pore_pressure"][q][:, blocks].mean())
 
 
+def first_quarter(r, blocks):
+    t = r.time
+    q = t <= 0.25 * t[-1]
+    return float(r.series["block_excess_pore_pressure"][q][:, blocks].mean())
+
+
 def porosity_change(r):
     p = r.series["porosity"]
     return float(p[-max(len(p) // 20, 1):].mean() - p[0])
@@ -61,7 +67,12 @@ def verdicts(runs):
     lo4 = last_quarter(c[4], [0, 1, 2, 3])
     min4 = c[4].series["block_excess_pore_pressure"].min()
     d4 = porosity_change(c[4])
-    v[4] = (abs(lo4) < abs(lo1) / 5 and min4 < 0 and abs(d4) < 1e-4, f"last-quarter blocks 1-4 {lo4:+.3f} N/m, lowest {min4:+.3f}, porosity change {d4:+.6f}")
+    rise1 = lo1 - first_quarter(c[1], [0, 1, 2, 3])
+    rise4 = lo4 - first_quarter(c[4], [0, 1, 2, 3])
+    v[4] = (
+        lo1 > 0 and lo4 < lo1 / 5 and rise1 > 0 and rise4 < rise1 / 5 and min4 < 0 and abs(d4) < 1e-4,
+        f"last-quarter blocks 1-4 {lo4:+.3f} N/m (case 1: {lo1:+.3f}), rise from the first quarter {rise4:+.4f} (case 1: {rise1:+.4f}), lowest {min4:+.3f}, porosity change {d4:+.6f}",
+    )
     lo6, hi6 = last_quarter(c[6], [0, 1, 2, 3]), last_quarter(c[6], [4, 5])
     v[6] = (lo6 > 0 and lo6 > hi6, f"last-quarter mean U: blocks 1-4 {lo6:+.3f}, blocks 5-6 {hi6:+.3f} N/m")
     return v
@@ -99,8 +110,9 @@ def main():
         "# Reproduction of the paper's Table 1",
         "",
         "Made by `python python/examples/reproduce_paper.py`; every case runs its case file with its embedded settings.",
-        "Checks are those of `tests/paper_dry_cases.rs` and `tests/paper_saturated_cases.rs`; why two saturated findings",
-        "are not reproduced at 1800 gal is in `docs/model-notes.md` (Saturated cases).",
+        "Checks are those of `tests/paper_dry_cases.rs` and `tests/paper_saturated_cases.rs`; the saturated cases use",
+        "the buoyancy of the shaken water (`accelerates_with_ground`), and why case 3's drained result is not reproduced",
+        "with Table 3's permeabilities is in `docs/model-notes.md` (Saturated cases).",
         "",
         "| case | paper reports | sandquake | agrees |",
         "|---|---|---|---|",

@@ -200,6 +200,7 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
         solver_tolerance: 1.0e-10,
         solver_max_iterations: 500,
         initial_relaxation: 0.0,
+        accelerates_with_ground: false,
     });
     s
 }

@@ -274,6 +274,14 @@ pub struct WaterSection {
     /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
     #[serde(default = "default_initial_relaxation")]
     pub initial_relaxation: f64,
+    /// The static water accelerates with the shaken box: its pressure then carries, besides the
+    /// hydrostatic gradient rho_w g, a horizontal gradient rho_w a_ground, whose buoyancy pushes
+    /// each grain with its displaced water mass times the ground acceleration (the Froude-Krylov
+    /// force). The consistent extension of the buoyant weight to a shaken box; false: buoyancy
+    /// acts on gravity only (the paper's literal treatment, which loads the skeleton with the
+    /// grains' full mass against their buoyant weight).
+    #[serde(default = "yes")]
+    pub accelerates_with_ground: bool,
 }
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]

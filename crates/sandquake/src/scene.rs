@@ -10,7 +10,7 @@ use crate::integrator::{EulerGuard, Kick, KickDrift};
 use crate::packing::{PackingState, Role};
 use crate::pore::{PoreSettings, PoreStage};
 use crate::particles::{Kind, MassModel, Particles};
-use crate::stages::{Gravity, GroundWork, ResetForces, Stage, World};
+use crate::stages::{Gravity, GroundWork, ResetForces, Stage, WaterAcceleration, World};
 use crate::timestep::{binding, StabilityLimit};
 use std::ops::Range;
 
@@ -244,6 +244,9 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     stages.push(Box::new(ResetForces));
     if spec.material.gravity > 0.0 {
         stages.push(Box::new(Gravity::new(&particles, spec.material.gravity, buoyancy)));
+    }
+    if let Some(w) = spec.water.as_ref().filter(|w| w.accelerates_with_ground && !still) {
+        stages.push(Box::new(WaterAcceleration::new(&particles, w.density / spec.material.density)));
     }
     let contact_stage = stages.len();
     stages.push(contact);

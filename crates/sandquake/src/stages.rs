@@ -198,6 +198,57 @@ impl Stage for Gravity {
     }
 }
 
+/// Buoyancy of the shaken static water (Froude-Krylov force): water at rest relative to the box
+/// accelerates with the ground, so its pressure has a horizontal gradient -rho_w a_ground, which
+/// pushes each free grain with (rho_w/rho) m a_ground. Only in saturated scenes that shake and ask
+/// for it (`water.accelerates_with_ground`).
+///
+/// Its work is booked as input, W = sum over steps of 1/2 (a_n + a_{n+1}) (X_{n+1} - X_n) with
+/// X = sum (rho_w/rho) m_i x_i (the trapezoidal rule on the path; the force is uniform in space,
+/// so one scalar moment carries it).
+pub struct WaterAcceleration {
+    /// Displaced water mass of each free grain, kg.
+    water_mass: Vec<f64>,
+    /// Ground acceleration and water-mass moment sum m_w x at the last evaluation.
+    last: Option<(f64, f64)>,
+    work: f64,
+    turnover: f64,
+}
+
+impl WaterAcceleration {
+    pub fn new(particles: &Particles, water_fraction: f64) -> Self {
+        let water_mass = particles.free().map(|i| particles.mass[i] * water_fraction).collect();
+        Self { water_mass, last: None, work: 0.0, turnover: 0.0 }
+    }
+}
+
+impl Stage for WaterAcceleration {
+    fn name(&self) -> &'static str {
+        "water_acceleration"
+    }
+    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+        let a = world.ground.acceleration;
+        let mut moment = 0.0;
+        for ((f, m), x) in world.force.iter_mut().zip(&self.water_mass).zip(&world.particles.position) {
+            f.x += m * a;
+            moment += m * x.x;
+        }
+        if let Some((a0, moment0)) = self.last {
+            let dw = 0.5 * (a0 + a) * (moment - moment0);
+            self.work += dw;
+            self.turnover += dw.abs();
+        }
+        self.last = Some((a, moment));
+        Ok(())
+    }
+    fn work_input(&self) -> f64 {
+        self.work
+    }
+    fn work_turnover(&self) -> f64 {
+        self.turnover
+    }
+}
+
 /// The work the prescribed ground motion does on the scene, J: at the end of each step, the
 /// power -v_ground sum F_x over the ground particles (the forces of this step on them, from
 /// contacts, wall anchors and pore water), integrated by the trapezoidal rule. The last stage of
