@@ -43,9 +43,11 @@ fn energy_ledger_closes_for_an_elastic_collision() {
 }
 
 #[test]
-fn energy_ledger_books_the_dashpot_loss_to_first_order_in_dt() {
-    // The dashpot acts at the mid-step velocity (the half-kicked one), so what it is booked to
-    // dissipate differs from the kinetic energy it removes by O(dt): the residual halves with dt.
+fn energy_ledger_books_the_dashpot_loss_at_the_full_step_velocity() {
+    // The dashpot acts at the velocity of the force evaluation (the half-kicked one), but the
+    // integrator changes the kinetic energy by its force times the full-step velocity; booked at
+    // the latter, the dashpot's loss is the integrator's own and the residual is only the
+    // springs' bounded second-order error: it falls four times per halving of dt.
     let e0 = 2.0 * 0.5 * sandquake::particles::MassModel::Sphere.mass_inertia(2700.0, 1e-3).0 * 0.01;
     let residual = |dt: f64| {
         let sim = head_on(spec(linear(1.4e5), frictionless(), dashpot(0.5, 0.0), 0.0, dt), 0.1, (2e-3 / dt) as u64);
@@ -54,9 +56,9 @@ fn energy_ledger_books_the_dashpot_loss_to_first_order_in_dt() {
         sim.energy_residual() / e0
     };
     let (coarse, fine) = (residual(1e-7), residual(5e-8));
-    assert!(coarse.abs() < 5e-3, "{coarse}");
+    assert!(coarse.abs() < 5e-5, "{coarse}");
     let ratio = coarse / fine;
-    assert!((1.6..2.5).contains(&ratio), "first order: {ratio}");
+    assert!((3.0..5.5).contains(&ratio), "second order: {ratio}");
 }
 
 #[test]
@@ -78,12 +80,22 @@ fn energy_ledger_books_friction_on_a_sliding_disk() {
     let mut st = state(x.to_vec(), vec![r; 5], vec![Role::Free, Role::Bottom, Role::Bottom, Role::Bottom, Role::Bottom]);
     st.velocity[0] = Vec2::new(0.05, 0.0);
     let mut sim = Simulation::new(&st, spec(linear(1.4e5), coulomb(3.5e4, 0.3), dashpot(0.5, 0.1), 9.81, 2e-7), 1).unwrap();
-    sim.step(50_000).unwrap();
+    // The disk starts in contact and approaching the right ground disk, so the first half kick
+    // carries a dashpot force: the ledger, which starts after the force evaluation at t = 0,
+    // books it at a whole step (a start-up term of order eta v^2 dt, here 5e-11 J, first order
+    // in dt). A packing at rest has none. What the slide itself adds must be small: it is first
+    // order in dt too (the slip's booking pairs the capped force with the full-step velocity
+    // while the spring's energy follows the half-step slip), 2.5e-3 of the loss at this dt.
+    sim.step(50).unwrap();
+    let start_up = sim.energy_residual();
+    sim.step(50_000 - 50).unwrap();
     report("friction", &sim);
     let e = sim.energy();
     assert!(e.dissipated > 0.0);
+    eprintln!("start-up residual {start_up:.3e} J, added while sliding {:.3e} J", sim.energy_residual() - start_up);
     // the initial kinetic energy 1.4e-8 J goes to friction, the dashpots and the settling
-    assert!(sim.energy_residual().abs() < 5e-3 * e.dissipated, "{}", sim.energy_residual_relative());
+    assert!((sim.energy_residual() - start_up).abs() < 5e-3 * e.dissipated, "{}", sim.energy_residual_relative());
+    assert!(start_up.abs() < 1e-2 * e.dissipated);
 }
 
 

@@ -1,4 +1,4 @@
-//! The stiff and extreme cases of cases/stress/: each runs stably (CI-sized: 2000 steps) or is
+//! The stiff and extreme cases of cases/stress/: each runs stably (CI-sized: 20,000 steps, one input period at the paper's dt) or is
 //! refused before the first step with a message naming the limit, as its first line declares.
 
 use sandquake::case::Case;
@@ -23,12 +23,19 @@ fn every_stress_case_is_stable_or_refused_as_declared() {
                 assert!(msg.contains("exceeds the stability limit"), "{name}: {msg}");
             }
             ("stable", Ok(mut sim)) => {
-                sim.step(2000).unwrap_or_else(|e| panic!("{name}: {e}"));
+                sim.step(20_000).unwrap_or_else(|e| panic!("{name}: {e}"));
                 let p = &sim.world().particles;
                 assert!(p.position.iter().chain(&p.velocity).all(|v| v.x.is_finite() && v.y.is_finite()), "{name}");
                 let overlap = sim.world().monitor.max_overlap_ratio_run;
-                eprintln!("{name}: stable, dt {:e} s, largest overlap {overlap:.2e} of the smaller radius", sim.dt());
+                let residual = sim.energy_residual_relative();
+                eprintln!("{name}: stable, dt {:e} s, largest overlap {overlap:.2e} of the smaller radius, energy residual {residual:.2e} of the energy turned over", sim.dt());
                 assert!(overlap < 0.05, "{name}: overlap {overlap}");
+                // The energy balance closes: kinetic + stored + dissipated against the work put
+                // in, relative to the energy turned over (docs/accuracy.md, "Energy balance"):
+                // dry cases close to 3e-3 over this window, saturated ones to 2e-2 (the water's
+                // ledger is the open part).
+                let tolerance = 0.03;
+                assert!(residual.abs() < tolerance, "{name}: energy residual {residual:e} of the energy turned over (tolerance {tolerance})");
                 if let Some(pores) = sim.pores() {
                     assert!(pores.water_balance_residual().abs() < 1e-12, "{name}: water balance");
                 }

@@ -60,11 +60,16 @@ pub struct WallShear {
     damping: f64,
     /// Energy the wall dashpots have dissipated, J.
     dissipated: f64,
+    /// Each link's dashpot force at the last evaluation, N, and its power at the velocities it
+    /// was evaluated with, W: the work is re-booked at the step's full velocity at the next
+    /// evaluation, as the contact stage does (see `ContactStage::book_at_full_velocity`).
+    dashpot_force: Vec<f64>,
+    dashpot_power: f64,
 }
 
 impl WallShear {
     pub fn new(chains: Vec<WallChain>, stiffness: f64, damping: f64) -> Self {
-        Self { chains, stiffness, damping, dissipated: 0.0 }
+        Self { chains, stiffness, damping, dissipated: 0.0, dashpot_force: Vec::new(), dashpot_power: 0.0 }
     }
 }
 
@@ -74,19 +79,32 @@ impl Stage for WallShear {
     }
     fn run(&mut self, world: &mut World) -> crate::Result<()> {
         let p = &world.particles;
-        let mut dissipated = 0.0;
+        let links: usize = self.chains.iter().map(|c| c.members.len()).sum();
+        let rebook = self.dashpot_force.len() == links;
+        self.dashpot_force.resize(links, 0.0);
+        let (mut dissipated, mut power_next, mut power) = (0.0, 0.0, 0.0);
+        let mut link = 0;
         for chain in &self.chains {
             let mut below = chain.anchor;
             for &m in &chain.members {
                 let stretch = (p.position[m].x - p.position[below].x) - (p.rest_position[m].x - p.rest_position[below].x);
                 let rate = p.velocity[m].x - p.velocity[below].x;
-                let f = -self.stiffness * stretch - self.damping * rate;
+                power_next += self.dashpot_force[link] * rate;
+                let dashpot = -self.damping * rate;
+                let f = -self.stiffness * stretch + dashpot;
                 world.force[m].x += f;
                 world.force[below].x -= f;
-                dissipated += self.damping * rate * rate * world.dt;
+                dissipated -= dashpot * rate * world.dt;
+                power += dashpot * rate;
+                self.dashpot_force[link] = dashpot;
+                link += 1;
                 below = m;
             }
         }
+        if rebook {
+            dissipated -= 0.5 * (power_next - self.dashpot_power) * world.dt;
+        }
+        self.dashpot_power = power;
         self.dissipated += dissipated;
         Ok(())
     }

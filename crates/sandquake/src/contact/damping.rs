@@ -3,6 +3,8 @@
 /// Viscous damping of a contact.
 pub trait DampingModel: Copy + Send + Sync + 'static {
     const NAME: &'static str;
+    /// Whether it exerts any force at all.
+    const DAMPS: bool;
     /// Normal dashpot force, N, at approach rate `rate` (m/s, positive when closing).
     fn normal(&self, rate: f64) -> f64;
     /// Tangential dashpot constant, N s/m.
@@ -17,6 +19,7 @@ pub struct Undamped;
 
 impl DampingModel for Undamped {
     const NAME: &'static str = "none";
+    const DAMPS: bool = false;
     #[inline(always)]
     fn normal(&self, _: f64) -> f64 {
         0.0
@@ -41,6 +44,7 @@ pub struct Dashpot {
 
 impl DampingModel for Dashpot {
     const NAME: &'static str = "dashpot";
+    const DAMPS: bool = true;
     #[inline(always)]
     fn normal(&self, rate: f64) -> f64 {
         self.normal * rate

@@ -33,6 +33,19 @@ struct PairForce {
     force: Vec2,
     torque_i: f64,
     torque_j: f64,
+    /// Whether the pair touches (a separated pair has nothing to scatter).
+    touching: bool,
+}
+
+/// The dissipative part of a pair's last force (the dashpots; the whole tangential force while
+/// slipping), N, along the normal and the tangent, and its power at the velocities it was
+/// evaluated with, W: what the next evaluation needs to book its work at the full-step
+/// velocity (see [`pair_kernel`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct DissipativeState {
+    normal: f64,
+    tangential: f64,
+    power: f64,
 }
 
 /// Pairs per parallel work item.
@@ -54,6 +67,8 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     /// Energy dissipated by the contacts so far, J (summed per chunk of `CHUNK` pairs, then
     /// over the chunks in order, so it does not depend on the thread count).
     dissipated: f64,
+    /// Per pair: the dissipative part of its last force (for the energy ledger).
+    dissipative_state: Vec<DissipativeState>,
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
@@ -69,6 +84,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             pair_force: Vec::new(),
             max_overlap_ratio,
             dissipated: 0.0,
+            dissipative_state: Vec::new(),
         }
     }
 
@@ -80,6 +96,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         let mut ts = vec![T::State::default(); n];
         let mut nf = vec![0.0; n];
         let mut tf = vec![0.0; n];
+        let mut ds = vec![DissipativeState::default(); n];
         let (mut a, mut b) = (0, 0);
         while a < self.pairs.len() && b < n {
             match self.pairs[a].cmp(&new_pairs[b]) {
@@ -90,6 +107,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                     ts[b] = self.tangential_state[a];
                     nf[b] = self.normal_force[a];
                     tf[b] = self.tangential_force[a];
+                    ds[b] = self.dissipative_state[a];
                     a += 1;
                     b += 1;
                 }
@@ -101,6 +119,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         self.tangential_state = ts;
         self.normal_force = nf;
         self.tangential_force = tf;
+        self.dissipative_state = ds;
         self.pair_force.resize(n, PairForce::default());
     }
 
@@ -133,6 +152,15 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 /// and tangential force magnitudes. Pairs not touching have their history reset. Adds the
 /// energy the contact dissipates over the step (dashpots at the approach rate, plastic flow,
 /// Coulomb slip, and the tangential spring's energy when the contact opens) to `dissipated`, J.
+///
+/// Each dissipative force g is booked at the velocity it is evaluated with (-g v dt), but both
+/// integrators change the kinetic energy by exactly g (v_eval + v_next)/2 dt, with v_next the
+/// velocity of the next evaluation (velocity Verlet: v_(n+1/2) and v_(n+3/2), whose mean is
+/// v_(n+1); symplectic Euler: v_n and v_(n+1)). The difference is O(dt) per unit time and
+/// systematic: a heavily damped scene's ledger would not close (a third of the energy turned
+/// over at 0.9 of the stability limit). So the next evaluation re-books the pair's last g at
+/// the mean velocity, from its [`DissipativeState`], and the dissipated energy is the
+/// integrator's own (the direction of g is taken at the new evaluation: an O(dt^2) difference).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
@@ -145,7 +173,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     tangential_force: &mut f64,
     max_ratio: &mut f64,
     dissipated: &mut f64,
+    last: &mut DissipativeState,
 ) -> PairForce {
+    let dissipative = D::DAMPS || T::SLIPS;
     let p = &world.particles;
     let (i, j) = (pair[0] as usize, pair[1] as usize);
     let (ri, rj) = (p.radius[i], p.radius[j]);
@@ -156,6 +186,18 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
         if T::ROTATES {
             *dissipated += law.tangential.elastic_energy(tangential_state);
+        }
+        if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
+            // the pair just opened: re-book its last dissipative force
+            let n = d / dist2.sqrt();
+            let dv = p.velocity[j] - p.velocity[i];
+            let mut power = law_power(last, -dv.dot(&n), 0.0);
+            if T::ROTATES {
+                let t = Vec2::new(-n.y, n.x);
+                power = law_power(last, -dv.dot(&n), dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri);
+            }
+            *dissipated -= 0.5 * (power - last.power) * world.dt;
+            *last = DissipativeState::default();
         }
         *normal_state = N::State::default();
         *tangential_state = T::State::default();
@@ -177,16 +219,34 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     let fnorm = law.normal.total_force(fel, law.damping.normal(approach), normal_state);
     *normal_force = fnorm;
     // the dashpot's share of the force actually applied (after the no-tension clamp)
-    *dissipated += (fnorm - fel) * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
+    let damping_force = fnorm - fel;
+    *dissipated += damping_force * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
     if T::ROTATES {
         let t = Vec2::new(-n.y, n.x);
         let slip = dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri;
-        let ft = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
+        let (ft, gt) = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
         *tangential_force = ft;
-        PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj }
+        if dissipative {
+            *dissipated -= 0.5 * (law_power(last, approach, slip) - last.power) * world.dt;
+            let g = DissipativeState { normal: damping_force, tangential: gt, power: 0.0 };
+            *last = DissipativeState { power: law_power(&g, approach, slip), ..g };
+        }
+        PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
     } else {
-        PairForce { force: n * fnorm, torque_i: 0.0, torque_j: 0.0 }
+        if dissipative {
+            *dissipated -= 0.5 * (law_power(last, approach, 0.0) - last.power) * world.dt;
+            let g = DissipativeState { normal: damping_force, tangential: 0.0, power: 0.0 };
+            *last = DissipativeState { power: law_power(&g, approach, 0.0), ..g };
+        }
+        PairForce { force: n * fnorm, touching: true, ..PairForce::default() }
     }
+}
+
+/// Power of a pair's dissipative force on its particles, W, at approach rate `approach` and
+/// tangential slip rate `slip` (m/s): -g_n approach + g_t slip.
+#[inline(always)]
+fn law_power(g: &DissipativeState, approach: f64, slip: f64) -> f64 {
+    -g.normal * approach + g.tangential * slip
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage<N, T, D> {
@@ -219,7 +279,11 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
                         &mut self.tangential_force[k],
                         &mut max_ratio,
                         &mut chunk,
+                        &mut self.dissipative_state[k],
                     );
+                    if !pf.touching {
+                        continue;
+                    }
                     let [i, j] = self.pairs[k];
                     scatter(world, i as usize, j as usize, &pf, T::ROTATES);
                 }
@@ -237,10 +301,11 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
                 .zip(self.normal_force.par_chunks_mut(CHUNK))
                 .zip(self.tangential_force.par_chunks_mut(CHUNK))
                 .zip(self.pair_force.par_chunks_mut(CHUNK))
-                .map(|(((((pairs, ns), ts), nf), tf), out)| {
+                .zip(self.dissipative_state.par_chunks_mut(CHUNK))
+                .map(|((((((pairs, ns), ts), nf), tf), out), ds)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d);
+                        out[k] = pair_kernel(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k]);
                     }
                     (m, d)
                 })
@@ -249,12 +314,13 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
                 max_ratio = max_ratio.max(m);
                 dissipated += d;
             }
-            for (k, pf) in self.pair_force.iter().enumerate() {
+            for (k, pf) in self.pair_force.iter().enumerate().filter(|(_, pf)| pf.touching) {
                 let [i, j] = self.pairs[k];
                 scatter(world, i as usize, j as usize, pf, T::ROTATES);
             }
         }
         self.dissipated += dissipated;
+
         world.monitor.max_overlap_ratio = max_ratio;
         if max_ratio > world.monitor.max_overlap_ratio_run {
             world.monitor.max_overlap_ratio_run = max_ratio;

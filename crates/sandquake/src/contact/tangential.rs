@@ -6,11 +6,16 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     const NAME: &'static str;
     /// Whether this law produces torque; without it the scene integrates no rotation.
     const ROTATES: bool;
+    /// Whether it can slip (dissipate without a dashpot).
+    const SLIPS: bool;
     /// Tangential force on the second particle of the pair along the tangent t, N, given the
     /// tangential velocity `slip_rate` (m/s) of its contact point relative to the first, the
     /// tangential dashpot `damping` (N s/m), the normal force (N) and the step `dt` (s). Adds
-    /// the energy the dashpot and the Coulomb slider dissipate over the step to `dissipated`, J.
-    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> f64;
+    /// the energy the dashpot and the Coulomb slider dissipate over the step to `dissipated`, J,
+    /// booked as -g slip_rate dt, and returns (force, g): g is the part of the force whose work
+    /// that booking stands for (the dashpot while sticking, the whole capped force while
+    /// slipping), so the stage can book it again at the step's full velocity.
+    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
     /// Stiffness, N/m (0 for none).
@@ -25,9 +30,10 @@ impl TangentialModel for Frictionless {
     type State = ();
     const NAME: &'static str = "none";
     const ROTATES: bool = false;
+    const SLIPS: bool = false;
     #[inline(always)]
-    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> f64 {
-        0.0
+    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
+        (0.0, 0.0)
     }
     fn elastic_energy(&self, _: &()) -> f64 {
         0.0
@@ -52,8 +58,9 @@ impl TangentialModel for CoulombSpring {
     type State = f64;
     const NAME: &'static str = "coulomb";
     const ROTATES: bool = true;
+    const SLIPS: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
+    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
         let before = *spring;
         *spring += slip_rate * dt;
         let trial = -self.stiffness * *spring - damping * slip_rate;
@@ -61,13 +68,14 @@ impl TangentialModel for CoulombSpring {
         if trial.abs() > cap {
             let capped = cap.copysign(trial);
             let relaxed = -(capped + damping * slip_rate) / self.stiffness;
-            // slipping: what the contact absorbs, -F slip dt, less what its spring keeps
+            // slipping: what the contact absorbs, -F slip dt, less what its spring keeps; the
+            // whole force is the part booked by its work (re-booked at the full-step velocity)
             *dissipated += -capped * slip_rate * dt - 0.5 * self.stiffness * (relaxed * relaxed - before * before);
             *spring = relaxed;
-            capped
+            (capped, capped)
         } else {
             *dissipated += damping * slip_rate * slip_rate * dt;
-            trial
+            (trial, -damping * slip_rate)
         }
     }
     fn elastic_energy(&self, spring: &f64) -> f64 {
@@ -89,11 +97,12 @@ impl TangentialModel for StickSpring {
     type State = f64;
     const NAME: &'static str = "stick";
     const ROTATES: bool = true;
+    const SLIPS: bool = false;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
+    fn force(&self, slip_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
         *spring += slip_rate * dt;
         *dissipated += damping * slip_rate * slip_rate * dt;
-        -self.stiffness * *spring - damping * slip_rate
+        (-self.stiffness * *spring - damping * slip_rate, -damping * slip_rate)
     }
     fn elastic_energy(&self, spring: &f64) -> f64 {
         0.5 * self.stiffness * spring * spring
