@@ -60,16 +60,18 @@ pub struct WallShear {
     damping: f64,
     /// Energy the wall dashpots have dissipated, J.
     dissipated: f64,
-    /// Each link's dashpot force at the last evaluation, N, and its power at the velocities it
-    /// was evaluated with, W: the work is re-booked at the step's full velocity at the next
-    /// evaluation, as the contact stage does (see `ContactStage::book_at_full_velocity`).
+    /// Each link's dashpot force at the last evaluation, N (zero before the first), and its
+    /// power at the velocities it was evaluated with, W: the work is re-booked at the step's
+    /// full velocity at the next evaluation, as the contact stage does (see
+    /// `contact::pair_kernel`).
     dashpot_force: Vec<f64>,
     dashpot_power: f64,
 }
 
 impl WallShear {
     pub fn new(chains: Vec<WallChain>, stiffness: f64, damping: f64) -> Self {
-        Self { chains, stiffness, damping, dissipated: 0.0, dashpot_force: Vec::new(), dashpot_power: 0.0 }
+        let links = chains.iter().map(|c| c.members.len()).sum();
+        Self { chains, stiffness, damping, dissipated: 0.0, dashpot_force: vec![0.0; links], dashpot_power: 0.0 }
     }
 }
 
@@ -79,9 +81,6 @@ impl Stage for WallShear {
     }
     fn run(&mut self, world: &mut World) -> crate::Result<()> {
         let p = &world.particles;
-        let links: usize = self.chains.iter().map(|c| c.members.len()).sum();
-        let rebook = self.dashpot_force.len() == links;
-        self.dashpot_force.resize(links, 0.0);
         let (mut dissipated, mut power_next, mut power) = (0.0, 0.0, 0.0);
         let mut link = 0;
         for chain in &self.chains {
@@ -101,9 +100,7 @@ impl Stage for WallShear {
                 below = m;
             }
         }
-        if rebook {
-            dissipated -= 0.5 * (power_next - self.dashpot_power) * world.dt;
-        }
+        dissipated -= 0.5 * (power_next - self.dashpot_power) * world.dt;
         self.dashpot_power = power;
         self.dissipated += dissipated;
         Ok(())

@@ -264,7 +264,9 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         (false, false) => Box::new(Kick::<false>::new(&particles, dt, guard)),
         (true, _) => Box::new(EulerGuard::new(&particles, dt, guard)),
     });
-    stages.push(Box::new(GroundWork::default()));
+    if !still {
+        stages.push(Box::new(GroundWork::default()));
+    }
     let info = SceneInfo {
         dt,
         limits,

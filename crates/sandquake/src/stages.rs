@@ -125,8 +125,8 @@ pub trait Stage: Send {
     fn dissipated_energy(&self) -> f64 {
         0.0
     }
-    /// Work done on the scene by the prescribed ground motion since the start, J: the
-    /// `work input` of the energy balance (only the ground-work stage has it).
+    /// Work done on the scene from outside since the start, J: the `work input` of the energy
+    /// balance (the ground motion's, and the shaken water's buoyancy).
     fn work_input(&self) -> f64 {
         0.0
     }

@@ -188,16 +188,11 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
             *dissipated += law.tangential.elastic_energy(tangential_state);
         }
         if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
-            // the pair just opened: re-book its last dissipative force
+            // the pair just opened: re-book its last dissipative force, and forget it
             let n = d / dist2.sqrt();
             let dv = p.velocity[j] - p.velocity[i];
-            let mut power = law_power(last, -dv.dot(&n), 0.0);
-            if T::ROTATES {
-                let t = Vec2::new(-n.y, n.x);
-                power = law_power(last, -dv.dot(&n), dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri);
-            }
-            *dissipated -= 0.5 * (power - last.power) * world.dt;
-            *last = DissipativeState::default();
+            let slip = if T::ROTATES { dv.dot(&Vec2::new(-n.y, n.x)) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri } else { 0.0 };
+            rebook(last, -dv.dot(&n), slip, 0.0, 0.0, world.dt, dissipated);
         }
         *normal_state = N::State::default();
         *tangential_state = T::State::default();
@@ -227,26 +222,26 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
         let (ft, gt) = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
         *tangential_force = ft;
         if dissipative {
-            *dissipated -= 0.5 * (law_power(last, approach, slip) - last.power) * world.dt;
-            let g = DissipativeState { normal: damping_force, tangential: gt, power: 0.0 };
-            *last = DissipativeState { power: law_power(&g, approach, slip), ..g };
+            rebook(last, approach, slip, damping_force, gt, world.dt, dissipated);
         }
         PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
     } else {
         if dissipative {
-            *dissipated -= 0.5 * (law_power(last, approach, 0.0) - last.power) * world.dt;
-            let g = DissipativeState { normal: damping_force, tangential: 0.0, power: 0.0 };
-            *last = DissipativeState { power: law_power(&g, approach, 0.0), ..g };
+            rebook(last, approach, 0.0, damping_force, 0.0, world.dt, dissipated);
         }
         PairForce { force: n * fnorm, touching: true, ..PairForce::default() }
     }
 }
 
-/// Power of a pair's dissipative force on its particles, W, at approach rate `approach` and
-/// tangential slip rate `slip` (m/s): -g_n approach + g_t slip.
+/// At a pair's evaluation with approach rate `approach` and slip rate `slip` (m/s): books the
+/// last dissipative force again at the mean of its evaluation's velocity and this one (its
+/// power on the particles is -g_n approach + g_t slip, W), then keeps this evaluation's
+/// dissipative force (`normal`, `tangential`, N; zero for a pair that opened) and its power.
 #[inline(always)]
-fn law_power(g: &DissipativeState, approach: f64, slip: f64) -> f64 {
-    -g.normal * approach + g.tangential * slip
+fn rebook(last: &mut DissipativeState, approach: f64, slip: f64, normal: f64, tangential: f64, dt: f64, dissipated: &mut f64) {
+    let power = |normal: f64, tangential: f64| -normal * approach + tangential * slip;
+    *dissipated -= 0.5 * (power(last.normal, last.tangential) - last.power) * dt;
+    *last = DissipativeState { normal, tangential, power: power(normal, tangential) };
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage<N, T, D> {
@@ -320,7 +315,6 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
             }
         }
         self.dissipated += dissipated;
-
         world.monitor.max_overlap_ratio = max_ratio;
         if max_ratio > world.monitor.max_overlap_ratio_run {
             world.monitor.max_overlap_ratio_run = max_ratio;

@@ -43,9 +43,8 @@ pub struct Faces {
     pub gap: Vec<f64>,
     /// Direction angle of i -> j (unwrapped, tracked), rad.
     pub angle: Vec<f64>,
-    /// Unit vector i -> j and length |x_j - x_i| (m) on the current positions.
+    /// Unit vector i -> j on the current positions.
     pub unit: Vec<Vec2>,
-    pub length: Vec<f64>,
     /// Whether both particles are frame particles (permeability k3).
     pub frame: Vec<bool>,
     /// Number of internal grain faces (the first ones).
@@ -84,7 +83,6 @@ impl Faces {
             f.reach.push(ri + rj);
             f.angle.push(d.y.atan2(d.x));
             f.unit.push(d / len);
-            f.length.push(len);
             f.gap.push(len - ri - rj);
             f.frame.push(i >= first_frame);
             if is_internal(e) {
@@ -112,7 +110,6 @@ impl Faces {
         let len = d.norm();
         let inv = 1.0 / len;
         self.angle[k] += rotation_angle(self.unit[k], d, inv);
-        self.length[k] = len;
         self.gap[k] = len - self.reach[k];
         self.unit[k] = d * inv;
         0.5 * (xi - origin).perp(&d) - self.half_r2_diff[k] * self.angle[k]
