@@ -3,6 +3,12 @@
 //! thread: dry, and (239 and 20,000) saturated with the paper's undrained pore water on the same
 //! settled packing. Throughput is in grain-steps per second.
 //!
+//! The `paper` group times the paper's own scenes on the shared settled packing: case 2 (dry)
+//! against case 1 (saturated, undrained), the same 239 grains and the same sine, 1,000 steps each
+//! from the start of the shaking (case 1 after its initial relaxation): the fair "same packing"
+//! comparison, where both keep the packing's contacts (the generated bench scene's dry variant
+//! flies apart under 1.8 g and keeps half the contacts of the saturated one).
+//!
 //! `cargo bench -p sandquake-benches` (or `sandquake bench --particles N --steps S [--saturated]`
 //! for one line).
 
@@ -34,5 +40,20 @@ fn full_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, full_step);
+fn paper_cases(c: &mut Criterion) {
+    let mut group = c.benchmark_group("paper");
+    group.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_secs(1));
+    let steps = 1000u64;
+    group.throughput(Throughput::Elements(239 * steps));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper");
+    for (name, file) in [("case2_dry", "case2.toml"), ("case1_saturated", "case1.toml")] {
+        let case = sandquake::case::Case::from_path(&root.join(file)).expect("paper case file");
+        let (packing, _) = sandquake_io::packing_cache::load_or_settle(&case, 1, |_, _| {}).expect("settled packing");
+        let mut sim = Simulation::from_case(&case, &packing, 1).expect("paper scene");
+        group.bench_with_input(BenchmarkId::new(name, 239), &steps, |b, &steps| b.iter(|| sim.step(steps).expect("step")));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, full_step, paper_cases);
 criterion_main!(benches);
