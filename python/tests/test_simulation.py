@@ -38,6 +38,29 @@ def test_stepping_in_python_matches_the_cli(paper, tmp_path):
     np.testing.assert_array_equal(last.velocity, s.velocities)
 
 
+def test_energy_ledger_matches_the_cli_and_closes_per_stage(paper, tmp_path):
+    out = tmp_path / "case1.h5"
+    sandquake.run_case(str(paper / "case1.toml"), str(out), until=0.002)
+    attrs = results.open_result(str(out)).attrs
+    s = sandquake.Simulation.from_case(str(paper / "case1.toml"))
+    s.step(2000)
+    e = s.energy()
+    assert set(e) == {"kinetic", "potential", "dissipated", "work_input", "residual", "residual_relative"}
+    # the same run: the same ledger as the HDF5 root attributes, to the bit
+    assert e["work_input"] == attrs["work_input"] and e["dissipated"] == attrs["dissipated_energy"]
+    assert e["residual"] == attrs["energy_residual"] and e["residual_relative"] == attrs["energy_residual_relative"]
+    assert abs(e["residual_relative"]) < 0.05
+    stages = s.energy_by_stage()
+    assert [d["stage"] for d in stages] == s.stages
+    # the per-stage parts add up to the totals (kinetic is the particles', not a stage's)
+    assert sum(d["dissipated"] for d in stages) == pytest.approx(e["dissipated"], rel=1e-12)
+    assert sum(d["work_input"] for d in stages) == pytest.approx(e["work_input"], rel=1e-12)
+    assert sum(d["potential"] for d in stages) == pytest.approx(e["potential"], rel=1e-12)
+    by_name = {d["stage"]: d for d in stages}
+    assert by_name["pore_water"]["potential"] >= 0.0  # the water's elastic energy
+    assert by_name["contacts"]["dissipated"] > 0.0
+
+
 def test_run_with_callback_and_every(paper):
     s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
     seen = []

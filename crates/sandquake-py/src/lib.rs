@@ -274,6 +274,39 @@ impl Simulation {
         }
         Ok(d)
     }
+    /// The energy ledger now, J per m of depth: kinetic, potential (contact and wall springs,
+    /// buoyant weight, pore water), dissipated (dashpots, plastic flow, slip, Darcy flow) and
+    /// work_input (by the ground motion and the shaken water) since the start, with residual
+    /// (kinetic + potential + dissipated - work_input, less the same at the start: the
+    /// integration error) and residual_relative (over the energy turned over).
+    fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let e = self.inner.energy();
+        let d = PyDict::new(py);
+        d.set_item("kinetic", e.kinetic)?;
+        d.set_item("potential", e.potential)?;
+        d.set_item("dissipated", e.dissipated)?;
+        d.set_item("work_input", e.work_input)?;
+        d.set_item("residual", self.inner.energy_residual())?;
+        d.set_item("residual_relative", self.inner.energy_residual_relative())?;
+        Ok(d)
+    }
+    /// The ledger per stage of the step, in step order: a list of dicts with stage, potential,
+    /// dissipated, work_input (J per m), so a user sees which physics stores, loses or feeds
+    /// energy.
+    fn energy_by_stage<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .energy_by_stage()
+            .into_iter()
+            .map(|(name, potential, dissipated, work)| {
+                let d = PyDict::new(py);
+                d.set_item("stage", name)?;
+                d.set_item("potential", potential)?;
+                d.set_item("dissipated", dissipated)?;
+                d.set_item("work_input", work)?;
+                Ok(d)
+            })
+            .collect()
+    }
     /// Sets every particle's velocity, (N, 2) m/s.
     fn set_velocities(&mut self, velocities: PyReadonlyArray2<f64>) -> PyResult<()> {
         let v = read_vec2(&velocities, "velocities")?;
