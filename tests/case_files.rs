@@ -109,3 +109,38 @@ fn convergence_reports_every_knob_against_the_finest_run() {
     assert!(err("VelocityVerlet dt=1e-6") > err("VelocityVerlet dt=5e-7"), "{table}");
     assert!(sandquake_cli::convergence::to_csv(&rows).lines().count() == 7);
 }
+
+#[test]
+fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output() {
+    use sandquake::case::IntegratorName;
+    let dir = std::env::temp_dir().join(format!("sandquake-estimate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("case1.h5");
+    let case = cases_dir().join("paper/case1.toml");
+    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), until: Some(0.003), quiet: true, threads: 1, estimate_error: Some(0.002), ..Default::default() };
+    sandquake_cli::run(&case, &opts, Default::default()).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let attr = |name: &str| f.attr(name).unwrap_or_else(|_| panic!("attribute {name}")).read_scalar::<f64>().unwrap();
+    assert_eq!(attr("error_estimate_window_s"), 0.002);
+    let (position, pressure, relative) = (attr("error_estimate_position"), attr("error_estimate_pressure"), attr("error_estimate_pressure_relative"));
+    assert!(attr("error_estimate_porosity") >= 0.0 && attr("error_estimate_wall_time_s") > 0.0);
+    // an honest, small, non-zero difference: dt = 1e-6 s moves grains by well under a
+    // thousandth of a radius over 2 ms against dt/2, and the pressures by a few per cent
+    assert!(position > 0.0 && position < 1e-3, "{position}");
+    assert!(pressure > 0.0 && relative > 0.0 && relative < 0.5, "{pressure} N/m, {relative}");
+    // the same comparison as `sandquake convergence` with dt/2 as its reference, to the bit
+    let knobs = sandquake_cli::convergence::Knobs {
+        dts: vec![1e-6, 5e-7],
+        integrators: vec![IntegratorName::VelocityVerlet],
+        pore_solvers: vec![],
+        rebuild_intervals: vec![],
+        horizon: 0.002,
+        until: Some(0.002),
+        sample_interval: 1e-4,
+    };
+    let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs).unwrap();
+    let row = rows.iter().find(|r| r.label == "VelocityVerlet dt=1e-6").unwrap();
+    assert_eq!(row.position_error, position, "{table}");
+    assert_eq!(row.pressure_error, relative, "{table}");
+    std::fs::remove_dir_all(&dir).ok();
+}

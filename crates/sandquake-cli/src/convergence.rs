@@ -6,9 +6,12 @@
 //! the reference of (a) grain positions at a short horizon (before the assembly's chaos
 //! separates trajectories), as RMS over grains in units of the mean radius; (b) the block
 //! excess-pressure histories over the whole run, RMS over samples and blocks relative to the
-//! reference's RMS; (c) the porosity history, RMS difference.
+//! reference's RMS; (c) the porosity history, RMS difference. The pore diagram's rebuild
+//! interval (in steps) is rescaled with each variant's dt so that all rebuild at the same times,
+//! and a saturated case's initial relaxation is run once, so that all start from one state.
 
 use sandquake::case::{Case, IntegratorName, PoreSolverName};
+use sandquake::packing::{PackingState, Role};
 use sandquake::scene::SceneSpec;
 use sandquake::{Error, Result, Simulation, Vec2};
 use sandquake_io::load_or_settle;
@@ -62,7 +65,7 @@ struct Variant {
     rebuild: Option<u64>,
 }
 
-fn run_variant(case: &Case, packing: &sandquake::packing::PackingState, v: &Variant, knobs: &Knobs, until: f64) -> Result<Trace> {
+fn run_variant(case: &Case, packing: &PackingState, v: &Variant, knobs: &Knobs, until: f64, base_dt: f64) -> Result<Trace> {
     let mut spec = SceneSpec::from_case(case)?;
     spec.dt = Some(v.dt);
     spec.integrator = v.integrator;
@@ -70,9 +73,14 @@ fn run_variant(case: &Case, packing: &sandquake::packing::PackingState, v: &Vari
         if let Some(s) = v.solver {
             w.pore_solver = s;
         }
-        if let Some(r) = v.rebuild {
-            w.rebuild_interval = r;
-        }
+        // Rebuild intervals are counted in steps; keep them the same in time (the case's
+        // interval at its own dt), so every variant rebuilds its pore diagram at the same
+        // instants and the comparison measures the knob, not when the diagram was redrawn.
+        let steps = v.rebuild.unwrap_or(w.rebuild_interval) as f64 * base_dt / v.dt;
+        w.rebuild_interval = (steps.round() as u64).max(1);
+    }
+    if let Some(w) = spec.water.as_mut() {
+        w.initial_relaxation = 0.0; // done once, at the case's dt, in `convergence`
     }
     let mut sim = Simulation::new(packing, spec, 1)?;
     let per_sample = (knobs.sample_interval / v.dt).round() as u64;
@@ -110,10 +118,98 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// The state every variant starts from: the case's settled packing, relaxed once under buoyant
+/// weight (at the case's own dt) when the case is saturated, so that the errors measure the
+/// shaking run only, not the divergence of 0.02 s of relaxation run at different steps.
+fn start_state(case: &Case) -> Result<PackingState> {
+    let (settled, _) = load_or_settle(case, 1, |_, _| {})?;
+    let spec = SceneSpec::from_case(case)?;
+    match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
+        Some(w) => Simulation::relax_under_buoyancy(&settled, &spec, w.initial_relaxation, 1),
+        None => Ok(settled),
+    }
+}
+
+/// Mean radius and number of the free grains.
+fn grain_scale(p: &PackingState) -> (f64, usize) {
+    let grains: Vec<f64> = (0..p.len()).filter(|&i| p.role[i] == Role::Free).map(|i| p.radius[i]).collect();
+    (grains.iter().sum::<f64>() / grains.len().max(1) as f64, grains.len())
+}
+
+/// Errors of `t` against the reference `r`: (positions at the horizon, RMS over grains / mean
+/// radius; block pressures, RMS over samples and blocks in N/m; porosity, RMS).
+fn errors(t: &Trace, r: &Trace, n_grains: usize, mean_r: f64) -> (f64, f64, f64) {
+    let pos = rms((0..n_grains).map(|i| (t.positions_at_horizon[i] - r.positions_at_horizon[i]).norm() / mean_r));
+    let n = t.pressure.len().min(r.pressure.len());
+    let pre = rms((0..n).flat_map(|k| (0..6).map(move |b| (k, b))).map(|(k, b)| t.pressure[k][b] - r.pressure[k][b]));
+    let por = rms((0..n).map(|k| t.porosity[k] - r.porosity[k]));
+    (pos, pre, por)
+}
+
+/// A run's own time-discretisation error estimate (`sandquake run --estimate-error`): the run's
+/// first `window` s at its time step against a shadow run at half of it, from the same state.
+#[derive(Debug, Clone)]
+pub struct ErrorEstimate {
+    /// Simulated time compared, s.
+    pub window: f64,
+    /// RMS difference of the grain positions at the window's end, in mean radii.
+    pub position: f64,
+    /// RMS difference of the block excess pressures over the window, N/m, and relative to
+    /// the shadow's RMS (saturated scenes).
+    pub pressure: Option<(f64, f64)>,
+    /// RMS difference of the porosity history.
+    pub porosity: f64,
+    /// Wall time of both runs, s.
+    pub wall_time_s: f64,
+}
+
+impl ErrorEstimate {
+    /// One line for the run summary.
+    pub fn summary(&self) -> String {
+        let pressure = match self.pressure {
+            Some((abs, rel)) => format!(", block pressures {rel:.2e} relative ({abs:.2e} N/m)"),
+            None => String::new(),
+        };
+        format!(
+            "error estimate (against a dt/2 shadow over the first {:.4} s, {:.2} s wall): positions {:.2e} of a mean radius{pressure}, porosity {:.2e}",
+            self.window, self.wall_time_s, self.position, self.porosity
+        )
+    }
+}
+
+/// Runs `case` for `window` s at `dt` and at `dt / 2` from the same start (with the pore
+/// rebuilds at the same times) and compares them: what halving the step would change, which
+/// for a scheme of order p is (1 - 2^-p) of the run's own error (3/4 for second order, 1/2 for
+/// first).
+pub fn estimate_error(case: &Case, dt: f64, window: f64) -> Result<ErrorEstimate> {
+    if !(window > 0.0 && window.is_finite()) {
+        return Err(Error::InvalidArgument(format!("--estimate-window must be a positive time in s, got {window}")));
+    }
+    let packing = start_state(case)?;
+    let steps_per_sample = ((window / dt / 20.0).floor() as u64).max(1);
+    let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt };
+    let integrator = case.file.simulation.integrator;
+    let variant = |dt: f64| Variant { knob: "dt", label: format!("dt={dt:e}"), dt, integrator, solver: None, rebuild: None };
+    let t0 = Instant::now();
+    let run = run_variant(case, &packing, &variant(dt), &knobs, window, dt)?;
+    let shadow = run_variant(case, &packing, &variant(0.5 * dt), &knobs, window, dt)?;
+    let (mean_r, n_grains) = grain_scale(&packing);
+    let (position, pressure, porosity) = errors(&run, &shadow, n_grains, mean_r);
+    let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
+    let scale = rms(shadow.pressure.iter().flat_map(|b| b.iter().copied()));
+    Ok(ErrorEstimate {
+        window,
+        position,
+        pressure: saturated.then(|| (pressure, if scale > 0.0 { pressure / scale } else { 0.0 })),
+        porosity,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
 /// Runs every variant; returns the rows and a printable table.
 pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     let case = Case::from_path(path)?;
-    let (packing, _) = load_or_settle(&case, 1, |_, _| {})?;
+    let packing = start_state(&case)?;
     let until = knobs.until.unwrap_or(case.file.simulation.duration);
     let base_dt = case.dt_fixed.ok_or_else(|| Error::InvalidArgument("convergence needs a case with a fixed dt".into()))?;
     let mut variants = Vec::new();
@@ -133,24 +229,17 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     }
     let finest = knobs.dts.iter().cloned().fold(f64::INFINITY, f64::min);
     let reference = Variant { knob: "reference", label: format!("VelocityVerlet dt={finest:e}"), dt: finest, integrator: IntegratorName::VelocityVerlet, solver: None, rebuild: None };
-    let r = run_variant(&case, &packing, &reference, knobs, until)?;
-    let mean_r = {
-        let p = &packing;
-        let grains: Vec<f64> = (0..p.len()).filter(|&i| p.role[i] == sandquake::packing::Role::Free).map(|i| p.radius[i]).collect();
-        grains.iter().sum::<f64>() / grains.len() as f64
-    };
-    let n_grains = packing.role.iter().filter(|r| **r == sandquake::packing::Role::Free).count();
+    let r = run_variant(&case, &packing, &reference, knobs, until, base_dt)?;
+    let (mean_r, n_grains) = grain_scale(&packing);
     let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);
     let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0 }];
     for v in variants {
         if v.knob == "dt" && v.dt == finest && v.integrator == IntegratorName::VelocityVerlet {
             continue; // that is the reference
         }
-        let t = run_variant(&case, &packing, &v, knobs, until)?;
-        let pos = rms((0..n_grains).map(|i| (t.positions_at_horizon[i] - r.positions_at_horizon[i]).norm() / mean_r));
-        let n = t.pressure.len().min(r.pressure.len());
-        let pre = if saturated { rms((0..n).flat_map(|k| (0..6).map(move |b| (k, b))).map(|(k, b)| t.pressure[k][b] - r.pressure[k][b])) / u_scale } else { 0.0 };
-        let por = rms((0..n).map(|k| t.porosity[k] - r.porosity[k]));
+        let t = run_variant(&case, &packing, &v, knobs, until, base_dt)?;
+        let (pos, pre, por) = errors(&t, &r, n_grains, mean_r);
+        let pre = if saturated { pre / u_scale } else { 0.0 };
         rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: t.steps, wall_time_s: t.wall, position_error: pos, pressure_error: pre, porosity_error: por });
     }
     let mut table = String::new();

@@ -23,6 +23,9 @@ pub struct RunOptions {
     pub threads: usize,
     pub quiet: bool,
     pub timings: bool,
+    /// After the run, estimate its time-discretisation error by a shadow run at dt/2 over
+    /// this early window, s (clipped to the run's length).
+    pub estimate_error: Option<f64>,
 }
 
 /// What a finished `run` reports.
@@ -69,7 +72,7 @@ pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(C
 
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
 pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
-    let RunOptions { output, until, threads, quiet, timings } = opts.clone();
+    let RunOptions { output, until, threads, quiet, timings, estimate_error } = opts.clone();
     // Everything is validated before the output file is touched, so a bad case loses nothing.
     let (case, mut sim) = prepare(path, threads, quiet)?;
     let duration = until.unwrap_or(case.file.simulation.duration);
@@ -126,6 +129,16 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     let wall = started.elapsed().as_secs_f64();
     writer.finish(&sim, &status, wall)?;
     bar.finish_and_clear();
+    // The error estimate runs after the output is complete, so an interrupt or a failure in it
+    // loses nothing of the run; a blown-up run gets none.
+    let estimate = match (estimate_error, &status) {
+        (Some(window), RunStatus::Complete) => {
+            let e = convergence::estimate_error(&case, sim.dt(), window.min(duration))?;
+            writer.write_error_estimate(e.window, e.position, e.pressure, e.porosity, e.wall_time_s)?;
+            Some(e)
+        }
+        _ => None,
+    };
     let steps = sim.steps();
     eprintln!(
         "{}: {steps} steps, t = {:.6} s, wall {wall:.2} s, {:.3e} particle-steps/s, largest overlap {:.3e} of a radius, {} neighbour rebuilds -> {}",
@@ -154,6 +167,9 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
             p.rebuild_exchange(),
             if solves > 0 { format!(", implicit solver {:.1} CG iterations per solve, {unconverged} unconverged", iterations as f64 / solves as f64) } else { String::new() }
         );
+    }
+    if let Some(e) = &estimate {
+        eprintln!("{}", e.summary());
     }
     if let Some(t) = sim.timings() {
         let sum: f64 = t.iter().map(|(_, d)| d.as_secs_f64()).sum();

@@ -34,6 +34,14 @@ enum Command {
         /// Print the wall time of each stage of the step at the end.
         #[arg(long)]
         timings: bool,
+        /// After the run, estimate its time-discretisation error: the first --estimate-window
+        /// s again at dt and at dt/2 from the same start, compared (positions, block pressures,
+        /// porosity); printed and written as HDF5 root attributes error_estimate_*.
+        #[arg(long)]
+        estimate_error: bool,
+        /// Window of the error estimate, s (clipped to the run's length).
+        #[arg(long, default_value_t = 0.002)]
+        estimate_window: f64,
     },
     /// Validate a case and print its scene summary and time-step limits.
     Check { case: PathBuf },
@@ -99,13 +107,13 @@ struct SolverOnly {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { case, output, until, threads, quiet, timings } => {
+        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window } => {
             let stop = Arc::new(AtomicBool::new(false));
             {
                 let stop = stop.clone();
                 let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
             }
-            run(&case, &RunOptions { output, until, threads, quiet, timings }, stop).map(|_| ())
+            run(&case, &RunOptions { output, until, threads, quiet, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop).map(|_| ())
         }
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
         Command::Convergence { case, dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval, output } => {

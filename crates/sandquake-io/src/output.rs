@@ -202,6 +202,25 @@ impl OutputWriter {
         Ok(())
     }
 
+    /// Writes a run's time-discretisation error estimate (`sandquake run --estimate-error`) as
+    /// root attributes: the window (s), the RMS position difference against a dt/2 shadow run
+    /// (mean radii), the block-pressure difference (N/m and relative, saturated scenes), the
+    /// porosity difference and the estimate's wall time (s).
+    pub fn write_error_estimate(&mut self, window: f64, position: f64, pressure: Option<(f64, f64)>, porosity: f64, wall_time_s: f64) -> Result<()> {
+        (|| -> hdf5::Result<()> {
+            f64_attr(&self.file, "error_estimate_window_s", window)?;
+            f64_attr(&self.file, "error_estimate_position", position)?;
+            if let Some((abs, rel)) = pressure {
+                f64_attr(&self.file, "error_estimate_pressure", abs)?;
+                f64_attr(&self.file, "error_estimate_pressure_relative", rel)?;
+            }
+            f64_attr(&self.file, "error_estimate_porosity", porosity)?;
+            f64_attr(&self.file, "error_estimate_wall_time_s", wall_time_s)?;
+            self.file.flush()
+        })()
+        .map_err(|e| io_err(&self.path, e))
+    }
+
     /// Writes the end-of-run attributes (also after a blow-up or an interruption).
     pub fn finish(&mut self, sim: &Simulation, status: &RunStatus, wall_time_s: f64) -> Result<()> {
         self.flush_series()?;

@@ -90,8 +90,9 @@ impl Simulation {
     }
 
     /// The packing relaxed for `duration` s under buoyant weight with static water and no
-    /// shaking: the state a saturated run closes its pores on.
-    fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
+    /// shaking: the state a saturated run closes its pores on (public so that a study of
+    /// several variants can start them all from one relaxed state).
+    pub fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
         let mut s = spec.clone();
         if let Some(w) = s.water.as_mut() {
             w.pore_pressure = false;
