@@ -99,6 +99,7 @@ fn convergence_reports_every_knob_against_the_finest_run() {
         horizon: 0.001,
         until: Some(0.002),
         sample_interval: 1e-4,
+        reference_integrator: IntegratorName::VelocityVerlet,
     };
     let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs).unwrap();
     assert_eq!(rows.len(), 6, "{table}"); // the reference + 2 + 3 (dry: no pore knobs)
@@ -137,6 +138,7 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
         horizon: 0.002,
         until: Some(0.002),
         sample_interval: 1e-4,
+        reference_integrator: IntegratorName::VelocityVerlet,
     };
     let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs).unwrap();
     let row = rows.iter().find(|r| r.label == "VelocityVerlet dt=1e-6").unwrap();

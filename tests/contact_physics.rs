@@ -148,3 +148,45 @@ fn velocity_verlet_is_second_order_and_symplectic_euler_first() {
         }
     }
 }
+
+/// The same bonded pair with a normal dashpot c (a fifth of critical): the separation is a
+/// damped oscillation x'' + (c/mu) x' + (k/mu) x = 0 about 2r, mu = m/2. Returns the error of
+/// the relative velocity after 1.3 periods.
+fn damped_bonded_oscillator_velocity_error(integrator: sandquake::case::IntegratorName, dt: f64) -> f64 {
+    let r = 1.0e-3;
+    let k = 1.4e5;
+    let v = 0.01;
+    let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
+    let mu = 0.5 * m;
+    let c = 0.2 * 2.0 * (k * mu).sqrt();
+    let mut st = state(vec![Vec2::new(-r, 0.0), Vec2::new(r - 1e-12, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
+    st.velocity = vec![Vec2::new(0.5 * v, 0.0), Vec2::new(-0.5 * v, 0.0)];
+    let normal = sandquake::case::NormalSection { model: sandquake::case::NormalModelName::LinearBonded, stiffness: k, unloading_ratio: None };
+    let mut s = spec(normal, frictionless(), dashpot(c, 0.0), 0.0, dt);
+    s.integrator = integrator;
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let (w, gamma) = ((k / mu).sqrt(), c / (2.0 * mu));
+    let wd = (w * w - gamma * gamma).sqrt();
+    let steps = ((1.3 * 2.0 * std::f64::consts::PI / wd) / dt).round() as u64;
+    sim.step(steps).unwrap();
+    let t = steps as f64 * dt;
+    // x = d - 2r: x(0) = -1e-12 m, x'(0) = -v
+    let (a, b) = (-1e-12, (-v + gamma * -1e-12) / wd);
+    let exact = (-gamma * t).exp() * ((-gamma * a + b * wd) * (wd * t).cos() + (-gamma * b - a * wd) * (wd * t).sin());
+    let p = &sim.world().particles;
+    (p.velocity[1].x - p.velocity[0].x - exact).abs()
+}
+
+#[test]
+fn with_a_dashpot_only_the_predicted_velocity_verlet_stays_second_order() {
+    use sandquake::case::IntegratorName::*;
+    let base = 5.0e-7;
+    for (integrator, order) in [(VelocityVerletPredicted, 2.0), (VelocityVerlet, 1.0), (SymplecticEuler, 1.0)] {
+        let e: Vec<f64> = [1.0, 0.5, 0.25].iter().map(|f| damped_bonded_oscillator_velocity_error(integrator, base * f)).collect();
+        let observed = [(e[0] / e[1]).log2(), (e[1] / e[2]).log2()];
+        eprintln!("{integrator:?} (damped): errors {e:?}, observed order {observed:?}");
+        for o in observed {
+            assert!((o - order).abs() < 0.25, "{integrator:?}: observed order {o}, expected {order}");
+        }
+    }
+}

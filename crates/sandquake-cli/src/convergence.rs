@@ -1,8 +1,8 @@
 //! `sandquake convergence`: error against run time for each accuracy knob of a case.
 //!
 //! Variants: every integrator at every time step; every other pore solver and every rebuild
-//! interval at the case's own time step. The reference is the variant with the finest time step
-//! and the second-order integrator. For each variant: wall time, steps, and the error against
+//! interval at the case's own time step. The reference is the run at the finest time step with
+//! the reference integrator (a setting, default velocity Verlet). For each variant: wall time, steps, and the error against
 //! the reference of (a) grain positions at a short horizon (before the assembly's chaos
 //! separates trajectories), as RMS over grains in units of the mean radius; (b) the block
 //! excess-pressure histories over the whole run, RMS over samples and blocks relative to the
@@ -32,6 +32,8 @@ pub struct Knobs {
     pub until: Option<f64>,
     /// Interval of the compared histories, s.
     pub sample_interval: f64,
+    /// Integrator of the reference run (at the finest time step).
+    pub reference_integrator: IntegratorName,
 }
 
 /// One variant's result.
@@ -45,6 +47,9 @@ pub struct Row {
     pub position_error: f64,
     pub pressure_error: f64,
     pub porosity_error: f64,
+    /// "ok", or why the variant has no errors (refused as unstable, blown up): a failed
+    /// variant is a result of the study, not the end of it.
+    pub status: String,
 }
 
 struct Trace {
@@ -187,7 +192,7 @@ pub fn estimate_error(case: &Case, dt: f64, window: f64) -> Result<ErrorEstimate
     }
     let packing = start_state(case)?;
     let steps_per_sample = ((window / dt / 20.0).floor() as u64).max(1);
-    let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt };
+    let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt, reference_integrator: case.file.simulation.integrator };
     let integrator = case.file.simulation.integrator;
     let variant = |dt: f64| Variant { knob: "dt", label: format!("dt={dt:e}"), dt, integrator, solver: None, rebuild: None };
     let t0 = Instant::now();
@@ -228,37 +233,50 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
         }
     }
     let finest = knobs.dts.iter().cloned().fold(f64::INFINITY, f64::min);
-    let reference = Variant { knob: "reference", label: format!("VelocityVerlet dt={finest:e}"), dt: finest, integrator: IntegratorName::VelocityVerlet, solver: None, rebuild: None };
+    let ref_integrator = knobs.reference_integrator;
+    let reference = Variant { knob: "reference", label: format!("{ref_integrator:?} dt={finest:e}"), dt: finest, integrator: ref_integrator, solver: None, rebuild: None };
     let r = run_variant(&case, &packing, &reference, knobs, until, base_dt)?;
     let (mean_r, n_grains) = grain_scale(&packing);
     let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);
-    let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0 }];
+    let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0, status: "ok".into() }];
     for v in variants {
-        if v.knob == "dt" && v.dt == finest && v.integrator == IntegratorName::VelocityVerlet {
+        if v.knob == "dt" && v.dt == finest && v.integrator == ref_integrator {
             continue; // that is the reference
         }
-        let t = run_variant(&case, &packing, &v, knobs, until, base_dt)?;
-        let (pos, pre, por) = errors(&t, &r, n_grains, mean_r);
-        let pre = if saturated { pre / u_scale } else { 0.0 };
-        rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: t.steps, wall_time_s: t.wall, position_error: pos, pressure_error: pre, porosity_error: por });
+        match run_variant(&case, &packing, &v, knobs, until, base_dt) {
+            Ok(t) => {
+                let (pos, pre, por) = errors(&t, &r, n_grains, mean_r);
+                let pre = if saturated { pre / u_scale } else { 0.0 };
+                rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: t.steps, wall_time_s: t.wall, position_error: pos, pressure_error: pre, porosity_error: por, status: "ok".into() });
+            }
+            Err(e @ (Error::Unstable(_) | Error::BlowUp { .. })) => {
+                let status = match e {
+                    Error::Unstable(_) => "refused: above the stability limit",
+                    _ => "blown up",
+                };
+                rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: 0, wall_time_s: 0.0, position_error: f64::NAN, pressure_error: f64::NAN, porosity_error: f64::NAN, status: status.into() });
+            }
+            Err(e) => return Err(e),
+        }
     }
     let mut table = String::new();
     let _ = writeln!(table, "{:<17} {:<36} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}", "knob", "variant", "dt (s)", "steps", "wall (s)", "pos/r_mean", "pressure", "porosity");
     for row in &rows {
-        let _ = writeln!(
+        let _ = write!(
             table,
             "{:<17} {:<36} {:>10.3e} {:>9} {:>9.2} {:>12.3e} {:>12.3e} {:>12.3e}",
             row.knob, row.label, row.dt, row.steps, row.wall_time_s, row.position_error, row.pressure_error, row.porosity_error
         );
+        let _ = writeln!(table, "{}", if row.status == "ok" { String::new() } else { format!("  ({})", row.status) });
     }
     Ok((rows, table))
 }
 
 /// The rows as CSV.
 pub fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("knob,variant,dt_s,steps,wall_time_s,position_error_over_mean_radius,pressure_error_relative,porosity_error\n");
+    let mut s = String::from("knob,variant,dt_s,steps,wall_time_s,position_error_over_mean_radius,pressure_error_relative,porosity_error,status\n");
     for r in rows {
-        let _ = writeln!(s, "{},{},{:e},{},{},{:e},{:e},{:e}", r.knob, r.label, r.dt, r.steps, r.wall_time_s, r.position_error, r.pressure_error, r.porosity_error);
+        let _ = writeln!(s, "{},{},{:e},{},{},{:e},{:e},{:e},{}", r.knob, r.label, r.dt, r.steps, r.wall_time_s, r.position_error, r.pressure_error, r.porosity_error, r.status);
     }
     s
 }

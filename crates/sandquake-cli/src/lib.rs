@@ -228,7 +228,7 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     let _ = writeln!(o, "  motion       {}", info.motion);
     let _ = writeln!(o, "               peak ground displacement {:.3e} m, baseline correction peak {:.3e} m/s^2", info.motion_peak_displacement, info.motion_correction_peak);
     let _ = writeln!(o, "  stages       {}", info.stages.join(" -> "));
-    let _ = writeln!(o, "  time-step limits (velocity Verlet, damped):");
+    let _ = writeln!(o, "  time-step limits ({:?} integrator, damped):", f.simulation.integrator);
     for l in &info.limits {
         let mark = if l == &info.binding { "  <- binding" } else { "" };
         if l.mass > 0.0 {

@@ -52,9 +52,13 @@ enum Command {
         /// Time steps, s (each must divide --sample-interval).
         #[arg(long, value_delimiter = ',', default_value = "1e-6,5e-7,2.5e-7,1.25e-7")]
         dt: Vec<f64>,
-        /// Integrators: velocity_verlet, symplectic_euler.
-        #[arg(long, value_delimiter = ',', default_value = "velocity_verlet,symplectic_euler")]
+        /// Integrators: velocity_verlet, symplectic_euler, velocity_verlet_predicted.
+        #[arg(long, value_delimiter = ',', default_value = "velocity_verlet,symplectic_euler,velocity_verlet_predicted")]
         integrators: Vec<String>,
+        /// Integrator of the reference run at the finest time step (default: the predicted
+        /// velocity Verlet, second order with dashpots).
+        #[arg(long, default_value = "velocity_verlet_predicted")]
+        reference_integrator: String,
         /// Pore solvers (saturated cases): explicit, implicit.
         #[arg(long, value_delimiter = ',', default_value = "explicit,implicit")]
         pore_solvers: Vec<String>,
@@ -116,7 +120,7 @@ fn main() -> ExitCode {
             run(&case, &RunOptions { output, until, threads, quiet, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop).map(|_| ())
         }
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
-        Command::Convergence { case, dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval, output } => {
+        Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, horizon, until, sample_interval, output } => {
             let parse = |what: &str, v: &str| -> sandquake::Result<String> {
                 Ok(format!("{what} = \"{v}\""))
             };
@@ -125,11 +129,13 @@ fn main() -> ExitCode {
                     .iter()
                     .map(|s| parse("integrator", s).and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--integrators").map(|x| x.integrator)))
                     .collect::<sandquake::Result<Vec<_>>>()?;
+                let reference_integrator = parse("integrator", &reference_integrator)
+                    .and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--reference-integrator").map(|x| x.integrator))?;
                 let pore_solvers = pore_solvers
                     .iter()
                     .map(|s| parse("pore_solver", s).and_then(|t| sandquake::case::parse_toml::<SolverOnly>(&t, "--pore-solvers").map(|x| x.pore_solver)))
                     .collect::<sandquake::Result<Vec<_>>>()?;
-                let knobs = sandquake_cli::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval };
+                let knobs = sandquake_cli::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval, reference_integrator };
                 let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs)?;
                 print!("{table}");
                 std::fs::write(&output, sandquake_cli::convergence::to_csv(&rows))

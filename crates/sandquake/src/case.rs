@@ -61,6 +61,9 @@ pub enum IntegratorName {
     VelocityVerlet,
     /// Symplectic (semi-implicit) Euler, first order: the classic DEM update.
     SymplecticEuler,
+    /// Velocity Verlet whose damping forces see a predicted full-step velocity
+    /// (v_half + dt/2 a_n): second order with dashpots too, at a lower stability limit.
+    VelocityVerletPredicted,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -5,6 +5,7 @@
 //! shear spring k_w and a dashpot eta_w acting on the horizontal relative displacement.
 
 use crate::particles::{Kind, Particles};
+use crate::Vec2;
 use crate::stages::{Stage, World};
 
 /// One side wall: the bottom-row particle it stands on and its particles from bottom to top.
@@ -81,6 +82,9 @@ impl Stage for WallShear {
     }
     fn run(&mut self, world: &mut World) -> crate::Result<()> {
         let p = &world.particles;
+        // the velocities the kicks move between: the particles' own, or the kept half-step
+        // ones under the predicted integrator (whose particle velocities are predicted)
+        let kicked: &[Vec2] = if world.half_step_velocity.linear.is_empty() { &p.velocity } else { &world.half_step_velocity.linear };
         let (mut dissipated, mut power_next, mut power) = (0.0, 0.0, 0.0);
         let mut link = 0;
         for chain in &self.chains {
@@ -88,13 +92,14 @@ impl Stage for WallShear {
             for &m in &chain.members {
                 let stretch = (p.position[m].x - p.position[below].x) - (p.rest_position[m].x - p.rest_position[below].x);
                 let rate = p.velocity[m].x - p.velocity[below].x;
-                power_next += self.dashpot_force[link] * rate;
+                let booked_rate = kicked[m].x - kicked[below].x;
+                power_next += self.dashpot_force[link] * booked_rate;
                 let dashpot = -self.damping * rate;
                 let f = -self.stiffness * stretch + dashpot;
                 world.force[m].x += f;
                 world.force[below].x -= f;
-                dissipated -= dashpot * rate * world.dt;
-                power += dashpot * rate;
+                dissipated -= dashpot * booked_rate * world.dt;
+                power += dashpot * booked_rate;
                 self.dashpot_force[link] = dashpot;
                 link += 1;
                 below = m;

@@ -4,9 +4,14 @@
 //! The step opens with [`KickDrift`] (half kick with the forces of the last step, then a full
 //! drift; frame particles that move with the ground are placed on it) and closes with
 //! [`Kick`] (second half kick with the new forces, then the guard). Damping forces see the
-//! mid-step velocity, as in LAMMPS' `fix nve`. `ROTATES` is fixed by the scene: without a
-//! tangential law, no rotation is integrated. Inverse masses come from the particle state, so a
-//! particle held fixed (inverse mass and inertia zero) stays put with no test in the loops.
+//! mid-step velocity, as in LAMMPS' `fix nve`: first-order accurate, so with dashpots plain
+//! velocity Verlet is first order. With `PREDICT` (`integrator = "velocity_verlet_predicted"`)
+//! the drift is followed by a predicted full-step velocity v_half + dt/2 a_n, which the force
+//! stages see, and the closing kick starts again from the kept v_half: the damping force is
+//! then second-order accurate, at a lower stability limit (see [`crate::timestep`]).
+//! `ROTATES` is fixed by the scene: without a tangential law, no rotation is integrated. Inverse
+//! masses come from the particle state, so a particle held fixed (inverse mass and inertia zero)
+//! stays put with no test in the loops.
 
 use crate::error::{Error, Result};
 use crate::particles::Particles;
@@ -16,12 +21,12 @@ use crate::Vec2;
 /// The opening of a step: a kick with the forces of the last step (half a step for velocity
 /// Verlet, a whole one for symplectic Euler), then a full drift; particles moving with the
 /// ground are placed on it.
-pub struct KickDrift<const ROTATES: bool> {
+pub struct KickDrift<const ROTATES: bool, const PREDICT: bool = false> {
     /// Fraction of the time step the kick spans: 0.5 (velocity Verlet) or 1 (symplectic Euler).
     kick: f64,
 }
 
-impl<const ROTATES: bool> KickDrift<ROTATES> {
+impl<const ROTATES: bool> KickDrift<ROTATES, false> {
     /// Velocity Verlet's first half.
     pub fn verlet() -> Self {
         Self { kick: 0.5 }
@@ -32,7 +37,15 @@ impl<const ROTATES: bool> KickDrift<ROTATES> {
     }
 }
 
-impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
+impl<const ROTATES: bool> KickDrift<ROTATES, true> {
+    /// Velocity Verlet's first half, leaving the predicted full-step velocity for the force
+    /// stages (and v_half in [`World::half_step_velocity`] for the closing kick).
+    pub fn predicted() -> Self {
+        Self { kick: 0.5 }
+    }
+}
+
+impl<const ROTATES: bool, const PREDICT: bool> Stage for KickDrift<ROTATES, PREDICT> {
     fn name(&self) -> &'static str {
         "integrate"
     }
@@ -40,21 +53,43 @@ impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
         let dt = world.dt;
         let kick = self.kick * dt;
         let p = &mut world.particles;
+        let half = &mut world.half_step_velocity;
         for i in p.free() {
-            p.velocity[i] += world.force[i] * (kick * p.inv_mass[i]);
+            let dv = world.force[i] * (kick * p.inv_mass[i]);
+            p.velocity[i] += dv;
             p.position[i] += p.velocity[i] * dt;
+            if PREDICT {
+                half.linear[i] = p.velocity[i];
+                p.velocity[i] += dv;
+            }
             if ROTATES {
-                p.angular_velocity[i] += world.torque[i] * kick * p.inv_inertia[i];
+                let dw = world.torque[i] * kick * p.inv_inertia[i];
+                p.angular_velocity[i] += dw;
                 p.rotation[i] += p.angular_velocity[i] * dt;
+                if PREDICT {
+                    half.angular[i] = p.angular_velocity[i];
+                    p.angular_velocity[i] += dw;
+                }
             }
         }
         for i in p.walls() {
-            p.velocity[i].x += world.force[i].x * kick * p.inv_mass[i];
+            let dv = world.force[i].x * kick * p.inv_mass[i];
+            p.velocity[i].x += dv;
             p.position[i].x += p.velocity[i].x * dt;
+            if PREDICT {
+                half.linear[i].x = p.velocity[i].x;
+                p.velocity[i].x += dv;
+            }
         }
         let g = world.ground;
         for i in p.ground() {
-            p.position[i] = p.rest_position[i] + Vec2::new(g.displacement, 0.0);
+            let placed = p.rest_position[i] + Vec2::new(g.displacement, 0.0);
+            if PREDICT {
+                // the rate the drift moved it at, for the springs (the dashpots see the exact
+                // full-step velocity below)
+                half.linear[i] = (placed - p.position[i]) / dt;
+            }
+            p.position[i] = placed;
             p.velocity[i] = Vec2::new(g.velocity, 0.0);
         }
         Ok(())
@@ -63,13 +98,13 @@ impl<const ROTATES: bool> Stage for KickDrift<ROTATES> {
 
 /// Second half of the velocity-Verlet step, followed by the guard on non-finite values and on
 /// particles crossing too much of their radius in one step.
-pub struct Kick<const ROTATES: bool> {
+pub struct Kick<const ROTATES: bool, const PREDICT: bool = false> {
     /// (max_step_displacement * r / dt)^2 per particle: the largest allowed squared speed.
     speed_limit2: Vec<f64>,
     max_step_fraction: f64,
 }
 
-impl<const ROTATES: bool> Kick<ROTATES> {
+impl<const ROTATES: bool, const PREDICT: bool> Kick<ROTATES, PREDICT> {
     pub fn new(p: &Particles, dt: f64, max_step_fraction: f64) -> Self {
         Self {
             speed_limit2: p.radius.iter().map(|r| (max_step_fraction * r / dt).powi(2)).collect(),
@@ -112,22 +147,32 @@ impl<const ROTATES: bool> Kick<ROTATES> {
     }
 }
 
-impl<const ROTATES: bool> Stage for Kick<ROTATES> {
+impl<const ROTATES: bool, const PREDICT: bool> Stage for Kick<ROTATES, PREDICT> {
     fn name(&self) -> &'static str {
         "integrate"
     }
     fn run(&mut self, world: &mut World) -> Result<()> {
         let half = 0.5 * world.dt;
         let p = &mut world.particles;
+        let kept = &world.half_step_velocity;
         let mut ok = true;
         for i in p.free() {
+            if PREDICT {
+                p.velocity[i] = kept.linear[i]; // back from the prediction to v_half
+            }
             p.velocity[i] += world.force[i] * (half * p.inv_mass[i]);
             if ROTATES {
+                if PREDICT {
+                    p.angular_velocity[i] = kept.angular[i];
+                }
                 p.angular_velocity[i] += world.torque[i] * half * p.inv_inertia[i];
             }
             ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
         }
         for i in p.walls() {
+            if PREDICT {
+                p.velocity[i].x = kept.linear[i].x;
+            }
             p.velocity[i].x += world.force[i].x * half * p.inv_mass[i];
             ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
         }

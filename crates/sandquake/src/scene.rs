@@ -232,12 +232,14 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         stages.push(Box::new(GroundMotionStage { motion: spec.motion.clone() }));
     }
     let rotates = law.rotates;
-    let euler = spec.integrator == IntegratorName::SymplecticEuler;
-    stages.push(match (euler, rotates) {
-        (false, true) => Box::new(KickDrift::<true>::verlet()),
-        (false, false) => Box::new(KickDrift::<false>::verlet()),
-        (true, true) => Box::new(KickDrift::<true>::euler()),
-        (true, false) => Box::new(KickDrift::<false>::euler()),
+    let integrator = spec.integrator;
+    stages.push(match (integrator, rotates) {
+        (IntegratorName::VelocityVerlet, true) => Box::new(KickDrift::<true>::verlet()),
+        (IntegratorName::VelocityVerlet, false) => Box::new(KickDrift::<false>::verlet()),
+        (IntegratorName::SymplecticEuler, true) => Box::new(KickDrift::<true>::euler()),
+        (IntegratorName::SymplecticEuler, false) => Box::new(KickDrift::<false>::euler()),
+        (IntegratorName::VelocityVerletPredicted, true) => Box::new(KickDrift::<true, true>::predicted()),
+        (IntegratorName::VelocityVerletPredicted, false) => Box::new(KickDrift::<false, true>::predicted()),
     });
     let force_start = stages.len();
     stages.push(Box::new(VerletBroadPhase::new(spec.broad_phase.skin)));
@@ -259,10 +261,12 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     }
     let force_stages = force_start..stages.len();
     let guard = spec.guard.max_step_displacement;
-    stages.push(match (euler, rotates) {
-        (false, true) => Box::new(Kick::<true>::new(&particles, dt, guard)),
-        (false, false) => Box::new(Kick::<false>::new(&particles, dt, guard)),
-        (true, _) => Box::new(EulerGuard::new(&particles, dt, guard)),
+    stages.push(match (integrator, rotates) {
+        (IntegratorName::VelocityVerlet, true) => Box::new(Kick::<true>::new(&particles, dt, guard)),
+        (IntegratorName::VelocityVerlet, false) => Box::new(Kick::<false>::new(&particles, dt, guard)),
+        (IntegratorName::VelocityVerletPredicted, true) => Box::new(Kick::<true, true>::new(&particles, dt, guard)),
+        (IntegratorName::VelocityVerletPredicted, false) => Box::new(Kick::<false, true>::new(&particles, dt, guard)),
+        (IntegratorName::SymplecticEuler, _) => Box::new(EulerGuard::new(&particles, dt, guard)),
     });
     if !still {
         stages.push(Box::new(GroundWork::default()));
@@ -282,7 +286,12 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         motion_correction_peak: spec.motion.correction_peak,
         warnings,
     };
-    Ok(Assembled { world: World::new(particles, dt), stages, force_stages, contact_stage, pore_stage, info })
+    let mut world = World::new(particles, dt);
+    if integrator == IntegratorName::VelocityVerletPredicted {
+        let n = world.particles.len();
+        world.half_step_velocity = crate::stages::HalfStepVelocity { linear: vec![crate::Vec2::zeros(); n], angular: vec![0.0; n] };
+    }
+    Ok(Assembled { world, stages, force_stages, contact_stage, pore_stage, info })
 }
 
 /// Every stability limit of the scene (see [`crate::timestep`]).
@@ -290,31 +299,34 @@ pub fn stability_limits(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> Ve
     let mut limits = Vec::new();
     let free = p.free();
     let m_min = free.clone().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
-    limits.push(StabilityLimit::new(
+    limits.push(StabilityLimit::for_integrator(
         format!("normal contact ({}) between the two lightest grains", law.description),
         law.normal_stiffness,
         0.5 * m_min,
         law.normal_damping,
+        spec.integrator,
     ));
     if law.rotates && law.tangential_stiffness > 0.0 {
         let m_t = free
             .clone()
             .map(|i| 1.0 / (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]))
             .fold(f64::INFINITY, f64::min);
-        limits.push(StabilityLimit::new(
+        limits.push(StabilityLimit::for_integrator(
             "tangential contact with rotation (contact-point mass of the lightest grains)",
             law.tangential_stiffness,
             0.5 * m_t,
             law.tangential_damping,
+            spec.integrator,
         ));
     }
     if spec.frame.walls == WallModelName::Laminar && !p.walls().is_empty() {
         let m_w = p.walls().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
-        limits.push(StabilityLimit::new(
+        limits.push(StabilityLimit::for_integrator(
             "laminar wall shear chain (highest mode, 4 k_w / m)",
             4.0 * spec.frame.wall_shear_stiffness,
             m_w,
             4.0 * spec.frame.wall_shear_damping,
+            spec.integrator,
         ));
     }
     limits

@@ -59,6 +59,19 @@ pub struct World {
     /// Worker threads available to the stages (1 selects the sequential paths; the result is
     /// bit-identical either way).
     pub threads: usize,
+    /// The half-step velocities the predicted velocity-Verlet integrator keeps between its two
+    /// kicks (empty for the other integrators).
+    pub half_step_velocity: HalfStepVelocity,
+}
+
+/// Velocities at the half step, kept by `integrator = "velocity_verlet_predicted"` while the
+/// force stages see the predicted full-step velocity.
+#[derive(Debug, Clone, Default)]
+pub struct HalfStepVelocity {
+    /// m/s, per particle.
+    pub linear: Vec<Vec2>,
+    /// rad/s, per particle.
+    pub angular: Vec<f64>,
 }
 
 impl World {
@@ -94,6 +107,7 @@ impl World {
             step: 0,
             monitor: Monitor::default(),
             threads: 1,
+            half_step_velocity: HalfStepVelocity::default(),
         }
     }
 }

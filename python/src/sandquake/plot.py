@@ -106,8 +106,8 @@ def error_vs_runtime(csv_path: str, error: str = "position_error_over_mean_radiu
     rows = list(csv.DictReader(open(csv_path)))
     groups: dict = {}
     for r in rows:
-        if r["knob"] == "reference":
-            continue
+        if r["knob"] == "reference" or r.get("status", "ok") != "ok":
+            continue  # the reference has no error; a refused or blown-up variant has none either
         key = r["knob"] if r["knob"] != "dt" else r["variant"].split(" ")[0]
         groups.setdefault(key, []).append((float(r["wall_time_s"]), float(r[error]), r["variant"]))
     fig, ax = plt.subplots(figsize=(6, 4.5))

@@ -161,9 +161,14 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 /// over at 0.9 of the stability limit). So the next evaluation re-books the pair's last g at
 /// the mean velocity, from its [`DissipativeState`], and the dissipated energy is the
 /// integrator's own (the direction of g is taken at the new evaluation: an O(dt^2) difference).
+///
+/// With `HALF` (the predicted velocity-Verlet integrator) the particles' velocities are the
+/// predicted full-step ones, which the dashpots see, and the tangential spring is stretched at
+/// the rate of the kept half-step velocities ([`World::half_step_velocity`]), the one the drift
+/// moved the particles with, so the spring stays consistent with the positions.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
+fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
     law: &ContactLaw<N, T, D>,
     world: &World,
     pair: [u32; 2],
@@ -190,8 +195,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
         if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
             // the pair just opened: re-book its last dissipative force, and forget it
             let n = d / dist2.sqrt();
-            let dv = p.velocity[j] - p.velocity[i];
-            let slip = if T::ROTATES { dv.dot(&Vec2::new(-n.y, n.x)) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri } else { 0.0 };
+            let (v, w) = if HALF { (&world.half_step_velocity.linear, &world.half_step_velocity.angular) } else { (&p.velocity, &p.angular_velocity) };
+            let dv = v[j] - v[i];
+            let slip = if T::ROTATES { dv.dot(&Vec2::new(-n.y, n.x)) - w[j] * rj - w[i] * ri } else { 0.0 };
             rebook(last, -dv.dot(&n), slip, 0.0, 0.0, world.dt, dissipated);
         }
         *normal_state = N::State::default();
@@ -219,15 +225,35 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel>(
     if T::ROTATES {
         let t = Vec2::new(-n.y, n.x);
         let slip = dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri;
-        let (ft, gt) = law.tangential.force(slip, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
+        let spring_rate = if HALF {
+            let h = &world.half_step_velocity;
+            (h.linear[j] - h.linear[i]).dot(&t) - h.angular[j] * rj - h.angular[i] * ri
+        } else {
+            slip
+        };
+        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
         *tangential_force = ft;
         if dissipative {
-            rebook(last, approach, slip, damping_force, gt, world.dt, dissipated);
+            if HALF {
+                // book at the velocities the kicks move between (the half-step ones), not the
+                // predicted ones the forces were evaluated with
+                let approach_half = -(world.half_step_velocity.linear[j] - world.half_step_velocity.linear[i]).dot(&n);
+                *dissipated += (damping_force * (approach_half - approach) - gt * (spring_rate - slip)) * world.dt;
+                rebook(last, approach_half, spring_rate, damping_force, gt, world.dt, dissipated);
+            } else {
+                rebook(last, approach, slip, damping_force, gt, world.dt, dissipated);
+            }
         }
         PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
     } else {
         if dissipative {
-            rebook(last, approach, 0.0, damping_force, 0.0, world.dt, dissipated);
+            if HALF {
+                let approach_half = -(world.half_step_velocity.linear[j] - world.half_step_velocity.linear[i]).dot(&n);
+                *dissipated += damping_force * (approach_half - approach) * world.dt;
+                rebook(last, approach_half, 0.0, damping_force, 0.0, world.dt, dissipated);
+            } else {
+                rebook(last, approach, 0.0, damping_force, 0.0, world.dt, dissipated);
+            }
         }
         PairForce { force: n * fnorm, touching: true, ..PairForce::default() }
     }
@@ -250,6 +276,30 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
     }
 
     fn run(&mut self, world: &mut World) -> Result<()> {
+        // which kernel: decided once per step, not per pair
+        if world.half_step_velocity.linear.is_empty() {
+            self.run_pairs::<false>(world)
+        } else {
+            self.run_pairs::<true>(world)
+        }
+    }
+
+    fn potential_energy(&self, world: &World) -> f64 {
+        self.stored_energy(world)
+    }
+
+    fn dissipated_energy(&self) -> f64 {
+        self.dissipated
+    }
+
+    fn contacts(&self) -> Option<ContactView<'_>> {
+        Some(ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force })
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
+    /// One step of every candidate pair, with the kernel for `HALF` (see [`pair_kernel`]).
+    fn run_pairs<const HALF: bool>(&mut self, world: &mut World) -> Result<()> {
         if self.generation != world.neighbors.generation {
             let pairs = std::mem::take(&mut world.neighbors.pairs);
             self.remap(&pairs);
@@ -264,7 +314,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
             for start in (0..self.pairs.len()).step_by(CHUNK) {
                 let mut chunk = 0.0;
                 for k in start..(start + CHUNK).min(self.pairs.len()) {
-                    let pf = pair_kernel(
+                    let pf = pair_kernel::<N, T, D, HALF>(
                         &law,
                         world,
                         self.pairs[k],
@@ -300,7 +350,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
                 .map(|((((((pairs, ns), ts), nf), tf), out), ds)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k]);
+                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k]);
                     }
                     (m, d)
                 })
@@ -325,7 +375,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
         Ok(())
     }
 
-    fn potential_energy(&self, world: &World) -> f64 {
+    /// Energy in the contact springs, J.
+    fn stored_energy(&self, world: &World) -> f64 {
         let p = &world.particles;
         let mut e = 0.0;
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
@@ -337,14 +388,6 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
             }
         }
         e
-    }
-
-    fn dissipated_energy(&self) -> f64 {
-        self.dissipated
-    }
-
-    fn contacts(&self) -> Option<ContactView<'_>> {
-        Some(ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force })
     }
 }
 

@@ -9,13 +9,17 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     /// Whether it can slip (dissipate without a dashpot).
     const SLIPS: bool;
     /// Tangential force on the second particle of the pair along the tangent t, N, given the
-    /// tangential velocity `slip_rate` (m/s) of its contact point relative to the first, the
+    /// tangential velocity `slip_rate` (m/s) of its contact point relative to the first (what
+    /// the dashpot sees), the rate `spring_rate` (m/s) the spring is stretched at over the step
+    /// (the same for velocity Verlet and symplectic Euler; the half-step velocity's, consistent
+    /// with the drift, for the predicted integrator, whose `slip_rate` is predicted), the
     /// tangential dashpot `damping` (N s/m), the normal force (N) and the step `dt` (s). Adds
     /// the energy the dashpot and the Coulomb slider dissipate over the step to `dissipated`, J,
     /// booked as -g slip_rate dt, and returns (force, g): g is the part of the force whose work
     /// that booking stands for (the dashpot while sticking, the whole capped force while
     /// slipping), so the stage can book it again at the step's full velocity.
-    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
+    #[allow(clippy::too_many_arguments)]
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
     /// Stiffness, N/m (0 for none).
@@ -32,7 +36,7 @@ impl TangentialModel for Frictionless {
     const ROTATES: bool = false;
     const SLIPS: bool = false;
     #[inline(always)]
-    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
+    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
         (0.0, 0.0)
     }
     fn elastic_energy(&self, _: &()) -> f64 {
@@ -60,9 +64,9 @@ impl TangentialModel for CoulombSpring {
     const ROTATES: bool = true;
     const SLIPS: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
         let before = *spring;
-        *spring += slip_rate * dt;
+        *spring += spring_rate * dt;
         let trial = -self.stiffness * *spring - damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
@@ -99,8 +103,8 @@ impl TangentialModel for StickSpring {
     const ROTATES: bool = true;
     const SLIPS: bool = false;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
-        *spring += slip_rate * dt;
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
+        *spring += spring_rate * dt;
         *dissipated += damping * slip_rate * slip_rate * dt;
         (-self.stiffness * *spring - damping * slip_rate, -damping * slip_rate)
     }
