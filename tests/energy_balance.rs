@@ -146,3 +146,30 @@ fn shaken_static_water_carries_a_free_grain_with_its_displaced_mass() {
     let still = run(false);
     assert_eq!(still.world().particles.velocity[0], Vec2::zeros());
 }
+
+/// Case 1 for 0.02 s, with and without booking the water's work on the pores' open-gap
+/// segments (the straight part of a pore boundary between two grains not touching, which
+/// Eq. 3's force leaves out).
+#[test]
+fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case1.toml");
+    let case = sandquake::case::Case::from_path(&path).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let run = |book: bool| {
+        let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
+        spec.water.as_mut().unwrap().ledger_gap_work = book;
+        let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+        sim.step(20_000).unwrap();
+        report(if book { "case 1, gap work booked" } else { "case 1, gap work not booked" }, &sim);
+        (sim.energy_residual_relative(), sim.pores().unwrap().gap_work(), sim.energy().work_input)
+    };
+    let (booked, gap_work, work_input) = run(true);
+    let (unbooked, unbooked_gap_work, _) = run(false);
+    assert_eq!(unbooked_gap_work, 0.0);
+    // booked, the balance closes to the integration error (measured 1.6e-5 here); the booking
+    // does not change the dynamics, so without it the residual is the gap work itself: Eq. 3
+    // puts energy into the grains that the water did not give up
+    assert!(booked.abs() < 1e-4, "booked: {booked:e}");
+    assert!(unbooked.abs() > 30.0 * booked.abs(), "unbooked {unbooked:e} against booked {booked:e}");
+    assert!(gap_work < 0.0 && gap_work.abs() > 0.05 * work_input.abs(), "gap work {gap_work:e} J/m against work input {work_input:e}");
+}

@@ -24,6 +24,7 @@ fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
         rebuild_displacement: f64::INFINITY,
         flow_interval: 1,
         solver: sandquake::pore::PoreSolver::Explicit,
+        ledger_gap_work: false,
     }
 }
 

@@ -32,9 +32,9 @@ fn every_stress_case_is_stable_or_refused_as_declared() {
                 assert!(overlap < 0.05, "{name}: overlap {overlap}");
                 // The energy balance closes: kinetic + stored + dissipated against the work put
                 // in, relative to the energy turned over (docs/accuracy.md, "Energy balance"):
-                // dry cases close to 3e-3 over this window, saturated ones to 2e-2 (the water's
-                // ledger is the open part).
-                let tolerance = 0.03;
+                // every case, dry or saturated (with the water's work on the pores' open-gap
+                // segments booked), within 2.6e-3 over this window.
+                let tolerance = 5e-3;
                 assert!(residual.abs() < tolerance, "{name}: energy residual {residual:e} of the energy turned over (tolerance {tolerance})");
                 if let Some(pores) = sim.pores() {
                     assert!(pores.water_balance_residual().abs() < 1e-12, "{name}: water balance");

@@ -201,6 +201,7 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
         solver_max_iterations: 500,
         initial_relaxation: 0.0,
         accelerates_with_ground: false,
+        ledger_gap_work: true,
     });
     s
 }

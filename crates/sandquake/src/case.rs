@@ -285,6 +285,14 @@ pub struct WaterSection {
     /// grains' full mass against their buoyant weight).
     #[serde(default = "yes")]
     pub accelerates_with_ground: bool,
+    /// Book, in the energy ledger, the work the water's pressure does on the open-gap segments of
+    /// the pore boundaries (the straight part between two grains not touching): Eq. 3 pushes the
+    /// grains only through their arcs, so that part of the water's energy change reaches no
+    /// grain and, unbooked, is the saturated balance's residual (about 2e-2 of the energy turned
+    /// over in case 1; booked, 5e-6). Costs about a tenth of the pore stage; on by default, so
+    /// that the residual a run reports is its integration error.
+    #[serde(default = "yes")]
+    pub ledger_gap_work: bool,
 }
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]

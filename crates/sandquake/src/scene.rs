@@ -67,6 +67,7 @@ impl SceneSpec {
             rebuild_interval: w.rebuild_interval,
             rebuild_displacement: w.rebuild_displacement,
             flow_interval: w.flow_interval,
+            ledger_gap_work: w.ledger_gap_work,
             solver: match w.pore_solver {
                 PoreSolverName::Explicit => crate::pore::PoreSolver::Explicit,
                 PoreSolverName::Implicit => {
@@ -208,9 +209,14 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
         None => spec.dt_safety * bind.dt_max,
         Some(dt) => {
             if dt > bind.dt_max {
+                let what = if bind.mass > 0.0 {
+                    format!("k = {:e} N/m, m = {:e} kg, c = {:e} N s/m", bind.stiffness, bind.mass, bind.damping)
+                } else {
+                    format!("rate = {:e} 1/s", bind.stiffness)
+                };
                 let msg = format!(
-                    "dt = {dt:e} s exceeds the stability limit {:e} s of the {} (k = {:e}, m = {:e} kg, c = {:e} N s/m); use dt <= {:e} s or dt = \"auto\"",
-                    bind.dt_max, bind.name, bind.stiffness, bind.mass, bind.damping, bind.dt_max
+                    "dt = {dt:e} s exceeds the stability limit {:e} s of the {} ({what}); use dt <= {:e} s or dt = \"auto\"",
+                    bind.dt_max, bind.name, bind.dt_max
                 );
                 if !spec.allow_unstable {
                     return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));

@@ -146,6 +146,21 @@ impl Faces {
         force[j as usize] += push * self.radius[k][1];
     }
 
+    /// Rate at which the motion of face `k`'s gap segment (the straight part of i -> j outside
+    /// both disks, from x_i + r_i w to x_j - r_j w) adds to the area of the pore on its left,
+    /// m^2/s, given the particle velocities: -integral of the segment's normal velocity along
+    /// it, = -(g / 2L) ((g + 2 r_j) v_i.n + (g + 2 r_i) v_j.n) with n the left normal. A pore's
+    /// area changes by its arcs' sweep (what Eq. 3's force does work through) plus these.
+    #[inline(always)]
+    pub fn gap_sweep_rate(&self, k: usize, velocity: &[Vec2]) -> f64 {
+        let w = self.unit[k];
+        let left = Vec2::new(-w.y, w.x);
+        let [i, j] = self.ends[k];
+        let [ri, rj] = self.radius[k];
+        let g = self.gap[k];
+        -0.5 * g / (g + ri + rj) * ((g + 2.0 * rj) * velocity[i as usize].dot(&left) + (g + 2.0 * ri) * velocity[j as usize].dot(&left))
+    }
+
     /// Permeability of grain face `k` by its current gap: k2 within `contact_gap`, else k1.
     /// Without a branch: which of the two it is changes from face to face unpredictably.
     #[inline(always)]

@@ -75,6 +75,10 @@ pub struct PoreSettings {
     pub flow_interval: u64,
     /// How the flow is advanced.
     pub solver: PoreSolver,
+    /// Book the work of the water on the faces' open-gap segments in the energy ledger (see
+    /// `PoreStage::gap_work`): closes the saturated balance, at about a tenth of the stage's
+    /// cost.
+    pub ledger_gap_work: bool,
 }
 
 /// The time integration of the pore flow.
@@ -166,6 +170,11 @@ pub struct PoreStage {
     steps_since_rebuild: u64,
     inverted: bool,
     pub rebuilds: u64,
+    /// Work of the water's pressure on the faces' gap segments, J (see `push_and_flow`): the
+    /// part of the water's energy change that Eq. 3 hands to no grain, booked with the
+    /// dissipation (negative: energy Eq. 3's force puts into the grains beyond what the water
+    /// gave up).
+    gap_work: f64,
 }
 
 /// Angle at corner `o` of the triangle (o, x, y), from exact atan2.
@@ -199,6 +208,7 @@ impl PoreStage {
             steps_since_rebuild: 0,
             inverted: false,
             rebuilds: 0,
+            gap_work: 0.0,
         };
         s.rebuild(world);
         s
@@ -334,7 +344,13 @@ impl PoreStage {
 
     /// Pressure forces (Eq. 3) on the face particles and, with `FLOW`, the explicit Darcy
     /// fluxes of this step's W, A and U over `dt` into `dwater` (and `outflow`).
-    fn push_and_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64) {
+    ///
+    /// With `GAP`, returns the power of the water on the faces' gap segments, W: sum over faces
+    /// of (U_L - U_R) times the segment's sweep rate ([`Faces::gap_sweep_rate`], at
+    /// `velocity`). Eq. 3 pushes the grains only through their arcs, so this part of the change
+    /// of the water's energy goes to no grain; the energy ledger books it (`gap_work`) when the
+    /// case asks for it (`water.ledger_gap_work`, default on: it costs about a tenth of the pore stage).
+    fn push_and_flow<const FLOW: bool, const GAP: bool>(&mut self, force: &mut [Vec2], velocity: &[Vec2], dt: f64) -> f64 {
         let s = &self.settings;
         let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
         let dt_ew = dt / ew;
@@ -344,10 +360,14 @@ impl PoreStage {
             self.dwater.resize(w.len(), 0.0);
         }
         let dwater = &mut self.dwater;
+        let mut gap_power = 0.0;
         for k in 0..f.internal {
             let [l, r] = f.sides[k].map(|x| x as usize);
             let du = u[l] - u[r];
             f.push(k, du, force);
+            if GAP {
+                gap_power += du * f.gap_sweep_rate(k, velocity);
+            }
             if FLOW {
                 let q = dt_ew * f.grain_permeability(k, eps, k1, k2) * (w[l] * w[r] / (a[l] + a[r])) * du;
                 dwater[l] -= q;
@@ -360,6 +380,9 @@ impl PoreStage {
             let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u[x as usize] };
             let du = pressure(l) - pressure(r);
             f.push(k, du, force);
+            if GAP {
+                gap_power += du * f.gap_sweep_rate(k, velocity);
+            }
             if FLOW {
                 let perm = if f.frame[k] { k3 } else { f.grain_permeability(k, eps, k1, k2) };
                 if perm == 0.0 {
@@ -383,6 +406,7 @@ impl PoreStage {
             self.outflow += outflow;
             self.move_water();
         }
+        gap_power
     }
 
     /// The Darcy links: (pore, other pore or [`OUTSIDE`], permeability) of every face that
@@ -791,6 +815,11 @@ impl PoreStage {
         self.darcy_dissipation
     }
 
+    /// Work of the water on the faces' open-gap segments so far, J (see `gap_work`).
+    pub fn gap_work(&self) -> f64 {
+        self.gap_work
+    }
+
     /// Energy the rebuild mapping has added to the water so far, J (booked in the energy
     /// balance as an exchange, like the water of `rebuild_exchange`).
     pub fn rebuild_energy(&self) -> f64 {
@@ -886,14 +915,20 @@ impl Stage for PoreStage {
         // step's W, A and U, every `flow_interval` steps with that many time steps.
         let flow_step = world.step % self.settings.flow_interval == 0;
         let dt = world.dt * self.settings.flow_interval as f64;
-        match (flow_step, self.settings.solver) {
-            (true, PoreSolver::Explicit) => self.push_and_flow::<true>(&mut world.force, dt),
-            (true, PoreSolver::Implicit { tolerance, max_iterations }) => {
-                self.push_and_flow::<false>(&mut world.force, dt);
-                self.implicit_flow(dt, tolerance, max_iterations);
-            }
-            (false, _) => self.push_and_flow::<false>(&mut world.force, dt),
+        // the velocities the drift moved the grains with (the predicted integrator's particle
+        // velocities are predicted ones)
+        let velocity = if world.half_step_velocity.linear.is_empty() { &world.particles.velocity } else { &world.half_step_velocity.linear };
+        let explicit_flow = flow_step && self.settings.solver == PoreSolver::Explicit;
+        let gap_power = match (explicit_flow, self.settings.ledger_gap_work) {
+            (true, false) => self.push_and_flow::<true, false>(&mut world.force, velocity, dt),
+            (true, true) => self.push_and_flow::<true, true>(&mut world.force, velocity, dt),
+            (false, false) => self.push_and_flow::<false, false>(&mut world.force, velocity, dt),
+            (false, true) => self.push_and_flow::<false, true>(&mut world.force, velocity, dt),
+        };
+        if let (true, PoreSolver::Implicit { tolerance, max_iterations }) = (flow_step, self.settings.solver) {
+            self.implicit_flow(dt, tolerance, max_iterations);
         }
+        self.gap_work += gap_power * world.dt;
         Ok(())
     }
 
@@ -901,10 +936,10 @@ impl Stage for PoreStage {
         self.water_energy()
     }
 
-    /// Darcy dissipation less the energy the rebuilds added, so that the balance stays closed
-    /// across a rebuild.
+    /// Darcy dissipation less the energy the rebuilds added (so that the balance stays closed
+    /// across a rebuild), plus the work on the gap segments that Eq. 3 gives to no grain.
     fn dissipated_energy(&self) -> f64 {
-        self.darcy_dissipation - self.rebuild_energy
+        self.darcy_dissipation - self.rebuild_energy + self.gap_work
     }
 
     fn pores(&self) -> Option<&PoreStage> {
