@@ -190,3 +190,44 @@ fn with_a_dashpot_only_the_predicted_velocity_verlet_stays_second_order() {
         }
     }
 }
+
+#[test]
+fn predicted_velocity_verlet_resolves_the_dashpot_onset_to_second_order() {
+    // The head-on linear spring-dashpot collision above at coarse steps: the dashpot switches on
+    // with a jump (c v at first touch), so a scheme that gives the first touching step its full
+    // dashpot impulse makes an O(dt) error in the restitution; the predicted integrator gives
+    // that step the share of its window the pair was in contact (and stretches nothing
+    // tangential beyond it), which keeps the collision second order.
+    use sandquake::case::IntegratorName::*;
+    let r = 1.0e-3;
+    let (k, c) = (1.4e5, 0.5);
+    let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
+    let mu = 0.5 * m;
+    let w0 = (k / mu).sqrt();
+    let g = c / (2.0 * mu);
+    let w = (w0 * w0 - g * g).sqrt();
+    let wt = std::f64::consts::PI - (2.0 * g * w / (w0 * w0 - 2.0 * g * g)).atan();
+    let t_c = wt / w;
+    let e = (-g * t_c).exp() * (wt.cos() - g / w * wt.sin()).abs();
+    let errors = |integrator| -> Vec<f64> {
+        let err: Vec<f64> = [60.0, 120.0, 240.0, 480.0]
+            .iter()
+            .map(|n| {
+                let mut s = spec(linear(k), frictionless(), dashpot(c, 0.0), 0.0, t_c / n);
+                s.integrator = integrator;
+                (head_on(s, r, 0.1).0 - e).abs()
+            })
+            .collect();
+        let observed: Vec<f64> = err.windows(2).map(|p| (p[0] / p[1]).log2()).collect();
+        eprintln!("{integrator:?}: restitution errors {err:?}, observed order {observed:?}");
+        err
+    };
+    let predicted = errors(VelocityVerletPredicted);
+    let observed: Vec<f64> = predicted.windows(2).map(|p| (p[0] / p[1]).log2()).collect();
+    // the last halving shows the asymptotic order (the coarser ones converge faster)
+    assert!((observed[2] - 2.0).abs() < 0.3 && observed.iter().all(|o| *o > 1.7), "{observed:?}");
+    // plain velocity Verlet's error jumps with where the contact begins between two steps
+    // (first order at best: 0.96, -1.26, 1.25 measured) and is far larger at the finest step
+    let verlet = errors(VelocityVerlet);
+    assert!(verlet[3] > 20.0 * predicted[3], "{verlet:?} against {predicted:?}");
+}

@@ -216,8 +216,20 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     let dv = p.velocity[j] - p.velocity[i];
     let approach = -dv.dot(&n);
     let history = *normal_state;
+    // With HALF (the predicted integrator), a contact that closed during the last step gets the
+    // share of the step's dashpot impulse it was closed for: the dashpots switch on with a jump
+    // (c v at first touch), and a full step of it is an O(dt) impulse error per contact event,
+    // which would cap the scheme at first order in a granular assembly. The force at t_n stands
+    // for the window [t_n - dt/2, t_n + dt/2]; the contact began overlap / approach before t_n.
+    // Likewise its tangential spring has been stretched only since the contact began, not over
+    // the whole step (the fraction `closed_for` of it).
+    // (not at the scene's first evaluation: a pair overlapping at t = 0 is in contact from the
+    // start, not since a step that never was)
+    let new_contact = HALF && world.step > 0 && *normal_force == 0.0 && approach > 0.0 && overlap < approach * world.dt;
+    let onset = if new_contact { (overlap / (approach * world.dt) + 0.5).min(1.0) } else { 1.0 };
+    let closed_for = if new_contact { (overlap / (approach * world.dt)).min(1.0) } else { 1.0 };
     let fel = law.normal.elastic_force(overlap, normal_state);
-    let fnorm = law.normal.total_force(fel, law.damping.normal(approach), normal_state);
+    let fnorm = law.normal.total_force(fel, law.damping.normal(approach) * onset, normal_state);
     *normal_force = fnorm;
     // the dashpot's share of the force actually applied (after the no-tension clamp)
     let damping_force = fnorm - fel;
@@ -225,21 +237,24 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     if T::ROTATES {
         let t = Vec2::new(-n.y, n.x);
         let slip = dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri;
-        let spring_rate = if HALF {
+        // the slip rate the kicks move between (the half-step one under HALF), and the rate the
+        // spring is stretched at (that, over the part of the step the pair was in contact)
+        let kicked_slip = if HALF {
             let h = &world.half_step_velocity;
             (h.linear[j] - h.linear[i]).dot(&t) - h.angular[j] * rj - h.angular[i] * ri
         } else {
             slip
         };
-        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), fnorm, world.dt, tangential_state, dissipated);
+        let spring_rate = if HALF { kicked_slip * closed_for } else { slip };
+        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential() * onset, fnorm, world.dt, tangential_state, dissipated);
         *tangential_force = ft;
         if dissipative {
             if HALF {
                 // book at the velocities the kicks move between (the half-step ones), not the
                 // predicted ones the forces were evaluated with
                 let approach_half = -(world.half_step_velocity.linear[j] - world.half_step_velocity.linear[i]).dot(&n);
-                *dissipated += (damping_force * (approach_half - approach) - gt * (spring_rate - slip)) * world.dt;
-                rebook(last, approach_half, spring_rate, damping_force, gt, world.dt, dissipated);
+                *dissipated += (damping_force * (approach_half - approach) - gt * (kicked_slip - slip)) * world.dt;
+                rebook(last, approach_half, kicked_slip, damping_force, gt, world.dt, dissipated);
             } else {
                 rebook(last, approach, slip, damping_force, gt, world.dt, dissipated);
             }
