@@ -30,13 +30,11 @@ fn head_on(sim_spec: sandquake::scene::SceneSpec, r: f64, v0: f64) -> (f64, f64)
     (v / (2.0 * v0), in_contact_steps as f64 * dt)
 }
 
-#[test]
-fn head_on_collision_matches_linear_spring_dashpot_restitution_and_duration() {
-    // Linear spring k with dashpot c on the reduced mass m/2, force clamped at zero (no tension):
-    // delta(t) = v/w e^{-g t} sin(w t); the contact ends when k delta + c delta' = 0, i.e.
-    // tan(w t) = -2 g w / (w0^2 - 2 g^2); e = e^{-g t_c} |cos(w t_c) - (g/w) sin(w t_c)|.
-    let r = 1.0e-3;
-    let (k, c) = (1.4e5, 0.5);
+/// Restitution and contact duration (s) of the head-on collision of two equal disks of radius
+/// `r` with a linear spring k and dashpot c on the reduced mass m/2, the force clamped at zero
+/// (no tension): delta(t) = v/w e^{-g t} sin(w t); the contact ends when k delta + c delta' = 0,
+/// i.e. tan(w t) = -2 g w / (w0^2 - 2 g^2); e = e^{-g t_c} |cos(w t_c) - (g/w) sin(w t_c)|.
+fn damped_collision(k: f64, c: f64, r: f64) -> (f64, f64) {
     let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
     let mu = 0.5 * m;
     let w0 = (k / mu).sqrt();
@@ -44,7 +42,14 @@ fn head_on_collision_matches_linear_spring_dashpot_restitution_and_duration() {
     let w = (w0 * w0 - g * g).sqrt();
     let wt = std::f64::consts::PI - (2.0 * g * w / (w0 * w0 - 2.0 * g * g)).atan();
     let t_c = wt / w;
-    let e = (-g * t_c).exp() * (wt.cos() - g / w * wt.sin()).abs();
+    ((-g * t_c).exp() * (wt.cos() - g / w * wt.sin()).abs(), t_c)
+}
+
+#[test]
+fn head_on_collision_matches_linear_spring_dashpot_restitution_and_duration() {
+    let r = 1.0e-3;
+    let (k, c) = (1.4e5, 0.5);
+    let (e, t_c) = damped_collision(k, c, r);
     let dt = t_c / 4000.0;
     let (e_sim, t_sim) = head_on(spec(linear(k), frictionless(), dashpot(c, 0.0), 0.0, dt), r, 0.1);
     assert!((e_sim - e).abs() / e < 2e-3, "restitution {e_sim} vs analytic {e}");
@@ -201,14 +206,7 @@ fn predicted_velocity_verlet_resolves_the_dashpot_onset_to_second_order() {
     use sandquake::case::IntegratorName::*;
     let r = 1.0e-3;
     let (k, c) = (1.4e5, 0.5);
-    let (m, _) = MassModel::Sphere.mass_inertia(2700.0, r);
-    let mu = 0.5 * m;
-    let w0 = (k / mu).sqrt();
-    let g = c / (2.0 * mu);
-    let w = (w0 * w0 - g * g).sqrt();
-    let wt = std::f64::consts::PI - (2.0 * g * w / (w0 * w0 - 2.0 * g * g)).atan();
-    let t_c = wt / w;
-    let e = (-g * t_c).exp() * (wt.cos() - g / w * wt.sin()).abs();
+    let (e, t_c) = damped_collision(k, c, r);
     let errors = |integrator| -> Vec<f64> {
         let err: Vec<f64> = [60.0, 120.0, 240.0, 480.0]
             .iter()
