@@ -104,6 +104,10 @@ fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
         assert!((water[k] + outflow[k] - water[0]).abs() < 1e-12 * water[0], "water balance at sample {k}");
     }
     assert!(f.attr("pore_rebuilds").unwrap().read_scalar::<u64>().unwrap() >= 10);
+    // the water's work on the open gaps is written and, booked, closes the energy balance
+    let gap_work = f.attr("pore_gap_work").unwrap().read_scalar::<f64>().unwrap();
+    let residual = f.attr("energy_residual_relative").unwrap().read_scalar::<f64>().unwrap();
+    assert!(gap_work != 0.0 && gap_work.is_finite() && residual.abs() < 1e-3, "gap work {gap_work:e}, residual {residual:e}");
     let s = f.group("snapshots/000001").unwrap();
     let area: Vec<f64> = s.dataset("pore_area").unwrap().read_raw().unwrap();
     let p = area.len();

@@ -248,6 +248,7 @@ impl OutputWriter {
                 f64_attr(&self.file, "rebuild_water_exchange", p.rebuild_exchange())?;
                 f64_attr(&self.file, "darcy_dissipation", p.darcy_dissipation())?;
                 f64_attr(&self.file, "rebuild_water_energy", p.rebuild_energy())?;
+                f64_attr(&self.file, "pore_gap_work", p.gap_work())?;
                 let (solves, iterations, unconverged) = p.solver_stats();
                 if solves > 0 {
                     u64_attr(&self.file, "pore_solver_iterations", iterations)?;
