@@ -144,5 +144,12 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     let row = rows.iter().find(|r| r.label == "VelocityVerlet dt=1e-6").unwrap();
     assert_eq!(row.position_error, position, "{table}");
     assert_eq!(row.pressure_error, relative, "{table}");
+    // a window that is no whole number of steps is snapped to one (the run and its dt/2 shadow
+    // then end at the same time)
+    let out2 = dir.join("case1_odd.h5");
+    let opts = sandquake_cli::RunOptions { output: Some(out2.clone()), until: Some(0.002), quiet: true, threads: 1, estimate_error: Some(0.0013334), ..Default::default() };
+    sandquake_cli::run(&case, &opts, Default::default()).unwrap();
+    let window = hdf5::File::open(&out2).unwrap().attr("error_estimate_window_s").unwrap().read_scalar::<f64>().unwrap();
+    assert!((window - 1333.0e-6).abs() < 1e-15, "{window}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -190,8 +190,11 @@ pub fn estimate_error(case: &Case, dt: f64, window: f64) -> Result<ErrorEstimate
     if !(window > 0.0 && window.is_finite()) {
         return Err(Error::InvalidArgument(format!("--estimate-window must be a positive time in s, got {window}")));
     }
+    // a whole number of steps, so that the run and its shadow (twice as many) end together
+    let steps = (window / dt).round().max(1.0);
+    let window = steps * dt;
     let packing = start_state(case)?;
-    let steps_per_sample = ((window / dt / 20.0).floor() as u64).max(1);
+    let steps_per_sample = ((steps / 20.0).floor() as u64).max(1);
     let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt, reference_integrator: case.file.simulation.integrator };
     let integrator = case.file.simulation.integrator;
     let variant = |dt: f64| Variant { knob: "dt", label: format!("dt={dt:e}"), dt, integrator, solver: None, rebuild: None };

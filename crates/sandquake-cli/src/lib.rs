@@ -132,11 +132,17 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     // The error estimate runs after the output is complete, so an interrupt or a failure in it
     // loses nothing of the run; a blown-up run gets none.
     let estimate = match (estimate_error, &status) {
-        (Some(window), RunStatus::Complete) => {
-            let e = convergence::estimate_error(&case, sim.dt(), window.min(duration))?;
-            writer.write_error_estimate(e.window, e.position, e.pressure, e.porosity, e.wall_time_s)?;
-            Some(e)
-        }
+        (Some(window), RunStatus::Complete) => match convergence::estimate_error(&case, sim.dt(), window.min(duration)) {
+            Ok(e) => {
+                writer.write_error_estimate(e.window, e.position, e.pressure, e.porosity, e.wall_time_s)?;
+                Some(e)
+            }
+            Err(e) => {
+                // the run itself is complete and written: a failed estimate is reported, not fatal
+                eprintln!("warning: no error estimate: {e}");
+                None
+            }
+        },
         _ => None,
     };
     let steps = sim.steps();

@@ -294,8 +294,9 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     };
     let mut world = World::new(particles, dt);
     if integrator == IntegratorName::VelocityVerletPredicted {
-        let n = world.particles.len();
-        world.half_step_velocity = crate::stages::HalfStepVelocity { linear: vec![crate::Vec2::zeros(); n], angular: vec![0.0; n] };
+        // the initial velocities until the first drift sets the half-step ones
+        let p = &world.particles;
+        world.half_step_velocity = crate::stages::HalfStepVelocity { linear: p.velocity.clone(), angular: p.angular_velocity.clone() };
     }
     Ok(Assembled { world, stages, force_stages, contact_stage, pore_stage, info })
 }

@@ -49,6 +49,10 @@ pub fn damped_limit(k: f64, m: f64, c: f64) -> f64 {
 /// v' = v_half + dt/2 a'. Bisection on dt between 0 and the undamped limit 2 sqrt(m/k), testing
 /// whether the amplification matrix stays bounded under 2^48 applications (repeated squaring).
 pub fn predicted_limit(k: f64, m: f64, c: f64) -> f64 {
+    if !(k > 0.0) {
+        // no spring to bisect against (a pure dashpot): the mid-step scheme's bound
+        return damped_limit(k, m, c);
+    }
     let (w2, g) = (k / m, c / m);
     let stable = |h: f64| {
         // rows: x', v', a' in terms of (x, v, a)

@@ -69,6 +69,9 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     dissipated: f64,
     /// Per pair: the dissipative part of its last force (for the energy ledger).
     dissipative_state: Vec<DissipativeState>,
+    /// Whether the stage has evaluated once (the scene's forces at t = 0): from then on a pair
+    /// that overlaps without a force in the last evaluation has just closed.
+    started: bool,
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
@@ -85,6 +88,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             max_overlap_ratio,
             dissipated: 0.0,
             dissipative_state: Vec::new(),
+            started: false,
         }
     }
 
@@ -179,6 +183,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     max_ratio: &mut f64,
     dissipated: &mut f64,
     last: &mut DissipativeState,
+    started: bool,
 ) -> PairForce {
     let dissipative = D::DAMPS || T::SLIPS;
     let p = &world.particles;
@@ -223,9 +228,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     // for the window [t_n - dt/2, t_n + dt/2]; the contact began overlap / approach before t_n.
     // Likewise its tangential spring has been stretched only since the contact began, not over
     // the whole step (the fraction `closed_for` of it).
-    // (not at the scene's first evaluation: a pair overlapping at t = 0 is in contact from the
-    // start, not since a step that never was)
-    let new_contact = HALF && world.step > 0 && *normal_force == 0.0 && approach > 0.0 && overlap < approach * world.dt;
+    // (not at the scene's first evaluation, `started` false: a pair overlapping at t = 0 is in
+    // contact from the start, not since a step that never was)
+    let new_contact = HALF && started && *normal_force == 0.0 && overlap > 0.0 && approach > 0.0 && overlap < approach * world.dt;
     let onset = if new_contact { (overlap / (approach * world.dt) + 0.5).min(1.0) } else { 1.0 };
     let closed_for = if new_contact { (overlap / (approach * world.dt)).min(1.0) } else { 1.0 };
     let fel = law.normal.elastic_force(overlap, normal_state);
@@ -322,6 +327,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             self.generation = world.neighbors.generation;
         }
         let law = self.law;
+        let started = self.started;
+        self.started = true;
         let mut max_ratio = 0.0f64;
         let mut dissipated = 0.0;
         if world.threads <= 1 || self.pairs.len() < 2 * CHUNK {
@@ -340,6 +347,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                         &mut max_ratio,
                         &mut chunk,
                         &mut self.dissipative_state[k],
+                        started,
                     );
                     if !pf.touching {
                         continue;
@@ -365,7 +373,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                 .map(|((((((pairs, ns), ts), nf), tf), out), ds)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k]);
+                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k], started);
                     }
                     (m, d)
                 })
