@@ -10,7 +10,7 @@ fn every_stress_case_is_stable_or_refused_as_declared() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/stress");
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing")).collect();
     files.sort();
-    assert!(files.len() >= 16);
+    assert!(files.len() >= 18);
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap();
         let expect = text.lines().next().unwrap().trim_start_matches("# expect:").trim().to_string();
