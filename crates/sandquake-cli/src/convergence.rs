@@ -1,7 +1,7 @@
 //! `sandquake convergence`: error against run time for each accuracy knob of a case.
 //!
-//! Variants: every integrator at every time step; every other pore solver and every rebuild
-//! interval at the case's own time step. The reference is the run at the finest time step with
+//! Variants: every integrator at every time step; every other pore solver, every rebuild
+//! interval and every Darcy-flow interval at the case's own time step. The reference is the run at the finest time step with
 //! the reference integrator (a setting, default velocity Verlet). For each variant: wall time, steps, and the error against
 //! the reference of (a) grain positions at a short horizon (before the assembly's chaos
 //! separates trajectories), as RMS over grains in units of the mean radius; (b) the block
@@ -26,6 +26,8 @@ pub struct Knobs {
     pub integrators: Vec<IntegratorName>,
     pub pore_solvers: Vec<PoreSolverName>,
     pub rebuild_intervals: Vec<u64>,
+    /// Darcy-flow update intervals (steps, saturated cases, explicit solver), at the case's dt.
+    pub flow_intervals: Vec<u64>,
     /// Horizon of the position error, s.
     pub horizon: f64,
     /// Simulated time of each run, s (default: the case's duration).
@@ -68,6 +70,7 @@ struct Variant {
     integrator: IntegratorName,
     solver: Option<PoreSolverName>,
     rebuild: Option<u64>,
+    flow: Option<u64>,
 }
 
 fn run_variant(case: &Case, packing: &PackingState, v: &Variant, knobs: &Knobs, until: f64, base_dt: f64) -> Result<Trace> {
@@ -83,6 +86,10 @@ fn run_variant(case: &Case, packing: &PackingState, v: &Variant, knobs: &Knobs, 
         // instants and the comparison measures the knob, not when the diagram was redrawn.
         let steps = v.rebuild.unwrap_or(w.rebuild_interval) as f64 * base_dt / v.dt;
         w.rebuild_interval = (steps.round() as u64).max(1);
+        // the flow interval is a discretisation of the flow, refined with dt like the rest
+        if let Some(f) = v.flow {
+            w.flow_interval = f;
+        }
     }
     if let Some(w) = spec.water.as_mut() {
         w.initial_relaxation = 0.0; // done once, at the case's dt, in `convergence`
@@ -195,9 +202,9 @@ pub fn estimate_error(case: &Case, dt: f64, window: f64) -> Result<ErrorEstimate
     let window = steps * dt;
     let packing = start_state(case)?;
     let steps_per_sample = ((steps / 20.0).floor() as u64).max(1);
-    let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt, reference_integrator: case.file.simulation.integrator };
+    let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], flow_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt, reference_integrator: case.file.simulation.integrator };
     let integrator = case.file.simulation.integrator;
-    let variant = |dt: f64| Variant { knob: "dt", label: format!("dt={dt:e}"), dt, integrator, solver: None, rebuild: None };
+    let variant = |dt: f64| Variant { knob: "dt", label: format!("dt={dt:e}"), dt, integrator, solver: None, rebuild: None, flow: None };
     let t0 = Instant::now();
     let run = run_variant(case, &packing, &variant(dt), &knobs, window, dt)?;
     let shadow = run_variant(case, &packing, &variant(0.5 * dt), &knobs, window, dt)?;
@@ -223,21 +230,24 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     let mut variants = Vec::new();
     for &integ in &knobs.integrators {
         for &dt in &knobs.dts {
-            variants.push(Variant { knob: "dt", label: format!("{integ:?} dt={dt:e}"), dt, integrator: integ, solver: None, rebuild: None });
+            variants.push(Variant { knob: "dt", label: format!("{integ:?} dt={dt:e}"), dt, integrator: integ, solver: None, rebuild: None, flow: None });
         }
     }
     let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
     if saturated {
         for &s in &knobs.pore_solvers {
-            variants.push(Variant { knob: "pore_solver", label: format!("{s:?}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: Some(s), rebuild: None });
+            variants.push(Variant { knob: "pore_solver", label: format!("{s:?}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: Some(s), rebuild: None, flow: None });
+        }
+        for &f in &knobs.flow_intervals {
+            variants.push(Variant { knob: "flow_interval", label: format!("flow every {f}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: None, rebuild: None, flow: Some(f) });
         }
         for &r in &knobs.rebuild_intervals {
-            variants.push(Variant { knob: "rebuild_interval", label: format!("rebuild every {r}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: None, rebuild: Some(r) });
+            variants.push(Variant { knob: "rebuild_interval", label: format!("rebuild every {r}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: None, rebuild: Some(r), flow: None });
         }
     }
     let finest = knobs.dts.iter().cloned().fold(f64::INFINITY, f64::min);
     let ref_integrator = knobs.reference_integrator;
-    let reference = Variant { knob: "reference", label: format!("{ref_integrator:?} dt={finest:e}"), dt: finest, integrator: ref_integrator, solver: None, rebuild: None };
+    let reference = Variant { knob: "reference", label: format!("{ref_integrator:?} dt={finest:e}"), dt: finest, integrator: ref_integrator, solver: None, rebuild: None, flow: None };
     let r = run_variant(&case, &packing, &reference, knobs, until, base_dt)?;
     let (mean_r, n_grains) = grain_scale(&packing);
     let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);

@@ -65,6 +65,9 @@ enum Command {
         /// Pore rebuild intervals (steps, saturated cases).
         #[arg(long, value_delimiter = ',', default_value = "250,1000,4000")]
         rebuild_intervals: Vec<u64>,
+        /// Darcy-flow update intervals (steps, saturated cases with the explicit solver).
+        #[arg(long, value_delimiter = ',', default_value = "10,100")]
+        flow_intervals: Vec<u64>,
         /// Horizon of the position error, s.
         #[arg(long, default_value_t = 0.002)]
         horizon: f64,
@@ -120,7 +123,7 @@ fn main() -> ExitCode {
             run(&case, &RunOptions { output, until, threads, quiet, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop).map(|_| ())
         }
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
-        Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, horizon, until, sample_interval, output } => {
+        Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, output } => {
             let parse = |what: &str, v: &str| -> sandquake::Result<String> {
                 Ok(format!("{what} = \"{v}\""))
             };
@@ -135,7 +138,7 @@ fn main() -> ExitCode {
                     .iter()
                     .map(|s| parse("pore_solver", s).and_then(|t| sandquake::case::parse_toml::<SolverOnly>(&t, "--pore-solvers").map(|x| x.pore_solver)))
                     .collect::<sandquake::Result<Vec<_>>>()?;
-                let knobs = sandquake_cli::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, horizon, until, sample_interval, reference_integrator };
+                let knobs = sandquake_cli::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, reference_integrator };
                 let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs)?;
                 print!("{table}");
                 std::fs::write(&output, sandquake_cli::convergence::to_csv(&rows))
