@@ -172,4 +172,15 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     assert!(booked.abs() < 1e-4, "booked: {booked:e}");
     assert!(unbooked.abs() > 30.0 * booked.abs(), "unbooked {unbooked:e} against booked {booked:e}");
     assert!(gap_work < 0.0 && gap_work.abs() > 0.05 * work_input.abs(), "gap work {gap_work:e} J/m against work input {work_input:e}");
+    // with the energy-conserving pore force (minus the water energy's gradient) there is no gap
+    // work to book, and the balance closes by itself
+    let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
+    let w = spec.water.as_mut().unwrap();
+    w.pore_force = sandquake::case::PoreForceName::Gradient;
+    w.ledger_gap_work = false;
+    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+    sim.step(20_000).unwrap();
+    report("case 1, gradient pore force", &sim);
+    assert_eq!(sim.pores().unwrap().gap_work(), 0.0);
+    assert!(sim.energy_residual_relative().abs() < 1e-4, "gradient force: {:e}", sim.energy_residual_relative());
 }

@@ -25,6 +25,7 @@ fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
         flow_interval: 1,
         solver: sandquake::pore::PoreSolver::Explicit,
         ledger_gap_work: false,
+        gradient_force: false,
     }
 }
 
@@ -381,5 +382,57 @@ fn implicit_pore_solver_is_stable_for_gravel_where_explicit_is_not() {
     match drain(sandquake::pore::PoreSolver::Explicit, 1e8, 1e-6, 50) {
         Err(sandquake::Error::BlowUp { quantity, .. }) => assert!(quantity.contains("pore"), "{quantity}"),
         other => panic!("expected the explicit update to blow up, got {other:?}"),
+    }
+}
+
+/// Minus the derivative of the water's energy (W fixed) with respect to grain `i`'s position,
+/// by central differences, N: what an energy-conserving pore force must be.
+fn energy_gradient_force(mut world: World, stage: &mut PoreStage, i: usize, h: f64) -> Vec2 {
+    let mut energy_at = |dx: Vec2| {
+        let x0 = world.particles.position[i];
+        world.particles.position[i] = x0 + dx;
+        world.force.fill(Vec2::zeros());
+        stage.run(&mut world).unwrap();
+        world.particles.position[i] = x0;
+        stage.water_energy()
+    };
+    let ex = (energy_at(Vec2::new(h, 0.0)) - energy_at(Vec2::new(-h, 0.0))) / (2.0 * h);
+    let ey = (energy_at(Vec2::new(0.0, h)) - energy_at(Vec2::new(0.0, -h))) / (2.0 * h);
+    -Vec2::new(ex, ey)
+}
+
+#[test]
+fn the_gradient_pore_force_is_minus_the_gradient_of_the_water_energy_and_eq3_is_not() {
+    let packing = bench_scene::deposit(300, 5);
+    let world = world_of(&packing);
+    let p = world.particles.clone();
+    for gradient in [true, false] {
+        let mut s = settings(0.0, 0.0, 0.0); // no flow: the water W stays put
+        s.gradient_force = gradient;
+        s.ledger_gap_work = false;
+        let mut stage = PoreStage::new(s, &world);
+        let c = stage.centroids(&p);
+        // a pressure field with differences across every face
+        let u: Vec<f64> = c.iter().map(|c| 0.5 + 40.0 * c.x + 25.0 * c.y + 10.0 * (c.x * 900.0).sin()).collect();
+        stage.set_pressure(&u).unwrap();
+        let water = stage.water().to_vec();
+        let (mut worst, mut scale) = (0.0f64, 0.0f64);
+        for i in p.free().filter(|&i| p.position[i].y > 0.008 && p.position[i].y < 0.02).take(12) {
+            let mut w = world_of(&packing);
+            w.force.fill(Vec2::zeros());
+            stage.set_water(&water).unwrap();
+            stage.run(&mut w).unwrap();
+            let f = w.force[i];
+            stage.set_water(&water).unwrap();
+            let g = energy_gradient_force(world_of(&packing), &mut stage, i, 1e-9);
+            worst = worst.max((f - g).norm());
+            scale = scale.max(g.norm());
+        }
+        eprintln!("gradient force {gradient}: largest |F - (-dE/dx)| {worst:.3e} N against |dE/dx| up to {scale:.3e} N");
+        if gradient {
+            assert!(worst < 1e-5 * scale, "the gradient force is -dE/dx: {worst:e} against {scale:e}");
+        } else {
+            assert!(worst > 1e-3 * scale, "Eq. 3 misses the gap segments: {worst:e} against {scale:e}");
+        }
     }
 }

@@ -202,6 +202,7 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
         initial_relaxation: 0.0,
         accelerates_with_ground: false,
         ledger_gap_work: true,
+        pore_force: PoreForceName::Arcs,
     });
     s
 }

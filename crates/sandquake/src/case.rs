@@ -293,6 +293,22 @@ pub struct WaterSection {
     /// that the residual a run reports is its integration error.
     #[serde(default = "yes")]
     pub ledger_gap_work: bool,
+    /// The force of the pore water on the grains: "arcs" (Eq. 3: the pressure on each grain's
+    /// arcs, the paper's) or "gradient" (minus the gradient of the water's energy: the arcs plus,
+    /// where two grains do not touch, the pressure difference across the gap segment between
+    /// them shared by its two ends; conserves energy, so the ledger has no gap work to book).
+    #[serde(default)]
+    pub pore_force: PoreForceName,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PoreForceName {
+    /// Eq. 3: the pressure on the grains' arcs.
+    #[default]
+    Arcs,
+    /// Minus the gradient of the water's energy (arcs and open-gap segments).
+    Gradient,
 }
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]

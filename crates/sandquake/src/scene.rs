@@ -68,6 +68,7 @@ impl SceneSpec {
             rebuild_displacement: w.rebuild_displacement,
             flow_interval: w.flow_interval,
             ledger_gap_work: w.ledger_gap_work,
+            gradient_force: w.pore_force == PoreForceName::Gradient,
             solver: match w.pore_solver {
                 PoreSolverName::Explicit => crate::pore::PoreSolver::Explicit,
                 PoreSolverName::Implicit => {

@@ -161,6 +161,23 @@ impl Faces {
         -0.5 * g / (g + ri + rj) * ((g + 2.0 * rj) * velocity[i as usize].dot(&left) + (g + 2.0 * ri) * velocity[j as usize].dot(&left))
     }
 
+    /// The pressure force of face `k` as minus the gradient of the water's energy: Eq. 3's arc
+    /// force ([`Self::push`]) plus the gap segment's share, the coefficients of
+    /// [`Self::gap_sweep_rate`]: (r_i + (g/2L)(g + 2 r_j)) and (r_j + (g/2L)(g + 2 r_i)) times
+    /// (U_left - U_right) J(w), N. Its power on the grains is then exactly the rate at which the
+    /// pressure difference changes the two pores' areas.
+    #[inline(always)]
+    pub fn push_gradient(&self, k: usize, pressure_jump: f64, force: &mut [Vec2]) {
+        let n = self.unit[k];
+        let push = Vec2::new(n.y, -n.x) * pressure_jump;
+        let [i, j] = self.ends[k];
+        let [ri, rj] = self.radius[k];
+        let g = self.gap[k];
+        let hg = 0.5 * g / (g + ri + rj);
+        force[i as usize] += push * (ri + hg * (g + 2.0 * rj));
+        force[j as usize] += push * (rj + hg * (g + 2.0 * ri));
+    }
+
     /// Permeability of grain face `k` by its current gap: k2 within `contact_gap`, else k1.
     /// Without a branch: which of the two it is changes from face to face unpredictably.
     #[inline(always)]

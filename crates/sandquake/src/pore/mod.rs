@@ -79,6 +79,9 @@ pub struct PoreSettings {
     /// `PoreStage::gap_work`): closes the saturated balance, at about a tenth of the stage's
     /// cost.
     pub ledger_gap_work: bool,
+    /// Push the grains with minus the gradient of the water's energy (arcs and gap segments)
+    /// instead of Eq. 3's arc force; the gap work is then zero by construction.
+    pub gradient_force: bool,
 }
 
 /// The time integration of the pore flow.
@@ -350,7 +353,9 @@ impl PoreStage {
     /// `velocity`). Eq. 3 pushes the grains only through their arcs, so this part of the change
     /// of the water's energy goes to no grain; the energy ledger books it (`gap_work`) when the
     /// case asks for it (`water.ledger_gap_work`, default on: it costs about a tenth of the pore stage).
-    fn push_and_flow<const FLOW: bool, const GAP: bool>(&mut self, force: &mut [Vec2], velocity: &[Vec2], dt: f64) -> f64 {
+    ///
+    /// With `GRADIENT` the grains are pushed by [`Faces::push_gradient`] instead.
+    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], velocity: &[Vec2], dt: f64) -> f64 {
         let s = &self.settings;
         let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
         let dt_ew = dt / ew;
@@ -364,7 +369,11 @@ impl PoreStage {
         for k in 0..f.internal {
             let [l, r] = f.sides[k].map(|x| x as usize);
             let du = u[l] - u[r];
-            f.push(k, du, force);
+            if GRADIENT {
+                f.push_gradient(k, du, force);
+            } else {
+                f.push(k, du, force);
+            }
             if GAP {
                 gap_power += du * f.gap_sweep_rate(k, velocity);
             }
@@ -379,7 +388,11 @@ impl PoreStage {
             let [l, r] = f.sides[k];
             let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u[x as usize] };
             let du = pressure(l) - pressure(r);
-            f.push(k, du, force);
+            if GRADIENT {
+                f.push_gradient(k, du, force);
+            } else {
+                f.push(k, du, force);
+            }
             if GAP {
                 gap_power += du * f.gap_sweep_rate(k, velocity);
             }
@@ -919,11 +932,15 @@ impl Stage for PoreStage {
         // velocities are predicted ones)
         let velocity = if world.half_step_velocity.linear.is_empty() { &world.particles.velocity } else { &world.half_step_velocity.linear };
         let explicit_flow = flow_step && self.settings.solver == PoreSolver::Explicit;
-        let gap_power = match (explicit_flow, self.settings.ledger_gap_work) {
-            (true, false) => self.push_and_flow::<true, false>(&mut world.force, velocity, dt),
-            (true, true) => self.push_and_flow::<true, true>(&mut world.force, velocity, dt),
-            (false, false) => self.push_and_flow::<false, false>(&mut world.force, velocity, dt),
-            (false, true) => self.push_and_flow::<false, true>(&mut world.force, velocity, dt),
+        // the gradient force hands the gap work to the grains: nothing to book
+        let (force, s) = (&mut world.force, &self.settings);
+        let gap_power = match (explicit_flow, s.ledger_gap_work && !s.gradient_force, s.gradient_force) {
+            (true, false, false) => self.push_and_flow::<true, false, false>(force, velocity, dt),
+            (true, true, _) => self.push_and_flow::<true, true, false>(force, velocity, dt),
+            (true, false, true) => self.push_and_flow::<true, false, true>(force, velocity, dt),
+            (false, false, false) => self.push_and_flow::<false, false, false>(force, velocity, dt),
+            (false, true, _) => self.push_and_flow::<false, true, false>(force, velocity, dt),
+            (false, false, true) => self.push_and_flow::<false, false, true>(force, velocity, dt),
         };
         if let (true, PoreSolver::Implicit { tolerance, max_iterations }) = (flow_step, self.settings.solver) {
             self.implicit_flow(dt, tolerance, max_iterations);
