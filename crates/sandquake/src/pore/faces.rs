@@ -178,6 +178,23 @@ impl Faces {
         force[j as usize] += push * (rj + hg * (g + 2.0 * ri));
     }
 
+    /// Face `k`'s pressure force on its grains, Eq. 3's ([`Self::push`]) or, with `GRADIENT`,
+    /// the water energy's gradient ([`Self::push_gradient`]); returns, with `GAP`, the power of
+    /// the pressure jump on the face's gap segment at `velocity` (W), else 0.
+    #[inline(always)]
+    pub fn push_face<const GAP: bool, const GRADIENT: bool>(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], velocity: &[Vec2]) -> f64 {
+        if GRADIENT {
+            self.push_gradient(k, pressure_jump, force);
+        } else {
+            self.push(k, pressure_jump, force);
+        }
+        if GAP {
+            pressure_jump * self.gap_sweep_rate(k, velocity)
+        } else {
+            0.0
+        }
+    }
+
     /// Permeability of grain face `k` by its current gap: k2 within `contact_gap`, else k1.
     /// Without a branch: which of the two it is changes from face to face unpredictably.
     #[inline(always)]

@@ -369,14 +369,7 @@ impl PoreStage {
         for k in 0..f.internal {
             let [l, r] = f.sides[k].map(|x| x as usize);
             let du = u[l] - u[r];
-            if GRADIENT {
-                f.push_gradient(k, du, force);
-            } else {
-                f.push(k, du, force);
-            }
-            if GAP {
-                gap_power += du * f.gap_sweep_rate(k, velocity);
-            }
+            gap_power += f.push_face::<GAP, GRADIENT>(k, du, force, velocity);
             if FLOW {
                 let q = dt_ew * f.grain_permeability(k, eps, k1, k2) * (w[l] * w[r] / (a[l] + a[r])) * du;
                 dwater[l] -= q;
@@ -388,14 +381,7 @@ impl PoreStage {
             let [l, r] = f.sides[k];
             let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u[x as usize] };
             let du = pressure(l) - pressure(r);
-            if GRADIENT {
-                f.push_gradient(k, du, force);
-            } else {
-                f.push(k, du, force);
-            }
-            if GAP {
-                gap_power += du * f.gap_sweep_rate(k, velocity);
-            }
+            gap_power += f.push_face::<GAP, GRADIENT>(k, du, force, velocity);
             if FLOW {
                 let perm = if f.frame[k] { k3 } else { f.grain_permeability(k, eps, k1, k2) };
                 if perm == 0.0 {
