@@ -223,9 +223,14 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     );
     let _ = writeln!(o, "  water        {}", match (&f.water, sim.pores()) {
         (Some(w), Some(p)) => format!(
-            "saturated, pore pressure: rho_w {} kg/m^3, E_w {:e} N/m, k1 {:e} k2 {:e} k3 {:e} 1/s, eps_m {:e} m, l_m {:e} m; {} pores, {} links, rebuild every {} steps or {:e} m",
+            "saturated, pore pressure: rho_w {} kg/m^3, E_w {:e} N/m, k1 {:e} k2 {:e} k3 {:e} 1/s, eps_m {:e} m, l_m {:e} m; {} pores, {} links, rebuild every {} steps or {:e} m; pore force {}",
             w.density, p.settings().bulk_modulus, p.settings().permeability_open, p.settings().permeability_contact, p.settings().permeability_frame,
-            p.settings().contact_gap, p.settings().pore_gap, p.area().len(), p.link_count(), p.settings().rebuild_interval, p.settings().rebuild_displacement
+            p.settings().contact_gap, p.settings().pore_gap, p.area().len(), p.link_count(), p.settings().rebuild_interval, p.settings().rebuild_displacement,
+            match (p.settings().gradient_force, p.settings().ledger_gap_work) {
+                (true, _) => "minus the water energy's gradient (arcs and open gaps)",
+                (false, true) => "Eq. 3 (arcs; the water's work on the open gaps booked in the energy balance)",
+                (false, false) => "Eq. 3 (arcs; the open gaps' work not booked)",
+            }
         ),
         (Some(w), None) => format!("saturated, static water only (buoyant weight, rho_w = {} kg/m^3)", w.density),
         (None, _) => "dry".into(),
