@@ -199,11 +199,8 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         }
         if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
             // the pair just opened: re-book its last dissipative force, and forget it
-            let n = d / dist2.sqrt();
-            let (v, w) = if HALF { (&world.half_step_velocity.linear, &world.half_step_velocity.angular) } else { (&p.velocity, &p.angular_velocity) };
-            let dv = v[j] - v[i];
-            let slip = if T::ROTATES { dv.dot(&Vec2::new(-n.y, n.x)) - w[j] * rj - w[i] * ri } else { 0.0 };
-            rebook(last, -dv.dot(&n), slip, 0.0, 0.0, world.dt, dissipated);
+            let (approach, slip) = kicked_rates::<HALF>(world, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
+            rebook(last, approach, slip, 0.0, 0.0, world.dt, dissipated);
         }
         *normal_state = N::State::default();
         *tangential_state = T::State::default();
@@ -218,8 +215,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     if ratio > *max_ratio {
         *max_ratio = ratio;
     }
-    let dv = p.velocity[j] - p.velocity[i];
-    let approach = -dv.dot(&n);
+    let (approach, slip) = rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, T::ROTATES);
+    // the rates the kicks move between: the same, or the kept half-step ones under HALF
+    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(world, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
     let history = *normal_state;
     // With HALF (the predicted integrator), a contact that closed during the last step gets the
     // share of the step's dashpot impulse it was closed for: the dashpots switch on with a jump
@@ -239,43 +237,53 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     // the dashpot's share of the force actually applied (after the no-tension clamp)
     let damping_force = fnorm - fel;
     *dissipated += damping_force * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
-    if T::ROTATES {
-        let t = Vec2::new(-n.y, n.x);
-        let slip = dv.dot(&t) - p.angular_velocity[j] * rj - p.angular_velocity[i] * ri;
-        // the slip rate the kicks move between (the half-step one under HALF), and the rate the
-        // spring is stretched at (that, over the part of the step the pair was in contact)
-        let kicked_slip = if HALF {
-            let h = &world.half_step_velocity;
-            (h.linear[j] - h.linear[i]).dot(&t) - h.angular[j] * rj - h.angular[i] * ri
-        } else {
-            slip
-        };
+    // the tangential force and its dissipative part (none without a tangential law); the spring
+    // is stretched at the kicked slip rate, over the part of the step the pair was in contact
+    let (ft, gt) = if T::ROTATES {
         let spring_rate = if HALF { kicked_slip * closed_for } else { slip };
-        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential() * onset, fnorm, world.dt, tangential_state, dissipated);
-        *tangential_force = ft;
-        if dissipative {
-            if HALF {
-                // book at the velocities the kicks move between (the half-step ones), not the
-                // predicted ones the forces were evaluated with
-                let approach_half = -(world.half_step_velocity.linear[j] - world.half_step_velocity.linear[i]).dot(&n);
-                *dissipated += (damping_force * (approach_half - approach) - gt * (kicked_slip - slip)) * world.dt;
-                rebook(last, approach_half, kicked_slip, damping_force, gt, world.dt, dissipated);
-            } else {
-                rebook(last, approach, slip, damping_force, gt, world.dt, dissipated);
-            }
+        law.tangential.force(slip, spring_rate, law.damping.tangential() * onset, fnorm, world.dt, tangential_state, dissipated)
+    } else {
+        (0.0, 0.0)
+    };
+    if dissipative {
+        if HALF {
+            // book at the velocities the kicks move between (the half-step ones), not the
+            // predicted ones the forces were evaluated with
+            *dissipated += (damping_force * (kicked_approach - approach) - gt * (kicked_slip - slip)) * world.dt;
         }
+        rebook(last, kicked_approach, kicked_slip, damping_force, gt, world.dt, dissipated);
+    }
+    if T::ROTATES {
+        *tangential_force = ft;
+        let t = Vec2::new(-n.y, n.x);
         PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
     } else {
-        if dissipative {
-            if HALF {
-                let approach_half = -(world.half_step_velocity.linear[j] - world.half_step_velocity.linear[i]).dot(&n);
-                *dissipated += damping_force * (approach_half - approach) * world.dt;
-                rebook(last, approach_half, 0.0, damping_force, 0.0, world.dt, dissipated);
-            } else {
-                rebook(last, approach, 0.0, damping_force, 0.0, world.dt, dissipated);
-            }
-        }
         PairForce { force: n * fnorm, touching: true, ..PairForce::default() }
+    }
+}
+
+/// Approach rate (m/s, positive closing) and, when the law `rotates` (a constant of the law, so
+/// the test folds away), slip rate of the contact point of j relative to i along the tangent
+/// (-n_y, n_x) (m/s; 0 without), from velocities `v`, `w`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rates(v: &[Vec2], w: &[f64], i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
+    let dv = v[j] - v[i];
+    let slip = if rotates { dv.dot(&Vec2::new(-n.y, n.x)) - w[j] * rj - w[i] * ri } else { 0.0 };
+    (-dv.dot(&n), slip)
+}
+
+/// [`rates`] at the velocities the kicks move between: the kept half-step ones under `HALF`,
+/// the particles' own otherwise.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn kicked_rates<const HALF: bool>(world: &World, i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
+    let h = &world.half_step_velocity;
+    let p = &world.particles;
+    if HALF {
+        rates(&h.linear, &h.angular, i, j, n, ri, rj, rotates)
+    } else {
+        rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, rotates)
     }
 }
 
