@@ -5,7 +5,6 @@
 //! shear spring k_w and a dashpot eta_w acting on the horizontal relative displacement.
 
 use crate::particles::{Kind, Particles};
-use crate::Vec2;
 use crate::stages::{Stage, World};
 
 /// One side wall: the bottom-row particle it stands on and its particles from bottom to top.
@@ -84,7 +83,7 @@ impl Stage for WallShear {
         let p = &world.particles;
         // the velocities the kicks move between: the particles' own, or the kept half-step
         // ones under the predicted integrator (whose particle velocities are predicted)
-        let kicked: &[Vec2] = if world.half_step_velocity.linear.is_empty() { &p.velocity } else { &world.half_step_velocity.linear };
+        let kicked = world.half_step_velocity.kicked(&p.velocity);
         let (mut dissipated, mut power_next, mut power) = (0.0, 0.0, 0.0);
         let mut link = 0;
         for chain in &self.chains {

@@ -74,12 +74,32 @@ pub struct HalfStepVelocity {
     pub angular: Vec<f64>,
 }
 
+impl HalfStepVelocity {
+    /// The linear velocities the kicks move between, m/s: the kept half-step ones under the
+    /// predicted integrator (whose particle velocities `own` are then predicted), `own`
+    /// otherwise. What an energy ledger books work at. (A method of this field, not of the
+    /// world, so that a stage can hold it while it writes the forces.)
+    pub fn kicked<'a>(&'a self, own: &'a [Vec2]) -> &'a [Vec2] {
+        if self.linear.is_empty() {
+            own
+        } else {
+            &self.linear
+        }
+    }
+}
+
 impl World {
     /// Positions in the frame moving with the ground (a common translation changes no
     /// distance), for the displacement checks of stages that cache geometry.
     pub fn ground_frame_positions(&self) -> Vec<Vec2> {
         let shift = Vec2::new(self.ground.displacement, 0.0);
         self.particles.position.iter().map(|x| x - shift).collect()
+    }
+
+    /// Whether the step keeps half-step velocities apart from the particles' (the predicted
+    /// velocity-Verlet integrator), so the force stages see predicted velocities.
+    pub fn predicts_velocities(&self) -> bool {
+        !self.half_step_velocity.linear.is_empty()
     }
 
     /// Whether some particle has moved more than `distance` (m, ground frame) from `reference`

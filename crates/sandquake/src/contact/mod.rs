@@ -305,10 +305,10 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
 
     fn run(&mut self, world: &mut World) -> Result<()> {
         // which kernel: decided once per step, not per pair
-        if world.half_step_velocity.linear.is_empty() {
-            self.run_pairs::<false>(world)
-        } else {
+        if world.predicts_velocities() {
             self.run_pairs::<true>(world)
+        } else {
+            self.run_pairs::<false>(world)
         }
     }
 

@@ -916,7 +916,7 @@ impl Stage for PoreStage {
         let dt = world.dt * self.settings.flow_interval as f64;
         // the velocities the drift moved the grains with (the predicted integrator's particle
         // velocities are predicted ones)
-        let velocity = if world.half_step_velocity.linear.is_empty() { &world.particles.velocity } else { &world.half_step_velocity.linear };
+        let velocity = world.half_step_velocity.kicked(&world.particles.velocity);
         let explicit_flow = flow_step && self.settings.solver == PoreSolver::Explicit;
         // the gradient force hands the gap work to the grains: nothing to book
         let (force, s) = (&mut world.force, &self.settings);
