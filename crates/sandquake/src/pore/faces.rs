@@ -156,9 +156,21 @@ impl Faces {
         let w = self.unit[k];
         let left = Vec2::new(-w.y, w.x);
         let [i, j] = self.ends[k];
+        let (scale, [si, sj]) = self.gap_shares(k);
+        -scale * (si * velocity[i as usize].dot(&left) + sj * velocity[j as usize].dot(&left))
+    }
+
+    /// How much of face `k`'s gap segment each of its grains carries: g / 2L and the lengths
+    /// (g + 2 r_j, g + 2 r_i) it multiplies (m) for i and j, the weights of their normal
+    /// velocities in the segment's sweep rate ([`Self::gap_sweep_rate`]) and of the pressure
+    /// jump in the gap's share of the energy-gradient force ([`Self::push_gradient`]). (The
+    /// common factor stays apart, as the sweep rate had it: multiplied into both lengths, the
+    /// pore stage measured 1-2 % slower.)
+    #[inline(always)]
+    fn gap_shares(&self, k: usize) -> (f64, [f64; 2]) {
         let [ri, rj] = self.radius[k];
         let g = self.gap[k];
-        -0.5 * g / (g + ri + rj) * ((g + 2.0 * rj) * velocity[i as usize].dot(&left) + (g + 2.0 * ri) * velocity[j as usize].dot(&left))
+        (0.5 * g / (g + ri + rj), [g + 2.0 * rj, g + 2.0 * ri])
     }
 
     /// The pressure force of face `k` as minus the gradient of the water's energy: Eq. 3's arc
@@ -172,10 +184,9 @@ impl Faces {
         let push = Vec2::new(n.y, -n.x) * pressure_jump;
         let [i, j] = self.ends[k];
         let [ri, rj] = self.radius[k];
-        let g = self.gap[k];
-        let hg = 0.5 * g / (g + ri + rj);
-        force[i as usize] += push * (ri + hg * (g + 2.0 * rj));
-        force[j as usize] += push * (rj + hg * (g + 2.0 * ri));
+        let (scale, [si, sj]) = self.gap_shares(k);
+        force[i as usize] += push * (ri + scale * si);
+        force[j as usize] += push * (rj + scale * sj);
     }
 
     /// Face `k`'s pressure force on its grains, Eq. 3's ([`Self::push`]) or, with `GRADIENT`,

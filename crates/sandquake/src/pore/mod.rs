@@ -408,6 +408,16 @@ impl PoreStage {
         gap_power
     }
 
+    /// [`Self::push_and_flow`] with the case's pore force and gap-work booking (chosen once per
+    /// step, not per face; the gradient force hands the gap work to the grains: nothing to book).
+    fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], velocity: &[Vec2], dt: f64) -> f64 {
+        match (self.settings.gradient_force, self.settings.ledger_gap_work) {
+            (true, _) => self.push_and_flow::<FLOW, false, true>(force, velocity, dt),
+            (false, true) => self.push_and_flow::<FLOW, true, false>(force, velocity, dt),
+            (false, false) => self.push_and_flow::<FLOW, false, false>(force, velocity, dt),
+        }
+    }
+
     /// The Darcy links: (pore, other pore or [`OUTSIDE`], permeability) of every face that
     /// carries flow (frame faces only when k3 > 0), on the current gaps.
     fn links(&self) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
@@ -917,16 +927,10 @@ impl Stage for PoreStage {
         // the velocities the drift moved the grains with (the predicted integrator's particle
         // velocities are predicted ones)
         let velocity = world.half_step_velocity.kicked(&world.particles.velocity);
-        let explicit_flow = flow_step && self.settings.solver == PoreSolver::Explicit;
-        // the gradient force hands the gap work to the grains: nothing to book
-        let (force, s) = (&mut world.force, &self.settings);
-        let gap_power = match (explicit_flow, s.ledger_gap_work && !s.gradient_force, s.gradient_force) {
-            (true, false, false) => self.push_and_flow::<true, false, false>(force, velocity, dt),
-            (true, true, _) => self.push_and_flow::<true, true, false>(force, velocity, dt),
-            (true, false, true) => self.push_and_flow::<true, false, true>(force, velocity, dt),
-            (false, false, false) => self.push_and_flow::<false, false, false>(force, velocity, dt),
-            (false, true, _) => self.push_and_flow::<false, true, false>(force, velocity, dt),
-            (false, false, true) => self.push_and_flow::<false, false, true>(force, velocity, dt),
+        let gap_power = if flow_step && self.settings.solver == PoreSolver::Explicit {
+            self.push_with_flow::<true>(&mut world.force, velocity, dt)
+        } else {
+            self.push_with_flow::<false>(&mut world.force, velocity, dt)
         };
         if let (true, PoreSolver::Implicit { tolerance, max_iterations }) = (flow_step, self.settings.solver) {
             self.implicit_flow(dt, tolerance, max_iterations);
