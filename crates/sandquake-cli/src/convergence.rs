@@ -73,7 +73,16 @@ struct Variant {
     flow: Option<u64>,
 }
 
-fn run_variant(case: &Case, packing: &PackingState, v: &Variant, knobs: &Knobs, until: f64, base_dt: f64) -> Result<Trace> {
+impl Variant {
+    /// A variant at `dt` with `integrator` and the case's own pore solver and intervals.
+    fn new(knob: &'static str, label: String, dt: f64, integrator: IntegratorName) -> Self {
+        Self { knob, label, dt, integrator, solver: None, rebuild: None, flow: None }
+    }
+}
+
+/// Runs variant `v` from `packing` for `until` s: grain positions at `horizon` s, block
+/// pressures and porosity every `sample_interval` s (which `v.dt` must divide).
+fn run_variant(case: &Case, packing: &PackingState, v: &Variant, horizon: f64, sample_interval: f64, until: f64, base_dt: f64) -> Result<Trace> {
     let mut spec = SceneSpec::from_case(case)?;
     spec.dt = Some(v.dt);
     spec.integrator = v.integrator;
@@ -90,16 +99,14 @@ fn run_variant(case: &Case, packing: &PackingState, v: &Variant, knobs: &Knobs, 
         if let Some(f) = v.flow {
             w.flow_interval = f;
         }
-    }
-    if let Some(w) = spec.water.as_mut() {
-        w.initial_relaxation = 0.0; // done once, at the case's dt, in `convergence`
+        w.initial_relaxation = 0.0; // done once, at the case's dt, by `start_state`
     }
     let mut sim = Simulation::new(packing, spec, 1)?;
-    let per_sample = (knobs.sample_interval / v.dt).round() as u64;
-    if per_sample == 0 || ((per_sample as f64) * v.dt - knobs.sample_interval).abs() > 1e-9 * knobs.sample_interval {
-        return Err(Error::InvalidArgument(format!("dt {:e} s must divide the sample interval {:e} s", v.dt, knobs.sample_interval)));
+    let per_sample = (sample_interval / v.dt).round() as u64;
+    if per_sample == 0 || ((per_sample as f64) * v.dt - sample_interval).abs() > 1e-9 * sample_interval {
+        return Err(Error::InvalidArgument(format!("dt {:e} s must divide the sample interval {:e} s", v.dt, sample_interval)));
     }
-    let horizon_step = (knobs.horizon / v.dt).round() as u64;
+    let horizon_step = (horizon / v.dt).round() as u64;
     let total = (until / v.dt).round() as u64;
     let mut trace = Trace { positions_at_horizon: Vec::new(), pressure: Vec::new(), porosity: Vec::new(), steps: 0, wall: 0.0 };
     let t0 = Instant::now();
@@ -201,13 +208,12 @@ pub fn estimate_error(case: &Case, dt: f64, window: f64) -> Result<ErrorEstimate
     let steps = (window / dt).round().max(1.0);
     let window = steps * dt;
     let packing = start_state(case)?;
-    let steps_per_sample = ((steps / 20.0).floor() as u64).max(1);
-    let knobs = Knobs { dts: vec![], integrators: vec![], pore_solvers: vec![], rebuild_intervals: vec![], flow_intervals: vec![], horizon: window, until: Some(window), sample_interval: steps_per_sample as f64 * dt, reference_integrator: case.file.simulation.integrator };
+    let sample_interval = ((steps / 20.0).floor()).max(1.0) * dt;
     let integrator = case.file.simulation.integrator;
-    let variant = |dt: f64| Variant { knob: "dt", label: format!("dt={dt:e}"), dt, integrator, solver: None, rebuild: None, flow: None };
+    // (the pore rebuild interval stays the case's in time: base dt is the run's own)
+    let run = |step: f64| run_variant(case, &packing, &Variant::new("dt", format!("dt={step:e}"), step, integrator), window, sample_interval, window, dt);
     let t0 = Instant::now();
-    let run = run_variant(case, &packing, &variant(dt), &knobs, window, dt)?;
-    let shadow = run_variant(case, &packing, &variant(0.5 * dt), &knobs, window, dt)?;
+    let (run, shadow) = (run(dt)?, run(0.5 * dt)?);
     let (mean_r, n_grains) = grain_scale(&packing);
     let (position, pressure, porosity) = errors(&run, &shadow, n_grains, mean_r);
     let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
@@ -230,25 +236,27 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     let mut variants = Vec::new();
     for &integ in &knobs.integrators {
         for &dt in &knobs.dts {
-            variants.push(Variant { knob: "dt", label: format!("{integ:?} dt={dt:e}"), dt, integrator: integ, solver: None, rebuild: None, flow: None });
+            variants.push(Variant::new("dt", format!("{integ:?} dt={dt:e}"), dt, integ));
         }
     }
     let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
+    let integrator = case.file.simulation.integrator;
     if saturated {
         for &s in &knobs.pore_solvers {
-            variants.push(Variant { knob: "pore_solver", label: format!("{s:?}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: Some(s), rebuild: None, flow: None });
+            variants.push(Variant { solver: Some(s), ..Variant::new("pore_solver", format!("{s:?}"), base_dt, integrator) });
         }
         for &f in &knobs.flow_intervals {
-            variants.push(Variant { knob: "flow_interval", label: format!("flow every {f}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: None, rebuild: None, flow: Some(f) });
+            variants.push(Variant { flow: Some(f), ..Variant::new("flow_interval", format!("flow every {f}"), base_dt, integrator) });
         }
         for &r in &knobs.rebuild_intervals {
-            variants.push(Variant { knob: "rebuild_interval", label: format!("rebuild every {r}"), dt: base_dt, integrator: case.file.simulation.integrator, solver: None, rebuild: Some(r), flow: None });
+            variants.push(Variant { rebuild: Some(r), ..Variant::new("rebuild_interval", format!("rebuild every {r}"), base_dt, integrator) });
         }
     }
     let finest = knobs.dts.iter().cloned().fold(f64::INFINITY, f64::min);
     let ref_integrator = knobs.reference_integrator;
-    let reference = Variant { knob: "reference", label: format!("{ref_integrator:?} dt={finest:e}"), dt: finest, integrator: ref_integrator, solver: None, rebuild: None, flow: None };
-    let r = run_variant(&case, &packing, &reference, knobs, until, base_dt)?;
+    let reference = Variant::new("reference", format!("{ref_integrator:?} dt={finest:e}"), finest, ref_integrator);
+    let run = |v: &Variant| run_variant(&case, &packing, v, knobs.horizon, knobs.sample_interval, until, base_dt);
+    let r = run(&reference)?;
     let (mean_r, n_grains) = grain_scale(&packing);
     let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);
     let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0, status: "ok".into() }];
@@ -256,7 +264,7 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
         if v.knob == "dt" && v.dt == finest && v.integrator == ref_integrator {
             continue; // that is the reference
         }
-        match run_variant(&case, &packing, &v, knobs, until, base_dt) {
+        match run(&v) {
             Ok(t) => {
                 let (pos, pre, por) = errors(&t, &r, n_grains, mean_r);
                 let pre = if saturated { pre / u_scale } else { 0.0 };
