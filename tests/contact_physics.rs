@@ -222,10 +222,69 @@ fn predicted_velocity_verlet_resolves_the_dashpot_onset_to_second_order() {
     };
     let predicted = errors(VelocityVerletPredicted);
     let observed: Vec<f64> = predicted.windows(2).map(|p| (p[0] / p[1]).log2()).collect();
-    // the last halving shows the asymptotic order (the coarser ones converge faster)
-    assert!((observed[2] - 2.0).abs() < 0.3 && observed.iter().all(|o| *o > 1.7), "{observed:?}");
+    // second order: the last halving 2.1. The coarser ones are less regular (1.3, 1.4) because the
+    // first step's share saturates (1 - e^(-lambda tau)) / (lambda dt) where lambda dt is not
+    // small; it lowers the coarse errors, to 1.3e-4 and 5.0e-5 from 3.6e-4 and 9.1e-5 with the
+    // plain share tau / dt (and from 2.9e-3 and 1.8e-4 with the share capped at 1)
+    assert!((observed[2] - 2.0).abs() < 0.3 && observed.iter().all(|o| *o > 1.2), "{observed:?}");
+    assert!(predicted[0] < 2.0e-4, "{predicted:?}");
     // plain velocity Verlet's error jumps with where the contact begins between two steps
     // (first order at best: 0.96, -1.26, 1.25 measured) and is far larger at the finest step
     let verlet = errors(VelocityVerlet);
     assert!(verlet[3] > 20.0 * predicted[3], "{verlet:?} against {predicted:?}");
+}
+
+/// A disk striking a fixed flat floor (a ground disk of radius 10 m) obliquely, no gravity, with
+/// a Coulomb spring and dashpots, at step `dt` and tangential-to-normal speed ratio `ratio`:
+/// the disk's (horizontal velocity, vertical velocity, angular velocity) after it has left the
+/// floor. The gap it starts from is 0.37 of a step's travel plus a whole number of steps, so
+/// the contact begins at a different point of the step at each dt.
+fn oblique_impact(integrator: sandquake::case::IntegratorName, dt: f64, ratio: f64) -> [f64; 3] {
+    let (r, big, vn) = (1.0e-3, 10.0, 0.05);
+    let gap = vn * dt * (0.37 + (2.0e-7 / dt).round());
+    let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
+    st.velocity[0] = Vec2::new(ratio * vn, -vn);
+    let mut s = spec(linear(1.4e5), coulomb(3.5e4, 0.5), dashpot(0.5, 0.2), 0.0, dt);
+    s.integrator = integrator;
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let mut touched = false;
+    for _ in 0..10_000_000 {
+        sim.step(1).unwrap();
+        let touching = sim.contacts().normal_force.iter().any(|f| *f > 0.0);
+        if touching {
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    let p = &sim.world().particles;
+    [p.velocity[0].x, p.velocity[0].y, p.angular_velocity[0]]
+}
+
+#[test]
+fn contact_that_slips_as_it_closes_stays_second_order() {
+    // A contact slips at first touch when its tangential dashpot's force (c_t times the slip
+    // rate) beats the cap (mu times the normal dashpot's): at 1.5 vn of slip, 0.2 x 1.5 vn against
+    // 0.5 x 0.5 vn. It then sticks from the next instant. Its spring takes the reset on slip at
+    // the touch and is stretched from there, and the first step's share of the window is given
+    // the force the touch switched on (the cap, not the dashpot's); and the share, an impulse,
+    // stays out of the cap and the spring's history. Before, this collision was first order
+    // (1.0, 1.0, 1.1 per halving). At 3 vn it slips well past the touch.
+    use sandquake::case::IntegratorName::*;
+    for ratio in [1.5, 3.0] {
+        let reference = oblique_impact(VelocityVerletPredicted, 2.5e-9, ratio);
+        let errors: Vec<f64> = [1.6e-7, 8.0e-8, 4.0e-8, 2.0e-8]
+            .iter()
+            .map(|dt| {
+                let v = oblique_impact(VelocityVerletPredicted, *dt, ratio);
+                ((v[0] - reference[0]).powi(2) + (v[1] - reference[1]).powi(2) + ((v[2] - reference[2]) * 1.0e-3).powi(2)).sqrt()
+            })
+            .collect();
+        let observed: Vec<f64> = errors.windows(2).map(|p| (p[0] / p[1]).log2()).collect();
+        // where the contact begins and ends within a step shifts with dt, so single halvings
+        // scatter (1.4 to 2.5); over the three the order is 1.9 to 2.0
+        let mean = (errors[0] / errors[3]).log2() / 3.0;
+        eprintln!("oblique impact at {ratio} vn of slip: errors {errors:?}, observed order {observed:?}, mean {mean:.2}");
+        assert!(mean > 1.75 && mean < 2.3 && observed.iter().all(|o| *o > 1.2), "{observed:?}");
+    }
 }

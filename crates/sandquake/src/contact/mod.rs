@@ -69,6 +69,9 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     dissipated: f64,
     /// Per pair: the dissipative part of its last force (for the energy ledger).
     dissipative_state: Vec<DissipativeState>,
+    /// Per pair: whether it touched at the last evaluation (a pair that touches now and did not
+    /// then has just closed; see [`pair_kernel`]).
+    touching: Vec<bool>,
     /// Whether the stage has evaluated once (the scene's forces at t = 0): from then on a pair
     /// that overlaps without a force in the last evaluation has just closed.
     started: bool,
@@ -88,6 +91,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             max_overlap_ratio,
             dissipated: 0.0,
             dissipative_state: Vec::new(),
+            touching: Vec::new(),
             started: false,
         }
     }
@@ -101,6 +105,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         let mut nf = vec![0.0; n];
         let mut tf = vec![0.0; n];
         let mut ds = vec![DissipativeState::default(); n];
+        let mut touching = vec![false; n];
         let (mut a, mut b) = (0, 0);
         while a < self.pairs.len() && b < n {
             match self.pairs[a].cmp(&new_pairs[b]) {
@@ -112,6 +117,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                     nf[b] = self.normal_force[a];
                     tf[b] = self.tangential_force[a];
                     ds[b] = self.dissipative_state[a];
+                    touching[b] = self.touching[a];
                     a += 1;
                     b += 1;
                 }
@@ -124,6 +130,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         self.normal_force = nf;
         self.tangential_force = tf;
         self.dissipative_state = ds;
+        self.touching = touching;
         self.pair_force.resize(n, PairForce::default());
     }
 
@@ -183,6 +190,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     max_ratio: &mut f64,
     dissipated: &mut f64,
     last: &mut DissipativeState,
+    touching: &mut bool,
     started: bool,
 ) -> PairForce {
     let dissipative = D::DAMPS || T::SLIPS;
@@ -206,6 +214,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         *tangential_state = T::State::default();
         *normal_force = 0.0;
         *tangential_force = 0.0;
+        *touching = false;
         return PairForce::default();
     }
     let dist = dist2.sqrt();
@@ -220,20 +229,44 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(world, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
     let history = *normal_state;
     // With HALF (the predicted integrator), a contact that closed during the last step gets the
-    // share of the step's dashpot impulse it was closed for: the dashpots switch on with a jump
-    // (c v at first touch), and a full step of it is an O(dt) impulse error per contact event,
-    // which would cap the scheme at first order in a granular assembly. The force at t_n stands
-    // for the window [t_n - dt/2, t_n + dt/2]; the contact began overlap / approach before t_n.
-    // Likewise its tangential spring has been stretched only since the contact began, not over
-    // the whole step (the fraction `closed_for` of it).
-    // (not at the scene's first evaluation, `started` false: a pair overlapping at t = 0 is in
-    // contact from the start, not since a step that never was)
-    let new_contact = HALF && started && *normal_force == 0.0 && overlap > 0.0 && approach > 0.0 && overlap < approach * world.dt;
-    let onset = if new_contact { (overlap / (approach * world.dt) + 0.5).min(1.0) } else { 1.0 };
+    // share of the dashpot impulse it was closed for: the dashpots switch on with a jump
+    // (c v at first touch), and a whole step of it is an O(dt) impulse error per contact event,
+    // which caps the scheme at first order in a granular assembly. The kicks spread the force
+    // at t_n over [t_n - dt/2, t_n + dt/2]; the contact began at t_c = t_n - overlap / approach,
+    // within the last step, so it has been closed for overlap / approach + dt/2 of the time the
+    // force now stands for. That share runs from 1/2 to 3/2: above 1 when the contact began in
+    // the first half of the step, whose [t_c, t_n - dt/2] the last evaluation (before the
+    // touch) could not cover. Capping it at 1 loses c v dt/8 per contact on average, a first-order
+    // error (measured: 2.5 per halving on the paper's packing at rest, against 4 without it).
+    // Its tangential spring has been stretched only since t_c, not over the whole step (the
+    // fraction `closed_for` of it). A new contact is one that did not touch at the last
+    // evaluation (not one without force: a contact held at zero force by the no-tension clamp,
+    // or in the hysteretic spring's plastic gap, is closed all along), and not at the scene's
+    // first evaluation (`started` false: a pair overlapping at t = 0 is in contact from the
+    // start, not since a step that never was).
+    let new_contact = HALF && started && !*touching && approach > 0.0;
     let closed_for = if new_contact { (overlap / (approach * world.dt)).min(1.0) } else { 1.0 };
+    let onset = if new_contact {
+        // the dashpot stops the approach at the rate lambda = c (1/m_i + 1/m_j): over the closed
+        // time tau its impulse is c v (1 - e^(-lambda tau)) / lambda, which is c v tau to first
+        // order and saturates at the pair's momentum where lambda dt is not small
+        let tau = (closed_for + 0.5) * world.dt;
+        let lambda = law.damping.normal_coefficient() * (p.inv_mass[i] + p.inv_mass[j]);
+        let x = lambda * tau;
+        if x > 1e-6 { (1.0 - (-x).exp()) / (lambda * world.dt) } else { closed_for + 0.5 }
+    } else {
+        1.0
+    };
+    *touching = true;
     let fel = law.normal.elastic_force(overlap, normal_state);
-    let fnorm = law.normal.total_force(fel, law.damping.normal(approach) * onset, normal_state);
-    *normal_force = fnorm;
+    let dashpot = law.damping.normal(approach);
+    // The contact's force now (what its Coulomb cap and the tangential spring's history
+    // follow), and the force the kicks apply, with a new contact's dashpot share: the share is
+    // an impulse over the window, not a force of the contact, and had it entered the cap or the
+    // spring's reset on slip it would have left a dt-independent error in the spring's history.
+    let force_now = law.normal.total_force(fel, dashpot, normal_state);
+    let fnorm = if new_contact { law.normal.total_force(fel, dashpot * onset, normal_state) } else { force_now };
+    *normal_force = force_now;
     // the dashpot's share of the force actually applied (after the no-tension clamp)
     let damping_force = fnorm - fel;
     *dissipated += damping_force * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
@@ -241,7 +274,24 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     // is stretched at the kicked slip rate, over the part of the step the pair was in contact
     let (ft, gt) = if T::ROTATES {
         let spring_rate = if HALF { kicked_slip * closed_for } else { slip };
-        law.tangential.force(slip, spring_rate, law.damping.tangential() * onset, fnorm, world.dt, tangential_state, dissipated)
+        // the history at the touch (its slip there, against the dashpots' forces alone),
+        // which the stretch since then adds to, and the tangential force the touch switched on
+        let at_touch = if new_contact {
+            law.tangential.at_touch(slip, law.damping.tangential(), law.normal.total_force(0.0, dashpot, normal_state), tangential_state, dissipated)
+        } else {
+            0.0
+        };
+        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, world.dt, tangential_state, dissipated);
+        *tangential_force = ft;
+        if new_contact {
+            // the share of the window of the force the touch switched on, as for the normal
+            // dashpot, booked at the rate it is evaluated with like the part `force` booked
+            let extra = (onset - 1.0) * at_touch;
+            *dissipated -= extra * slip * world.dt;
+            (ft + extra, gt + extra)
+        } else {
+            (ft, gt)
+        }
     } else {
         (0.0, 0.0)
     };
@@ -254,7 +304,6 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         rebook(last, kicked_approach, kicked_slip, damping_force, gt, world.dt, dissipated);
     }
     if T::ROTATES {
-        *tangential_force = ft;
         let t = Vec2::new(-n.y, n.x);
         PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
     } else {
@@ -355,6 +404,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                         &mut max_ratio,
                         &mut chunk,
                         &mut self.dissipative_state[k],
+                        &mut self.touching[k],
                         started,
                     );
                     if !pf.touching {
@@ -378,10 +428,11 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                 .zip(self.tangential_force.par_chunks_mut(CHUNK))
                 .zip(self.pair_force.par_chunks_mut(CHUNK))
                 .zip(self.dissipative_state.par_chunks_mut(CHUNK))
-                .map(|((((((pairs, ns), ts), nf), tf), out), ds)| {
+                .zip(self.touching.par_chunks_mut(CHUNK))
+                .map(|(((((((pairs, ns), ts), nf), tf), out), ds), touching)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k], started);
+                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k], &mut touching[k], started);
                     }
                     (m, d)
                 })

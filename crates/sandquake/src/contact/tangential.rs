@@ -20,6 +20,18 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     /// slipping), so the stage can book it again at the step's full velocity.
     #[allow(clippy::too_many_arguments)]
     fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
+    /// A contact's history at the instant it closes, from its slip rate (m/s), dashpot (N s/m)
+    /// and normal force then (N; its dashpot's alone, the spring starting at zero), and the
+    /// tangential force just after the touch, N: the dashpot's, or the Coulomb cap where the
+    /// law slips at first touch. There the spring takes its reset on slip at once, and the
+    /// energy that puts in it is booked against `dissipated`, J. Without this the reset would
+    /// wait for the first evaluation and the spring would miss its stretch since the touch, and
+    /// the touch's share of the window would be given the dashpot's force instead of the cap: two
+    /// first-order errors in every contact that slips as it closes and then sticks.
+    #[inline(always)]
+    fn at_touch(&self, slip_rate: f64, damping: f64, _normal_force: f64, _state: &mut Self::State, _dissipated: &mut f64) -> f64 {
+        -damping * slip_rate
+    }
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
     /// Stiffness, N/m (0 for none).
@@ -38,6 +50,10 @@ impl TangentialModel for Frictionless {
     #[inline(always)]
     fn force(&self, _: f64, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
         (0.0, 0.0)
+    }
+    #[inline(always)]
+    fn at_touch(&self, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> f64 {
+        0.0
     }
     fn elastic_energy(&self, _: &()) -> f64 {
         0.0
@@ -80,6 +96,20 @@ impl TangentialModel for CoulombSpring {
         } else {
             *dissipated += damping * slip_rate * slip_rate * dt;
             (trial, -damping * slip_rate)
+        }
+    }
+    #[inline(always)]
+    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
+        let trial = -damping * slip_rate;
+        let cap = self.friction * normal_force.max(0.0);
+        if trial.abs() > cap {
+            let capped = cap.copysign(trial);
+            let relaxed = -(capped + damping * slip_rate) / self.stiffness;
+            *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - *spring * *spring);
+            *spring = relaxed;
+            capped
+        } else {
+            trial
         }
     }
     fn elastic_energy(&self, spring: &f64) -> f64 {
