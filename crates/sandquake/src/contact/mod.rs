@@ -214,7 +214,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         *tangential_state = T::State::default();
         *normal_force = 0.0;
         *tangential_force = 0.0;
-        *touching = false;
+        if HALF {
+            *touching = false; // (only the predicted integrator resolves contact onsets)
+        }
         return PairForce::default();
     }
     let dist = dist2.sqrt();
@@ -257,7 +259,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     } else {
         1.0
     };
-    *touching = true;
+    if HALF {
+        *touching = true;
+    }
     let fel = law.normal.elastic_force(overlap, normal_state);
     let dashpot = law.damping.normal(approach);
     // The contact's force now (what its Coulomb cap and the tangential spring's history
