@@ -237,11 +237,12 @@ fn predicted_velocity_verlet_resolves_the_dashpot_onset_to_second_order() {
 /// A disk striking a fixed flat floor (a ground disk of radius 10 m) obliquely, no gravity, with
 /// a Coulomb spring and dashpots, at step `dt` and tangential-to-normal speed ratio `ratio`:
 /// the disk's (horizontal velocity, vertical velocity, angular velocity) after it has left the
-/// floor. The gap it starts from is 0.37 of a step's travel plus a whole number of steps, so
-/// the contact begins at a different point of the step at each dt.
-fn oblique_impact(integrator: sandquake::case::IntegratorName, dt: f64, ratio: f64) -> [f64; 3] {
+/// floor. The gap it starts from is `phase` of a step's travel plus a whole number of steps, so
+/// the contact begins that far into a step at every dt (0.37: its first step's dashpot share is
+/// about 1.13; 0.8: about 0.7).
+fn oblique_impact(integrator: sandquake::case::IntegratorName, dt: f64, ratio: f64, phase: f64) -> [f64; 3] {
     let (r, big, vn) = (1.0e-3, 10.0, 0.05);
-    let gap = vn * dt * (0.37 + (2.0e-7 / dt).round());
+    let gap = vn * dt * (phase + (2.0e-7 / dt).round());
     let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
     st.velocity[0] = Vec2::new(ratio * vn, -vn);
     let mut s = spec(linear(1.4e5), coulomb(3.5e4, 0.5), dashpot(0.5, 0.2), 0.0, dt);
@@ -271,12 +272,12 @@ fn contact_that_slips_as_it_closes_stays_second_order() {
     // stays out of the cap and the spring's history. Before, this collision was first order
     // (1.0, 1.0, 1.1 per halving). At 3 vn it slips well past the touch.
     use sandquake::case::IntegratorName::*;
-    for ratio in [1.5, 3.0] {
-        let reference = oblique_impact(VelocityVerletPredicted, 2.5e-9, ratio);
+    for (ratio, phase) in [(1.5, 0.37), (1.5, 0.8), (3.0, 0.37)] {
+        let reference = oblique_impact(VelocityVerletPredicted, 2.5e-9, ratio, phase);
         let errors: Vec<f64> = [1.6e-7, 8.0e-8, 4.0e-8, 2.0e-8]
             .iter()
             .map(|dt| {
-                let v = oblique_impact(VelocityVerletPredicted, *dt, ratio);
+                let v = oblique_impact(VelocityVerletPredicted, *dt, ratio, phase);
                 ((v[0] - reference[0]).powi(2) + (v[1] - reference[1]).powi(2) + ((v[2] - reference[2]) * 1.0e-3).powi(2)).sqrt()
             })
             .collect();
@@ -284,7 +285,7 @@ fn contact_that_slips_as_it_closes_stays_second_order() {
         // where the contact begins and ends within a step shifts with dt, so single halvings
         // scatter (1.4 to 2.5); over the three the order is 1.9 to 2.0
         let mean = (errors[0] / errors[3]).log2() / 3.0;
-        eprintln!("oblique impact at {ratio} vn of slip: errors {errors:?}, observed order {observed:?}, mean {mean:.2}");
+        eprintln!("oblique impact at {ratio} vn of slip, touching {phase} into a step: errors {errors:?}, observed order {observed:?}, mean {mean:.2}");
         assert!(mean > 1.75 && mean < 2.3 && observed.iter().all(|o| *o > 1.2), "{observed:?}");
     }
 }

@@ -184,3 +184,49 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     assert_eq!(sim.pores().unwrap().gap_work(), 0.0);
     assert!(sim.energy_residual_relative().abs() < 1e-4, "gradient force: {:e}", sim.energy_residual_relative());
 }
+
+/// A disk striking a fixed flat floor (a ground disk of radius 10 m) obliquely at `ratio` times
+/// its normal speed of slip, no gravity, with the predicted integrator at step `dt`, touching
+/// at `phase` of a step (0.37: the first step's dashpot share is then about 1.13 of its force;
+/// 0.8: about 0.7): the ledger's residual, relative to the energy turned over, once the disk
+/// has left the floor.
+fn oblique_impact_residual(dt: f64, ratio: f64, phase: f64) -> f64 {
+    let (r, big, vn) = (1.0e-3, 10.0, 0.05);
+    let gap = vn * dt * (phase + (2.0e-7 / dt).round());
+    let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
+    st.velocity[0] = Vec2::new(ratio * vn, -vn);
+    let mut s = spec(linear(1.4e5), coulomb(3.5e4, 0.5), dashpot(0.5, 0.2), 0.0, dt);
+    s.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;
+    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    // until the disk has left the floor (the last of the contact's spring energy goes as the
+    // overlap closes at zero force, after the no-tension clamp)
+    let mut touched = false;
+    for _ in 0..10_000_000 {
+        sim.step(1).unwrap();
+        let p = &sim.world().particles;
+        let overlapping = (p.position[0] - p.position[1]).norm() < r + big;
+        if overlapping {
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    report(&format!("oblique impact at {ratio} vn, dt {dt:e}, touch at {phase} of a step"), &sim);
+    sim.energy_residual_relative()
+}
+
+#[test]
+fn predicted_integrators_ledger_closes_on_contacts_that_slip_as_they_close() {
+    // Slipping at first touch and on to the end (3 and 5 vn), the contact's work is booked as
+    // the predicted integrator's kicks do it, the first step's share included, wherever in the
+    // step it touches: the residual falls four times per halving, as velocity Verlet's does.
+    // (A spring that took its reset at the touch books only what it worked in the first step
+    // beyond the kicks while the contact sticks: with the slip booked on top, the residual was
+    // first order, 2.6e-4 and 1.3e-4 at 5 vn.)
+    for ratio in [3.0, 5.0] {
+        for phase in [0.37, 0.8] {
+            let (coarse, fine) = (oblique_impact_residual(8.0e-8, ratio, phase), oblique_impact_residual(4.0e-8, ratio, phase));
+            assert!(coarse.abs() < 1.0e-5 && fine.abs() < 0.35 * coarse.abs(), "{ratio} vn at {phase}: {coarse:e}, {fine:e}");
+        }
+    }
+}

@@ -38,18 +38,27 @@ fn energy_is_conserved_without_damping_or_friction() {
 
 #[test]
 fn same_numbers_with_one_two_and_three_threads() {
-    // Large enough (over 4096 pairs) that the parallel contact path runs.
+    // Large enough (over 4096 pairs) that the parallel contact path runs; with both kernels of
+    // the contact stage (the predicted integrator's carries the per-pair onset flag).
+    use sandquake::case::IntegratorName::*;
     let st = bench_scene::deposit(3000, 7);
-    let run = |threads| {
-        let mut sim = Simulation::new(&st, bench_scene::spec(true), threads).unwrap();
-        sim.step(400).unwrap();
-        assert!(sim.contacts().pairs.len() > 4096);
-        let p = &sim.world().particles;
-        (p.position.clone(), p.velocity.clone(), p.angular_velocity.clone())
-    };
-    let one = run(1);
-    assert_eq!(one, run(2), "2 threads differ from 1");
-    assert_eq!(one, run(3), "3 threads differ from 1");
+    for integrator in [VelocityVerlet, VelocityVerletPredicted] {
+        let run = |threads| {
+            let mut spec = bench_scene::spec(true);
+            spec.integrator = integrator;
+            if matches!(integrator, VelocityVerletPredicted) {
+                spec.dt = Some(5.0e-7); // half of its limit here, as `dt = "auto"` takes
+            }
+            let mut sim = Simulation::new(&st, spec, threads).unwrap();
+            sim.step(400).unwrap();
+            assert!(sim.contacts().pairs.len() > 4096);
+            let p = &sim.world().particles;
+            (p.position.clone(), p.velocity.clone(), p.angular_velocity.clone(), sim.energy().dissipated)
+        };
+        let one = run(1);
+        assert_eq!(one, run(2), "{integrator:?}: 2 threads differ from 1");
+        assert_eq!(one, run(3), "{integrator:?}: 3 threads differ from 1");
+    }
 }
 
 #[test]

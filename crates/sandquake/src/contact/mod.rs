@@ -73,7 +73,7 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     /// then has just closed; see [`pair_kernel`]).
     touching: Vec<bool>,
     /// Whether the stage has evaluated once (the scene's forces at t = 0): from then on a pair
-    /// that overlaps without a force in the last evaluation has just closed.
+    /// that touches and did not at the last evaluation has just closed.
     started: bool,
 }
 
@@ -238,9 +238,8 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     // within the last step, so it has been closed for overlap / approach + dt/2 of the time the
     // force now stands for. That share runs from 1/2 to 3/2: above 1 when the contact began in
     // the first half of the step, whose [t_c, t_n - dt/2] the last evaluation (before the
-    // touch) could not cover. Capping it at 1 loses c v dt/8 per contact on average, a first-order
-    // error (measured: 2.5 per halving on the paper's packing at rest, against 4 without it).
-    // Its tangential spring has been stretched only since t_c, not over the whole step (the
+    // touch) could not cover; capping it at 1 lost c v dt/8 per contact on average, a
+    // first-order error. Its tangential spring has been stretched only since t_c, not over the whole step (the
     // fraction `closed_for` of it). A new contact is one that did not touch at the last
     // evaluation (not one without force: a contact held at zero force by the no-tension clamp,
     // or in the hysteretic spring's plastic gap, is closed all along), and not at the scene's
@@ -249,13 +248,14 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     let new_contact = HALF && started && !*touching && approach > 0.0;
     let closed_for = if new_contact { (overlap / (approach * world.dt)).min(1.0) } else { 1.0 };
     let onset = if new_contact {
-        // the dashpot stops the approach at the rate lambda = c (1/m_i + 1/m_j): over the closed
+        // the dashpot stops the approach at the rate lambda = c (1/m_i + 1/m_j) (along the
+        // normal: a wall particle moves in x only, a ground one not at all): over the closed
         // time tau its impulse is c v (1 - e^(-lambda tau)) / lambda, which is c v tau to first
-        // order and saturates at the pair's momentum where lambda dt is not small
+        // order and saturates at the pair's momentum where lambda dt is not small. The share is
+        // so in (0, 3/2], and (1/2, 3/2] as lambda dt goes to 0.
         let tau = (closed_for + 0.5) * world.dt;
-        let lambda = law.damping.normal_coefficient() * (p.inv_mass[i] + p.inv_mass[j]);
-        let x = lambda * tau;
-        if x > 1e-6 { (1.0 - (-x).exp()) / (lambda * world.dt) } else { closed_for + 0.5 }
+        let lambda = law.damping.normal_coefficient() * (along_normal_inv_mass(p, i, n) + along_normal_inv_mass(p, j, n));
+        if lambda > 0.0 { -(-lambda * tau).exp_m1() / (lambda * world.dt) } else { closed_for + 0.5 }
     } else {
         1.0
     };
@@ -280,10 +280,10 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         let spring_rate = if HALF { kicked_slip * closed_for } else { slip };
         // the history at the touch (its slip there, against the dashpots' forces alone),
         // which the stretch since then adds to, and the tangential force the touch switched on
-        let at_touch = if new_contact {
+        let (at_touch, spring_at_touch) = if new_contact {
             law.tangential.at_touch(slip, law.damping.tangential(), law.normal.total_force(0.0, dashpot, normal_state), tangential_state, dissipated)
         } else {
-            0.0
+            (0.0, 0.0)
         };
         let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, world.dt, tangential_state, dissipated);
         *tangential_force = ft;
@@ -291,7 +291,15 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
             // the share of the window of the force the touch switched on, as for the normal
             // dashpot, booked at the rate it is evaluated with like the part `force` booked
             let extra = (onset - 1.0) * at_touch;
+            // A spring that took its reset at the touch has worked on the grains for the
+            // closed part of the step (its stretch, `closed_for`), but the kicks have given
+            // them half a step of it: the difference is booked, or the ledger would carry a
+            // first-order error for every contact that slips as it closes and then sticks.
             *dissipated -= extra * slip * world.dt;
+            if ft != gt {
+                // sticking (slipping, `force` has booked the whole capped force)
+                *dissipated -= spring_at_touch * kicked_slip * world.dt * (closed_for - 0.5);
+            }
             (ft + extra, gt + extra)
         } else {
             (ft, gt)
@@ -312,6 +320,19 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
     } else {
         PairForce { force: n * fnorm, touching: true, ..PairForce::default() }
+    }
+}
+
+/// Inverse mass of particle `k` along the unit normal `n`, 1/kg, as the integrator moves it: a
+/// grain freely, a laminar wall particle in x only, a ground particle not at all.
+#[inline(always)]
+fn along_normal_inv_mass(p: &crate::particles::Particles, k: usize, n: Vec2) -> f64 {
+    if k < p.walls().start {
+        p.inv_mass[k]
+    } else if k < p.ground().start {
+        p.inv_mass[k] * n.x * n.x
+    } else {
+        0.0
     }
 }
 
@@ -564,7 +585,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tangential_and_plastic_history_follow_a_contact_across_rebuilds() {
+    fn tangential_plastic_and_touching_history_follow_a_contact_across_rebuilds() {
         let law = ContactLaw {
             normal: WaltonBraun { loading: 1.0, unloading: 4.0 },
             tangential: CoulombSpring { stiffness: 1.0, friction: 0.5 },
@@ -574,10 +595,14 @@ mod tests {
         stage.remap(&[[0, 1], [0, 2], [1, 3]]);
         stage.normal_state.copy_from_slice(&[1.0, 2.0, 3.0]);
         stage.tangential_state.copy_from_slice(&[10.0, 20.0, 30.0]);
+        stage.touching.copy_from_slice(&[true, true, false]);
         // [0, 2] leaves, [0, 3] and [2, 3] arrive; [0, 1] and [1, 3] keep their history.
         stage.remap(&[[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.pairs, vec![[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.normal_state, vec![1.0, 0.0, 3.0, 0.0]);
         assert_eq!(stage.tangential_state, vec![10.0, 0.0, 30.0, 0.0]);
+        // a carried pair keeps whether it touched (else its next evaluation would take it for a
+        // new contact and reset its spring); an arriving one has not touched
+        assert_eq!(stage.touching, vec![true, false, false, false]);
     }
 }

@@ -21,16 +21,17 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     #[allow(clippy::too_many_arguments)]
     fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
     /// A contact's history at the instant it closes, from its slip rate (m/s), dashpot (N s/m)
-    /// and normal force then (N; its dashpot's alone, the spring starting at zero), and the
-    /// tangential force just after the touch, N: the dashpot's, or the Coulomb cap where the
-    /// law slips at first touch. There the spring takes its reset on slip at once, and the
-    /// energy that puts in it is booked against `dissipated`, J. Without this the reset would
-    /// wait for the first evaluation and the spring would miss its stretch since the touch, and
-    /// the touch's share of the window would be given the dashpot's force instead of the cap: two
-    /// first-order errors in every contact that slips as it closes and then sticks.
+    /// and normal force then (N; its dashpot's alone, the spring starting at zero). Returns the
+    /// tangential force just after the touch and its spring's part, N: the dashpot's force and
+    /// none, or, where the law slips at first touch, the Coulomb cap and the spring's reset on
+    /// slip, which the spring takes at once (the energy that puts in it is booked against
+    /// `dissipated`, J). Without this the reset would wait for the first evaluation and the
+    /// spring would miss its stretch since the touch, and the touch's share of the window would
+    /// be given the dashpot's force instead of the cap: two first-order errors in every contact
+    /// that slips as it closes and then sticks.
     #[inline(always)]
-    fn at_touch(&self, slip_rate: f64, damping: f64, _normal_force: f64, _state: &mut Self::State, _dissipated: &mut f64) -> f64 {
-        -damping * slip_rate
+    fn at_touch(&self, slip_rate: f64, damping: f64, _normal_force: f64, _state: &mut Self::State, _dissipated: &mut f64) -> (f64, f64) {
+        (-damping * slip_rate, 0.0)
     }
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
@@ -52,8 +53,8 @@ impl TangentialModel for Frictionless {
         (0.0, 0.0)
     }
     #[inline(always)]
-    fn at_touch(&self, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> f64 {
-        0.0
+    fn at_touch(&self, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
+        (0.0, 0.0)
     }
     fn elastic_energy(&self, _: &()) -> f64 {
         0.0
@@ -99,7 +100,7 @@ impl TangentialModel for CoulombSpring {
         }
     }
     #[inline(always)]
-    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, spring: &mut f64, dissipated: &mut f64) -> f64 {
+    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
         let trial = -damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
@@ -107,9 +108,9 @@ impl TangentialModel for CoulombSpring {
             let relaxed = -(capped + damping * slip_rate) / self.stiffness;
             *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - *spring * *spring);
             *spring = relaxed;
-            capped
+            (capped, -self.stiffness * relaxed)
         } else {
-            trial
+            (trial, 0.0)
         }
     }
     fn elastic_energy(&self, spring: &f64) -> f64 {
