@@ -202,8 +202,10 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     let dist2 = d.norm_squared();
     // Cheap rejection of separated pairs; a bonded model may still hold them.
     if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
-        if T::ROTATES {
-            *dissipated += law.tangential.elastic_energy(tangential_state);
+        if T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0 {
+            // the pair just opened with its spring holding energy
+            let (_, slip) = kicked_rates::<HALF>(world, i, j, d / dist2.sqrt(), ri, rj, true);
+            *dissipated += law.tangential.opened(tangential_state, slip, world.dt);
         }
         if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
             // the pair just opened: re-book its last dissipative force, and forget it
@@ -291,14 +293,13 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
             // the share of the window of the force the touch switched on, as for the normal
             // dashpot, booked at the rate it is evaluated with like the part `force` booked
             let extra = (onset - 1.0) * at_touch;
-            // A spring that took its reset at the touch has worked on the grains for the
-            // closed part of the step (its stretch, `closed_for`), but the kicks have given
-            // them half a step of it: the difference is booked, or the ledger would carry a
-            // first-order error for every contact that slips as it closes and then sticks.
             *dissipated -= extra * slip * world.dt;
-            if ft != gt {
-                // sticking (slipping, `force` has booked the whole capped force)
-                *dissipated -= spring_at_touch * kicked_slip * world.dt * (closed_for - 0.5);
+            if spring_at_touch != 0.0 && ft != gt {
+                // a spring that took its reset at the touch and now sticks: its sticking spell
+                // began at the touch, not at an evaluation, and the kicks give the grains half a
+                // step of its force where it has worked for `closed_for` of one (against the
+                // start the law books, half of `closed_for`)
+                *dissipated += spring_at_touch * kicked_slip * world.dt * 0.5 * (closed_for - 1.0);
             }
             (ft + extra, gt + extra)
         } else {
@@ -594,13 +595,14 @@ mod tests {
         let mut stage = ContactStage::new(law, 0.1);
         stage.remap(&[[0, 1], [0, 2], [1, 3]]);
         stage.normal_state.copy_from_slice(&[1.0, 2.0, 3.0]);
-        stage.tangential_state.copy_from_slice(&[10.0, 20.0, 30.0]);
+        let h = |spring| tangential::CoulombHistory { spring, slipping: false };
+        stage.tangential_state.copy_from_slice(&[h(10.0), h(20.0), h(30.0)]);
         stage.touching.copy_from_slice(&[true, true, false]);
         // [0, 2] leaves, [0, 3] and [2, 3] arrive; [0, 1] and [1, 3] keep their history.
         stage.remap(&[[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.pairs, vec![[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.normal_state, vec![1.0, 0.0, 3.0, 0.0]);
-        assert_eq!(stage.tangential_state, vec![10.0, 0.0, 30.0, 0.0]);
+        assert_eq!(stage.tangential_state, vec![h(10.0), h(0.0), h(30.0), h(0.0)]);
         // a carried pair keeps whether it touched (else its next evaluation would take it for a
         // new contact and reset its spring); an arriving one has not touched
         assert_eq!(stage.touching, vec![true, false, false, false]);

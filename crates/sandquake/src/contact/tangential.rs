@@ -22,9 +22,9 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
     /// A contact's history at the instant it closes, from its slip rate (m/s), dashpot (N s/m)
     /// and normal force then (N; its dashpot's alone, the spring starting at zero). Returns the
-    /// tangential force just after the touch and its spring's part, N: the dashpot's force and
-    /// none, or, where the law slips at first touch, the Coulomb cap and the spring's reset on
-    /// slip, which the spring takes at once (the energy that puts in it is booked against
+    /// tangential force just after the touch and its spring's part, N: the dashpot's and none,
+    /// or, where the law slips at first touch, the Coulomb cap and the spring's reset on slip,
+    /// which the spring takes at once (the energy that puts in it is booked against
     /// `dissipated`, J). Without this the reset would wait for the first evaluation and the
     /// spring would miss its stretch since the touch, and the touch's share of the window would
     /// be given the dashpot's force instead of the cap: two first-order errors in every contact
@@ -35,6 +35,13 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     }
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
+    /// Energy to book as dissipated when the contact opens, J, from its history and the slip
+    /// rate (m/s) the last drift moved it at: what its spring holds, and, for a spring that was
+    /// sticking, the end of its sticking spell (see [`CoulombSpring`]).
+    #[inline(always)]
+    fn opened(&self, state: &Self::State, _slip_rate: f64, _dt: f64) -> f64 {
+        self.elastic_energy(state)
+    }
     /// Stiffness, N/m (0 for none).
     fn stiffness(&self) -> f64;
 }
@@ -64,8 +71,25 @@ impl TangentialModel for Frictionless {
     }
 }
 
+/// History of a [`CoulombSpring`] contact.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CoulombHistory {
+    /// Tangential spring extension, m.
+    pub spring: f64,
+    /// Whether the last evaluation slipped.
+    pub slipping: bool,
+}
+
 /// Incremental spring (Cundall-Strack) with a Coulomb cap |F_t| <= mu F_n. On slip the spring
 /// is reset to the cap (as LAMMPS' gran/hooke/history does), so the history stays consistent.
+///
+/// The energy ledger books a sticking spring's work through its stored energy, 1/2 k s^2 on the
+/// positions, and a slipping contact's through its force times the full-step velocity. The kicks
+/// spread each evaluation's force over the half steps either side of it, so a spell of sticking
+/// from evaluation a to b leaves, between the two bookings, G_b - G_(a-1), with
+/// G_n = -k s_n u_(n+1/2) dt / 2 (u the drift's slip rate): half a step of the spring's work at
+/// each end, a first-order term for every switch between sticking and slipping (and for a contact
+/// that opens while its spring holds force). Each is booked at the switch.
 #[derive(Debug, Clone, Copy)]
 pub struct CoulombSpring {
     /// N/m.
@@ -75,16 +99,18 @@ pub struct CoulombSpring {
 }
 
 impl TangentialModel for CoulombSpring {
-    /// Tangential spring extension, m.
-    type State = f64;
+    type State = CoulombHistory;
     const NAME: &'static str = "coulomb";
     const ROTATES: bool = true;
     const SLIPS: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
-        let before = *spring;
-        *spring += spring_rate * dt;
-        let trial = -self.stiffness * *spring - damping * slip_rate;
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut CoulombHistory, dissipated: &mut f64) -> (f64, f64) {
+        let before = state.spring;
+        // the end (or start) of a sticking spell: half a step of the spring's work on the
+        // drift that leaves (enters) it, -G (+G) in the type's notes
+        let spell_end = -self.stiffness * before * spring_rate * 0.5 * dt;
+        state.spring += spring_rate * dt;
+        let trial = -self.stiffness * state.spring - damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
             let capped = cap.copysign(trial);
@@ -92,29 +118,41 @@ impl TangentialModel for CoulombSpring {
             // slipping: what the contact absorbs, -F slip dt, less what its spring keeps; the
             // whole force is the part booked by its work (re-booked at the full-step velocity)
             *dissipated += -capped * slip_rate * dt - 0.5 * self.stiffness * (relaxed * relaxed - before * before);
-            *spring = relaxed;
+            if !state.slipping {
+                *dissipated -= spell_end;
+            }
+            *state = CoulombHistory { spring: relaxed, slipping: true };
             (capped, capped)
         } else {
             *dissipated += damping * slip_rate * slip_rate * dt;
+            if state.slipping {
+                *dissipated += spell_end;
+            }
+            state.slipping = false;
             (trial, -damping * slip_rate)
         }
     }
     #[inline(always)]
-    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
+    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, state: &mut CoulombHistory, dissipated: &mut f64) -> (f64, f64) {
         let trial = -damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
             let capped = cap.copysign(trial);
             let relaxed = -(capped + damping * slip_rate) / self.stiffness;
-            *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - *spring * *spring);
-            *spring = relaxed;
+            *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - state.spring * state.spring);
+            *state = CoulombHistory { spring: relaxed, slipping: true };
             (capped, -self.stiffness * relaxed)
         } else {
             (trial, 0.0)
         }
     }
-    fn elastic_energy(&self, spring: &f64) -> f64 {
-        0.5 * self.stiffness * spring * spring
+    fn elastic_energy(&self, state: &CoulombHistory) -> f64 {
+        0.5 * self.stiffness * state.spring * state.spring
+    }
+    #[inline(always)]
+    fn opened(&self, state: &CoulombHistory, slip_rate: f64, dt: f64) -> f64 {
+        let end = if state.slipping { 0.0 } else { self.stiffness * state.spring * slip_rate * 0.5 * dt };
+        self.elastic_energy(state) + end
     }
     fn stiffness(&self) -> f64 {
         self.stiffness
@@ -141,6 +179,11 @@ impl TangentialModel for StickSpring {
     }
     fn elastic_energy(&self, spring: &f64) -> f64 {
         0.5 * self.stiffness * spring * spring
+    }
+    /// A sticking spell ends at the opening (see [`CoulombSpring`]).
+    #[inline(always)]
+    fn opened(&self, spring: &f64, slip_rate: f64, dt: f64) -> f64 {
+        self.elastic_energy(spring) + self.stiffness * spring * slip_rate * 0.5 * dt
     }
     fn stiffness(&self) -> f64 {
         self.stiffness
