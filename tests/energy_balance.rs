@@ -85,7 +85,7 @@ fn energy_ledger_books_friction_on_a_sliding_disk() {
     // books it at a whole step (a start-up term of order eta v^2 dt, here 5e-11 J, first order
     // in dt). A packing at rest has none. What the slide itself adds must be small: it is first
     // order in dt too (the slip's booking pairs the capped force with the full-step velocity
-    // while the spring's energy follows the half-step slip), 2.5e-3 of the loss at this dt.
+    // while the spring's energy follows the half-step slip), 2.3e-3 of the loss at this dt.
     sim.step(50).unwrap();
     let start_up = sim.energy_residual();
     sim.step(50_000 - 50).unwrap();
