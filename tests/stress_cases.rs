@@ -33,8 +33,9 @@ fn every_stress_case_is_stable_or_refused_as_declared() {
                 // The energy balance closes: kinetic + stored + dissipated against the work put
                 // in, relative to the energy turned over (docs/accuracy.md, "Energy balance"):
                 // every case, dry or saturated (with the water's work on the pores' open-gap
-                // segments booked), within 2.6e-3 over this window.
-                let tolerance = 5e-3;
+                // segments booked), within 1.5e-3 over this window since the ends of sticking
+                // spells are booked (2.6e-3 before).
+                let tolerance = 2.5e-3;
                 assert!(residual.abs() < tolerance, "{name}: energy residual {residual:e} of the energy turned over (tolerance {tolerance})");
                 if let Some(pores) = sim.pores() {
                     assert!(pores.water_balance_residual().abs() < 1e-12, "{name}: water balance");
