@@ -191,12 +191,18 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
 /// 0.8: about 0.7): the ledger's residual, relative to the energy turned over, once the disk
 /// has left the floor.
 fn oblique_impact_residual(dt: f64, ratio: f64, phase: f64) -> f64 {
+    oblique_impact_residual_with(dt, ratio, phase, coulomb(3.5e4, 0.5), 0.2, sandquake::case::IntegratorName::VelocityVerletPredicted)
+}
+
+/// [`oblique_impact_residual`] with a given tangential law, tangential dashpot (N s/m) and
+/// integrator.
+fn oblique_impact_residual_with(dt: f64, ratio: f64, phase: f64, tangential: sandquake::case::TangentialSection, eta_t: f64, integrator: sandquake::case::IntegratorName) -> f64 {
     let (r, big, vn) = (1.0e-3, 10.0, 0.05);
     let gap = vn * dt * (phase + (2.0e-7 / dt).round());
     let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
     st.velocity[0] = Vec2::new(ratio * vn, -vn);
-    let mut s = spec(linear(1.4e5), coulomb(3.5e4, 0.5), dashpot(0.5, 0.2), 0.0, dt);
-    s.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;
+    let mut s = spec(linear(1.4e5), tangential, dashpot(0.5, eta_t), 0.0, dt);
+    s.integrator = integrator;
     let mut sim = Simulation::new(&st, s, 1).unwrap();
     // until the disk has left the floor (the last of the contact's spring energy goes as the
     // overlap closes at zero force, after the no-tension clamp)
@@ -227,6 +233,28 @@ fn predicted_integrators_ledger_closes_on_contacts_that_slip_as_they_close() {
         for phase in [0.37, 0.8] {
             let (coarse, fine) = (oblique_impact_residual(8.0e-8, ratio, phase), oblique_impact_residual(4.0e-8, ratio, phase));
             assert!(coarse.abs() < 1.0e-5 && fine.abs() < 0.35 * coarse.abs(), "{ratio} vn at {phase}: {coarse:e}, {fine:e}");
+        }
+    }
+}
+
+#[test]
+fn ledger_books_the_ends_of_sticking_spells() {
+    // A contact that sticks and slips in turn, or opens while its spring holds force: the
+    // kicks give the grains half a step of the spring's work at each end of a sticking spell
+    // that its stored energy does not show; booked at the switch, the residual is second order.
+    // Before (velocity Verlet, dt 8e-8 and 4e-8 s): Coulomb without a tangential dashpot
+    // -4.6e-4, -2.3e-4; the stick law 5.5e-4, 2.8e-4; now -5.6e-6, -1.2e-6 for both.
+    use sandquake::case::IntegratorName::*;
+    for (label, law, eta_t, integrator) in [
+        ("Coulomb, no tangential dashpot", coulomb(3.5e4, 0.5), 0.0, VelocityVerlet),
+        ("stick law", stick(3.5e4), 0.2, VelocityVerlet),
+        ("slipping at touch, then sticking", coulomb(3.5e4, 0.5), 0.2, VelocityVerletPredicted),
+    ] {
+        for phase in [0.37, 0.8] {
+            let residual = |dt| oblique_impact_residual_with(dt, 1.5, phase, law.clone(), eta_t, integrator);
+            let (coarse, fine) = (residual(8.0e-8), residual(4.0e-8));
+            eprintln!("{label}, touching {phase} into a step: {coarse:e}, {fine:e}");
+            assert!(coarse.abs() < 1.0e-5 && fine.abs() < 0.35 * coarse.abs(), "{label} at {phase}: {coarse:e}, {fine:e}");
         }
     }
 }

@@ -205,7 +205,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         if T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0 {
             // the pair just opened with its spring holding energy
             let (_, slip) = kicked_rates::<HALF>(world, i, j, d / dist2.sqrt(), ri, rj, true);
-            *dissipated += law.tangential.opened(tangential_state, slip, world.dt);
+            *dissipated += law.tangential.opened(tangential_state, slip, world.dt, law.tangential.slipped(*tangential_force, *normal_force));
         }
         if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
             // the pair just opened: re-book its last dissipative force, and forget it
@@ -272,6 +272,9 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     // spring's reset on slip it would have left a dt-independent error in the spring's history.
     let force_now = law.normal.total_force(fel, dashpot, normal_state);
     let fnorm = if new_contact { law.normal.total_force(fel, dashpot * onset, normal_state) } else { force_now };
+    // (whether the last evaluation slipped, from the forces it left, before they are replaced;
+    // a pair that slipped at its touch reads as slipping: it left no force, and a zero cap)
+    let was_slipping = T::ROTATES && law.tangential.slipped(*tangential_force, *normal_force);
     *normal_force = force_now;
     // the dashpot's share of the force actually applied (after the no-tension clamp)
     let damping_force = fnorm - fel;
@@ -287,7 +290,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         } else {
             (0.0, 0.0)
         };
-        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, world.dt, tangential_state, dissipated);
+        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, world.dt, was_slipping, tangential_state, dissipated);
         *tangential_force = ft;
         if new_contact {
             // the share of the window of the force the touch switched on, as for the normal
@@ -401,7 +404,10 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
-    /// One step of every candidate pair, with the kernel for `HALF` (see [`pair_kernel`]).
+    /// One step of every candidate pair, with the kernel for `HALF` (see [`pair_kernel`]). Not
+    /// inlined: each kernel is its own function, laid out on its own (inlined into `run`, the
+    /// predicted kernel's extra code cost the velocity-Verlet one 12 %).
+    #[inline(never)]
     fn run_pairs<const HALF: bool>(&mut self, world: &mut World) -> Result<()> {
         if self.generation != world.neighbors.generation {
             let pairs = std::mem::take(&mut world.neighbors.pairs);
@@ -595,14 +601,13 @@ mod tests {
         let mut stage = ContactStage::new(law, 0.1);
         stage.remap(&[[0, 1], [0, 2], [1, 3]]);
         stage.normal_state.copy_from_slice(&[1.0, 2.0, 3.0]);
-        let h = |spring| tangential::CoulombHistory { spring, slipping: false };
-        stage.tangential_state.copy_from_slice(&[h(10.0), h(20.0), h(30.0)]);
+        stage.tangential_state.copy_from_slice(&[10.0, 20.0, 30.0]);
         stage.touching.copy_from_slice(&[true, true, false]);
         // [0, 2] leaves, [0, 3] and [2, 3] arrive; [0, 1] and [1, 3] keep their history.
         stage.remap(&[[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.pairs, vec![[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.normal_state, vec![1.0, 0.0, 3.0, 0.0]);
-        assert_eq!(stage.tangential_state, vec![h(10.0), h(0.0), h(30.0), h(0.0)]);
+        assert_eq!(stage.tangential_state, vec![10.0, 0.0, 30.0, 0.0]);
         // a carried pair keeps whether it touched (else its next evaluation would take it for a
         // new contact and reset its spring); an arriving one has not touched
         assert_eq!(stage.touching, vec![true, false, false, false]);

@@ -19,7 +19,13 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     /// that booking stands for (the dashpot while sticking, the whole capped force while
     /// slipping), so the stage can book it again at the step's full velocity.
     #[allow(clippy::too_many_arguments)]
-    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, was_slipping: bool, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
+    /// Whether the last evaluation slipped, from the tangential and normal force it gave (N):
+    /// a slipping evaluation returns the cap itself, so the history needs no flag.
+    #[inline(always)]
+    fn slipped(&self, _tangential_force: f64, _normal_force: f64) -> bool {
+        false
+    }
     /// A contact's history at the instant it closes, from its slip rate (m/s), dashpot (N s/m)
     /// and normal force then (N; its dashpot's alone, the spring starting at zero). Returns the
     /// tangential force just after the touch and its spring's part, N: the dashpot's and none,
@@ -39,7 +45,7 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     /// rate (m/s) the last drift moved it at: what its spring holds, and, for a spring that was
     /// sticking, the end of its sticking spell (see [`CoulombSpring`]).
     #[inline(always)]
-    fn opened(&self, state: &Self::State, _slip_rate: f64, _dt: f64) -> f64 {
+    fn opened(&self, state: &Self::State, _slip_rate: f64, _dt: f64, _was_slipping: bool) -> f64 {
         self.elastic_energy(state)
     }
     /// Stiffness, N/m (0 for none).
@@ -56,7 +62,7 @@ impl TangentialModel for Frictionless {
     const ROTATES: bool = false;
     const SLIPS: bool = false;
     #[inline(always)]
-    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
+    fn force(&self, _: f64, _: f64, _: f64, _: f64, _: f64, _: bool, _: &mut (), _: &mut f64) -> (f64, f64) {
         (0.0, 0.0)
     }
     #[inline(always)]
@@ -71,15 +77,6 @@ impl TangentialModel for Frictionless {
     }
 }
 
-/// History of a [`CoulombSpring`] contact.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct CoulombHistory {
-    /// Tangential spring extension, m.
-    pub spring: f64,
-    /// Whether the last evaluation slipped.
-    pub slipping: bool,
-}
-
 /// Incremental spring (Cundall-Strack) with a Coulomb cap |F_t| <= mu F_n. On slip the spring
 /// is reset to the cap (as LAMMPS' gran/hooke/history does), so the history stays consistent.
 ///
@@ -89,7 +86,8 @@ pub struct CoulombHistory {
 /// from evaluation a to b leaves, between the two bookings, G_b - G_(a-1), with
 /// G_n = -k s_n u_(n+1/2) dt / 2 (u the drift's slip rate): half a step of the spring's work at
 /// each end, a first-order term for every switch between sticking and slipping (and for a contact
-/// that opens while its spring holds force). Each is booked at the switch.
+/// that opens while its spring holds force). Each is booked at the switch; whether the last
+/// evaluation slipped is read from the forces it left ([`TangentialModel::slipped`]).
 #[derive(Debug, Clone, Copy)]
 pub struct CoulombSpring {
     /// N/m.
@@ -99,60 +97,62 @@ pub struct CoulombSpring {
 }
 
 impl TangentialModel for CoulombSpring {
-    type State = CoulombHistory;
+    /// Tangential spring extension, m.
+    type State = f64;
     const NAME: &'static str = "coulomb";
     const ROTATES: bool = true;
     const SLIPS: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, state: &mut CoulombHistory, dissipated: &mut f64) -> (f64, f64) {
-        let before = state.spring;
-        // the end (or start) of a sticking spell: half a step of the spring's work on the
-        // drift that leaves (enters) it, -G (+G) in the type's notes
-        let spell_end = -self.stiffness * before * spring_rate * 0.5 * dt;
-        state.spring += spring_rate * dt;
-        let trial = -self.stiffness * state.spring - damping * slip_rate;
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, was_slipping: bool, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
+        let before = *spring;
+        let stretched = before + spring_rate * dt;
+        let trial = -self.stiffness * stretched - damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
-        if trial.abs() > cap {
+        let slipping = trial.abs() > cap;
+        // the end (or start) of a sticking spell: half a step of the spring's work on the
+        // drift that leaves (enters) it, -G (+G) in the type's notes (no branch: a switch
+        // is where the two flags differ)
+        let spell_end = -self.stiffness * before * spring_rate * 0.5 * dt;
+        *dissipated += spell_end * (was_slipping as u8 as f64 - slipping as u8 as f64);
+        if slipping {
             let capped = cap.copysign(trial);
             let relaxed = -(capped + damping * slip_rate) / self.stiffness;
             // slipping: what the contact absorbs, -F slip dt, less what its spring keeps; the
             // whole force is the part booked by its work (re-booked at the full-step velocity)
             *dissipated += -capped * slip_rate * dt - 0.5 * self.stiffness * (relaxed * relaxed - before * before);
-            if !state.slipping {
-                *dissipated -= spell_end;
-            }
-            *state = CoulombHistory { spring: relaxed, slipping: true };
+            *spring = relaxed;
             (capped, capped)
         } else {
             *dissipated += damping * slip_rate * slip_rate * dt;
-            if state.slipping {
-                *dissipated += spell_end;
-            }
-            state.slipping = false;
+            *spring = stretched;
             (trial, -damping * slip_rate)
         }
     }
     #[inline(always)]
-    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, state: &mut CoulombHistory, dissipated: &mut f64) -> (f64, f64) {
+    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
         let trial = -damping * slip_rate;
         let cap = self.friction * normal_force.max(0.0);
         if trial.abs() > cap {
             let capped = cap.copysign(trial);
             let relaxed = -(capped + damping * slip_rate) / self.stiffness;
-            *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - state.spring * state.spring);
-            *state = CoulombHistory { spring: relaxed, slipping: true };
+            *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - *spring * *spring);
+            *spring = relaxed;
             (capped, -self.stiffness * relaxed)
         } else {
             (trial, 0.0)
         }
     }
-    fn elastic_energy(&self, state: &CoulombHistory) -> f64 {
-        0.5 * self.stiffness * state.spring * state.spring
+    #[inline(always)]
+    fn slipped(&self, tangential_force: f64, normal_force: f64) -> bool {
+        tangential_force.abs() == self.friction * normal_force.max(0.0)
+    }
+    fn elastic_energy(&self, spring: &f64) -> f64 {
+        0.5 * self.stiffness * spring * spring
     }
     #[inline(always)]
-    fn opened(&self, state: &CoulombHistory, slip_rate: f64, dt: f64) -> f64 {
-        let end = if state.slipping { 0.0 } else { self.stiffness * state.spring * slip_rate * 0.5 * dt };
-        self.elastic_energy(state) + end
+    fn opened(&self, spring: &f64, slip_rate: f64, dt: f64, was_slipping: bool) -> f64 {
+        let end = if was_slipping { 0.0 } else { self.stiffness * spring * slip_rate * 0.5 * dt };
+        self.elastic_energy(spring) + end
     }
     fn stiffness(&self) -> f64 {
         self.stiffness
@@ -172,7 +172,7 @@ impl TangentialModel for StickSpring {
     const ROTATES: bool = true;
     const SLIPS: bool = false;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, _: f64, dt: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
+    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, _: f64, dt: f64, _: bool, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
         *spring += spring_rate * dt;
         *dissipated += damping * slip_rate * slip_rate * dt;
         (-self.stiffness * *spring - damping * slip_rate, -damping * slip_rate)
@@ -182,7 +182,7 @@ impl TangentialModel for StickSpring {
     }
     /// A sticking spell ends at the opening (see [`CoulombSpring`]).
     #[inline(always)]
-    fn opened(&self, spring: &f64, slip_rate: f64, dt: f64) -> f64 {
+    fn opened(&self, spring: &f64, slip_rate: f64, dt: f64, _: bool) -> f64 {
         self.elastic_energy(spring) + self.stiffness * spring * slip_rate * 0.5 * dt
     }
     fn stiffness(&self) -> f64 {
