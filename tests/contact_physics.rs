@@ -234,20 +234,12 @@ fn predicted_velocity_verlet_resolves_the_dashpot_onset_to_second_order() {
     assert!(verlet[3] > 20.0 * predicted[3], "{verlet:?} against {predicted:?}");
 }
 
-/// A disk striking a fixed flat floor (a ground disk of radius 10 m) obliquely, no gravity, with
-/// a Coulomb spring and dashpots, at step `dt` and tangential-to-normal speed ratio `ratio`:
-/// the disk's (horizontal velocity, vertical velocity, angular velocity) after it has left the
-/// floor. The gap it starts from is `phase` of a step's travel plus a whole number of steps, so
-/// the contact begins that far into a step at every dt (0.37: its first step's dashpot share is
-/// about 1.13; 0.8: about 0.7).
+/// The oblique impact of [`oblique_impact_scene`] with a Coulomb spring (mu 0.5) and a tangential
+/// dashpot of 0.2 N s/m, touching `phase` into a step (0.37: its first step's dashpot share is
+/// about 1.13; 0.8: about 0.7): the disk's (horizontal velocity, vertical velocity, angular
+/// velocity) once its normal force is gone.
 fn oblique_impact(integrator: sandquake::case::IntegratorName, dt: f64, ratio: f64, phase: f64) -> [f64; 3] {
-    let (r, big, vn) = (1.0e-3, 10.0, 0.05);
-    let gap = vn * dt * (phase + (2.0e-7 / dt).round());
-    let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
-    st.velocity[0] = Vec2::new(ratio * vn, -vn);
-    let mut s = spec(linear(1.4e5), coulomb(3.5e4, 0.5), dashpot(0.5, 0.2), 0.0, dt);
-    s.integrator = integrator;
-    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let mut sim = oblique_impact_scene(dt, ratio, phase, coulomb(3.5e4, 0.5), 0.2, integrator);
     let mut touched = false;
     for _ in 0..10_000_000 {
         sim.step(1).unwrap();

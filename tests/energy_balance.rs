@@ -185,11 +185,11 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     assert!(sim.energy_residual_relative().abs() < 1e-4, "gradient force: {:e}", sim.energy_residual_relative());
 }
 
-/// A disk striking a fixed flat floor (a ground disk of radius 10 m) obliquely at `ratio` times
-/// its normal speed of slip, no gravity, with the predicted integrator at step `dt`, touching
-/// at `phase` of a step (0.37: the first step's dashpot share is then about 1.13 of its force;
-/// 0.8: about 0.7): the ledger's residual, relative to the energy turned over, once the disk
-/// has left the floor.
+/// The oblique impact of [`oblique_impact_scene`] at `ratio` times its normal speed of slip,
+/// with a Coulomb spring (mu 0.5), a tangential dashpot of 0.2 N s/m and the predicted
+/// integrator, touching at `phase` of a step (0.37: the first step's dashpot share is then about
+/// 1.13 of its force; 0.8: about 0.7): the ledger's residual, relative to the energy turned over,
+/// once the disk has left the floor.
 fn oblique_impact_residual(dt: f64, ratio: f64, phase: f64) -> f64 {
     oblique_impact_residual_with(dt, ratio, phase, coulomb(3.5e4, 0.5), 0.2, sandquake::case::IntegratorName::VelocityVerletPredicted)
 }
@@ -197,20 +197,14 @@ fn oblique_impact_residual(dt: f64, ratio: f64, phase: f64) -> f64 {
 /// [`oblique_impact_residual`] with a given tangential law, tangential dashpot (N s/m) and
 /// integrator.
 fn oblique_impact_residual_with(dt: f64, ratio: f64, phase: f64, tangential: sandquake::case::TangentialSection, eta_t: f64, integrator: sandquake::case::IntegratorName) -> f64 {
-    let (r, big, vn) = (1.0e-3, 10.0, 0.05);
-    let gap = vn * dt * (phase + (2.0e-7 / dt).round());
-    let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
-    st.velocity[0] = Vec2::new(ratio * vn, -vn);
-    let mut s = spec(linear(1.4e5), tangential, dashpot(0.5, eta_t), 0.0, dt);
-    s.integrator = integrator;
-    let mut sim = Simulation::new(&st, s, 1).unwrap();
+    let mut sim = oblique_impact_scene(dt, ratio, phase, tangential, eta_t, integrator);
     // until the disk has left the floor (the last of the contact's spring energy goes as the
     // overlap closes at zero force, after the no-tension clamp)
     let mut touched = false;
     for _ in 0..10_000_000 {
         sim.step(1).unwrap();
         let p = &sim.world().particles;
-        let overlapping = (p.position[0] - p.position[1]).norm() < r + big;
+        let overlapping = (p.position[0] - p.position[1]).norm() < p.radius[0] + p.radius[1];
         if overlapping {
             touched = true;
         } else if touched {

@@ -52,3 +52,18 @@ pub fn undamped() -> DampingSection {
 pub fn dashpot(normal: f64, tangential: f64) -> DampingSection {
     DampingSection { model: DampingModelName::Dashpot, normal, tangential }
 }
+
+/// A disk of radius 1 mm striking a fixed flat floor (a ground disk of radius 10 m) at 0.05 m/s,
+/// with `ratio` times that of sideways speed, no gravity, a linear spring (1.4e5 N/m), the
+/// given tangential law, dashpots 0.5 and `eta_t` N s/m and `integrator`, at step `dt`. It
+/// starts `phase` of a step's travel plus a whole number of steps (about 0.2 us) above the
+/// floor, so it touches that far into a step at every dt. Returns the simulation, not stepped.
+pub fn oblique_impact_scene(dt: f64, ratio: f64, phase: f64, tangential: TangentialSection, eta_t: f64, integrator: IntegratorName) -> sandquake::Simulation {
+    let (r, big, vn) = (1.0e-3, 10.0, 0.05);
+    let gap = vn * dt * (phase + (2.0e-7 / dt).round());
+    let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);
+    st.velocity[0] = Vec2::new(ratio * vn, -vn);
+    let mut s = spec(linear(1.4e5), tangential, dashpot(0.5, eta_t), 0.0, dt);
+    s.integrator = integrator;
+    sandquake::Simulation::new(&st, s, 1).unwrap()
+}

@@ -202,15 +202,18 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     let dist2 = d.norm_squared();
     // Cheap rejection of separated pairs; a bonded model may still hold them.
     if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
-        if T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0 {
-            // the pair just opened with its spring holding energy
-            let (_, slip) = kicked_rates::<HALF>(world, i, j, d / dist2.sqrt(), ri, rj, true);
-            *dissipated += law.tangential.opened(tangential_state, slip, world.dt, law.tangential.slipped(*tangential_force, *normal_force));
-        }
-        if dissipative && (last.normal != 0.0 || last.tangential != 0.0) {
-            // the pair just opened: re-book its last dissipative force, and forget it
+        // the pair just opened if its spring holds energy or it left a dissipative force
+        let stored = T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0;
+        let booked = dissipative && (last.normal != 0.0 || last.tangential != 0.0);
+        if stored || booked {
             let (approach, slip) = kicked_rates::<HALF>(world, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
-            rebook(last, approach, slip, 0.0, 0.0, world.dt, dissipated);
+            if stored {
+                *dissipated += law.tangential.opened(tangential_state, slip, world.dt, law.tangential.slipped(*tangential_force, *normal_force));
+            }
+            if booked {
+                // re-book its last dissipative force, and forget it
+                rebook(last, approach, slip, 0.0, 0.0, world.dt, dissipated);
+            }
         }
         *normal_state = N::State::default();
         *tangential_state = T::State::default();
@@ -241,8 +244,8 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     // force now stands for. That share runs from 1/2 to 3/2: above 1 when the contact began in
     // the first half of the step, whose [t_c, t_n - dt/2] the last evaluation (before the
     // touch) could not cover; capping it at 1 lost c v dt/8 per contact on average, a
-    // first-order error. Its tangential spring has been stretched only since t_c, not over the whole step (the
-    // fraction `closed_for` of it). A new contact is one that did not touch at the last
+    // first-order error. Its tangential spring has been stretched only since t_c, not over the
+    // whole step (the fraction `closed_for` of it). A new contact is one that did not touch at the last
     // evaluation (not one without force: a contact held at zero force by the no-tension clamp,
     // or in the hysteretic spring's plastic gap, is closed all along), and not at the scene's
     // first evaluation (`started` false: a pair overlapping at t = 0 is in contact from the
@@ -297,7 +300,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
             // dashpot, booked at the rate it is evaluated with like the part `force` booked
             let extra = (onset - 1.0) * at_touch;
             *dissipated -= extra * slip * world.dt;
-            if spring_at_touch != 0.0 && ft != gt {
+            if spring_at_touch != 0.0 && !law.tangential.slipped(ft, force_now) {
                 // a spring that took its reset at the touch and now sticks: its sticking spell
                 // began at the touch, not at an evaluation, and the kicks give the grains half a
                 // step of its force where it has worked for `closed_for` of one (against the

@@ -26,18 +26,19 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
     fn slipped(&self, _tangential_force: f64, _normal_force: f64) -> bool {
         false
     }
-    /// A contact's history at the instant it closes, from its slip rate (m/s), dashpot (N s/m)
-    /// and normal force then (N; its dashpot's alone, the spring starting at zero). Returns the
-    /// tangential force just after the touch and its spring's part, N: the dashpot's and none,
-    /// or, where the law slips at first touch, the Coulomb cap and the spring's reset on slip,
-    /// which the spring takes at once (the energy that puts in it is booked against
-    /// `dissipated`, J). Without this the reset would wait for the first evaluation and the
-    /// spring would miss its stretch since the touch, and the touch's share of the window would
-    /// be given the dashpot's force instead of the cap: two first-order errors in every contact
-    /// that slips as it closes and then sticks.
+    /// A contact's history at the instant it closes: the law over a step of no length, from the
+    /// slip rate (m/s), dashpot (N s/m) and normal force then (N; its dashpot's alone, the spring
+    /// starting at zero). Returns the tangential force just after the touch and its spring's
+    /// part, N: the dashpot's and none, or, where the law slips at first touch, the Coulomb cap
+    /// and the spring's reset on slip, which the spring takes at once (the energy that puts in
+    /// it is booked against `dissipated`, J, by [`Self::force`]). Without this the reset would
+    /// wait for the first evaluation and the spring would miss its stretch since the touch, and
+    /// the touch's share of the window would be given the dashpot's force instead of the cap: two
+    /// first-order errors in every contact that slips as it closes and then sticks.
     #[inline(always)]
-    fn at_touch(&self, slip_rate: f64, damping: f64, _normal_force: f64, _state: &mut Self::State, _dissipated: &mut f64) -> (f64, f64) {
-        (-damping * slip_rate, 0.0)
+    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64) {
+        let (force, _) = self.force(slip_rate, 0.0, damping, normal_force, 0.0, false, state, dissipated);
+        (force, force + damping * slip_rate)
     }
     /// Energy in the tangential spring, J.
     fn elastic_energy(&self, state: &Self::State) -> f64;
@@ -67,7 +68,7 @@ impl TangentialModel for Frictionless {
     }
     #[inline(always)]
     fn at_touch(&self, _: f64, _: f64, _: f64, _: &mut (), _: &mut f64) -> (f64, f64) {
-        (0.0, 0.0)
+        (0.0, 0.0) // (no dashpot either: the default's force + damping slip would not hold)
     }
     fn elastic_energy(&self, _: &()) -> f64 {
         0.0
@@ -126,20 +127,6 @@ impl TangentialModel for CoulombSpring {
             *dissipated += damping * slip_rate * slip_rate * dt;
             *spring = stretched;
             (trial, -damping * slip_rate)
-        }
-    }
-    #[inline(always)]
-    fn at_touch(&self, slip_rate: f64, damping: f64, normal_force: f64, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
-        let trial = -damping * slip_rate;
-        let cap = self.friction * normal_force.max(0.0);
-        if trial.abs() > cap {
-            let capped = cap.copysign(trial);
-            let relaxed = -(capped + damping * slip_rate) / self.stiffness;
-            *dissipated -= 0.5 * self.stiffness * (relaxed * relaxed - *spring * *spring);
-            *spring = relaxed;
-            (capped, -self.stiffness * relaxed)
-        } else {
-            (trial, 0.0)
         }
     }
     #[inline(always)]
