@@ -119,8 +119,20 @@ fn case1_pressure_accumulates_in_blocks_1_to_4() {
     assert!(low > 0.0 && low >= 3.0 * top.max(0.0));
 }
 
+/// Fig. 15: the drained assembly's porosity change is intermediate between the undrained (case 1)
+/// and the dry (case 2) ones.
 #[test]
-#[ignore = "not reproduced: with Table 3's drained permeabilities the coupled consolidation takes ~5 ms, not short against 50 Hz; see docs/model-notes.md"]
+fn case3_porosity_falls_between_undrained_case1_and_dry_case2() {
+    let (c1, c2, c3) = (case("case1"), case("case2"), case("case3"));
+    let (d1, d2, d3) = (c1.porosity_change(), c2.porosity_change(), c3.porosity_change());
+    eprintln!("porosity change: case 1 {d1:+.5}, case 3 {d3:+.5}, case 2 {d2:+.5}");
+    // strictly inside, by at least a fifth of the gap at each end
+    let gap = d1 - d2;
+    assert!(d3 < d1 - 0.2 * gap && d3 > d2 + 0.2 * gap, "case 3 {d3} not between case 1 {d1} and case 2 {d2}");
+}
+
+#[test]
+#[ignore = "not reproduced: at Table 3's drained permeabilities the water still carries load (blocks 1-4 swing in porosity a tenth to a quarter as much as dry); drained needs ~1000x; see docs/model-notes.md"]
 fn case3_pressure_stays_near_zero() {
     let (c1, c3) = (case("case1"), case("case3"));
     eprintln!("largest |block pressure|: case 1 {:.4}, case 3 {:.4} N/m", c1.largest_magnitude(), c3.largest_magnitude());

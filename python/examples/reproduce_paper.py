@@ -112,7 +112,7 @@ def main():
         "Made by `python python/examples/reproduce_paper.py`; every case runs its case file with its embedded settings.",
         "Checks are those of `tests/paper_dry_cases.rs` and `tests/paper_saturated_cases.rs`; the saturated cases use",
         "the buoyancy of the shaken water (`accelerates_with_ground`), and why case 3's drained result is not reproduced",
-        "with Table 3's permeabilities is in `docs/model-notes.md` (Saturated cases).",
+        "with Table 3's permeabilities is in `docs/model-notes.md` (Saturated cases, \"Case 3: why the drained case is not drained\").",
         "",
         "| case | paper reports | sandquake | agrees |",
         "|---|---|---|---|",
