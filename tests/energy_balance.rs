@@ -166,7 +166,7 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     let (booked, gap_work, work_input) = run(true);
     let (unbooked, unbooked_gap_work, _) = run(false);
     assert_eq!(unbooked_gap_work, 0.0);
-    // booked, the balance closes to the integration error (measured 1.6e-5 here); the booking
+    // booked, the balance closes to the integration error (measured 1.1e-6 here); the booking
     // does not change the dynamics, so without it the residual is the gap work itself: Eq. 3
     // puts energy into the grains that the water did not give up
     assert!(booked.abs() < 1e-4, "booked: {booked:e}");
@@ -183,6 +183,43 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     report("case 1, gradient pore force", &sim);
     assert_eq!(sim.pores().unwrap().gap_work(), 0.0);
     assert!(sim.energy_residual_relative().abs() < 1e-4, "gradient force: {:e}", sim.energy_residual_relative());
+}
+
+/// Case 1's ledger over 0.02 s of shaking at dt and dt / 4, velocity Verlet: second order,
+/// the residual 16 times smaller (a first-order term would make it 4). Two first-order terms
+/// appeared only while the frame moved, and this guards both: the ground particles' velocity in
+/// the force stages was the step end's, half a step ahead of the grains' drift velocities (seen
+/// alone with the energy-conserving pore force, sealed pores and no gap work); and the water's
+/// work on the gap segments was booked at the drift velocities, half a step behind the
+/// positions and pressures (Eq. 3's force, as the case file has it).
+#[test]
+fn saturated_ledger_is_second_order_while_the_frame_moves() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case1.toml");
+    let case = sandquake::case::Case::from_path(&path).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let residual = |dt: f64, sealed_gradient: bool| {
+        let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
+        spec.dt = Some(dt);
+        if sealed_gradient {
+            let w = spec.water.as_mut().unwrap();
+            w.pore_force = sandquake::case::PoreForceName::Gradient;
+            w.ledger_gap_work = false;
+            w.permeability_open = Some(0.0);
+            w.permeability_contact = Some(0.0);
+        }
+        let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+        sim.step((0.02 / dt).round() as u64).unwrap();
+        sim.energy_residual_relative()
+    };
+    for sealed_gradient in [false, true] {
+        let (coarse, fine) = (residual(1.0e-6, sealed_gradient), residual(2.5e-7, sealed_gradient));
+        eprintln!("case 1 (sealed, gradient force: {sealed_gradient}): residual {coarse:e} at 1e-6 s, {fine:e} at 2.5e-7 s");
+        // measured: 1.1e-6 and 3.6e-8 (Eq. 3); 1.4e-6 and 6.8e-8 (sealed, gradient force).
+        // Before the two fixes 2.0e-5 and 5.4e-6 (Eq. 3); with the gap work's fixed but not the
+        // ground's velocity, 1.5e-5 and 4.2e-6
+        assert!(coarse.abs() < 5e-6, "residual {coarse:e} at 1e-6 s");
+        assert!(coarse.abs() > 8.0 * fine.abs(), "falls {} times for a quarter of the step", coarse.abs() / fine.abs());
+    }
 }
 
 /// The oblique impact of [`oblique_impact_scene`] at `ratio` times its normal speed of slip,

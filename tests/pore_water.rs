@@ -436,3 +436,42 @@ fn the_gradient_pore_force_is_minus_the_gradient_of_the_water_energy_and_eq3_is_
         }
     }
 }
+
+/// The energy ledger's gap work (Eq. 3's force with `ledger_gap_work`): booked at the step's
+/// end, it is the power of what the gradient force adds to Eq. 3's (the gap segments' share)
+/// at the particles' velocities then, by the trapezoidal rule from zero power at the start.
+#[test]
+fn gap_work_is_the_power_of_the_gradient_forces_gap_share_at_the_step_end() {
+    let packing = bench_scene::deposit(300, 5);
+    let world = world_of(&packing);
+    let forces = |gradient: bool| {
+        let mut s = settings(0.0, 0.0, 0.0);
+        s.gradient_force = gradient;
+        s.ledger_gap_work = !gradient;
+        let mut stage = PoreStage::new(s, &world);
+        let c = stage.centroids(&world.particles);
+        let u: Vec<f64> = c.iter().map(|c| 0.5 + 40.0 * c.x + 25.0 * c.y + 10.0 * (c.x * 900.0).sin()).collect();
+        stage.set_pressure(&u).unwrap();
+        let mut w = world_of(&packing);
+        w.force.fill(Vec2::zeros());
+        stage.run(&mut w).unwrap();
+        (stage, w)
+    };
+    let (_, gradient) = forces(true);
+    let (mut arcs, mut w) = forces(false);
+    // velocities that differ from particle to particle, the ground's included
+    let n = w.particles.len();
+    for i in 0..n {
+        w.particles.velocity[i] = Vec2::new((i as f64 * 1.7).sin(), (i as f64 * 0.3).cos()) * 1e-2;
+    }
+    let share_power: f64 = (0..n).map(|i| (gradient.force[i] - w.force[i]).dot(&w.particles.velocity[i])).sum();
+    assert_eq!(arcs.gap_work(), 0.0, "nothing booked inside the step");
+    arcs.end_step(&w);
+    let booked = arcs.gap_work();
+    let expected = 0.5 * w.dt * share_power;
+    eprintln!("gap work booked {booked:e} J against {expected:e}");
+    assert!(share_power.abs() > 0.0 && (booked - expected).abs() < 1e-9 * expected.abs(), "{booked:e} vs {expected:e}");
+    // a second step end at the same power books its whole step: 1/2 + 1 = 3/2 of it
+    arcs.end_step(&w);
+    assert!((arcs.gap_work() - 3.0 * expected).abs() < 1e-9 * expected.abs());
+}

@@ -84,13 +84,22 @@ impl<const ROTATES: bool, const PREDICT: bool> Stage for KickDrift<ROTATES, PRED
         let g = world.ground;
         for i in p.ground() {
             let placed = p.rest_position[i] + Vec2::new(g.displacement, 0.0);
+            // the rate the drift moved it at: what the free particles' velocities are in the
+            // force stages (their drift velocities), so that a contact with the ground sees the
+            // relative velocity of the relative displacement (a tangential spring's increment,
+            // the ledger's bookings); the exact velocity at the step's end would be half a step
+            // ahead of the grains', an O(dt) error in every ground contact's history while the
+            // ground accelerates
+            let drift_rate = (placed - p.position[i]) / dt;
             if PREDICT {
-                // the rate the drift moved it at, for the springs (the dashpots see the exact
-                // full-step velocity below)
-                half.linear[i] = (placed - p.position[i]) / dt;
+                // for the springs; the dashpots see the exact full-step velocity, as the free
+                // particles' predicted ones
+                half.linear[i] = drift_rate;
+                p.velocity[i] = Vec2::new(g.velocity, 0.0);
+            } else {
+                p.velocity[i] = drift_rate;
             }
             p.position[i] = placed;
-            p.velocity[i] = Vec2::new(g.velocity, 0.0);
         }
         Ok(())
     }
@@ -176,11 +185,20 @@ impl<const ROTATES: bool, const PREDICT: bool> Stage for Kick<ROTATES, PREDICT> 
             p.velocity[i].x += world.force[i].x * half * p.inv_mass[i];
             ok &= p.velocity[i].norm_squared() <= self.speed_limit2[i];
         }
+        restore_ground_velocity(p, world.ground.velocity);
         if ok {
             Ok(())
         } else {
             Err(self.diagnose(world))
         }
+    }
+}
+
+/// At the step's end the ground particles' velocity is the ground's own again (the force stages
+/// saw their drift rate, see [`KickDrift`]): what outputs and the next step's start read.
+fn restore_ground_velocity(p: &mut Particles, ground_velocity: f64) {
+    for i in p.ground() {
+        p.velocity[i] = Vec2::new(ground_velocity, 0.0);
     }
 }
 
@@ -200,6 +218,7 @@ impl Stage for EulerGuard {
         "integrate"
     }
     fn run(&mut self, world: &mut World) -> Result<()> {
+        restore_ground_velocity(&mut world.particles, world.ground.velocity);
         let p = &world.particles;
         let mut ok = true;
         for i in p.free().chain(p.walls()) {

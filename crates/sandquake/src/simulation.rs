@@ -118,11 +118,19 @@ impl Simulation {
                         for s in stages.iter_mut() {
                             s.run(world)?;
                         }
+                        for s in stages.iter_mut() {
+                            s.end_step(world);
+                        }
                     }
                     Some(times) => {
                         for (s, t) in stages.iter_mut().zip(times.iter_mut()) {
                             let t0 = Instant::now();
                             s.run(world)?;
+                            *t += t0.elapsed();
+                        }
+                        for (s, t) in stages.iter_mut().zip(times.iter_mut()) {
+                            let t0 = Instant::now();
+                            s.end_step(world);
                             *t += t0.elapsed();
                         }
                     }

@@ -169,6 +169,9 @@ pub trait Stage: Send {
     fn work_turnover(&self) -> f64 {
         0.0
     }
+    /// Called once per step after every stage has run (the closing kick included): for
+    /// bookings that need the step's full-step velocities. Most stages have none.
+    fn end_step(&mut self, _world: &World) {}
     /// The contact list, for stages that hold one.
     fn contacts(&self) -> Option<ContactView<'_>> {
         None

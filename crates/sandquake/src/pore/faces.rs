@@ -189,20 +189,34 @@ impl Faces {
         force[j as usize] += push * (rj + scale * sj);
     }
 
-    /// Face `k`'s pressure force on its grains, Eq. 3's ([`Self::push`]) or, with `GRADIENT`,
-    /// the water energy's gradient ([`Self::push_gradient`]); returns, with `GAP`, the power of
-    /// the pressure jump on the face's gap segment at `velocity` (W), else 0.
+    /// Eq. 3's force of face `k` ([`Self::push`]), and into `gap_force` what the gap segment
+    /// would add to it for the energy gradient ([`Self::push_gradient`] less [`Self::push`]):
+    /// the face's power on its gap segment at any velocities v is then
+    /// gap_force_i . v_i + gap_force_j . v_j, = (U_L - U_R) [`Self::gap_sweep_rate`].
     #[inline(always)]
-    pub fn push_face<const GAP: bool, const GRADIENT: bool>(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], velocity: &[Vec2]) -> f64 {
+    pub fn push_with_gap_share(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], gap_force: &mut [Vec2]) {
+        let n = self.unit[k];
+        let push = Vec2::new(n.y, -n.x) * pressure_jump;
+        let [i, j] = self.ends[k].map(|x| x as usize);
+        let [ri, rj] = self.radius[k];
+        let (scale, [si, sj]) = self.gap_shares(k);
+        force[i] += push * ri;
+        force[j] += push * rj;
+        gap_force[i] += push * (scale * si);
+        gap_force[j] += push * (scale * sj);
+    }
+
+    /// Face `k`'s pressure force on its grains: Eq. 3's ([`Self::push`]), with `GAP` also its
+    /// gap segment's share into `gap_force` ([`Self::push_with_gap_share`]), or with `GRADIENT`
+    /// the water energy's gradient ([`Self::push_gradient`]).
+    #[inline(always)]
+    pub fn push_face<const GAP: bool, const GRADIENT: bool>(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], gap_force: &mut [Vec2]) {
         if GRADIENT {
             self.push_gradient(k, pressure_jump, force);
+        } else if GAP {
+            self.push_with_gap_share(k, pressure_jump, force, gap_force);
         } else {
             self.push(k, pressure_jump, force);
-        }
-        if GAP {
-            pressure_jump * self.gap_sweep_rate(k, velocity)
-        } else {
-            0.0
         }
     }
 

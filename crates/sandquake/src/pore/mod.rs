@@ -178,6 +178,11 @@ pub struct PoreStage {
     /// dissipation (negative: energy Eq. 3's force puts into the grains beyond what the water
     /// gave up).
     gap_work: f64,
+    /// Per particle: the share of this step's pressure force that the faces' gap segments
+    /// carry in the energy gradient and Eq. 3 leaves out, N (only with the gap-work booking).
+    gap_force: Vec<Vec2>,
+    /// The gap-segment power at the last step's end, W (the trapezoid's other end).
+    gap_power_last: f64,
 }
 
 /// Angle at corner `o` of the triangle (o, x, y), from exact atan2.
@@ -212,6 +217,8 @@ impl PoreStage {
             inverted: false,
             rebuilds: 0,
             gap_work: 0.0,
+            gap_power_last: 0.0,
+            gap_force: vec![Vec2::zeros(); world.particles.len()],
         };
         s.rebuild(world);
         s
@@ -348,14 +355,10 @@ impl PoreStage {
     /// Pressure forces (Eq. 3) on the face particles and, with `FLOW`, the explicit Darcy
     /// fluxes of this step's W, A and U over `dt` into `dwater` (and `outflow`).
     ///
-    /// With `GAP`, returns the power of the water on the faces' gap segments, W: sum over faces
-    /// of (U_L - U_R) times the segment's sweep rate ([`Faces::gap_sweep_rate`], at
-    /// `velocity`). Eq. 3 pushes the grains only through their arcs, so this part of the change
-    /// of the water's energy goes to no grain; the energy ledger books it (`gap_work`) when the
-    /// case asks for it (`water.ledger_gap_work`, default on: it costs about a tenth of the pore stage).
-    ///
     /// With `GRADIENT` the grains are pushed by [`Faces::push_gradient`] instead.
-    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], velocity: &[Vec2], dt: f64) -> f64 {
+    ///
+    /// With `GAP` the gap segments' shares go to `gap_force` (see `end_step`).
+    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], dt: f64) {
         let s = &self.settings;
         let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
         let dt_ew = dt / ew;
@@ -365,11 +368,14 @@ impl PoreStage {
             self.dwater.resize(w.len(), 0.0);
         }
         let dwater = &mut self.dwater;
-        let mut gap_power = 0.0;
+        let gap_force = &mut self.gap_force;
+        if GAP {
+            gap_force.iter_mut().for_each(|g| *g = Vec2::zeros());
+        }
         for k in 0..f.internal {
             let [l, r] = f.sides[k].map(|x| x as usize);
             let du = u[l] - u[r];
-            gap_power += f.push_face::<GAP, GRADIENT>(k, du, force, velocity);
+            f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
             if FLOW {
                 let q = dt_ew * f.grain_permeability(k, eps, k1, k2) * (w[l] * w[r] / (a[l] + a[r])) * du;
                 dwater[l] -= q;
@@ -381,7 +387,7 @@ impl PoreStage {
             let [l, r] = f.sides[k];
             let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u[x as usize] };
             let du = pressure(l) - pressure(r);
-            gap_power += f.push_face::<GAP, GRADIENT>(k, du, force, velocity);
+            f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
             if FLOW {
                 let perm = if f.frame[k] { k3 } else { f.grain_permeability(k, eps, k1, k2) };
                 if perm == 0.0 {
@@ -405,16 +411,15 @@ impl PoreStage {
             self.outflow += outflow;
             self.move_water();
         }
-        gap_power
     }
 
     /// [`Self::push_and_flow`] with the case's pore force and gap-work booking (chosen once per
     /// step, not per face; the gradient force hands the gap work to the grains: nothing to book).
-    fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], velocity: &[Vec2], dt: f64) -> f64 {
+    fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64) {
         match (self.settings.gradient_force, self.settings.ledger_gap_work) {
-            (true, _) => self.push_and_flow::<FLOW, false, true>(force, velocity, dt),
-            (false, true) => self.push_and_flow::<FLOW, true, false>(force, velocity, dt),
-            (false, false) => self.push_and_flow::<FLOW, false, false>(force, velocity, dt),
+            (true, _) => self.push_and_flow::<FLOW, false, true>(force, dt),
+            (false, true) => self.push_and_flow::<FLOW, true, false>(force, dt),
+            (false, false) => self.push_and_flow::<FLOW, false, false>(force, dt),
         }
     }
 
@@ -924,19 +929,31 @@ impl Stage for PoreStage {
         // step's W, A and U, every `flow_interval` steps with that many time steps.
         let flow_step = world.step % self.settings.flow_interval == 0;
         let dt = world.dt * self.settings.flow_interval as f64;
-        // the velocities the drift moved the grains with (the predicted integrator's particle
-        // velocities are predicted ones)
-        let velocity = world.half_step_velocity.kicked(&world.particles.velocity);
-        let gap_power = if flow_step && self.settings.solver == PoreSolver::Explicit {
-            self.push_with_flow::<true>(&mut world.force, velocity, dt)
+        if flow_step && self.settings.solver == PoreSolver::Explicit {
+            self.push_with_flow::<true>(&mut world.force, dt)
         } else {
-            self.push_with_flow::<false>(&mut world.force, velocity, dt)
+            self.push_with_flow::<false>(&mut world.force, dt)
         };
         if let (true, PoreSolver::Implicit { tolerance, max_iterations }) = (flow_step, self.settings.solver) {
             self.implicit_flow(dt, tolerance, max_iterations);
         }
-        self.gap_work += gap_power * world.dt;
         Ok(())
+    }
+
+    /// Books the water's work on the faces' open-gap segments (Eq. 3's arc force, when the case
+    /// asks for it: `water.ledger_gap_work`). Eq. 3 pushes the grains only through their arcs,
+    /// so this part of the change of the water's energy goes to no grain. Its power is
+    /// sum_i gap_force_i . v_i (this step's pressures and positions, see
+    /// [`Faces::push_with_gap_share`]), taken at the full-step velocities the closing kick left
+    /// and integrated by the trapezoidal rule. Booked inside the step instead, at the drift
+    /// velocities (half a step behind the positions and pressures), it left a first-order term
+    /// in the ledger.
+    fn end_step(&mut self, world: &World) {
+        if self.settings.ledger_gap_work && !self.settings.gradient_force {
+            let power: f64 = self.gap_force.iter().zip(&world.particles.velocity).map(|(g, v)| g.dot(v)).sum();
+            self.gap_work += 0.5 * world.dt * (self.gap_power_last + power);
+            self.gap_power_last = power;
+        }
     }
 
     fn potential_energy(&self, _world: &World) -> f64 {
