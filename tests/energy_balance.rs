@@ -289,3 +289,54 @@ fn ledger_books_the_ends_of_sticking_spells() {
         }
     }
 }
+
+/// A motion given mid-run (`Simulation::set_ground_motion`, Python's `set_sine_motion`) goes on
+/// from where the ground stands: no jump of the frame (which would be an overlap and a drift
+/// velocity of jump / dt at every bottom contact). A still scene given a motion gains the ground's
+/// work and, saturated, the shaken water's buoyancy, so the ledger still closes.
+#[test]
+fn a_ground_motion_given_mid_run_continues_the_frame_and_keeps_the_ledger_closed() {
+    use sandquake::ground_motion::GroundMotion;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper");
+    // mid-shake: case 2 at 5 ms, the ground displaced
+    let case = sandquake::case::Case::from_path(&root.join("case2.toml")).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let mut sim = Simulation::from_case(&case, &packing, 1).unwrap();
+    sim.step(5000).unwrap();
+    let ground: Vec<usize> = sim.world().particles.ground().collect();
+    let before: Vec<f64> = ground.iter().map(|&i| sim.world().particles.position[i].x).collect();
+    let d0 = sim.world().ground.displacement;
+    sim.set_ground_motion(GroundMotion::sine(5.0, 50.0, sim.time(), 0.02, 0.0));
+    sim.step(1).unwrap();
+    let moved = ground.iter().zip(&before).map(|(&i, x)| (sim.world().particles.position[i].x - x).abs()).fold(0.0, f64::max);
+    eprintln!("ground displaced {d0:e} m when the motion was replaced; moved {moved:e} m in the next step");
+    assert!(d0.abs() > 1e-8, "the test needs a displaced ground: {d0:e}");
+    // the new sine starts at rest: one step moves it by about its old velocity's dt at most
+    assert!(moved < 1e-3 * d0.abs(), "the frame jumped by {moved:e} m");
+    sim.step(20_000).unwrap();
+    assert!(sim.energy_residual_relative().abs() < 2.5e-3, "{:e}", sim.energy_residual_relative());
+
+    // still scenes, dry and saturated, shaken from 1 ms on
+    for (file, stage) in [("case2.toml", None), ("case1.toml", Some("water_acceleration"))] {
+        let case = sandquake::case::Case::from_path(&root.join(file)).unwrap();
+        let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+        let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
+        spec.motion = GroundMotion::still();
+        let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+        assert!(!sim.info().stages.contains(&"ground_work"));
+        sim.step(1000).unwrap();
+        sim.set_ground_motion(GroundMotion::sine(18.0, 50.0, sim.time(), 0.02, 0.005));
+        let stages = &sim.info().stages;
+        assert_eq!(stages.first(), Some(&"ground_motion"));
+        assert_eq!(stages.last(), Some(&"ground_work"));
+        if let Some(s) = stage {
+            let at = stages.iter().position(|n| *n == s).expect("water acceleration stage");
+            assert!(at < stages.iter().position(|n| *n == "contacts").unwrap());
+        }
+        sim.step(20_000).unwrap();
+        report(&format!("{file} still, then shaken"), &sim);
+        let e = sim.energy();
+        assert!(e.work_input != 0.0, "the work input is booked: {:e}", e.work_input);
+        assert!(sim.energy_residual_relative().abs() < 2.5e-3, "{file}: {:e}", sim.energy_residual_relative());
+    }
+}

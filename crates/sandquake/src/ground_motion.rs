@@ -30,6 +30,9 @@ pub struct GroundMotion {
     pub input_peak: f64,
     /// Short description for reports.
     pub description: String,
+    /// Constant added to the displacement, m: where the ground stood when this motion took
+    /// over from another ([`Self::continuing_from`]); 0 for a motion from the start.
+    offset: f64,
 }
 
 impl GroundMotion {
@@ -44,7 +47,18 @@ impl GroundMotion {
             correction_peak: 0.0,
             input_peak: 0.0,
             description: "none".into(),
+            offset: 0.0,
         }
+    }
+
+    /// This motion shifted so that at time `t` its displacement is `displacement` (m): taking
+    /// over from another motion mid-run, the frame goes on from where it stands instead of
+    /// jumping (a jump of the ground particles is a contact overlap and a drift velocity of
+    /// jump / dt in one step).
+    pub fn continuing_from(mut self, t: f64, displacement: f64) -> Self {
+        self.offset = 0.0;
+        self.offset = displacement - self.state(t).displacement;
+        self
     }
 
     /// A sine of `amplitude` m/s^2 and `frequency` Hz over `duration` s from `start`, tapered.
@@ -90,7 +104,7 @@ impl GroundMotion {
             *v += c;
         }
         let (velocity, displacement) = integrate(&a, h);
-        Self { start, h, acceleration: a, velocity, displacement, correction_peak, input_peak, description }
+        Self { start, h, acceleration: a, velocity, displacement, correction_peak, input_peak, description, offset: 0.0 }
     }
 
     /// Builds the motion a case section describes; relative paths resolve against `base_dir`.
@@ -159,11 +173,11 @@ impl GroundMotion {
         let tau_total = t - self.start;
         let last = self.acceleration.len() - 1;
         if tau_total <= 0.0 {
-            return GroundState::default();
+            return GroundState { displacement: self.offset, ..GroundState::default() };
         }
         let k = (tau_total / self.h).floor() as usize;
         if k >= last {
-            return GroundState { displacement: self.displacement[last], velocity: self.velocity[last], acceleration: 0.0 };
+            return GroundState { displacement: self.offset + self.displacement[last], velocity: self.velocity[last], acceleration: 0.0 };
         }
         let tau = tau_total - k as f64 * self.h;
         let a0 = self.acceleration[k];
@@ -171,7 +185,7 @@ impl GroundMotion {
         GroundState {
             acceleration: a0 + da * tau,
             velocity: self.velocity[k] + a0 * tau + 0.5 * da * tau * tau,
-            displacement: self.displacement[k] + self.velocity[k] * tau + 0.5 * a0 * tau * tau + da * tau.powi(3) / 6.0,
+            displacement: self.offset + self.displacement[k] + self.velocity[k] * tau + 0.5 * a0 * tau * tau + da * tau.powi(3) / 6.0,
         }
     }
 

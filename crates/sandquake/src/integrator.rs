@@ -106,7 +106,8 @@ impl<const ROTATES: bool, const PREDICT: bool> Stage for KickDrift<ROTATES, PRED
 }
 
 /// Second half of the velocity-Verlet step, followed by the guard on non-finite values and on
-/// particles crossing too much of their radius in one step.
+/// particles crossing too much of their radius in one step; the ground particles get the
+/// ground's own velocity back.
 pub struct Kick<const ROTATES: bool, const PREDICT: bool = false> {
     /// (max_step_displacement * r / dt)^2 per particle: the largest allowed squared speed.
     speed_limit2: Vec<f64>,
@@ -195,14 +196,16 @@ impl<const ROTATES: bool, const PREDICT: bool> Stage for Kick<ROTATES, PREDICT> 
 }
 
 /// At the step's end the ground particles' velocity is the ground's own again (the force stages
-/// saw their drift rate, see [`KickDrift`]): what outputs and the next step's start read.
+/// saw their drift rate, see [`KickDrift`]): what outputs, samples and the energy ledger's
+/// end-of-step bookings read (the next step's drift sets the drift rate again).
 fn restore_ground_velocity(p: &mut Particles, ground_velocity: f64) {
     for i in p.ground() {
         p.velocity[i] = Vec2::new(ground_velocity, 0.0);
     }
 }
 
-/// The end of a symplectic-Euler step: the same guard as [`Kick`], without a kick.
+/// The end of a symplectic-Euler step: the same guard as [`Kick`], without a kick, and the
+/// ground particles' own velocity back.
 pub struct EulerGuard {
     check: Kick<false>,
 }

@@ -22,6 +22,9 @@ pub struct Simulation {
     initial_energy: f64,
     /// Initial kinetic + contact elastic energy, J: the smallest scale of the relative residual.
     energy_scale: f64,
+    /// Displaced water mass over grain mass, when the scene's water accelerates with the box
+    /// (`water.accelerates_with_ground`): for a still scene given a motion later.
+    accelerating_water: Option<f64>,
 }
 
 /// Energies of the scene, J (per metre of depth: the scene is 2D).
@@ -68,7 +71,19 @@ impl Simulation {
                     .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
             )
         };
-        let mut sim = Self { world: a.world, stages: a.stages, contact_stage: a.contact_stage, pore_stage: a.pore_stage, info: a.info, pool, stage_time: None, initial_energy: 0.0, energy_scale: 0.0 };
+        let accelerating_water = spec.water.as_ref().filter(|w| w.accelerates_with_ground).map(|w| w.density / spec.material.density);
+        let mut sim = Self {
+            world: a.world,
+            stages: a.stages,
+            contact_stage: a.contact_stage,
+            pore_stage: a.pore_stage,
+            info: a.info,
+            pool,
+            stage_time: None,
+            initial_energy: 0.0,
+            energy_scale: 0.0,
+            accelerating_water,
+        };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
         // Forces at t = 0, so the first half kick has them.
         let range = a.force_stages;
@@ -226,20 +241,39 @@ impl Simulation {
         Ok(())
     }
 
-    /// Replaces the ground motion from now on (the motion's own times are absolute). A scene
-    /// built still gets a ground-motion stage at the head of its step.
+    /// Replaces the ground motion from now on (the motion's own times are absolute). The new
+    /// motion goes on from where the ground stands ([`GroundMotion::continuing_from`]), so the
+    /// frame does not jump. A scene built still gets the stages a shaking scene has: the ground
+    /// motion at the head of its step, the ground's work at its end (the energy ledger's input),
+    /// and, when its water accelerates with the box, that water's buoyancy among the forces.
+    ///
+    /// [`GroundMotion::continuing_from`]: crate::ground_motion::GroundMotion::continuing_from
     pub fn set_ground_motion(&mut self, motion: crate::ground_motion::GroundMotion) {
+        let motion = motion.continuing_from(self.world.time, self.world.ground.displacement);
         if let Some(m) = self.stages.iter_mut().find_map(|s| s.ground_motion_mut()) {
             *m = motion;
             return;
         }
-        self.stages.insert(0, Box::new(crate::ground_motion::GroundMotionStage { motion }));
-        self.contact_stage += 1;
-        self.pore_stage = self.pore_stage.map(|k| k + 1);
-        if let Some(t) = self.stage_time.as_mut() {
-            t.insert(0, Duration::ZERO);
+        self.insert_stage(0, Box::new(crate::ground_motion::GroundMotionStage { motion }));
+        if let Some(fraction) = self.accelerating_water {
+            let at = self.contact_stage;
+            self.insert_stage(at, Box::new(crate::stages::WaterAcceleration::new(&self.world.particles, fraction)));
         }
-        self.info.stages.insert(0, "ground_motion");
+        let end = self.stages.len();
+        self.insert_stage(end, Box::new(crate::stages::GroundWork::default()));
+    }
+
+    /// Inserts a stage at `at`, keeping the stage indices, timings and names in step.
+    fn insert_stage(&mut self, at: usize, stage: Box<dyn Stage>) {
+        self.info.stages.insert(at, stage.name());
+        self.stages.insert(at, stage);
+        if self.contact_stage >= at {
+            self.contact_stage += 1;
+        }
+        self.pore_stage = self.pore_stage.map(|k| if k >= at { k + 1 } else { k });
+        if let Some(t) = self.stage_time.as_mut() {
+            t.insert(at, Duration::ZERO);
+        }
     }
 
     /// Root-mean-square speed of the grains, m/s.

@@ -173,7 +173,7 @@ pub struct PoreStage {
     steps_since_rebuild: u64,
     inverted: bool,
     pub rebuilds: u64,
-    /// Work of the water's pressure on the faces' gap segments, J (see `push_and_flow`): the
+    /// Work of the water's pressure on the faces' gap segments, J (see `end_step`): the
     /// part of the water's energy change that Eq. 3 hands to no grain, booked with the
     /// dissipation (negative: energy Eq. 3's force puts into the grains beyond what the water
     /// gave up).
@@ -948,6 +948,10 @@ impl Stage for PoreStage {
     /// and integrated by the trapezoidal rule. Booked inside the step instead, at the drift
     /// velocities (half a step behind the positions and pressures), it left a first-order term
     /// in the ledger.
+    ///
+    /// (The trapezoid's left end is the last step end's power: zero at the start, where every
+    /// pore holds W = A and no pressure. After `set_pressure` or `set_water` between steps the
+    /// next step's left end is the old field's: a one-step O(dt) term in the ledger.)
     fn end_step(&mut self, world: &World) {
         if self.settings.ledger_gap_work && !self.settings.gradient_force {
             let power: f64 = self.gap_force.iter().zip(&world.particles.velocity).map(|(g, v)| g.dot(v)).sum();
