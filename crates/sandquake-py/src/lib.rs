@@ -326,7 +326,8 @@ impl Simulation {
         self.inner.set_pore_water(&water.as_array().to_vec()).map_err(to_py)
     }
     /// Replaces the ground motion by a sine of `amplitude` m/s^2 and `frequency` Hz over
-    /// `duration` s from `start` s (default: now), with a cosine `taper` s at both ends.
+    /// `duration` s from `start` s (default: now), with a cosine `taper` s at both ends. It goes
+    /// on from where the ground stands (no jump of the frame).
     #[pyo3(signature = (amplitude, frequency, duration, start = None, taper = 0.0))]
     fn set_sine_motion(&mut self, amplitude: f64, frequency: f64, duration: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
         if !(frequency > 0.0 && duration > 0.0 && amplitude.is_finite() && taper >= 0.0 && 2.0 * taper <= duration) {
