@@ -196,25 +196,25 @@ impl ErrorEstimate {
     }
 }
 
-/// Runs `case` for `window` s at `dt` and at `dt / 2` from the same start (with the pore
-/// rebuilds at the same times) and compares them: what halving the step would change, which
-/// for a scheme of order p is (1 - 2^-p) of the run's own error (3/4 for second order, 1/2 for
-/// first).
-pub fn estimate_error(case: &Case, dt: f64, window: f64) -> Result<ErrorEstimate> {
+/// Runs `case` for `window` s at `dt` and at `dt / 2` from `start` (the run's own start: its
+/// settled packing, relaxed when saturated; with the pore rebuilds at the same times) and
+/// compares them: what halving the step would change, which for a scheme of order p is
+/// (1 - 2^-p) of the run's own error (3/4 for second order, 1/2 for first).
+pub fn estimate_error(case: &Case, start: &PackingState, dt: f64, window: f64) -> Result<ErrorEstimate> {
     if !(window > 0.0 && window.is_finite()) {
         return Err(Error::InvalidArgument(format!("--estimate-window must be a positive time in s, got {window}")));
     }
     // a whole number of steps, so that the run and its shadow (twice as many) end together
     let steps = (window / dt).round().max(1.0);
     let window = steps * dt;
-    let packing = start_state(case)?;
+    let packing = start;
     let sample_interval = ((steps / 20.0).floor()).max(1.0) * dt;
     let integrator = case.file.simulation.integrator;
     // (the pore rebuild interval stays the case's in time: base dt is the run's own)
-    let run = |step: f64| run_variant(case, &packing, &Variant::new("dt", format!("dt={step:e}"), step, integrator), window, sample_interval, window, dt);
+    let run = |step: f64| run_variant(case, packing, &Variant::new("dt", format!("dt={step:e}"), step, integrator), window, sample_interval, window, dt);
     let t0 = Instant::now();
     let (run, shadow) = (run(dt)?, run(0.5 * dt)?);
-    let (mean_r, n_grains) = grain_scale(&packing);
+    let (mean_r, n_grains) = grain_scale(packing);
     let (position, pressure, porosity) = errors(&run, &shadow, n_grains, mean_r);
     let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
     let scale = rms(shadow.pressure.iter().flat_map(|b| b.iter().copied()));

@@ -85,6 +85,11 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     if timings {
         sim.enable_timings();
     }
+    // the error estimate starts from the run's own start (the saturated relaxation done once)
+    let start = match estimate_error {
+        Some(_) => Some(sim.packing_state(&load_or_settle(&case, threads, |_, _| {})?.0.role)),
+        None => None,
+    };
     let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     let dt = sim.dt();
     let total = (duration / dt).round() as u64;
@@ -131,8 +136,8 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     bar.finish_and_clear();
     // The error estimate runs after the output is complete, so an interrupt or a failure in it
     // loses nothing of the run; a blown-up run gets none.
-    let estimate = match (estimate_error, &status) {
-        (Some(window), RunStatus::Complete) => match convergence::estimate_error(&case, sim.dt(), window.min(duration)) {
+    let estimate = match (estimate_error, &status, &start) {
+        (Some(window), RunStatus::Complete, Some(start)) => match convergence::estimate_error(&case, start, sim.dt(), window.min(duration)) {
             Ok(e) => {
                 writer.write_error_estimate(e.window, e.position, e.pressure, e.porosity, e.wall_time_s)?;
                 Some(e)
