@@ -126,3 +126,23 @@ fn frictionless_scene_integrates_no_rotation_and_still_scene_has_no_motion_stage
     assert!(sim.world().particles.angular_velocity.iter().all(|w| *w == 0.0));
     assert!(sim.world().torque.iter().all(|t| *t == 0.0));
 }
+
+/// The predicted integrator is stable to its limit but accurate only well below it: a scene
+/// set above 0.6 of the limit carries a warning (printed by `check` and `run`), one at half of it
+/// none.
+#[test]
+fn predicted_integrator_near_its_limit_is_warned_about() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case2.toml");
+    let case = sandquake::case::Case::from_path(&path).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let warned = |dt: f64| {
+        let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
+        spec.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;
+        spec.dt = Some(dt);
+        let sim = Simulation::new(&packing, spec, 1).unwrap();
+        sim.info().warnings.iter().any(|w| w.contains("predicted integrator's limit"))
+    };
+    // the paper's dt is 0.95 of the predicted limit on this packing (1.05e-6 s)
+    assert!(warned(1.0e-6));
+    assert!(!warned(5.0e-7));
+}

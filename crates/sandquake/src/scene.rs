@@ -227,6 +227,19 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
             dt
         }
     };
+    // Stable up to its limit, the predicted integrator is accurate only well below it (its
+    // predicted velocity feeds the dashpots back): case 1's positions at 50 us, against a
+    // reference at 3.125e-8 s, are off by 9.3e-6, 5.1e-6, 6.9e-7, 2.1e-7 and 1.4e-7 of a mean
+    // radius at 0.95, 0.79, 0.68, 0.59 and 0.47 of the limit (docs/accuracy.md).
+    if spec.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * bind.dt_max && dt <= bind.dt_max {
+        warnings.push(format!(
+            "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s (the {}): stable, but its error rises steeply above about 0.6 of the limit (docs/accuracy.md); dt <= {:.3e} s or dt = \"auto\" keeps it accurate",
+            dt / bind.dt_max,
+            bind.dt_max,
+            bind.name,
+            0.5 * bind.dt_max
+        ));
+    }
 
     let geometry = FrameGeometry::of(&particles);
     let buoyancy = spec.water.as_ref().map(|w| (spec.material.density - w.density) / spec.material.density).unwrap_or(1.0);
