@@ -54,7 +54,8 @@ impl GroundMotion {
     /// This motion shifted so that at time `t` its displacement is `displacement` (m): taking
     /// over from another motion mid-run, the frame goes on from where it stands instead of
     /// jumping (a jump of the ground particles is a contact overlap and a drift velocity of
-    /// jump / dt in one step).
+    /// jump / dt in one step). Its velocity is its own: if it differs from the old motion's at
+    /// `t`, the frame's velocity steps (bounded, a change of speed, not of place).
     pub fn continuing_from(mut self, t: f64, displacement: f64) -> Self {
         self.offset = 0.0;
         self.offset = displacement - self.state(t).displacement;

@@ -178,6 +178,8 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
 
     let (contact, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
     let mut limits = stability_limits(&particles, &law, spec);
+    // the limits that depend on the integrator (contacts, walls); the pore water's come after
+    let integrator_limits = limits.len();
     // The pore network (saturated scenes with pore pressure) is built on the initial positions;
     // it adds the water's stiffness and the explicit flow update to the limits.
     let pores = spec.pore_settings().map(|settings| {
@@ -231,13 +233,14 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     // predicted velocity feeds the dashpots back): case 1's positions at 50 us, against a
     // reference at 3.125e-8 s, are off by 9.3e-6, 5.1e-6, 6.9e-7, 2.1e-7 and 1.4e-7 of a mean
     // radius at 0.95, 0.79, 0.68, 0.59 and 0.47 of the limit (docs/accuracy.md).
-    if spec.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * bind.dt_max && dt <= bind.dt_max {
+    let own = binding(&limits[..integrator_limits]).unwrap_or(&bind);
+    if spec.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * own.dt_max && dt <= own.dt_max {
         warnings.push(format!(
-            "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s (the {}): stable, but its error rises steeply above about 0.6 of the limit (docs/accuracy.md); dt <= {:.3e} s or dt = \"auto\" keeps it accurate",
-            dt / bind.dt_max,
-            bind.dt_max,
-            bind.name,
-            0.5 * bind.dt_max
+            "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s (the {}): stable, but its error rises steeply above about 0.6 of the limit (docs/accuracy.md); dt <= {:.3e} s keeps it accurate",
+            dt / own.dt_max,
+            own.dt_max,
+            own.name,
+            0.5 * own.dt_max
         ));
     }
 

@@ -243,13 +243,17 @@ impl Simulation {
 
     /// Replaces the ground motion from now on (the motion's own times are absolute). The new
     /// motion goes on from where the ground stands ([`GroundMotion::continuing_from`]), so the
-    /// frame does not jump. A scene built still gets the stages a shaking scene has: the ground
+    /// frame does not jump (its velocity steps to the new motion's, if that differs). A scene
+    /// built still gets the stages a shaking scene has: the ground
     /// motion at the head of its step, the ground's work at its end (the energy ledger's input),
     /// and, when its water accelerates with the box, that water's buoyancy among the forces.
     ///
     /// [`GroundMotion::continuing_from`]: crate::ground_motion::GroundMotion::continuing_from
     pub fn set_ground_motion(&mut self, motion: crate::ground_motion::GroundMotion) {
         let motion = motion.continuing_from(self.world.time, self.world.ground.displacement);
+        self.info.motion = motion.description.clone();
+        self.info.motion_peak_displacement = motion.peak_displacement();
+        self.info.motion_correction_peak = motion.correction_peak;
         if let Some(m) = self.stages.iter_mut().find_map(|s| s.ground_motion_mut()) {
             *m = motion;
             return;
@@ -257,7 +261,7 @@ impl Simulation {
         self.insert_stage(0, Box::new(crate::ground_motion::GroundMotionStage { motion }));
         if let Some(fraction) = self.accelerating_water {
             let at = self.contact_stage;
-            self.insert_stage(at, Box::new(crate::stages::WaterAcceleration::new(&self.world.particles, fraction)));
+            self.insert_stage(at, Box::new(crate::stages::WaterAcceleration::joining(&self.world.particles, fraction)));
         }
         let end = self.stages.len();
         self.insert_stage(end, Box::new(crate::stages::GroundWork::default()));

@@ -257,6 +257,15 @@ impl WaterAcceleration {
         let water_mass = particles.free().map(|i| particles.mass[i] * water_fraction).collect();
         Self { water_mass, last: None, work: 0.0, turnover: 0.0 }
     }
+
+    /// The same, added to a running scene whose ground was still until now: the trapezoid's
+    /// first interval starts from zero acceleration at the grains' current positions.
+    pub fn joining(particles: &Particles, water_fraction: f64) -> Self {
+        let mut s = Self::new(particles, water_fraction);
+        let moment = s.water_mass.iter().zip(particles.free()).map(|(m, i)| m * particles.position[i].x).sum();
+        s.last = Some((0.0, moment));
+        s
+    }
 }
 
 impl Stage for WaterAcceleration {
