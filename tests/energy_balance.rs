@@ -152,9 +152,7 @@ fn shaken_static_water_carries_a_free_grain_with_its_displaced_mass() {
 /// Eq. 3's force leaves out).
 #[test]
 fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case1.toml");
-    let case = sandquake::case::Case::from_path(&path).unwrap();
-    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let (case, packing) = paper_case("case1");
     let run = |book: bool| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.water.as_mut().unwrap().ledger_gap_work = book;
@@ -194,9 +192,7 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
 /// positions and pressures (Eq. 3's force, as the case file has it).
 #[test]
 fn saturated_ledger_is_second_order_while_the_frame_moves() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case1.toml");
-    let case = sandquake::case::Case::from_path(&path).unwrap();
-    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let (case, packing) = paper_case("case1");
     let residual = |dt: f64, sealed_gradient: bool| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.dt = Some(dt);
@@ -297,10 +293,8 @@ fn ledger_books_the_ends_of_sticking_spells() {
 #[test]
 fn a_ground_motion_given_mid_run_continues_the_frame_and_keeps_the_ledger_closed() {
     use sandquake::ground_motion::GroundMotion;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper");
     // mid-shake: case 2 at 5 ms, the ground displaced
-    let case = sandquake::case::Case::from_path(&root.join("case2.toml")).unwrap();
-    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let (case, packing) = paper_case("case2");
     let mut sim = Simulation::from_case(&case, &packing, 1).unwrap();
     sim.step(5000).unwrap();
     let ground: Vec<usize> = sim.world().particles.ground().collect();
@@ -317,9 +311,8 @@ fn a_ground_motion_given_mid_run_continues_the_frame_and_keeps_the_ledger_closed
     assert!(sim.energy_residual_relative().abs() < 2.5e-3, "{:e}", sim.energy_residual_relative());
 
     // still scenes, dry and saturated, shaken from 1 ms on
-    for (file, stage) in [("case2.toml", None), ("case1.toml", Some("water_acceleration"))] {
-        let case = sandquake::case::Case::from_path(&root.join(file)).unwrap();
-        let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    for (file, stage) in [("case2", None), ("case1", Some("water_acceleration"))] {
+        let (case, packing) = paper_case(file);
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.motion = GroundMotion::still();
         let mut sim = Simulation::new(&packing, spec, 1).unwrap();

@@ -1,7 +1,7 @@
 //! The pore-water model (Eqs. 1-12) against independent computations.
 
 mod common;
-use sandquake::case::Case;
+use common::paper_case;
 use sandquake::packing::{PackingState, Role};
 use sandquake::particles::{Kind, MassModel, Particles};
 use sandquake::pore::network::OUTSIDE;
@@ -10,7 +10,6 @@ use sandquake::scene::{FrameGeometry, SceneSpec};
 use sandquake::stages::{Stage, World};
 use sandquake::{bench_scene, Simulation, Vec2};
 use std::f64::consts::PI;
-use std::path::Path;
 
 fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
     PoreSettings {
@@ -198,13 +197,6 @@ fn equal_pressure_gives_no_net_force_and_a_pressure_step_pushes_toward_the_low_s
     assert!((f - brute).norm() < 1e-4 * brute.norm(), "Eq. 3 {f:?} vs integral {brute:?}");
     // magnitude scale: the step of 1.5 N/m across a diameter
     assert!(f.norm() > 0.5 * 1.5 * p.radius[i] && f.norm() < 4.0 * 1.5 * p.radius[i], "{f:?}");
-}
-
-fn paper_case(name: &str) -> (Case, PackingState) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/paper/{name}.toml"));
-    let case = Case::from_path(&path).unwrap();
-    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
-    (case, packing)
 }
 
 #[test]

@@ -132,9 +132,7 @@ fn frictionless_scene_integrates_no_rotation_and_still_scene_has_no_motion_stage
 /// none.
 #[test]
 fn predicted_integrator_near_its_limit_is_warned_about() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case2.toml");
-    let case = sandquake::case::Case::from_path(&path).unwrap();
-    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    let (case, packing) = paper_case("case2");
     let warned = |dt: f64| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;

@@ -7,6 +7,14 @@ use sandquake::packing::{PackingState, Role};
 use sandquake::scene::SceneSpec;
 use sandquake::Vec2;
 
+/// A paper case file (`cases/paper/{name}.toml`) and its settled packing (cached).
+pub fn paper_case(name: &str) -> (Case, PackingState) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/paper/{name}.toml"));
+    let case = sandquake::case::Case::from_path(&path).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
+    (case, packing)
+}
+
 /// A packing from positions, radii and roles (already sorted free, wall, bottom), at rest.
 pub fn state(position: Vec<Vec2>, radius: Vec<f64>, role: Vec<Role>) -> PackingState {
     let n = position.len();
