@@ -25,6 +25,7 @@ import pathlib
 import re
 import tempfile
 import time
+import tomllib
 
 import numpy as np
 
@@ -93,7 +94,8 @@ def main():
         dry = measure(variant("case2", tmp), a.until)
         undrained = measure(variant("case1", tmp), a.until)
         scan = []
-        k1, k2, k3 = 1.0e5, 1.0e4, 1.0e4  # Table 3, case 3
+        water = tomllib.loads((PAPER / "case3.toml").read_text())["water"]  # Table 3, case 3
+        k1, k2, k3 = (water[k] for k in ("permeability_open", "permeability_contact", "permeability_frame"))
         for f in a.factors:
             solver = '"implicit"' if f > 1 else '"explicit"'
             case = variant(
