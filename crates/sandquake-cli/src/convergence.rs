@@ -207,14 +207,13 @@ pub fn estimate_error(case: &Case, start: &PackingState, dt: f64, window: f64) -
     // a whole number of steps, so that the run and its shadow (twice as many) end together
     let steps = (window / dt).round().max(1.0);
     let window = steps * dt;
-    let packing = start;
     let sample_interval = ((steps / 20.0).floor()).max(1.0) * dt;
     let integrator = case.file.simulation.integrator;
     // (the pore rebuild interval stays the case's in time: base dt is the run's own)
-    let run = |step: f64| run_variant(case, packing, &Variant::new("dt", format!("dt={step:e}"), step, integrator), window, sample_interval, window, dt);
+    let run = |step: f64| run_variant(case, start, &Variant::new("dt", format!("dt={step:e}"), step, integrator), window, sample_interval, window, dt);
     let t0 = Instant::now();
     let (run, shadow) = (run(dt)?, run(0.5 * dt)?);
-    let (mean_r, n_grains) = grain_scale(packing);
+    let (mean_r, n_grains) = grain_scale(start);
     let (position, pressure, porosity) = errors(&run, &shadow, n_grains, mean_r);
     let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
     let scale = rms(shadow.pressure.iter().flat_map(|b| b.iter().copied()));

@@ -57,7 +57,8 @@ pub fn settle_progress(quiet: bool) -> impl FnMut(f64, f64) {
     }
 }
 
-pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, Simulation)> {
+/// The case, its settled packing (loaded or settled and cached) and its simulation at t = 0.
+pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Simulation)> {
     let case = Case::from_path(path)?;
     if !quiet {
         eprintln!("packing {} ({})", case.packing.packing.name, case.packing_path.display());
@@ -67,14 +68,14 @@ pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(C
         eprintln!("  settled and cached");
     }
     let sim = Simulation::from_case(&case, &packing, threads)?;
-    Ok((case, sim))
+    Ok((case, packing, sim))
 }
 
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
 pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
     let RunOptions { output, until, threads, quiet, timings, estimate_error } = opts.clone();
     // Everything is validated before the output file is touched, so a bad case loses nothing.
-    let (case, mut sim) = prepare(path, threads, quiet)?;
+    let (case, packing, mut sim) = prepare(path, threads, quiet)?;
     let duration = until.unwrap_or(case.file.simulation.duration);
     if !(duration > 0.0) {
         return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {duration}")));
@@ -86,10 +87,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         sim.enable_timings();
     }
     // the error estimate starts from the run's own start (the saturated relaxation done once)
-    let start = match estimate_error {
-        Some(_) => Some(sim.packing_state(&load_or_settle(&case, threads, |_, _| {})?.0.role)),
-        None => None,
-    };
+    let start = estimate_error.map(|_| sim.packing_state(&packing.role));
     let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     let dt = sim.dt();
     let total = (duration / dt).round() as u64;

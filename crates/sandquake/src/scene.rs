@@ -32,6 +32,12 @@ pub struct SceneSpec {
 }
 
 impl SceneSpec {
+    /// Displaced water mass over grain mass when the scene's water accelerates with the box
+    /// (`water.accelerates_with_ground`): what the shaken water's buoyancy stage is built with.
+    pub fn accelerating_water_fraction(&self) -> Option<f64> {
+        self.water.as_ref().filter(|w| w.accelerates_with_ground).map(|w| w.density / self.material.density)
+    }
+
     pub fn from_case(case: &Case) -> Result<Self> {
         Self::from_case_file(&case.file, case.dt_fixed, &case.base_dir, &case.path)
     }
@@ -270,8 +276,8 @@ pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
     if spec.material.gravity > 0.0 {
         stages.push(Box::new(Gravity::new(&particles, spec.material.gravity, buoyancy)));
     }
-    if let Some(w) = spec.water.as_ref().filter(|w| w.accelerates_with_ground && !still) {
-        stages.push(Box::new(WaterAcceleration::new(&particles, w.density / spec.material.density)));
+    if let Some(fraction) = spec.accelerating_water_fraction().filter(|_| !still) {
+        stages.push(Box::new(WaterAcceleration::new(&particles, fraction)));
     }
     let contact_stage = stages.len();
     stages.push(contact);

@@ -71,7 +71,6 @@ impl Simulation {
                     .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
             )
         };
-        let accelerating_water = spec.water.as_ref().filter(|w| w.accelerates_with_ground).map(|w| w.density / spec.material.density);
         let mut sim = Self {
             world: a.world,
             stages: a.stages,
@@ -82,7 +81,7 @@ impl Simulation {
             stage_time: None,
             initial_energy: 0.0,
             energy_scale: 0.0,
-            accelerating_water,
+            accelerating_water: spec.accelerating_water_fraction(),
         };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
         // Forces at t = 0, so the first half kick has them.

@@ -84,6 +84,14 @@ pub struct PoreSettings {
     pub gradient_force: bool,
 }
 
+impl PoreSettings {
+    /// Whether the energy ledger books the water's work on the open-gap segments: asked for
+    /// (`ledger_gap_work`) and not handed to the grains already by the gradient force.
+    pub fn books_gap_work(&self) -> bool {
+        self.ledger_gap_work && !self.gradient_force
+    }
+}
+
 /// The time integration of the pore flow.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PoreSolver {
@@ -416,10 +424,12 @@ impl PoreStage {
     /// [`Self::push_and_flow`] with the case's pore force and gap-work booking (chosen once per
     /// step, not per face; the gradient force hands the gap work to the grains: nothing to book).
     fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64) {
-        match (self.settings.gradient_force, self.settings.ledger_gap_work) {
-            (true, _) => self.push_and_flow::<FLOW, false, true>(force, dt),
-            (false, true) => self.push_and_flow::<FLOW, true, false>(force, dt),
-            (false, false) => self.push_and_flow::<FLOW, false, false>(force, dt),
+        if self.settings.gradient_force {
+            self.push_and_flow::<FLOW, false, true>(force, dt)
+        } else if self.settings.books_gap_work() {
+            self.push_and_flow::<FLOW, true, false>(force, dt)
+        } else {
+            self.push_and_flow::<FLOW, false, false>(force, dt)
         }
     }
 
@@ -953,7 +963,7 @@ impl Stage for PoreStage {
     /// pore holds W = A and no pressure. After `set_pressure` or `set_water` between steps the
     /// next step's left end is the old field's: a one-step O(dt) term in the ledger.)
     fn end_step(&mut self, world: &World) {
-        if self.settings.ledger_gap_work && !self.settings.gradient_force {
+        if self.settings.books_gap_work() {
             let power: f64 = self.gap_force.iter().zip(&world.particles.velocity).map(|(g, v)| g.dot(v)).sum();
             self.gap_work += 0.5 * world.dt * (self.gap_power_last + power);
             self.gap_power_last = power;
