@@ -50,7 +50,7 @@ fn variant(old: &str, new: &str) -> Result<Case, Error> {
 
 fn expect_key(r: Result<Case, Error>, want_key: &str, want_msg: &str) {
     match r {
-        Err(Error::Case { file, key, message }) => {
+        Err(Error::Case { file, key, message, .. }) => {
             assert_eq!(file, "bad.toml");
             assert_eq!(key, want_key, "{message}");
             assert!(message.contains(want_msg), "`{message}` should contain `{want_msg}`");

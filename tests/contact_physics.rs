@@ -121,7 +121,7 @@ fn bonded_oscillator_velocity_error(integrator: sandquake::case::IntegratorName,
     let v = 0.01; // relative speed, m/s
     let mut st = state(vec![Vec2::new(-r, 0.0), Vec2::new(r - 1e-12, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
     st.velocity = vec![Vec2::new(0.5 * v, 0.0), Vec2::new(-0.5 * v, 0.0)];
-    let normal = sandquake::case::NormalSection { model: sandquake::case::NormalModelName::LinearBonded, stiffness: k, unloading_ratio: None };
+    let normal = sandquake::case::NormalLaw::LinearBonded { stiffness: k };
     let mut s = spec(normal, frictionless(), undamped(), 0.0, dt);
     s.integrator = integrator;
     let mut sim = Simulation::new(&st, s, 1).unwrap();
@@ -166,7 +166,7 @@ fn damped_bonded_oscillator_velocity_error(integrator: sandquake::case::Integrat
     let c = 0.2 * 2.0 * (k * mu).sqrt();
     let mut st = state(vec![Vec2::new(-r, 0.0), Vec2::new(r - 1e-12, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
     st.velocity = vec![Vec2::new(0.5 * v, 0.0), Vec2::new(-0.5 * v, 0.0)];
-    let normal = sandquake::case::NormalSection { model: sandquake::case::NormalModelName::LinearBonded, stiffness: k, unloading_ratio: None };
+    let normal = sandquake::case::NormalLaw::LinearBonded { stiffness: k };
     let mut s = spec(normal, frictionless(), dashpot(c, 0.0), 0.0, dt);
     s.integrator = integrator;
     let mut sim = Simulation::new(&st, s, 1).unwrap();

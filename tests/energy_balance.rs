@@ -229,7 +229,7 @@ fn oblique_impact_residual(dt: f64, ratio: f64, phase: f64) -> f64 {
 
 /// [`oblique_impact_residual`] with a given tangential law, tangential dashpot (N s/m) and
 /// integrator.
-fn oblique_impact_residual_with(dt: f64, ratio: f64, phase: f64, tangential: sandquake::case::TangentialSection, eta_t: f64, integrator: sandquake::case::IntegratorName) -> f64 {
+fn oblique_impact_residual_with(dt: f64, ratio: f64, phase: f64, tangential: sandquake::case::TangentialLaw, eta_t: f64, integrator: sandquake::case::IntegratorName) -> f64 {
     let mut sim = oblique_impact_scene(dt, ratio, phase, tangential, eta_t, integrator);
     // until the disk has left the floor (the last of the contact's spring energy goes as the
     // overlap closes at zero force, after the no-tension clamp)

@@ -23,7 +23,7 @@ pub fn state(position: Vec<Vec2>, radius: Vec<f64>, role: Vec<Role>) -> PackingS
 
 /// A scene spec: given normal/tangential/damping sections, gravity, time step; rigid frame,
 /// no shaking, default guard.
-pub fn spec(normal: NormalSection, tangential: TangentialSection, damping: DampingSection, gravity: f64, dt: f64) -> SceneSpec {
+pub fn spec(normal: NormalLaw, tangential: TangentialLaw, damping: DampingLaw, gravity: f64, dt: f64) -> SceneSpec {
     SceneSpec {
         material: MaterialSection { density: 2700.0, mass_model: MassModelName::Sphere, disk_thickness: None, gravity },
         contact: ContactSection { normal, tangential, damping },
@@ -39,26 +39,26 @@ pub fn spec(normal: NormalSection, tangential: TangentialSection, damping: Dampi
     }
 }
 
-pub fn linear(k: f64) -> NormalSection {
-    NormalSection { model: NormalModelName::Linear, stiffness: k, unloading_ratio: None }
+pub fn linear(k: f64) -> NormalLaw {
+    NormalLaw::Linear { stiffness: k }
 }
-pub fn hysteretic(k: f64, ratio: f64) -> NormalSection {
-    NormalSection { model: NormalModelName::Hysteretic, stiffness: k, unloading_ratio: Some(ratio) }
+pub fn hysteretic(k: f64, ratio: f64) -> NormalLaw {
+    NormalLaw::Hysteretic { stiffness: k, unloading_ratio: ratio }
 }
-pub fn frictionless() -> TangentialSection {
-    TangentialSection { model: TangentialModelName::None, stiffness: None, friction: None }
+pub fn frictionless() -> TangentialLaw {
+    TangentialLaw::None {}
 }
-pub fn coulomb(k: f64, mu: f64) -> TangentialSection {
-    TangentialSection { model: TangentialModelName::Coulomb, stiffness: Some(k), friction: Some(mu) }
+pub fn coulomb(k: f64, mu: f64) -> TangentialLaw {
+    TangentialLaw::Coulomb { stiffness: k, friction: mu }
 }
-pub fn stick(k: f64) -> TangentialSection {
-    TangentialSection { model: TangentialModelName::Stick, stiffness: Some(k), friction: None }
+pub fn stick(k: f64) -> TangentialLaw {
+    TangentialLaw::Stick { stiffness: k }
 }
-pub fn undamped() -> DampingSection {
-    DampingSection { model: DampingModelName::None, normal: 0.0, tangential: 0.0 }
+pub fn undamped() -> DampingLaw {
+    DampingLaw::None {}
 }
-pub fn dashpot(normal: f64, tangential: f64) -> DampingSection {
-    DampingSection { model: DampingModelName::Dashpot, normal, tangential }
+pub fn dashpot(normal: f64, tangential: f64) -> DampingLaw {
+    DampingLaw::Dashpot { normal, tangential }
 }
 
 /// A disk of radius 1 mm striking a fixed flat floor (a ground disk of radius 10 m) at 0.05 m/s,
@@ -66,7 +66,7 @@ pub fn dashpot(normal: f64, tangential: f64) -> DampingSection {
 /// given tangential law, dashpots 0.5 and `eta_t` N s/m and `integrator`, at step `dt`. It
 /// starts `phase` of a step's travel plus a whole number of steps (about 0.2 us) above the
 /// floor, so it touches that far into a step at every dt. Returns the simulation, not stepped.
-pub fn oblique_impact_scene(dt: f64, ratio: f64, phase: f64, tangential: TangentialSection, eta_t: f64, integrator: IntegratorName) -> sandquake::Simulation {
+pub fn oblique_impact_scene(dt: f64, ratio: f64, phase: f64, tangential: TangentialLaw, eta_t: f64, integrator: IntegratorName) -> sandquake::Simulation {
     let (r, big, vn) = (1.0e-3, 10.0, 0.05);
     let gap = vn * dt * (phase + (2.0e-7 / dt).round());
     let mut st = state(vec![Vec2::new(0.0, big + r + gap), Vec2::new(0.0, 0.0)], vec![r, big], vec![Role::Free, Role::Bottom]);

@@ -231,7 +231,7 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     let case = Case::from_path(path)?;
     let packing = start_state(&case)?;
     let until = knobs.until.unwrap_or(case.file.simulation.duration);
-    let base_dt = case.dt_fixed.ok_or_else(|| Error::InvalidArgument("convergence needs a case with a fixed dt".into()))?;
+    let base_dt = case.dt_fixed().ok_or_else(|| Error::InvalidArgument("convergence needs a case with a fixed dt".into()))?;
     let mut variants = Vec::new();
     for &integ in &knobs.integrators {
         for &dt in &knobs.dts {

@@ -215,12 +215,12 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     let _ = writeln!(o, "  packing      {} ({}{})", case.packing.packing.name, case.packing_path.display(), if built { ", settled now" } else { ", cached" });
     let _ = writeln!(o, "  particles    {} grains, {} laminar wall, {} moving with the ground", info.n_free, info.n_wall, info.n_ground);
     let _ = writeln!(o, 
-        "  contact law  normal {:?} (k {:e} N/m, stiffest branch {:e}), tangential {:?}, damping {:?} (eta_n {}, eta_t {})",
-        f.contact.normal.model,
-        f.contact.normal.stiffness,
+        "  contact law  normal {} (k {:e} N/m, stiffest branch {:e}), tangential {}, damping {} (eta_n {}, eta_t {})",
+        f.contact.normal.model(),
+        f.contact.normal.stiffness(),
         info.law.normal_stiffness,
-        f.contact.tangential.model,
-        f.contact.damping.model,
+        f.contact.tangential.model(),
+        f.contact.damping.model(),
         info.law.normal_damping,
         info.law.tangential_damping
     );
@@ -254,7 +254,7 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     let _ = writeln!(o, 
         "  dt           {:e} s ({}; {:.2} of the binding limit)",
         info.dt,
-        if case.dt_fixed.is_some() { "given" } else { "auto" },
+        if case.dt_fixed().is_some() { "given" } else { "auto" },
         info.dt / info.binding.dt_max
     );
     let _ = writeln!(o, "  steps        {}", (f.simulation.duration / info.dt).round() as u64);

@@ -111,8 +111,8 @@ impl Simulation {
                 role.len()
             )));
         }
-        let (file, dt) = parse_case_file(case_toml, "<case_toml>").map_err(to_py)?;
-        let spec = SceneSpec::from_case_file(&file, dt, Path::new(base_dir), "<case_toml>").map_err(to_py)?;
+        let file = parse_case_file(case_toml, "<case_toml>").map_err(to_py)?;
+        let spec = SceneSpec::from_case_file(&file, Path::new(base_dir), "<case_toml>").map_err(to_py)?;
         let n = position.len();
         let state = PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role };
         let inner = sandquake::Simulation::new(&state, spec, threads).map_err(to_py)?;

@@ -215,9 +215,9 @@ pub fn spec(shaking: bool) -> SceneSpec {
     SceneSpec {
         material: MaterialSection::default(),
         contact: ContactSection {
-            normal: NormalSection { model: NormalModelName::Linear, stiffness: 1.4e5, unloading_ratio: None },
-            tangential: TangentialSection { model: TangentialModelName::Coulomb, stiffness: Some(3.5e4), friction: Some(0.5) },
-            damping: DampingSection { model: DampingModelName::Dashpot, normal: 0.38, tangential: 0.0 },
+            normal: NormalLaw::Linear { stiffness: 1.4e5 },
+            tangential: TangentialLaw::Coulomb { stiffness: 3.5e4, friction: 0.5 },
+            damping: DampingLaw::Dashpot { normal: 0.38, tangential: 0.0 },
         },
         frame: FrameSection::default(),
         water: None,

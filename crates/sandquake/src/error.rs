@@ -7,9 +7,10 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum Error {
     /// The case file (or a file it names) is malformed, has an unknown key, or a value out of
-    /// range. `file` and `key` name where; `message` says what is allowed.
-    #[error("{file}: key `{key}`: {message}")]
-    Case { file: String, key: String, message: String },
+    /// range. `file`, `location` (when the file has the key) and `key` name where; `message`
+    /// says what is allowed.
+    #[error("{file}{}: key `{key}`: {message}", location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default())]
+    Case { file: String, key: String, location: Option<Location>, message: String },
 
     /// A setting would make the explicit scheme unstable (time step above a stability limit).
     #[error("unstable setting: {0}")]
@@ -40,12 +41,20 @@ pub enum Error {
     Interrupted { step: u64, time: f64 },
 }
 
+/// A place in a text file: 1-based line and column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Location {
+    pub line: usize,
+    pub column: usize,
+}
+
 /// Result alias of the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
-    /// Shorthand for a case error.
+    /// A case error at a key whose place in the file is not known (a value read from a file
+    /// the case names, an API argument).
     pub fn case(file: impl Into<String>, key: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Case { file: file.into(), key: key.into(), message: message.into() }
+        Error::Case { file: file.into(), key: key.into(), location: None, message: message.into() }
     }
 }

@@ -8,7 +8,7 @@
 //! at the end of the window: the box ends at rest where it started, never drifts, and outside
 //! the window the ground is still. The size of the correction is reported by `check`.
 
-use crate::case::{MotionKind, MotionSection};
+use crate::case::MotionSection;
 use crate::error::{Error, Result};
 use crate::stages::{GroundState, Stage, World};
 use std::path::Path;
@@ -110,28 +110,17 @@ impl GroundMotion {
 
     /// Builds the motion a case section describes; relative paths resolve against `base_dir`.
     pub fn from_case(m: &MotionSection, base_dir: &Path, case_name: &str) -> Result<Self> {
-        match m.kind {
-            MotionKind::None => Ok(Self::still()),
-            MotionKind::Sine => Ok(Self::sine(
-                m.amplitude.unwrap_or(0.0),
-                m.frequency.unwrap_or(1.0),
-                m.start,
-                m.duration.unwrap_or(0.0),
-                m.taper,
-            )),
-            MotionKind::Record => {
-                let file = m.file.as_deref().unwrap_or_default();
+        match m {
+            MotionSection::None {} => Ok(Self::still()),
+            MotionSection::Sine(s) => Ok(Self::sine(s.amplitude, s.frequency, s.start, s.duration, s.taper)),
+            MotionSection::Record(m) => {
+                let file = m.file.as_str();
                 let path = base_dir.join(file);
-                let (t, a) = read_csv_columns(
-                    &path,
-                    m.time_column.as_deref().unwrap_or_default(),
-                    m.acceleration_column.as_deref().unwrap_or_default(),
-                )
-                .map_err(|e| match e {
+                let (t, a) = read_csv_columns(&path, &m.time_column, &m.acceleration_column).map_err(|e| match e {
                     Error::Io { path, message } => Error::case(case_name, "motion.file", format!("{path}: {message}")),
                     e => e,
                 })?;
-                let unit = m.acceleration_unit.map(|u| u.to_si()).unwrap_or(1.0);
+                let unit = m.acceleration_unit.to_si();
                 let rec_end = m.record_duration.map(|d| m.record_start + d).unwrap_or(t[t.len() - 1]);
                 if rec_end > t[t.len() - 1] + 1e-9 || m.record_start >= rec_end {
                     return Err(Error::case(

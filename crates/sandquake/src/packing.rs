@@ -134,13 +134,9 @@ pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
     SceneSpec {
         material: MaterialSection { density: st.density, mass_model: MassModelName::Sphere, disk_thickness: None, gravity: st.gravity },
         contact: ContactSection {
-            normal: NormalSection { model: NormalModelName::Linear, stiffness: st.normal_stiffness, unloading_ratio: None },
-            tangential: TangentialSection {
-                model: TangentialModelName::Coulomb,
-                stiffness: Some(st.tangential_stiffness),
-                friction: Some(st.friction),
-            },
-            damping: DampingSection { model: DampingModelName::Dashpot, normal: st.normal_damping, tangential: st.tangential_damping },
+            normal: NormalLaw::Linear { stiffness: st.normal_stiffness },
+            tangential: TangentialLaw::Coulomb { stiffness: st.tangential_stiffness, friction: st.friction },
+            damping: DampingLaw::Dashpot { normal: st.normal_damping, tangential: st.tangential_damping },
         },
         frame: FrameSection { walls: WallModelName::Rigid, ..FrameSection::default() },
         water: None,

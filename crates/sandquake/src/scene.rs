@@ -39,12 +39,12 @@ impl SceneSpec {
     }
 
     pub fn from_case(case: &Case) -> Result<Self> {
-        Self::from_case_file(&case.file, case.dt_fixed, &case.base_dir, &case.path)
+        Self::from_case_file(&case.file, &case.base_dir, &case.path)
     }
 
     /// From a parsed case (see [`crate::case::parse_case_file`]); `base_dir` resolves the
     /// accelerogram path, `name` is used in error messages.
-    pub fn from_case_file(f: &CaseFile, dt_fixed: Option<f64>, base_dir: &std::path::Path, name: &str) -> Result<Self> {
+    pub fn from_case_file(f: &CaseFile, base_dir: &std::path::Path, name: &str) -> Result<Self> {
         Ok(Self {
             material: f.material.clone(),
             contact: f.contact.clone(),
@@ -53,21 +53,27 @@ impl SceneSpec {
             motion: GroundMotion::from_case(&f.motion, base_dir, name)?,
             broad_phase: f.broad_phase.clone(),
             guard: f.guard.clone(),
-            dt: dt_fixed,
+            dt: f.simulation.dt.fixed(),
             integrator: f.simulation.integrator,
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
         })
     }
 
-    /// The pore-water settings, when the scene has pore pressure.
+    /// The pore-water settings, when the scene has pore pressure (its keys are required then:
+    /// [`crate::case::validate`]).
     pub fn pore_settings(&self) -> Option<PoreSettings> {
         let w = self.water.as_ref().filter(|w| w.pore_pressure)?;
+        let (Some(bulk_modulus), Some(permeability_open), Some(permeability_contact), Some(permeability_frame)) =
+            (w.bulk_modulus, w.permeability_open, w.permeability_contact, w.permeability_frame)
+        else {
+            unreachable!("a validated water section with pore_pressure = true has E_w and k1-k3");
+        };
         Some(PoreSettings {
-            bulk_modulus: w.bulk_modulus.unwrap_or(0.0),
-            permeability_open: w.permeability_open.unwrap_or(0.0),
-            permeability_contact: w.permeability_contact.unwrap_or(0.0),
-            permeability_frame: w.permeability_frame.unwrap_or(0.0),
+            bulk_modulus,
+            permeability_open,
+            permeability_contact,
+            permeability_frame,
             contact_gap: w.contact_gap,
             pore_gap: w.pore_gap,
             rebuild_interval: w.rebuild_interval,
@@ -87,7 +93,9 @@ impl SceneSpec {
     pub fn mass_model(&self) -> MassModel {
         match self.material.mass_model {
             MassModelName::Sphere => MassModel::Sphere,
-            MassModelName::Disk => MassModel::Disk { thickness: self.material.disk_thickness.unwrap_or(1.0) },
+            MassModelName::Disk => MassModel::Disk {
+                thickness: self.material.disk_thickness.expect("a validated disk material has a thickness"),
+            },
         }
     }
 }

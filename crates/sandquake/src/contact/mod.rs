@@ -10,7 +10,7 @@ pub mod damping;
 pub mod normal;
 pub mod tangential;
 
-use crate::case::{ContactSection, DampingModelName, NormalModelName, TangentialModelName};
+use crate::case::{ContactSection, DampingLaw, NormalLaw, TangentialLaw};
 use crate::error::{Error, Result};
 use crate::stages::{ContactView, Stage, World};
 use crate::Vec2;
@@ -553,40 +553,26 @@ pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<d
         c: &ContactSection,
         m: f64,
     ) -> (Box<dyn Stage>, LawSummary) {
-        match c.damping.model {
-            DampingModelName::None => finish(ContactLaw { normal: n, tangential: t, damping: Undamped }, m),
-            DampingModelName::Dashpot => finish(
-                ContactLaw {
-                    normal: n,
-                    tangential: t,
-                    damping: Dashpot { normal: c.damping.normal, tangential: c.damping.tangential },
-                },
-                m,
-            ),
+        match c.damping {
+            DampingLaw::None {} => finish(ContactLaw { normal: n, tangential: t, damping: Undamped }, m),
+            DampingLaw::Dashpot { normal, tangential } => {
+                finish(ContactLaw { normal: n, tangential: t, damping: Dashpot { normal, tangential } }, m)
+            }
         }
     }
     fn with_tangential<N: NormalModel>(n: N, c: &ContactSection, m: f64) -> (Box<dyn Stage>, LawSummary) {
-        let t = &c.tangential;
-        match t.model {
-            TangentialModelName::None => with_damping(n, Frictionless, c, m),
-            TangentialModelName::Coulomb => with_damping(
-                n,
-                CoulombSpring { stiffness: t.stiffness.unwrap_or(0.0), friction: t.friction.unwrap_or(0.0) },
-                c,
-                m,
-            ),
-            TangentialModelName::Stick => with_damping(n, StickSpring { stiffness: t.stiffness.unwrap_or(0.0) }, c, m),
+        match c.tangential {
+            TangentialLaw::None {} => with_damping(n, Frictionless, c, m),
+            TangentialLaw::Coulomb { stiffness, friction } => with_damping(n, CoulombSpring { stiffness, friction }, c, m),
+            TangentialLaw::Stick { stiffness } => with_damping(n, StickSpring { stiffness }, c, m),
         }
     }
-    let n = &c.normal;
-    match n.model {
-        NormalModelName::Linear => with_tangential(LinearSpring { stiffness: n.stiffness }, c, max_overlap_ratio),
-        NormalModelName::LinearBonded => with_tangential(BondedLinear { stiffness: n.stiffness }, c, max_overlap_ratio),
-        NormalModelName::Hysteretic => with_tangential(
-            WaltonBraun { loading: n.stiffness, unloading: n.stiffness * n.unloading_ratio.unwrap_or(1.0) },
-            c,
-            max_overlap_ratio,
-        ),
+    match c.normal {
+        NormalLaw::Linear { stiffness } => with_tangential(LinearSpring { stiffness }, c, max_overlap_ratio),
+        NormalLaw::LinearBonded { stiffness } => with_tangential(BondedLinear { stiffness }, c, max_overlap_ratio),
+        NormalLaw::Hysteretic { stiffness, unloading_ratio } => {
+            with_tangential(WaltonBraun { loading: stiffness, unloading: stiffness * unloading_ratio }, c, max_overlap_ratio)
+        }
     }
 }
 

@@ -1,0 +1,121 @@
+//! The TOML case file: its schema ([`schema`]), the ranges of its values ([`validate`]) and
+//! the location of a bad key in the file ([`locate`]).
+//!
+//! Reading a case is one path: text -> [`CaseFile`] (serde, by the schema: unknown keys, keys
+//! of another model, missing keys and wrong types are refused here) -> ranges and the rules
+//! between keys -> a [`Case`] with its packing file loaded. Every error names the file, the
+//! line and column, the dotted key and what is allowed; a misspelt key gets the nearest
+//! allowed name.
+
+pub mod locate;
+pub mod schema;
+pub mod validate;
+
+pub use schema::*;
+
+use crate::error::{Error, Result};
+use locate::Document;
+use std::path::{Path, PathBuf};
+
+/// A case file read, validated and with its packing file loaded.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Path of the case file (or a name for text given directly).
+    pub path: String,
+    /// Directory that relative paths in the case are taken from.
+    pub base_dir: PathBuf,
+    /// The case text as given.
+    pub text: String,
+    pub file: CaseFile,
+    /// Resolved path and content of the packing file.
+    pub packing_path: PathBuf,
+    pub packing: PackingFile,
+}
+
+impl Case {
+    /// Reads and validates a case file from disk.
+    pub fn from_path(path: &Path) -> Result<Case> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Case::from_toml(&text, &path.display().to_string(), &base)
+    }
+
+    /// Parses and validates case text; `name` is used in error messages, `base_dir` resolves
+    /// relative paths.
+    pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
+        let file = parse_case_file(text, name)?;
+        let packing_ref = file.packing.as_ref().ok_or_else(|| {
+            Document::parse(text).error_at(name, "packing.file", "is required: the packing file (TOML) the case starts from")
+        })?;
+        let packing_path = base_dir.join(&packing_ref.file);
+        let packing_text = std::fs::read_to_string(&packing_path).map_err(|e| {
+            Document::parse(text).error_at(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display()))
+        })?;
+        let packing = parse_packing_file(&packing_text, &packing_path.display().to_string())?;
+        Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), file, packing_path, packing })
+    }
+
+    /// The fixed time step, s (None for `dt = "auto"`).
+    pub fn dt_fixed(&self) -> Option<f64> {
+        self.file.simulation.dt.fixed()
+    }
+}
+
+/// Parses and validates case text (without loading its packing).
+pub fn parse_case_file(text: &str, name: &str) -> Result<CaseFile> {
+    let doc = Document::parse(text);
+    let file: CaseFile = parse_in(text, name, &doc)?;
+    validate::case(&file, name, &doc)?;
+    Ok(file)
+}
+
+/// Parses and validates a packing file's text.
+pub fn parse_packing_file(text: &str, name: &str) -> Result<PackingFile> {
+    let doc = Document::parse(text);
+    let packing: PackingFile = parse_in(text, name, &doc)?;
+    validate::packing(&packing, name, &doc)?;
+    Ok(packing)
+}
+
+/// Parses TOML into `T`, turning serde's message into an error naming the file, the line and
+/// column and the dotted key.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, name: &str) -> Result<T> {
+    parse_in(text, name, &Document::parse(text))
+}
+
+fn parse_in<T: serde::de::DeserializeOwned>(text: &str, name: &str, doc: &Document<'_>) -> Result<T> {
+    toml::from_str::<T>(text).map_err(|e| doc.serde_error(name, &e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Location;
+
+    #[test]
+    fn unknown_key_is_named_with_its_table_line_and_column() {
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct T {
+            a: A,
+        }
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct A {
+            x: f64,
+        }
+        let err = parse_toml::<T>("[a]  # the table\nx = 1.0\nstiffnes = 2.0\n", "f.toml").unwrap_err();
+        match err {
+            Error::Case { file, key, location, message } => {
+                assert_eq!(file, "f.toml");
+                assert_eq!(key, "a.stiffnes");
+                assert_eq!(location, Some(Location { line: 3, column: 1 }));
+                assert!(message.contains("unknown field"), "{message}");
+            }
+            e => panic!("{e:?}"),
+        }
+    }
+}

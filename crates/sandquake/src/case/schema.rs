@@ -1,0 +1,662 @@
+//! The case file's schema: what a user may write, key by key, with its unit.
+//!
+//! A model is an enum tagged by its `model` (or `type`) key whose variant holds exactly that
+//! model's keys: a key of another model is an unknown field by construction, and a key a model
+//! needs is a missing field. Ranges are checked in [`super::validate`], one place per key.
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A whole case file, as written by the user.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    pub simulation: SimulationSection,
+    /// Required for a case run from a file; a scene built from arrays has none.
+    #[serde(default)]
+    pub packing: Option<PackingRef>,
+    #[serde(default)]
+    pub material: MaterialSection,
+    pub contact: ContactSection,
+    #[serde(default)]
+    pub frame: FrameSection,
+    /// Water in the pores: the scene is saturated.
+    #[serde(default)]
+    pub water: Option<WaterSection>,
+    #[serde(default)]
+    pub motion: MotionSection,
+    #[serde(default)]
+    pub broad_phase: BroadPhaseSection,
+    #[serde(default)]
+    pub guard: GuardSection,
+    #[serde(default)]
+    pub output: OutputSection,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Time step: seconds, or "auto" (the binding stability limit times `dt_safety`).
+    pub dt: TimeStep,
+    /// Fraction of the critical time step used when `dt = "auto"`.
+    #[serde(default = "default_dt_safety")]
+    pub dt_safety: f64,
+    /// Run even when `dt` exceeds a stability limit (a warning instead of a refusal).
+    #[serde(default)]
+    pub allow_unstable: bool,
+    /// Time integrator.
+    #[serde(default)]
+    pub integrator: IntegratorName,
+}
+fn default_dt_safety() -> f64 {
+    0.5
+}
+
+/// `simulation.dt`: a fixed step in seconds or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStep {
+    /// The binding stability limit times `dt_safety`.
+    Auto,
+    /// A fixed step, s.
+    Fixed(f64),
+}
+
+impl TimeStep {
+    /// The fixed step, s (None for "auto").
+    pub fn fixed(self) -> Option<f64> {
+        match self {
+            TimeStep::Auto => None,
+            TimeStep::Fixed(dt) => Some(dt),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TimeStep {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeStep;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a time step in s or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<TimeStep, E> {
+                Ok(TimeStep::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<TimeStep, E> {
+                Ok(TimeStep::Fixed(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<TimeStep, E> {
+                Ok(TimeStep::Fixed(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<TimeStep, E> {
+                if v == "auto" {
+                    Ok(TimeStep::Auto)
+                } else {
+                    Err(E::custom(format!("must be a time step in s or \"auto\", got \"{v}\"")))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl Serialize for TimeStep {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            TimeStep::Auto => s.serialize_str("auto"),
+            TimeStep::Fixed(dt) => s.serialize_f64(*dt),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorName {
+    /// Velocity Verlet (kick-drift-kick leapfrog), second order.
+    #[default]
+    VelocityVerlet,
+    /// Symplectic (semi-implicit) Euler, first order: the classic DEM update.
+    SymplecticEuler,
+    /// Velocity Verlet whose damping forces see a predicted full-step velocity
+    /// (v_half + dt/2 a_n): second order with dashpots too, at a lower stability limit.
+    VelocityVerletPredicted,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PackingRef {
+    /// Packing file (TOML), relative to the case file.
+    pub file: String,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSection {
+    /// Grain density, kg/m^3.
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// "sphere" (default) or "disk".
+    #[serde(default)]
+    pub mass_model: MassModelName,
+    /// Disk thickness, m (only with mass_model = "disk", and required there).
+    #[serde(default)]
+    pub disk_thickness: Option<f64>,
+    /// Gravitational acceleration, m/s^2 (acts in -z).
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+}
+fn default_density() -> f64 {
+    2700.0
+}
+fn default_gravity() -> f64 {
+    9.81
+}
+impl Default for MaterialSection {
+    fn default() -> Self {
+        Self { density: default_density(), mass_model: MassModelName::Sphere, disk_thickness: None, gravity: default_gravity() }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MassModelName {
+    /// Mass and inertia of a sphere of the disk's radius.
+    #[default]
+    Sphere,
+    /// A disk of `disk_thickness`.
+    Disk,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSection {
+    pub normal: NormalLaw,
+    pub tangential: TangentialLaw,
+    #[serde(default)]
+    pub damping: DampingLaw,
+}
+
+/// `[contact.normal]`, by `model`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum NormalLaw {
+    /// F = k delta.
+    Linear {
+        /// k_n, N/m.
+        stiffness: f64,
+    },
+    /// Walton-Braun: loading k, unloading/reloading k * unloading_ratio, plastic overlap.
+    Hysteretic {
+        /// Loading stiffness k_1, N/m.
+        stiffness: f64,
+        /// k_2 / k_1 (>= 1).
+        unloading_ratio: f64,
+    },
+    /// Linear, and once touching also in tension: the contact never opens.
+    LinearBonded {
+        /// k_n, N/m.
+        stiffness: f64,
+    },
+}
+
+impl NormalLaw {
+    /// The `model` key's value.
+    pub fn model(&self) -> &'static str {
+        match self {
+            NormalLaw::Linear { .. } => "linear",
+            NormalLaw::Hysteretic { .. } => "hysteretic",
+            NormalLaw::LinearBonded { .. } => "linear_bonded",
+        }
+    }
+    /// The (loading) stiffness, N/m.
+    pub fn stiffness(&self) -> f64 {
+        match *self {
+            NormalLaw::Linear { stiffness } | NormalLaw::Hysteretic { stiffness, .. } | NormalLaw::LinearBonded { stiffness } => stiffness,
+        }
+    }
+}
+
+/// `[contact.tangential]`, by `model`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TangentialLaw {
+    /// No tangential force; rotation is not integrated.
+    None {},
+    /// Incremental spring with history, capped by Coulomb friction (slip).
+    Coulomb {
+        /// k_t, N/m.
+        stiffness: f64,
+        /// Friction coefficient mu.
+        friction: f64,
+    },
+    /// Incremental spring with history that never slips ("complete elasticity").
+    Stick {
+        /// k_t, N/m.
+        stiffness: f64,
+    },
+}
+
+impl TangentialLaw {
+    /// The `model` key's value.
+    pub fn model(&self) -> &'static str {
+        match self {
+            TangentialLaw::None {} => "none",
+            TangentialLaw::Coulomb { .. } => "coulomb",
+            TangentialLaw::Stick { .. } => "stick",
+        }
+    }
+}
+
+/// `[contact.damping]`, by `model` (no section: undamped).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DampingLaw {
+    /// No dashpots.
+    None {},
+    /// Linear dashpots.
+    Dashpot {
+        /// Normal dashpot eta_n, N s/m.
+        #[serde(default)]
+        normal: f64,
+        /// Tangential dashpot eta_t, N s/m.
+        #[serde(default)]
+        tangential: f64,
+    },
+}
+impl DampingLaw {
+    /// The `model` key's value.
+    pub fn model(&self) -> &'static str {
+        match self {
+            DampingLaw::None {} => "none",
+            DampingLaw::Dashpot { .. } => "dashpot",
+        }
+    }
+}
+impl Default for DampingLaw {
+    fn default() -> Self {
+        DampingLaw::None {}
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallModelName {
+    /// Each wall particle moves horizontally, tied to the one below by a shear spring.
+    #[default]
+    Laminar,
+    /// The walls move rigidly with the ground (the shear springs are then unused).
+    Rigid,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameSection {
+    #[serde(default)]
+    pub walls: WallModelName,
+    /// Shear spring between neighbouring wall particles, N/m.
+    #[serde(default = "default_kw")]
+    pub wall_shear_stiffness: f64,
+    /// Shear dashpot between neighbouring wall particles, N s/m.
+    #[serde(default = "default_etaw")]
+    pub wall_shear_damping: f64,
+}
+fn default_kw() -> f64 {
+    1.5e5
+}
+fn default_etaw() -> f64 {
+    0.6
+}
+impl Default for FrameSection {
+    fn default() -> Self {
+        Self { walls: WallModelName::Laminar, wall_shear_stiffness: default_kw(), wall_shear_damping: default_etaw() }
+    }
+}
+
+/// Water in the pores: the scene is saturated. Grains get their buoyant weight (static water);
+/// with `pore_pressure = true` (default) the pore network carries excess pressure and Darcy flow,
+/// and its keys (`bulk_modulus`, the three permeabilities) are required; with `false` they are
+/// refused ([`super::validate`]: `pore_pressure` is a boolean, which serde cannot tag by).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterSection {
+    /// Water density, kg/m^3.
+    #[serde(default = "default_rho_w")]
+    pub density: f64,
+    /// Model the excess pore pressure (the pore network); false: static water only.
+    #[serde(default = "yes")]
+    pub pore_pressure: bool,
+    /// E_w, N/m (the paper's water modulus over a unit-depth slab).
+    #[serde(default)]
+    pub bulk_modulus: Option<f64>,
+    /// k1: permeability across a gap wider than contact_gap, 1/s.
+    #[serde(default)]
+    pub permeability_open: Option<f64>,
+    /// k2: permeability between touching disks (within contact_gap), 1/s.
+    #[serde(default)]
+    pub permeability_contact: Option<f64>,
+    /// k3: permeability through the frame (walls and bottom) to the outside, 1/s.
+    #[serde(default)]
+    pub permeability_frame: Option<f64>,
+    /// epsilon_m of Eq. 4, m: disks closer than this count as touching.
+    #[serde(default = "default_contact_gap")]
+    pub contact_gap: f64,
+    /// l_m of Eq. 5, m: a wider gap is not a pore boundary (the triangles on both sides merge).
+    #[serde(default = "default_pore_gap")]
+    pub pore_gap: f64,
+    /// Rebuild the pore diagram at least every this many steps.
+    #[serde(default = "default_rebuild_interval")]
+    pub rebuild_interval: u64,
+    /// ... and when a particle has moved this far since the last rebuild (relative to the ground), m.
+    #[serde(default = "default_rebuild_displacement")]
+    pub rebuild_displacement: f64,
+    /// Update the water by Darcy flow every this many steps (with that many time steps at once);
+    /// pressures and forces follow the grains every step. Must keep flow_interval x dt below the
+    /// explicit flow limit that `check` prints.
+    #[serde(default = "default_flow_interval")]
+    pub flow_interval: u64,
+    /// "explicit" (forward Euler, limited by the flow limit `check` prints) or "implicit"
+    /// (linearised backward Euler with a CG solve: stable at any permeability and E_w).
+    #[serde(default)]
+    pub pore_solver: PoreSolverName,
+    /// Implicit: relative residual at which the CG solve stops.
+    #[serde(default = "default_solver_tolerance")]
+    pub solver_tolerance: f64,
+    /// Implicit: CG iteration cap per solve.
+    #[serde(default = "default_solver_max_iterations")]
+    pub solver_max_iterations: usize,
+    /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
+    /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
+    #[serde(default = "default_initial_relaxation")]
+    pub initial_relaxation: f64,
+    /// The static water accelerates with the shaken box: its pressure then carries, besides the
+    /// hydrostatic gradient rho_w g, a horizontal gradient rho_w a_ground, whose buoyancy pushes
+    /// each grain with its displaced water mass times the ground acceleration (the Froude-Krylov
+    /// force). The consistent extension of the buoyant weight to a shaken box; false: buoyancy
+    /// acts on gravity only (the paper's literal treatment, which loads the skeleton with the
+    /// grains' full mass against their buoyant weight).
+    #[serde(default = "yes")]
+    pub accelerates_with_ground: bool,
+    /// Book, in the energy ledger, the work the water's pressure does on the open-gap segments of
+    /// the pore boundaries (the straight part between two grains not touching): Eq. 3 pushes the
+    /// grains only through their arcs, so that part of the water's energy change reaches no
+    /// grain and, unbooked, is the saturated balance's residual (docs/accuracy.md). Costs about a
+    /// tenth of the pore stage; on by default, so that the residual a run reports is its
+    /// integration error.
+    #[serde(default = "yes")]
+    pub ledger_gap_work: bool,
+    /// The force of the pore water on the grains: "arcs" (Eq. 3: the pressure on each grain's
+    /// arcs, the paper's) or "gradient" (minus the gradient of the water's energy: the arcs plus,
+    /// where two grains do not touch, the pressure difference across the gap segment between
+    /// them shared by its two ends; conserves energy, so the ledger has no gap work to book).
+    #[serde(default)]
+    pub pore_force: PoreForceName,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PoreForceName {
+    /// Eq. 3: the pressure on the grains' arcs.
+    #[default]
+    Arcs,
+    /// Minus the gradient of the water's energy (arcs and open-gap segments).
+    Gradient,
+}
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PoreSolverName {
+    #[default]
+    Explicit,
+    Implicit,
+}
+fn default_solver_tolerance() -> f64 {
+    1.0e-10
+}
+fn default_solver_max_iterations() -> usize {
+    500
+}
+fn default_flow_interval() -> u64 {
+    1
+}
+fn default_initial_relaxation() -> f64 {
+    0.02
+}
+fn yes() -> bool {
+    true
+}
+fn default_contact_gap() -> f64 {
+    2.0e-5
+}
+fn default_pore_gap() -> f64 {
+    5.0e-4
+}
+fn default_rebuild_interval() -> u64 {
+    1000
+}
+fn default_rebuild_displacement() -> f64 {
+    1.0e-4
+}
+fn default_rho_w() -> f64 {
+    1000.0
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+pub enum AccelUnit {
+    #[serde(rename = "g")]
+    G,
+    #[serde(rename = "m/s2")]
+    MetrePerSecond2,
+    #[serde(rename = "gal")]
+    Gal,
+}
+impl AccelUnit {
+    /// Factor to m/s^2.
+    pub fn to_si(self) -> f64 {
+        match self {
+            AccelUnit::G => 9.80665,
+            AccelUnit::MetrePerSecond2 => 1.0,
+            AccelUnit::Gal => 0.01,
+        }
+    }
+}
+
+/// `[motion]`, by `type` (no section: no shaking).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MotionSection {
+    /// No shaking.
+    None {},
+    /// a(t) = amplitude sin(2 pi f (t - start)), tapered.
+    Sine(SineMotion),
+    /// An accelerogram from a CSV file.
+    Record(RecordMotion),
+}
+impl Default for MotionSection {
+    fn default() -> Self {
+        MotionSection::None {}
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SineMotion {
+    /// Acceleration amplitude, m/s^2.
+    pub amplitude: f64,
+    /// Frequency, Hz.
+    pub frequency: f64,
+    /// Shaking duration in simulated time, s.
+    pub duration: f64,
+    /// Start time of the shaking, s.
+    #[serde(default)]
+    pub start: f64,
+    /// Length of the cosine ramp at the start and the end of the shaking, s.
+    #[serde(default)]
+    pub taper: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RecordMotion {
+    /// CSV file, relative to the case file. Lines starting with '#' are comments; the first
+    /// other line is the header.
+    pub file: String,
+    pub time_column: String,
+    pub acceleration_column: String,
+    /// Unit of the acceleration column: "g", "m/s2" or "gal".
+    pub acceleration_unit: AccelUnit,
+    /// Window of the record used, in record time, s.
+    #[serde(default)]
+    pub record_start: f64,
+    #[serde(default)]
+    pub record_duration: Option<f64>,
+    /// Time compression: record seconds played per simulated second (25 plays 5 s of record in
+    /// 0.2 s).
+    #[serde(default = "one")]
+    pub time_compression: f64,
+    /// Scale so that the peak |a| of the window is this, m/s^2 (omit: unscaled).
+    #[serde(default)]
+    pub peak: Option<f64>,
+    /// Start time of the shaking, s (it lasts the window's length over `time_compression`).
+    #[serde(default)]
+    pub start: f64,
+    /// Length of the cosine ramp at the start and the end of the shaking, s.
+    #[serde(default)]
+    pub taper: f64,
+}
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BroadPhaseSection {
+    /// Verlet skin, m: pairs closer than this gap are listed; the list is rebuilt when some
+    /// particle has moved more than half of it (relative to the ground).
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+}
+fn default_skin() -> f64 {
+    1.0e-4
+}
+impl Default for BroadPhaseSection {
+    fn default() -> Self {
+        Self { skin: default_skin() }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuardSection {
+    /// Largest allowed overlap, as a fraction of the smaller radius of the pair.
+    #[serde(default = "default_max_overlap")]
+    pub max_overlap: f64,
+    /// Largest allowed displacement in one step, as a fraction of the particle's radius.
+    #[serde(default = "default_max_step")]
+    pub max_step_displacement: f64,
+}
+fn default_max_overlap() -> f64 {
+    0.1
+}
+fn default_max_step() -> f64 {
+    0.1
+}
+impl Default for GuardSection {
+    fn default() -> Self {
+        Self { max_overlap: default_max_overlap(), max_step_displacement: default_max_step() }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// Interval between time-series samples, s.
+    #[serde(default = "default_series_interval")]
+    pub series_interval: f64,
+    /// Interval between snapshots, s (a snapshot is also written at the start and the end).
+    #[serde(default = "default_snapshot_interval")]
+    pub snapshot_interval: f64,
+}
+fn default_series_interval() -> f64 {
+    1.0e-4
+}
+fn default_snapshot_interval() -> f64 {
+    0.01
+}
+impl Default for OutputSection {
+    fn default() -> Self {
+        Self { series_interval: default_series_interval(), snapshot_interval: default_snapshot_interval() }
+    }
+}
+
+/// The packing file: how the shared initial state is made.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PackingFile {
+    pub packing: PackingSection,
+    pub frame: FrameLayoutSection,
+    pub settle: SettleSection,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PackingSection {
+    /// Name, used for the cache file.
+    pub name: String,
+    /// Random seed of the loose initial arrangement.
+    pub seed: u64,
+    /// Number of free grains.
+    pub particles: usize,
+    /// Median radius, m.
+    pub radius_median: f64,
+    /// Standard deviation of ln(radius).
+    pub radius_log_sd: f64,
+    /// Clip range of the radius, m.
+    pub radius_min: f64,
+    pub radius_max: f64,
+    /// Horizontal gap between grains in the loose initial rows, as a fraction of the largest
+    /// diameter.
+    #[serde(default = "default_gap")]
+    pub initial_gap: f64,
+}
+fn default_gap() -> f64 {
+    0.2
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FrameLayoutSection {
+    /// Number of particles in the bottom row (touching, centre spacing 2 r).
+    pub bottom_particles: usize,
+    /// Number of particles in each side wall, above the bottom row's end particles.
+    pub wall_particles: usize,
+    /// Radius of the frame particles, m.
+    pub radius: f64,
+    /// Vertical centre spacing of the wall particles, m (> 2 radius: walls have gaps).
+    pub wall_spacing: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SettleSection {
+    /// Grain density while settling, kg/m^3.
+    pub density: f64,
+    /// m/s^2.
+    pub gravity: f64,
+    /// N/m.
+    pub normal_stiffness: f64,
+    /// N/m.
+    pub tangential_stiffness: f64,
+    pub friction: f64,
+    /// N s/m.
+    pub normal_damping: f64,
+    /// N s/m.
+    pub tangential_damping: f64,
+    /// Time step of the settling run, s.
+    pub dt: f64,
+    /// Settling stops once the rms speed of the grains is below this, m/s ...
+    pub rms_speed_threshold: f64,
+    /// ... but not before this simulated time, s ...
+    pub min_time: f64,
+    /// ... and fails if not reached by this time, s.
+    pub max_time: f64,
+}

@@ -1,0 +1,228 @@
+//! The ranges of a case's values, one place per key, and the rules that tie two keys together.
+//! Which keys a model has is the schema's business ([`super::schema`]); this is what values
+//! they may take. Every error names the key and, through [`Document`], its line and column.
+
+use super::locate::Document;
+use super::schema::*;
+use crate::error::{Error, Result};
+
+struct Check<'a> {
+    file: &'a str,
+    doc: &'a Document<'a>,
+}
+
+impl Check<'_> {
+    fn err(&self, key: &str, message: String) -> Error {
+        self.doc.error_at(self.file, key, message)
+    }
+    fn positive(&self, key: &str, v: f64, unit: &str) -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be a positive number in {unit}, got {v}")))
+        }
+    }
+    fn non_negative(&self, key: &str, v: f64, unit: &str) -> Result<f64> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be >= 0 (in {unit}), got {v}")))
+        }
+    }
+    fn range(&self, key: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be {what} in [{lo}, {hi}], got {v}")))
+        }
+    }
+    fn at_least_one(&self, key: &str, v: u64, what: &str) -> Result<()> {
+        if v >= 1 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be at least 1 {what}")))
+        }
+    }
+    fn required<T: Copy>(&self, key: &str, v: Option<T>, why: &str) -> Result<T> {
+        v.ok_or_else(|| self.err(key, format!("is required {why}")))
+    }
+    fn forbidden<T>(&self, key: &str, v: &Option<T>, why: &str) -> Result<()> {
+        match v {
+            Some(_) => Err(self.err(key, format!("is not allowed {why}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Checks every value of a case file.
+pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
+    let c = Check { file, doc };
+    let s = &f.simulation;
+    c.positive("simulation.duration", s.duration, "s")?;
+    if let TimeStep::Fixed(dt) = s.dt {
+        c.positive("simulation.dt", dt, "s (or \"auto\")")?;
+        if dt > s.duration {
+            return Err(c.err("simulation.dt", format!("{dt} s is longer than simulation.duration")));
+        }
+    }
+    c.range("simulation.dt_safety", s.dt_safety, 1e-3, 1.0, "a fraction of the critical step")?;
+
+    let m = &f.material;
+    c.positive("material.density", m.density, "kg/m^3")?;
+    c.non_negative("material.gravity", m.gravity, "m/s^2")?;
+    match m.mass_model {
+        MassModelName::Sphere => c.forbidden("material.disk_thickness", &m.disk_thickness, "with mass_model = \"sphere\"")?,
+        MassModelName::Disk => {
+            let t = c.required("material.disk_thickness", m.disk_thickness, "with mass_model = \"disk\" (m)")?;
+            c.positive("material.disk_thickness", t, "m")?;
+        }
+    }
+
+    let n = &f.contact.normal;
+    c.positive("contact.normal.stiffness", n.stiffness(), "N/m")?;
+    if let NormalLaw::Hysteretic { unloading_ratio, .. } = *n {
+        c.range("contact.normal.unloading_ratio", unloading_ratio, 1.0, 1e6, "k2/k1")?;
+    }
+    match f.contact.tangential {
+        TangentialLaw::None {} => {}
+        TangentialLaw::Coulomb { stiffness, friction } => {
+            c.positive("contact.tangential.stiffness", stiffness, "N/m")?;
+            c.range("contact.tangential.friction", friction, 0.0, 10.0, "a friction coefficient")?;
+        }
+        TangentialLaw::Stick { stiffness } => {
+            c.positive("contact.tangential.stiffness", stiffness, "N/m")?;
+        }
+    }
+    if let DampingLaw::Dashpot { normal, tangential } = f.contact.damping {
+        c.non_negative("contact.damping.normal", normal, "N s/m")?;
+        c.non_negative("contact.damping.tangential", tangential, "N s/m")?;
+    }
+
+    c.non_negative("frame.wall_shear_stiffness", f.frame.wall_shear_stiffness, "N/m")?;
+    c.non_negative("frame.wall_shear_damping", f.frame.wall_shear_damping, "N s/m")?;
+    if f.frame.walls == WallModelName::Laminar {
+        c.positive("frame.wall_shear_stiffness", f.frame.wall_shear_stiffness, "N/m")?;
+    }
+    if let Some(w) = &f.water {
+        water(&c, w, m.density)?;
+    }
+    motion(&c, &f.motion)?;
+
+    c.positive("broad_phase.skin", f.broad_phase.skin, "m")?;
+    c.range("guard.max_overlap", f.guard.max_overlap, 1e-6, 1.0, "a fraction of the smaller radius")?;
+    c.range("guard.max_step_displacement", f.guard.max_step_displacement, 1e-6, 1.0, "a fraction of the radius")?;
+    c.positive("output.series_interval", f.output.series_interval, "s")?;
+    c.positive("output.snapshot_interval", f.output.snapshot_interval, "s")?;
+    Ok(())
+}
+
+fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<()> {
+    c.positive("water.density", w.density, "kg/m^3")?;
+    if w.density >= grain_density {
+        return Err(c.err("water.density", format!("must be below material.density ({grain_density}) so grains sink")));
+    }
+    let network = [
+        ("water.bulk_modulus", w.bulk_modulus, "E_w, N/m"),
+        ("water.permeability_open", w.permeability_open, "1/s"),
+        ("water.permeability_contact", w.permeability_contact, "1/s"),
+        ("water.permeability_frame", w.permeability_frame, "1/s"),
+    ];
+    if !w.pore_pressure {
+        for (key, v, _) in network {
+            c.forbidden(key, &v, "with pore_pressure = false (static water only)")?;
+        }
+        return Ok(());
+    }
+    for (key, v, unit) in network {
+        let v = c.required(key, v, &format!("with pore_pressure = true ({unit})"))?;
+        if key == "water.bulk_modulus" {
+            c.positive(key, v, "N/m")?;
+        } else {
+            c.non_negative(key, v, "1/s")?;
+        }
+    }
+    c.non_negative("water.contact_gap", w.contact_gap, "m")?;
+    c.positive("water.pore_gap", w.pore_gap, "m")?;
+    if w.pore_gap <= w.contact_gap {
+        return Err(c.err("water.pore_gap", format!("must be larger than water.contact_gap ({} m)", w.contact_gap)));
+    }
+    c.at_least_one("water.rebuild_interval", w.rebuild_interval, "step")?;
+    c.positive("water.rebuild_displacement", w.rebuild_displacement, "m")?;
+    c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
+    c.range("water.solver_tolerance", w.solver_tolerance, 1e-16, 1e-2, "a relative residual")?;
+    c.at_least_one("water.solver_max_iterations", w.solver_max_iterations as u64, "iteration")?;
+    c.at_least_one("water.flow_interval", w.flow_interval, "step")?;
+    Ok(())
+}
+
+fn motion(c: &Check<'_>, m: &MotionSection) -> Result<()> {
+    match m {
+        MotionSection::None {} => {}
+        MotionSection::Sine(s) => {
+            c.non_negative("motion.start", s.start, "s")?;
+            c.non_negative("motion.taper", s.taper, "s")?;
+            c.non_negative("motion.amplitude", s.amplitude, "m/s^2")?;
+            c.positive("motion.frequency", s.frequency, "Hz")?;
+            c.positive("motion.duration", s.duration, "s")?;
+            if 2.0 * s.taper > s.duration {
+                return Err(c.err("motion.taper", format!("must be at most half of motion.duration ({} s)", s.duration)));
+            }
+        }
+        MotionSection::Record(r) => {
+            c.non_negative("motion.start", r.start, "s")?;
+            c.non_negative("motion.taper", r.taper, "s")?;
+            c.positive("motion.time_compression", r.time_compression, "record s per simulated s")?;
+            c.non_negative("motion.record_start", r.record_start, "s")?;
+            if let Some(d) = r.record_duration {
+                c.positive("motion.record_duration", d, "s")?;
+            }
+            if let Some(p) = r.peak {
+                c.positive("motion.peak", p, "m/s^2")?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks every value of a packing file.
+pub fn packing(p: &PackingFile, file: &str, doc: &Document<'_>) -> Result<()> {
+    let c = Check { file, doc };
+    let s = &p.packing;
+    c.at_least_one("packing.particles", s.particles as u64, "grain")?;
+    c.positive("packing.radius_median", s.radius_median, "m")?;
+    c.non_negative("packing.radius_log_sd", s.radius_log_sd, "(dimensionless)")?;
+    c.positive("packing.radius_min", s.radius_min, "m")?;
+    c.positive("packing.radius_max", s.radius_max, "m")?;
+    if s.radius_min > s.radius_median || s.radius_max < s.radius_median {
+        return Err(c.err("packing.radius_min", "radius_min <= radius_median <= radius_max is required".into()));
+    }
+    c.range("packing.initial_gap", s.initial_gap, 0.0, 5.0, "a fraction of the largest diameter")?;
+    let f = &p.frame;
+    if f.bottom_particles < 3 {
+        return Err(c.err("frame.bottom_particles", "must be at least 3".into()));
+    }
+    c.positive("frame.radius", f.radius, "m")?;
+    if !(f.wall_spacing >= 2.0 * f.radius) {
+        return Err(c.err("frame.wall_spacing", format!("must be at least 2 * frame.radius = {} m", 2.0 * f.radius)));
+    }
+    let inner = (f.bottom_particles - 1) as f64 * 2.0 * f.radius - 2.0 * f.radius;
+    if inner < 2.0 * s.radius_max * 2.0 {
+        return Err(c.err("frame.bottom_particles", format!("inner width {inner} m is too narrow for grains of radius {}", s.radius_max)));
+    }
+    let st = &p.settle;
+    c.positive("settle.density", st.density, "kg/m^3")?;
+    c.non_negative("settle.gravity", st.gravity, "m/s^2")?;
+    c.positive("settle.normal_stiffness", st.normal_stiffness, "N/m")?;
+    c.positive("settle.tangential_stiffness", st.tangential_stiffness, "N/m")?;
+    c.range("settle.friction", st.friction, 0.0, 10.0, "a friction coefficient")?;
+    c.non_negative("settle.normal_damping", st.normal_damping, "N s/m")?;
+    c.non_negative("settle.tangential_damping", st.tangential_damping, "N s/m")?;
+    c.positive("settle.dt", st.dt, "s")?;
+    c.positive("settle.rms_speed_threshold", st.rms_speed_threshold, "m/s")?;
+    c.non_negative("settle.min_time", st.min_time, "s")?;
+    c.positive("settle.max_time", st.max_time, "s")?;
+    if st.max_time < st.min_time {
+        return Err(c.err("settle.max_time", "must be at least settle.min_time".into()));
+    }
+    Ok(())
+}
