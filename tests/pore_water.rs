@@ -7,7 +7,7 @@ use sandquake::particles::{Kind, MassModel, Particles};
 use sandquake::pore::network::OUTSIDE;
 use sandquake::pore::{PoreSettings, PoreStage};
 use sandquake::scene::{FrameGeometry, SceneSpec};
-use sandquake::stages::{Stage, World};
+use sandquake::step::{ForceStage, Kept, World};
 use sandquake::{bench_scene, Simulation, Vec2};
 use std::f64::consts::PI;
 
@@ -74,7 +74,7 @@ fn pore_areas_plus_sectors_equal_the_triangulated_area() {
     for seed in [1u64, 2, 3] {
         let packing = bench_scene::deposit(300, seed);
         let mut world = world_of(&packing);
-        let stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world);
+        let stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world.particles);
         let topo = stage.topology();
         let p = &world.particles;
         // (1) all triangles tile the convex hull: their areas sum to the hull's
@@ -121,7 +121,7 @@ fn pore_areas_plus_sectors_equal_the_triangulated_area() {
             for (i, m) in moves.iter().enumerate() {
                 world.particles.position[i] += *m;
             }
-            stage.run(&mut world).unwrap();
+            stage.add_forces(&mut world, &Kept::default()).unwrap();
         }
         let p = &world.particles;
         let topo = stage.topology();
@@ -168,7 +168,7 @@ fn brute_force_pressure_force(stage: &PoreStage, p: &Particles, i: usize) -> Vec
 fn equal_pressure_gives_no_net_force_and_a_pressure_step_pushes_toward_the_low_side() {
     let packing = bench_scene::deposit(300, 5);
     let mut world = world_of(&packing);
-    let mut stage = PoreStage::new(settings(0.0, 0.0, 0.0), &world);
+    let mut stage = PoreStage::new(settings(0.0, 0.0, 0.0), &world.particles);
     // an interior grain: all its triangles are pores
     let topo = stage.topology().clone();
     let p = world.particles.clone();
@@ -180,7 +180,7 @@ fn equal_pressure_gives_no_net_force_and_a_pressure_step_pushes_toward_the_low_s
     let n = stage.area().len();
     stage.set_pressure(&vec![1.0; n]).unwrap();
     world.force.fill(Vec2::zeros());
-    stage.run(&mut world).unwrap();
+    stage.add_forces(&mut world, &Kept::default()).unwrap();
     // zero to round-off against the scale U r of one arc's force
     assert!(world.force[i].norm() < 1e-10 * 1.0 * p.radius[i], "equal pressure all round: {:?}", world.force[i]);
     // high (2 N/m) on the pores right of the grain, low (0.5 N/m) on the left
@@ -188,7 +188,7 @@ fn equal_pressure_gives_no_net_force_and_a_pressure_step_pushes_toward_the_low_s
     let u: Vec<f64> = c.iter().map(|c| if c.x > p.position[i].x { 2.0 } else { 0.5 }).collect();
     stage.set_pressure(&u).unwrap();
     world.force.fill(Vec2::zeros());
-    stage.run(&mut world).unwrap();
+    stage.add_forces(&mut world, &Kept::default()).unwrap();
     // the stage's pressures for the force are those just set (no flow: permeabilities 0)
     let f = world.force[i];
     let brute = brute_force_pressure_force(&stage, &p, i);
@@ -218,7 +218,7 @@ fn closed_box_keeps_its_water_through_shaking_and_rebuilds() {
     let w = spec.water.as_mut().unwrap();
     w.rebuild_interval = 150;
     w.permeability_frame = Some(0.0);
-    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+    let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
     assert!(sim.pores().unwrap().topology().is_closed(), "the lid closes the box");
     let w0 = sim.pores().unwrap().total_water();
     let r0 = sim.pores().unwrap().rebuilds;
@@ -246,7 +246,7 @@ fn saturated_column_dissipates_monotonically_top_first() {
     let (_, packing) = paper_case("case1");
     let mut world = world_of(&packing);
     world.dt = 1.0e-5; // the explicit flow limit is ~6e-4 s here
-    let mut stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world);
+    let mut stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world.particles);
     let n = stage.area().len();
     stage.set_pressure(&vec![1.0; n]).unwrap();
     let geometry = FrameGeometry::of(&world.particles);
@@ -261,7 +261,7 @@ fn saturated_column_dissipates_monotonically_top_first() {
     for k in 0..40 {
         for _ in 0..500 {
             world.force.fill(Vec2::zeros());
-            stage.run(&mut world).unwrap();
+            stage.add_forces(&mut world, &Kept::default()).unwrap();
         }
         let now = rows(&stage);
         for r in 0..3 {
@@ -287,7 +287,7 @@ fn buoyancy_reduces_contact_forces_by_the_density_ratio() {
     // drain in for the grains to unload
     wet.water.as_mut().unwrap().initial_relaxation = 0.0;
     let mean_force = |spec: SceneSpec| {
-        let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+        let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
         sim.step(100_000).unwrap();
         sim.sample().mean_normal_force
     };
@@ -305,12 +305,12 @@ fn an_unstable_pore_flow_is_refused_then_caught_with_a_diagnosis() {
     spec.motion = sandquake::ground_motion::GroundMotion::still();
     // 30 steps of flow at once: 3e-5 s against the explicit limit of about 6e-6 s
     spec.water.as_mut().unwrap().flow_interval = 30;
-    match Simulation::new(&packing, spec.clone(), 1) {
+    match Simulation::prepared(&packing, spec.clone(), 1) {
         Err(sandquake::Error::Unstable(msg)) => assert!(msg.contains("pore-pressure update"), "{msg}"),
         other => panic!("expected a refusal, got {:?}", other.err()),
     }
     spec.allow_unstable = true;
-    let mut sim = Simulation::new(&packing, spec, 1).unwrap();
+    let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
     let n = sim.pores().unwrap().area().len();
     sim.set_pore_pressure(&vec![0.05; n]).unwrap();
     let err = sim.step(20_000).unwrap_err();
@@ -331,13 +331,13 @@ fn drain(solver: sandquake::pore::PoreSolver, k1: f64, dt: f64, steps: usize) ->
     world.dt = dt;
     let mut s = settings(k1, 0.1 * k1, 0.0);
     s.solver = solver;
-    let mut stage = PoreStage::new(s, &world);
+    let mut stage = PoreStage::new(s, &world.particles);
     let n = stage.area().len();
     stage.set_pressure(&vec![1.0; n]).unwrap();
     let total0 = stage.total_water();
     for _ in 0..steps {
         world.force.fill(Vec2::zeros());
-        stage.run(&mut world)?;
+        stage.add_forces(&mut world, &Kept::default())?;
     }
     let geometry = FrameGeometry::of(&world.particles);
     let region = sandquake::diagnostics::region(&world.particles, &geometry, 0.0);
@@ -384,7 +384,7 @@ fn energy_gradient_force(mut world: World, stage: &mut PoreStage, i: usize, h: f
         let x0 = world.particles.position[i];
         world.particles.position[i] = x0 + dx;
         world.force.fill(Vec2::zeros());
-        stage.run(&mut world).unwrap();
+        stage.add_forces(&mut world, &Kept::default()).unwrap();
         world.particles.position[i] = x0;
         stage.water_energy()
     };
@@ -402,7 +402,7 @@ fn the_gradient_pore_force_is_minus_the_gradient_of_the_water_energy_and_eq3_is_
         let mut s = settings(0.0, 0.0, 0.0); // no flow: the water W stays put
         s.gradient_force = gradient;
         s.ledger_gap_work = false;
-        let mut stage = PoreStage::new(s, &world);
+        let mut stage = PoreStage::new(s, &world.particles);
         let c = stage.centroids(&p);
         // a pressure field with differences across every face
         let u: Vec<f64> = c.iter().map(|c| 0.5 + 40.0 * c.x + 25.0 * c.y + 10.0 * (c.x * 900.0).sin()).collect();
@@ -413,7 +413,7 @@ fn the_gradient_pore_force_is_minus_the_gradient_of_the_water_energy_and_eq3_is_
             let mut w = world_of(&packing);
             w.force.fill(Vec2::zeros());
             stage.set_water(&water).unwrap();
-            stage.run(&mut w).unwrap();
+            stage.add_forces(&mut w, &Kept::default()).unwrap();
             let f = w.force[i];
             stage.set_water(&water).unwrap();
             let g = energy_gradient_force(world_of(&packing), &mut stage, i, 1e-9);
@@ -440,13 +440,13 @@ fn gap_work_is_the_power_of_the_gradient_forces_gap_share_at_the_step_end() {
         let mut s = settings(0.0, 0.0, 0.0);
         s.gradient_force = gradient;
         s.ledger_gap_work = !gradient;
-        let mut stage = PoreStage::new(s, &world);
+        let mut stage = PoreStage::new(s, &world.particles);
         let c = stage.centroids(&world.particles);
         let u: Vec<f64> = c.iter().map(|c| 0.5 + 40.0 * c.x + 25.0 * c.y + 10.0 * (c.x * 900.0).sin()).collect();
         stage.set_pressure(&u).unwrap();
         let mut w = world_of(&packing);
         w.force.fill(Vec2::zeros());
-        stage.run(&mut w).unwrap();
+        stage.add_forces(&mut w, &Kept::default()).unwrap();
         (stage, w)
     };
     let (_, gradient) = forces(true);

@@ -137,7 +137,7 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;
         spec.dt = Some(dt);
-        let sim = Simulation::new(&packing, spec, 1).unwrap();
+        let sim = Simulation::prepared(&packing, spec, 1).unwrap();
         sim.info().warnings.iter().any(|w| w.contains("predicted integrator's limit"))
     };
     // the paper's dt is 0.95 of the predicted limit on this packing (1.05e-6 s)

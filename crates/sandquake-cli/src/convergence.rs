@@ -99,7 +99,6 @@ fn run_variant(case: &Case, packing: &PackingState, v: &Variant, horizon: f64, s
         if let Some(f) = v.flow {
             w.flow_interval = f;
         }
-        w.initial_relaxation = 0.0; // done once, at the case's dt, by `start_state`
     }
     let mut sim = Simulation::new(packing, spec, 1)?;
     let per_sample = (sample_interval / v.dt).round() as u64;
@@ -143,10 +142,7 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
 fn start_state(case: &Case) -> Result<PackingState> {
     let (settled, _) = load_or_settle(case, 1, |_, _| {})?;
     let spec = SceneSpec::from_case(case)?;
-    match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
-        Some(w) => Simulation::relax_under_buoyancy(&settled, &spec, w.initial_relaxation, 1),
-        None => Ok(settled),
-    }
+    sandquake::simulation::start_state(&settled, &spec, 1)
 }
 
 /// Mean radius and number of the free grains.

@@ -115,7 +115,7 @@ impl Simulation {
         let spec = SceneSpec::from_case_file(&file, Path::new(base_dir), "<case_toml>").map_err(to_py)?;
         let n = position.len();
         let state = PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role };
-        let inner = sandquake::Simulation::new(&state, spec, threads).map_err(to_py)?;
+        let inner = sandquake::Simulation::prepared(&state, spec, threads).map_err(to_py)?;
         Ok(Self { inner, duration: file.simulation.duration })
     }
 

@@ -7,7 +7,7 @@
 //! the frame carries no contacts within itself.
 
 use crate::particles::Particles;
-use crate::stages::{Stage, World};
+use crate::step::World;
 use crate::Vec2;
 use parry2d_f64::bounding_volume::Aabb;
 use parry2d_f64::math::Vector as PVec;
@@ -75,15 +75,12 @@ impl VerletBroadPhase {
     }
 }
 
-impl Stage for VerletBroadPhase {
-    fn name(&self) -> &'static str {
-        "broad_phase"
-    }
-    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+impl VerletBroadPhase {
+    /// Rebuilds the list when some particle has moved more than half the skin.
+    pub fn update(&mut self, world: &mut World) {
         if self.needs_rebuild(world) {
             self.rebuild(world);
         }
-        Ok(())
     }
 }
 
@@ -142,7 +139,7 @@ mod tests {
             for x in world.particles.position.iter_mut() {
                 *x += Vec2::new(rng.normal(), rng.normal()) * 1.0e-5;
             }
-            bp.run(&mut world).unwrap();
+            bp.update(&mut world);
             let touching = brute_force_pairs(&world.particles, 0.0);
             for pair in touching {
                 assert!(world.neighbors.pairs.binary_search(&pair).is_ok(), "missing {pair:?}");

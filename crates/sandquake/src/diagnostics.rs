@@ -11,7 +11,7 @@
 use crate::geometry::disk_rectangle_area;
 use crate::particles::Particles;
 use crate::scene::FrameGeometry;
-use crate::stages::ContactView;
+use crate::step::ContactView;
 use std::f64::consts::PI;
 
 /// The pore-water part of a sample.

@@ -5,7 +5,7 @@
 //! shear spring k_w and a dashpot eta_w acting on the horizontal relative displacement.
 
 use crate::particles::{Kind, Particles};
-use crate::stages::{Stage, World};
+use crate::step::{ForceStage, Kept, Ledger, World};
 
 /// One side wall: the bottom-row particle it stands on and its particles from bottom to top.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,15 +75,12 @@ impl WallShear {
     }
 }
 
-impl Stage for WallShear {
-    fn name(&self) -> &'static str {
-        "wall_shear"
-    }
-    fn run(&mut self, world: &mut World) -> crate::Result<()> {
+impl ForceStage for WallShear {
+    fn add_forces(&mut self, world: &mut World, kept: &Kept) -> crate::Result<()> {
         let p = &world.particles;
         // the velocities the kicks move between: the particles' own, or the kept half-step
         // ones under the predicted integrator (whose particle velocities are predicted)
-        let kicked = world.half_step_velocity.kicked(&p.velocity);
+        let kicked = kept.kicked(&p.velocity);
         let (mut dissipated, mut power_next, mut power) = (0.0, 0.0, 0.0);
         let mut link = 0;
         for chain in &self.chains {
@@ -109,6 +106,9 @@ impl Stage for WallShear {
         self.dissipated += dissipated;
         Ok(())
     }
+}
+
+impl Ledger for WallShear {
     fn dissipated_energy(&self) -> f64 {
         self.dissipated
     }

@@ -10,7 +10,7 @@
 
 use crate::case::MotionSection;
 use crate::error::{Error, Result};
-use crate::stages::{GroundState, Stage, World};
+use crate::step::GroundState;
 use std::path::Path;
 
 /// Piecewise-linear ground acceleration with exact velocity and displacement.
@@ -243,24 +243,6 @@ pub fn read_csv_columns(path: &Path, time_col: &str, value_col: &str) -> Result<
         return Err(io("needs at least two samples".into()));
     }
     Ok((t, v))
-}
-
-/// Stage that sets the ground state for the time the step is advancing to.
-pub struct GroundMotionStage {
-    pub motion: GroundMotion,
-}
-
-impl Stage for GroundMotionStage {
-    fn name(&self) -> &'static str {
-        "ground_motion"
-    }
-    fn run(&mut self, world: &mut World) -> Result<()> {
-        world.ground = self.motion.state(world.time + world.dt);
-        Ok(())
-    }
-    fn ground_motion_mut(&mut self) -> Option<&mut GroundMotion> {
-        Some(&mut self.motion)
-    }
 }
 
 #[cfg(test)]

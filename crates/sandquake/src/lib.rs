@@ -13,7 +13,8 @@
 //! - [`contact`]: the contact law composed of normal, tangential and damping sub-models.
 //! - [`frame`]: the laminar shear walls.
 //! - [`ground_motion`]: sine and accelerogram input, integrated without drift.
-//! - [`integrator`], [`stages`], [`simulation`]: the step as a list of stages built from the scene.
+//! - [`step`], [`forces`], [`integrator`]: the step as a typed structure of named stages;
+//!   [`scene`] builds it from a scene spec, [`simulation`] steps it.
 //! - [`timestep`]: stable time step from every stiffness in the scene.
 //! - [`diagnostics`]: porosity, blocks, energies, coordination.
 
@@ -23,6 +24,7 @@ pub mod case;
 pub mod contact;
 pub mod diagnostics;
 pub mod error;
+pub mod forces;
 pub mod frame;
 pub mod geometry;
 pub mod ground_motion;
@@ -33,7 +35,7 @@ pub mod pore;
 pub mod rng;
 pub mod scene;
 pub mod simulation;
-pub mod stages;
+pub mod step;
 pub mod timestep;
 
 pub use error::{Error, Result};

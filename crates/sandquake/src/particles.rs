@@ -67,8 +67,6 @@ pub struct Particles {
     pub position: Vec<Vec2>,
     /// Velocity, m/s.
     pub velocity: Vec<Vec2>,
-    /// Rotation angle, rad (counter-clockwise).
-    pub rotation: Vec<f64>,
     /// Angular velocity, rad/s.
     pub angular_velocity: Vec<f64>,
     /// Radius, m.
@@ -128,7 +126,6 @@ impl Particles {
             rest_position: position.clone(),
             position,
             velocity: vec![Vec2::zeros(); n],
-            rotation: vec![0.0; n],
             angular_velocity: vec![0.0; n],
             radius,
             mass,

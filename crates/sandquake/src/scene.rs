@@ -1,18 +1,20 @@
-//! Building the step from a scene: which stages exist, with which sub-models, at which time step.
+//! From a scene spec to a step: the particles, the stability limits and time step
+//! ([`Scene::build`]), then the stages the scene needs, each with its sub-models
+//! ([`Scene::into_step`]).
 
 use crate::broad_phase::VerletBroadPhase;
 use crate::case::*;
 use crate::contact::{build_contact_stage, LawSummary};
 use crate::error::{Error, Result};
+use crate::forces::{Gravity, GroundWork, WaterAcceleration};
 use crate::frame::{wall_chains, WallShear};
-use crate::ground_motion::{GroundMotion, GroundMotionStage};
-use crate::integrator::{EulerGuard, Kick, KickDrift};
+use crate::ground_motion::GroundMotion;
+use crate::integrator;
 use crate::packing::{PackingState, Role};
-use crate::pore::{PoreSettings, PoreStage};
 use crate::particles::{Kind, MassModel, Particles};
-use crate::stages::{Gravity, GroundWork, ResetForces, Stage, WaterAcceleration, World};
+use crate::pore::{PoreSettings, PoreStage};
+use crate::step::{ContactForces, Shaking, Step, World};
 use crate::timestep::{binding, StabilityLimit};
-use std::ops::Range;
 
 /// Everything that defines a scene besides its particles.
 #[derive(Debug, Clone)]
@@ -154,182 +156,149 @@ pub struct SceneInfo {
     pub warnings: Vec<String>,
 }
 
-/// The assembled step.
-pub struct Assembled {
-    pub world: World,
-    pub stages: Vec<Box<dyn Stage>>,
-    /// Stages that compute forces (run once at start so the first half kick has them).
-    pub force_stages: Range<usize>,
-    /// Index of the contact stage.
-    pub contact_stage: usize,
-    /// Index of the pore-water stage, in saturated scenes with pore pressure.
-    pub pore_stage: Option<usize>,
+/// A scene ready to step: its particles, the stages whose build the time step depends on
+/// (the contact law's, the pore network's), the time step and what `check` reports.
+pub struct Scene {
+    pub particles: Particles,
+    pub spec: SceneSpec,
     pub info: SceneInfo,
+    contacts: Box<dyn ContactForces>,
+    pores: Option<PoreStage>,
 }
 
-/// Turns a packing and a scene spec into a world and its list of stages.
-pub fn assemble(state: &PackingState, spec: &SceneSpec) -> Result<Assembled> {
-    let rigid = spec.frame.walls == WallModelName::Rigid;
-    let kind: Vec<Kind> = state
-        .role
-        .iter()
-        .map(|r| match r {
-            Role::Free => Kind::Free,
-            Role::Wall if rigid => Kind::Ground,
-            Role::Wall => Kind::Wall,
-            Role::Bottom => Kind::Ground,
-        })
-        .collect();
-    let mut particles = Particles::new(state.position.clone(), state.radius.clone(), kind, spec.material.density, spec.mass_model())?;
-    // Frame particles are at rest in a packing; grains carry their settled velocities.
-    for i in particles.free() {
-        particles.velocity[i] = state.velocity[i];
-        particles.angular_velocity[i] = state.angular_velocity[i];
-    }
-    if particles.free().is_empty() {
-        return Err(Error::InvalidArgument("the scene has no free grains".into()));
+impl Scene {
+    /// The particles of a packing under a scene spec, their stability limits and time step
+    /// (refusing a fixed one above the binding limit unless `allow_unstable`).
+    pub fn build(state: &PackingState, spec: SceneSpec) -> Result<Scene> {
+        let rigid = spec.frame.walls == WallModelName::Rigid;
+        let kind: Vec<Kind> = state
+            .role
+            .iter()
+            .map(|r| match r {
+                Role::Free => Kind::Free,
+                Role::Wall if rigid => Kind::Ground,
+                Role::Wall => Kind::Wall,
+                Role::Bottom => Kind::Ground,
+            })
+            .collect();
+        let mut particles = Particles::new(state.position.clone(), state.radius.clone(), kind, spec.material.density, spec.mass_model())?;
+        // Frame particles are at rest in a packing; grains carry their settled velocities.
+        for i in particles.free() {
+            particles.velocity[i] = state.velocity[i];
+            particles.angular_velocity[i] = state.angular_velocity[i];
+        }
+        if particles.free().is_empty() {
+            return Err(Error::InvalidArgument("the scene has no free grains".into()));
+        }
+
+        let (contacts, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
+        let mut limits = stability_limits(&particles, &law, &spec);
+        // the limits that depend on the integrator (contacts, walls); the pore water's come after
+        let integrator_limits = limits.len();
+        // The pore network (saturated scenes with pore pressure) is built on the initial
+        // positions; it adds the water's stiffness and the explicit flow update to the limits.
+        let pores = spec.pore_settings().map(|settings| {
+            let pores = PoreStage::new(settings, &particles);
+            limits.extend(pore_limits(&pores, &particles));
+            pores
+        });
+        let bind = binding(&limits).expect("at least the normal contact limit").clone();
+        let mut warnings = Vec::new();
+        let dt = match spec.dt {
+            None => spec.dt_safety * bind.dt_max,
+            Some(dt) => {
+                if dt > bind.dt_max {
+                    let what = if bind.mass > 0.0 {
+                        format!("k = {:e} N/m, m = {:e} kg, c = {:e} N s/m", bind.stiffness, bind.mass, bind.damping)
+                    } else {
+                        format!("rate = {:e} 1/s", bind.stiffness)
+                    };
+                    let msg = format!(
+                        "dt = {dt:e} s exceeds the stability limit {:e} s of the {} ({what}); use dt <= {:e} s or dt = \"auto\"",
+                        bind.dt_max, bind.name, bind.dt_max
+                    );
+                    if !spec.allow_unstable {
+                        return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));
+                    }
+                    warnings.push(format!("allow_unstable: {msg}"));
+                }
+                dt
+            }
+        };
+        // Stable up to its limit, the predicted integrator is accurate only well below it (its
+        // predicted velocity feeds the dashpots back; docs/accuracy.md).
+        let own = binding(&limits[..integrator_limits]).unwrap_or(&bind);
+        if spec.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * own.dt_max && dt <= own.dt_max {
+            warnings.push(format!(
+                "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s (the {}): stable, but its error rises steeply above about 0.6 of the limit (docs/accuracy.md); dt <= {:.3e} s keeps it accurate",
+                dt / own.dt_max,
+                own.dt_max,
+                own.name,
+                0.5 * own.dt_max
+            ));
+        }
+        let info = SceneInfo {
+            dt,
+            limits,
+            binding: bind,
+            law,
+            geometry: FrameGeometry::of(&particles),
+            stages: Vec::new(),
+            n_free: particles.free().len(),
+            n_wall: particles.walls().len(),
+            n_ground: particles.ground().len(),
+            motion: spec.motion.description.clone(),
+            motion_peak_displacement: spec.motion.peak_displacement(),
+            motion_correction_peak: spec.motion.correction_peak,
+            warnings,
+        };
+        Ok(Scene { particles, spec, info, contacts, pores })
     }
 
-    let (contact, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
-    let mut limits = stability_limits(&particles, &law, spec);
-    // the limits that depend on the integrator (contacts, walls); the pore water's come after
-    let integrator_limits = limits.len();
-    // The pore network (saturated scenes with pore pressure) is built on the initial positions;
-    // it adds the water's stiffness and the explicit flow update to the limits.
-    let pores = spec.pore_settings().map(|settings| {
-        let pores = PoreStage::new(settings, &World::new(particles.clone(), 1.0));
-        let k_w = pores.particle_stiffness(&particles);
-        let p = &particles;
-        let stiffest = p.free().filter(|&i| k_w[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k_w[a]).total_cmp(&(p.mass[b] / k_w[b])));
-        if let Some(i) = stiffest {
-            limits.push(StabilityLimit::new(
-                format!("pore water stiffness on grain {i} (E_w sum |S|^2/A over its pores)"),
-                k_w[i],
-                p.mass[i],
-                0.0,
-            ));
-        }
-        // the flow advances flow_interval steps at once: its limit on dt is that much smaller;
-        // the implicit solver has none
-        if settings.solver == crate::pore::PoreSolver::Explicit {
-            let interval = settings.flow_interval as f64;
-            limits.push(StabilityLimit::rate(
-                format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
-                pores.flow_rate_bound() * interval,
-            ));
-        }
-        pores
-    });
-    let bind = binding(&limits).expect("at least the normal contact limit").clone();
-    let mut warnings = Vec::new();
-    let dt = match spec.dt {
-        None => spec.dt_safety * bind.dt_max,
-        Some(dt) => {
-            if dt > bind.dt_max {
-                let what = if bind.mass > 0.0 {
-                    format!("k = {:e} N/m, m = {:e} kg, c = {:e} N s/m", bind.stiffness, bind.mass, bind.damping)
-                } else {
-                    format!("rate = {:e} 1/s", bind.stiffness)
-                };
-                let msg = format!(
-                    "dt = {dt:e} s exceeds the stability limit {:e} s of the {} ({what}); use dt <= {:e} s or dt = \"auto\"",
-                    bind.dt_max, bind.name, bind.dt_max
-                );
-                if !spec.allow_unstable {
-                    return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));
-                }
-                warnings.push(format!("allow_unstable: {msg}"));
-            }
-            dt
-        }
-    };
-    // Stable up to its limit, the predicted integrator is accurate only well below it (its
-    // predicted velocity feeds the dashpots back): case 1's positions at 50 us, against a
-    // reference at 3.125e-8 s, are off by 9.3e-6, 5.1e-6, 6.9e-7, 2.1e-7 and 1.4e-7 of a mean
-    // radius at 0.95, 0.79, 0.68, 0.59 and 0.47 of the limit (docs/accuracy.md).
-    let own = binding(&limits[..integrator_limits]).unwrap_or(&bind);
-    if spec.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * own.dt_max && dt <= own.dt_max {
-        warnings.push(format!(
-            "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s (the {}): stable, but its error rises steeply above about 0.6 of the limit (docs/accuracy.md); dt <= {:.3e} s keeps it accurate",
-            dt / own.dt_max,
-            own.dt_max,
-            own.name,
-            0.5 * own.dt_max
+    /// The step the scene needs, each stage built for it, and the world it steps; the scene's
+    /// info gets the stage names.
+    pub fn into_step(self) -> (Step, World, SceneInfo) {
+        let Scene { particles, spec, mut info, contacts, pores } = self;
+        let dt = info.dt;
+        let still = spec.motion.input_peak == 0.0;
+        let buoyancy = spec.water.as_ref().map(|w| (spec.material.density - w.density) / spec.material.density).unwrap_or(1.0);
+        let chains = wall_chains(&particles);
+        let laminar = spec.frame.walls == WallModelName::Laminar && !chains.is_empty();
+        let mut step = Step {
+            shaking: (!still).then(|| Shaking { motion: spec.motion.clone(), work: GroundWork::default() }),
+            integrator: integrator::build(spec.integrator, info.law.rotates, &particles, dt, spec.guard.max_step_displacement),
+            broad_phase: VerletBroadPhase::new(spec.broad_phase.skin),
+            gravity: (spec.material.gravity > 0.0).then(|| Gravity::new(&particles, spec.material.gravity, buoyancy)),
+            shaken_water: spec.accelerating_water_fraction().filter(|_| !still).map(|f| WaterAcceleration::new(&particles, f)),
+            contacts,
+            pores,
+            walls: laminar.then(|| WallShear::new(chains, spec.frame.wall_shear_stiffness, spec.frame.wall_shear_damping)),
+        };
+        let mut world = World::new(particles, dt);
+        info.stages = step.stage_names(&mut world);
+        (step, world, info)
+    }
+}
+
+/// The pore water's stability limits: its stiffness on the grain it binds hardest, and the
+/// explicit flow update's rate (none for the implicit solver).
+fn pore_limits(pores: &PoreStage, p: &Particles) -> Vec<StabilityLimit> {
+    let mut limits = Vec::new();
+    let k_w = pores.particle_stiffness(p);
+    let stiffest = p.free().filter(|&i| k_w[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k_w[a]).total_cmp(&(p.mass[b] / k_w[b])));
+    if let Some(i) = stiffest {
+        limits.push(StabilityLimit::new(format!("pore water stiffness on grain {i} (E_w sum |S|^2/A over its pores)"), k_w[i], p.mass[i], 0.0));
+    }
+    // the flow advances flow_interval steps at once: its limit on dt is that much smaller
+    let settings = pores.settings();
+    if settings.solver == crate::pore::PoreSolver::Explicit {
+        let interval = settings.flow_interval as f64;
+        limits.push(StabilityLimit::rate(
+            format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
+            pores.flow_rate_bound() * interval,
         ));
     }
-
-    let geometry = FrameGeometry::of(&particles);
-    let buoyancy = spec.water.as_ref().map(|w| (spec.material.density - w.density) / spec.material.density).unwrap_or(1.0);
-    let chains = wall_chains(&particles);
-    let (n_free, n_wall, n_ground) = (particles.free().len(), particles.walls().len(), particles.ground().len());
-
-    let mut stages: Vec<Box<dyn Stage>> = Vec::new();
-    let still = spec.motion.input_peak == 0.0;
-    if !still {
-        stages.push(Box::new(GroundMotionStage { motion: spec.motion.clone() }));
-    }
-    let rotates = law.rotates;
-    let integrator = spec.integrator;
-    stages.push(match (integrator, rotates) {
-        (IntegratorName::VelocityVerlet, true) => Box::new(KickDrift::<true>::verlet()),
-        (IntegratorName::VelocityVerlet, false) => Box::new(KickDrift::<false>::verlet()),
-        (IntegratorName::SymplecticEuler, true) => Box::new(KickDrift::<true>::euler()),
-        (IntegratorName::SymplecticEuler, false) => Box::new(KickDrift::<false>::euler()),
-        (IntegratorName::VelocityVerletPredicted, true) => Box::new(KickDrift::<true, true>::predicted()),
-        (IntegratorName::VelocityVerletPredicted, false) => Box::new(KickDrift::<false, true>::predicted()),
-    });
-    let force_start = stages.len();
-    stages.push(Box::new(VerletBroadPhase::new(spec.broad_phase.skin)));
-    stages.push(Box::new(ResetForces));
-    if spec.material.gravity > 0.0 {
-        stages.push(Box::new(Gravity::new(&particles, spec.material.gravity, buoyancy)));
-    }
-    if let Some(fraction) = spec.accelerating_water_fraction().filter(|_| !still) {
-        stages.push(Box::new(WaterAcceleration::new(&particles, fraction)));
-    }
-    let contact_stage = stages.len();
-    stages.push(contact);
-    let pore_stage = pores.map(|pores| {
-        stages.push(Box::new(pores));
-        stages.len() - 1
-    });
-    if !rigid && !chains.is_empty() {
-        stages.push(Box::new(WallShear::new(chains, spec.frame.wall_shear_stiffness, spec.frame.wall_shear_damping)));
-    }
-    let force_stages = force_start..stages.len();
-    let guard = spec.guard.max_step_displacement;
-    stages.push(match (integrator, rotates) {
-        (IntegratorName::VelocityVerlet, true) => Box::new(Kick::<true>::new(&particles, dt, guard)),
-        (IntegratorName::VelocityVerlet, false) => Box::new(Kick::<false>::new(&particles, dt, guard)),
-        (IntegratorName::VelocityVerletPredicted, true) => Box::new(Kick::<true, true>::new(&particles, dt, guard)),
-        (IntegratorName::VelocityVerletPredicted, false) => Box::new(Kick::<false, true>::new(&particles, dt, guard)),
-        (IntegratorName::SymplecticEuler, _) => Box::new(EulerGuard::new(&particles, dt, guard)),
-    });
-    if !still {
-        stages.push(Box::new(GroundWork::default()));
-    }
-    let info = SceneInfo {
-        dt,
-        limits,
-        binding: bind,
-        law,
-        geometry,
-        stages: stages.iter().map(|s| s.name()).collect(),
-        n_free,
-        n_wall,
-        n_ground,
-        motion: spec.motion.description.clone(),
-        motion_peak_displacement: spec.motion.peak_displacement(),
-        motion_correction_peak: spec.motion.correction_peak,
-        warnings,
-    };
-    let mut world = World::new(particles, dt);
-    if integrator == IntegratorName::VelocityVerletPredicted {
-        // the initial velocities until the first drift sets the half-step ones
-        let p = &world.particles;
-        world.half_step_velocity = crate::stages::HalfStepVelocity { linear: p.velocity.clone(), angular: p.angular_velocity.clone() };
-    }
-    Ok(Assembled { world, stages, force_stages, contact_stage, pore_stage, info })
+    limits
 }
 
 /// Every stability limit of the scene (see [`crate::timestep`]).

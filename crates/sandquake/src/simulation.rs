@@ -1,23 +1,23 @@
-//! The simulation: a world and its stages, stepped in a thread pool.
+//! The simulation: a world and its step, stepped in a thread pool, and the preparation phase
+//! a saturated scene starts from ([`start_state`]).
 
 use crate::case::Case;
 use crate::diagnostics::{self, SeriesSample};
 use crate::error::{Error, Result};
 use crate::packing::{PackingState, Role};
-use crate::scene::{assemble, SceneInfo, SceneSpec};
-use crate::stages::{ContactView, Stage, World};
-use std::time::{Duration, Instant};
+use crate::forces::{GroundWork, WaterAcceleration};
+use crate::scene::{Scene, SceneInfo, SceneSpec};
+use crate::step::{ContactView, Direct, Shaking, Step, Timed, World};
+use std::time::Duration;
 
-/// A running scene.
+/// A running scene: its world and its step, stepped in a thread pool.
 pub struct Simulation {
     world: World,
-    stages: Vec<Box<dyn Stage>>,
-    contact_stage: usize,
-    pore_stage: Option<usize>,
+    step: Step,
     info: SceneInfo,
     pool: Option<rayon::ThreadPool>,
     /// Wall time spent in each stage, when timing is on.
-    stage_time: Option<Vec<Duration>>,
+    timed: Option<Timed>,
     /// kinetic + potential + dissipated energy at the start of the ledger, J.
     initial_energy: f64,
     /// Initial kinetic + contact elastic energy, J: the smallest scale of the relative residual.
@@ -25,6 +25,30 @@ pub struct Simulation {
     /// Displaced water mass over grain mass, when the scene's water accelerates with the box
     /// (`water.accelerates_with_ground`): for a still scene given a motion later.
     accelerating_water: Option<f64>,
+}
+
+/// The state a scene starts from: the packing as given, or, for a saturated scene with pore
+/// pressure and `water.initial_relaxation` > 0, the packing relaxed that long under buoyant
+/// weight with static water and no shaking, the state its pores close on (W = A, U = 0). The
+/// one preparation phase `run`, Python and `convergence` share; a study of several variants can
+/// start them all from one relaxed state.
+pub fn start_state(state: &PackingState, spec: &SceneSpec, threads: usize) -> Result<PackingState> {
+    match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
+        Some(w) => relax_under_buoyancy(state, spec, w.initial_relaxation, threads),
+        None => Ok(state.clone()),
+    }
+}
+
+/// The packing relaxed for `duration` s under buoyant weight with static water and no shaking.
+pub fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
+    let mut s = spec.clone();
+    if let Some(w) = s.water.as_mut() {
+        w.pore_pressure = false;
+    }
+    s.motion = crate::ground_motion::GroundMotion::still();
+    let mut sim = Simulation::new(state, s, threads)?;
+    sim.step((duration / sim.dt()).round() as u64)?;
+    Ok(sim.packing_state(&state.role))
 }
 
 /// Energies of the scene, J (per metre of depth: the scene is 2D).
@@ -49,18 +73,12 @@ impl Energy {
 }
 
 impl Simulation {
-    /// Assembles the scene. `threads` = 0 uses rayon's global pool, otherwise a pool of that many
-    /// threads. Results do not depend on the thread count.
+    /// The scene of a packing as given (no preparation phase: see [`start_state`]).
+    /// `threads` = 0 uses rayon's global pool, otherwise a pool of that many threads. Results
+    /// do not depend on the thread count.
     pub fn new(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
-        let relaxed;
-        let state = match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
-            Some(w) => {
-                relaxed = Self::relax_under_buoyancy(state, &spec, w.initial_relaxation, threads)?;
-                &relaxed
-            }
-            None => state,
-        };
-        let a = assemble(state, &spec)?;
+        let accelerating_water = spec.accelerating_water_fraction();
+        let (step, world, info) = Scene::build(state, spec)?.into_step();
         let pool = if threads == 0 {
             None
         } else {
@@ -71,88 +89,40 @@ impl Simulation {
                     .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
             )
         };
-        let mut sim = Self {
-            world: a.world,
-            stages: a.stages,
-            contact_stage: a.contact_stage,
-            pore_stage: a.pore_stage,
-            info: a.info,
-            pool,
-            stage_time: None,
-            initial_energy: 0.0,
-            energy_scale: 0.0,
-            accelerating_water: spec.accelerating_water_fraction(),
-        };
+        let mut sim = Self { world, step, info, pool, timed: None, initial_energy: 0.0, energy_scale: 0.0, accelerating_water };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
-        // Forces at t = 0, so the first half kick has them.
-        let range = a.force_stages;
-        let (world, stages) = (&mut sim.world, &mut sim.stages);
-        let run = || -> Result<()> {
-            for s in &mut stages[range] {
-                s.run(world)?;
-            }
-            Ok(())
-        };
+        // Forces at t = 0, so the first kick has them.
+        let (world, step) = (&mut sim.world, &mut sim.step);
+        let mut run = || step.forces(world, &mut Direct);
         match &sim.pool {
             Some(p) => p.install(run)?,
             None => run()?,
         }
         // the ledger starts here (what the first force evaluation booked is in it)
         sim.initial_energy = sim.energy().total();
-        sim.energy_scale = diagnostics::kinetic_energy(&sim.world.particles) + sim.stages[sim.contact_stage].potential_energy(&sim.world);
+        sim.energy_scale = diagnostics::kinetic_energy(&sim.world.particles) + sim.step.contacts.potential_energy(&sim.world);
         Ok(sim)
     }
 
-    /// The packing relaxed for `duration` s under buoyant weight with static water and no
-    /// shaking: the state a saturated run closes its pores on (public so that a study of
-    /// several variants can start them all from one relaxed state).
-    pub fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
-        let mut s = spec.clone();
-        if let Some(w) = s.water.as_mut() {
-            w.pore_pressure = false;
-        }
-        s.motion = crate::ground_motion::GroundMotion::still();
-        let mut sim = Self::new(state, s, threads)?;
-        sim.step((duration / sim.dt()).round() as u64)?;
-        Ok(sim.packing_state(&state.role))
+    /// The scene of a packing after its preparation phase ([`start_state`]).
+    pub fn prepared(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
+        let start = start_state(state, &spec, threads)?;
+        Self::new(&start, spec, threads)
     }
 
-    /// A simulation of a case, from its (settled) packing.
+    /// A simulation of a case, from its (settled) packing, after the preparation phase.
     pub fn from_case(case: &Case, packing: &PackingState, threads: usize) -> Result<Self> {
-        Self::new(packing, SceneSpec::from_case(case)?, threads)
+        Self::prepared(packing, SceneSpec::from_case(case)?, threads)
     }
 
     /// Advances `n` steps. On a blow-up the state is left at the failing step.
     pub fn step(&mut self, n: u64) -> Result<()> {
-        let (world, stages, timing) = (&mut self.world, &mut self.stages, &mut self.stage_time);
+        let (world, step, timed) = (&mut self.world, &mut self.step, &mut self.timed);
         let mut run = || -> Result<()> {
-            for _ in 0..n {
-                match timing {
-                    None => {
-                        for s in stages.iter_mut() {
-                            s.run(world)?;
-                        }
-                        for s in stages.iter_mut() {
-                            s.end_step(world);
-                        }
-                    }
-                    Some(times) => {
-                        for (s, t) in stages.iter_mut().zip(times.iter_mut()) {
-                            let t0 = Instant::now();
-                            s.run(world)?;
-                            *t += t0.elapsed();
-                        }
-                        for (s, t) in stages.iter_mut().zip(times.iter_mut()) {
-                            let t0 = Instant::now();
-                            s.end_step(world);
-                            *t += t0.elapsed();
-                        }
-                    }
-                }
-                world.step += 1;
-                world.time = world.step as f64 * world.dt;
+            match timed {
+                None => (0..n).try_for_each(|_| step.advance(world, &mut Direct)),
+                Some(t) => (0..n).try_for_each(|_| step.advance(world, t)),
             }
-            Ok(())
         };
         match &self.pool {
             Some(p) => p.install(run),
@@ -162,12 +132,12 @@ impl Simulation {
 
     /// Turns per-stage timing on (it costs two clock reads per stage and step).
     pub fn enable_timings(&mut self) {
-        self.stage_time = Some(vec![Duration::ZERO; self.stages.len()]);
+        self.timed = Some(Timed::default());
     }
 
-    /// Wall time per stage so far (stage name, time), when timing is on.
+    /// Wall time per stage so far (stage name, time), in step order, when timing is on.
     pub fn timings(&self) -> Option<Vec<(&'static str, Duration)>> {
-        self.stage_time.as_ref().map(|t| self.stages.iter().map(|s| s.name()).zip(t.iter().copied()).collect())
+        self.timed.as_ref().map(|t| t.times.clone())
     }
 
     pub fn time(&self) -> f64 {
@@ -191,12 +161,12 @@ impl Simulation {
 
     /// The contact list of the last step.
     pub fn contacts(&self) -> ContactView<'_> {
-        self.stages[self.contact_stage].contacts().expect("the contact stage holds contacts")
+        self.step.contacts.view()
     }
 
     /// The pore network, in saturated scenes with pore pressure.
     pub fn pores(&self) -> Option<&crate::pore::PoreStage> {
-        self.pore_stage.and_then(|k| self.stages[k].pores())
+        self.step.pores.as_ref()
     }
 
     /// Sets the excess pressure of every pore, N/m (saturated scenes with pore pressure).
@@ -210,8 +180,7 @@ impl Simulation {
     }
 
     fn pores_mut(&mut self) -> Result<&mut crate::pore::PoreStage> {
-        let k = self.pore_stage.ok_or_else(|| Error::InvalidArgument("the scene has no pore network".into()))?;
-        Ok(self.stages[k].pores_mut().expect("the pore stage holds the network"))
+        self.step.pores.as_mut().ok_or_else(|| Error::InvalidArgument("the scene has no pore network".into()))
     }
 
     /// Sets the velocity of every particle (m/s). Frame particles moving with the ground are
@@ -253,29 +222,15 @@ impl Simulation {
         self.info.motion = motion.description.clone();
         self.info.motion_peak_displacement = motion.peak_displacement();
         self.info.motion_correction_peak = motion.correction_peak;
-        if let Some(m) = self.stages.iter_mut().find_map(|s| s.ground_motion_mut()) {
-            *m = motion;
-            return;
-        }
-        self.insert_stage(0, Box::new(crate::ground_motion::GroundMotionStage { motion }));
-        if let Some(fraction) = self.accelerating_water {
-            let at = self.contact_stage;
-            self.insert_stage(at, Box::new(crate::stages::WaterAcceleration::joining(&self.world.particles, fraction)));
-        }
-        let end = self.stages.len();
-        self.insert_stage(end, Box::new(crate::stages::GroundWork::default()));
-    }
-
-    /// Inserts a stage at `at`, keeping the stage indices, timings and names in step.
-    fn insert_stage(&mut self, at: usize, stage: Box<dyn Stage>) {
-        self.info.stages.insert(at, stage.name());
-        self.stages.insert(at, stage);
-        if self.contact_stage >= at {
-            self.contact_stage += 1;
-        }
-        self.pore_stage = self.pore_stage.map(|k| if k >= at { k + 1 } else { k });
-        if let Some(t) = self.stage_time.as_mut() {
-            t.insert(at, Duration::ZERO);
+        match &mut self.step.shaking {
+            Some(s) => s.motion = motion,
+            None => {
+                self.step.shaking = Some(Shaking { motion, work: GroundWork::default() });
+                if let Some(fraction) = self.accelerating_water {
+                    self.step.shaken_water = Some(WaterAcceleration::joining(&self.world.particles, fraction));
+                }
+                self.info.stages = self.step.stage_names(&mut self.world);
+            }
         }
     }
 
@@ -288,17 +243,18 @@ impl Simulation {
 
     /// The energy ledger now.
     pub fn energy(&self) -> Energy {
+        let ledgers = self.step.ledgers();
         Energy {
             kinetic: diagnostics::kinetic_energy(&self.world.particles),
-            potential: self.stages.iter().map(|s| s.potential_energy(&self.world)).sum(),
-            dissipated: self.stages.iter().map(|s| s.dissipated_energy()).sum(),
-            work_input: self.stages.iter().map(|s| s.work_input()).sum(),
+            potential: ledgers.iter().map(|(_, s)| s.potential_energy(&self.world)).sum(),
+            dissipated: ledgers.iter().map(|(_, s)| s.dissipated_energy()).sum(),
+            work_input: ledgers.iter().map(|(_, s)| s.work_input()).sum(),
         }
     }
 
     /// The ledger per stage of the step: (name, potential, dissipated, work input), J.
     pub fn energy_by_stage(&self) -> Vec<(&'static str, f64, f64, f64)> {
-        self.stages.iter().map(|s| (s.name(), s.potential_energy(&self.world), s.dissipated_energy(), s.work_input())).collect()
+        self.step.ledgers().into_iter().map(|(name, s)| (name, s.potential_energy(&self.world), s.dissipated_energy(), s.work_input())).collect()
     }
 
     /// Energy-balance residual, J: kinetic + potential + dissipated - work input, less the same
@@ -318,7 +274,7 @@ impl Simulation {
     /// is arbitrary).
     pub fn energy_residual_relative(&self) -> f64 {
         let e = self.energy();
-        let turnover: f64 = self.stages.iter().map(|s| s.work_turnover()).sum();
+        let turnover: f64 = self.step.ledgers().iter().map(|(_, s)| s.work_turnover()).sum();
         let scale = turnover.max(e.dissipated.abs()).max(self.energy_scale);
         self.residual_of(&e) / scale.max(f64::MIN_POSITIVE)
     }

@@ -12,7 +12,7 @@ pub mod tangential;
 
 use crate::case::{ContactSection, DampingLaw, NormalLaw, TangentialLaw};
 use crate::error::{Error, Result};
-use crate::stages::{ContactView, Stage, World};
+use crate::step::{ContactForces, ContactView, ForceStage, Kept, Ledger, World};
 use crate::Vec2;
 use damping::{Dashpot, DampingModel, Undamped};
 use normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
@@ -175,13 +175,14 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 ///
 /// With `HALF` (the predicted velocity-Verlet integrator) the particles' velocities are the
 /// predicted full-step ones, which the dashpots see, and the tangential spring is stretched at
-/// the rate of the kept half-step velocities ([`World::half_step_velocity`]), the one the drift
+/// the rate of the kept half-step velocities ([`Kept`]), the one the drift
 /// moved the particles with, so the spring stays consistent with the positions.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
     law: &ContactLaw<N, T, D>,
     world: &World,
+    kept: &Kept,
     pair: [u32; 2],
     normal_state: &mut N::State,
     tangential_state: &mut T::State,
@@ -206,7 +207,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
         let stored = T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0;
         let booked = dissipative && (last.normal != 0.0 || last.tangential != 0.0);
         if stored || booked {
-            let (approach, slip) = kicked_rates::<HALF>(world, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
+            let (approach, slip) = kicked_rates::<HALF>(world, kept, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
             if stored {
                 *dissipated += law.tangential.opened(tangential_state, slip, world.dt, law.tangential.slipped(*tangential_force, *normal_force));
             }
@@ -233,7 +234,7 @@ fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: 
     }
     let (approach, slip) = rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, T::ROTATES);
     // the rates the kicks move between: the same, or the kept half-step ones under HALF
-    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(world, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
+    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(world, kept, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
     let history = *normal_state;
     // With HALF (the predicted integrator), a contact that closed during the last step gets the
     // share of the dashpot impulse it was closed for: the dashpots switch on with a jump
@@ -358,8 +359,8 @@ fn rates(v: &[Vec2], w: &[f64], i: usize, j: usize, n: Vec2, ri: f64, rj: f64, r
 /// the particles' own otherwise.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kicked_rates<const HALF: bool>(world: &World, i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
-    let h = &world.half_step_velocity;
+fn kicked_rates<const HALF: bool>(world: &World, kept: &Kept, i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
+    let h = kept;
     let p = &world.particles;
     if HALF {
         rates(&h.linear, &h.angular, i, j, n, ri, rj, rotates)
@@ -379,20 +380,18 @@ fn rebook(last: &mut DissipativeState, approach: f64, slip: f64, normal: f64, ta
     *last = DissipativeState { normal, tangential, power: power(normal, tangential) };
 }
 
-impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage<N, T, D> {
-    fn name(&self) -> &'static str {
-        "contacts"
-    }
-
-    fn run(&mut self, world: &mut World) -> Result<()> {
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ForceStage for ContactStage<N, T, D> {
+    fn add_forces(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
         // which kernel: decided once per step, not per pair
-        if world.predicts_velocities() {
-            self.run_pairs::<true>(world)
+        if kept.is_kept() {
+            self.run_pairs::<true>(world, kept)
         } else {
-            self.run_pairs::<false>(world)
+            self.run_pairs::<false>(world, kept)
         }
     }
+}
 
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> Ledger for ContactStage<N, T, D> {
     fn potential_energy(&self, world: &World) -> f64 {
         self.stored_energy(world)
     }
@@ -400,9 +399,11 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Stage for ContactStage
     fn dissipated_energy(&self) -> f64 {
         self.dissipated
     }
+}
 
-    fn contacts(&self) -> Option<ContactView<'_>> {
-        Some(ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force })
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for ContactStage<N, T, D> {
+    fn view(&self) -> ContactView<'_> {
+        ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force }
     }
 }
 
@@ -411,7 +412,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     /// inlined: each kernel is its own function, laid out on its own (inlined into `run`, the
     /// predicted kernel's extra code cost the velocity-Verlet one 12 %).
     #[inline(never)]
-    fn run_pairs<const HALF: bool>(&mut self, world: &mut World) -> Result<()> {
+    fn run_pairs<const HALF: bool>(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
         if self.generation != world.neighbors.generation {
             let pairs = std::mem::take(&mut world.neighbors.pairs);
             self.remap(&pairs);
@@ -431,6 +432,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                     let pf = pair_kernel::<N, T, D, HALF>(
                         &law,
                         world,
+                        kept,
                         self.pairs[k],
                         &mut self.normal_state[k],
                         &mut self.tangential_state[k],
@@ -467,7 +469,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                 .map(|(((((((pairs, ns), ts), nf), tf), out), ds), touching)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k], &mut touching[k], started);
+                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, kept, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k], &mut touching[k], started);
                     }
                     (m, d)
                 })
@@ -532,11 +534,11 @@ pub struct LawSummary {
 
 /// Builds the contact stage the case asks for: one monomorphised [`ContactStage`] per
 /// combination of sub-models.
-pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<dyn Stage>, LawSummary) {
+pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<dyn ContactForces>, LawSummary) {
     fn finish<N: NormalModel, T: TangentialModel, D: DampingModel>(
         law: ContactLaw<N, T, D>,
         max_overlap_ratio: f64,
-    ) -> (Box<dyn Stage>, LawSummary) {
+    ) -> (Box<dyn ContactForces>, LawSummary) {
         let summary = LawSummary {
             normal_stiffness: law.normal.max_stiffness(),
             tangential_stiffness: law.tangential.stiffness(),
@@ -552,7 +554,7 @@ pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<d
         t: T,
         c: &ContactSection,
         m: f64,
-    ) -> (Box<dyn Stage>, LawSummary) {
+    ) -> (Box<dyn ContactForces>, LawSummary) {
         match c.damping {
             DampingLaw::None {} => finish(ContactLaw { normal: n, tangential: t, damping: Undamped }, m),
             DampingLaw::Dashpot { normal, tangential } => {
@@ -560,7 +562,7 @@ pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<d
             }
         }
     }
-    fn with_tangential<N: NormalModel>(n: N, c: &ContactSection, m: f64) -> (Box<dyn Stage>, LawSummary) {
+    fn with_tangential<N: NormalModel>(n: N, c: &ContactSection, m: f64) -> (Box<dyn ContactForces>, LawSummary) {
         match c.tangential {
             TangentialLaw::None {} => with_damping(n, Frictionless, c, m),
             TangentialLaw::Coulomb { stiffness, friction } => with_damping(n, CoulombSpring { stiffness, friction }, c, m),

@@ -26,28 +26,21 @@
 //! before the displacement rebuild (`2A <= d P + 4 d^2`, d = `rebuild_displacement`, P the
 //! perimeter: no vertex moving less than d can change the sign of a thicker one).
 //!
-//! A rebuild maps the old pressure field onto the new pores: each new pore takes the
-//! area-weighted mean of the old pressures sampled at the centroids of its triangles (located in
-//! the old triangulation at the current positions; U = 0 where that was the outside), and its
-//! water follows from that pressure, so the pressure field stays continuous. In a closed scene
-//! (no outside at all) the difference between the water before and after, which is the sampling
-//! error of that mean, is spread over the pores in proportion to their area: the total water is
-//! exactly the same (round-off) and the pressures shift uniformly by about E_w times that
-//! relative error. In an open scene the difference is exchanged with the outside reservoir and
-//! booked (`rebuild_exchange`), so `total water + outflow` is conserved exactly either way;
-//! spreading it instead would shift every pressure by E_w times a triangle's share of the total
-//! area each time a surface triangle changes sides.
+//! A rebuild maps the old pressure field onto the new pores (see [`remap`]).
 
+pub mod diagnostics;
 pub mod faces;
+mod implicit;
 pub mod network;
+mod remap;
 pub mod triangulation;
 
-use crate::diagnostics::Region;
 use crate::error::Result;
 use crate::particles::Particles;
-use crate::stages::{Stage, World};
+use crate::step::{ForceStage, Kept, Ledger, World};
 use crate::Vec2;
 use faces::Faces;
+use implicit::ImplicitScratch;
 use network::{Topology, OUTSIDE};
 use triangulation::{regular_triangulation, Triangulation};
 
@@ -109,25 +102,22 @@ pub enum PoreSolver {
     },
 }
 
-/// Darcy flux from pore a to pore b, m^2/s (Eqs. 8-10): K A_ab (U_a - U_b) / E_w with
-/// A_ab = W_a W_b / (A_a + A_b). With K dt = 1 one step moves exactly the W' of Eq. 7, which
-/// makes the two pressures equal (Eq. 6).
+/// The Darcy transfer of Eqs. 8-11 across one link, m^2: `scale` K A_ab (U_a - U_b), with K the
+/// link's permeability (1/s), A_ab its coupling area ([`coupling_area`], Eq. 10) and U_a - U_b
+/// the pressure difference (N/m). With `scale` = dt / E_w it is the water that moves from a to
+/// b in a time dt (the explicit flow); with `scale` = 1 and a unit difference it is K A_ab, the
+/// implicit solver's link conductance times E_w. With K dt = 1 one step moves exactly the W' of
+/// Eq. 7, which makes the two pressures equal (Eq. 6). The one implementation of the flux law:
+/// the face loop, the implicit solver and the unit tests all call it.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn darcy_flux(permeability: f64, water_a: f64, area_a: f64, pressure_a: f64, water_b: f64, area_b: f64, pressure_b: f64, bulk_modulus: f64) -> f64 {
-    permeability * (water_a * water_b / (area_a + area_b)) * (pressure_a - pressure_b) / bulk_modulus
-}
-
-/// Darcy flux from pore a to the outside reservoir (U = 0, A_ab = W_a), m^2/s.
-#[inline(always)]
-pub fn darcy_flux_to_outside(permeability: f64, water_a: f64, pressure_a: f64, bulk_modulus: f64) -> f64 {
-    permeability * water_a * pressure_a / bulk_modulus
+pub fn darcy_transfer(scale: f64, permeability: f64, coupling_area: f64, pressure_difference: f64) -> f64 {
+    scale * permeability * coupling_area * pressure_difference
 }
 
 /// A_ab of Eq. 10 between pore `a` and pore `b` or the [`OUTSIDE`] (m^2): W_a W_b / (A_a + A_b),
 /// or W_a to the outside.
 #[inline(always)]
-fn coupling_area(water: &[f64], area: &[f64], a: u32, b: u32) -> f64 {
+pub fn coupling_area(water: &[f64], area: &[f64], a: u32, b: u32) -> f64 {
     let a = a as usize;
     if b == OUTSIDE {
         water[a]
@@ -135,6 +125,7 @@ fn coupling_area(water: &[f64], area: &[f64], a: u32, b: u32) -> f64 {
         water[a] * water[b as usize] / (area[a] + area[b as usize])
     }
 }
+
 
 /// A pore triangle: its corners and its pore.
 #[derive(Debug, Clone, Copy)]
@@ -201,7 +192,7 @@ fn exact_corner(o: Vec2, x: Vec2, y: Vec2) -> f64 {
 
 impl PoreStage {
     /// Builds the network on the current positions, with W = A (zero excess pressure).
-    pub fn new(settings: PoreSettings, world: &World) -> Self {
+    pub fn new(settings: PoreSettings, p: &Particles) -> Self {
         let mut s = Self {
             settings,
             topo: Topology::default(),
@@ -226,9 +217,9 @@ impl PoreStage {
             rebuilds: 0,
             gap_work: 0.0,
             gap_power_last: 0.0,
-            gap_force: vec![Vec2::zeros(); world.particles.len()],
+            gap_force: vec![Vec2::zeros(); p.len()],
         };
-        s.rebuild(world);
+        s.rebuild(p, 0.0);
         s
     }
 
@@ -385,7 +376,7 @@ impl PoreStage {
             let du = u[l] - u[r];
             f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
             if FLOW {
-                let q = dt_ew * f.grain_permeability(k, eps, k1, k2) * (w[l] * w[r] / (a[l] + a[r])) * du;
+                let q = darcy_transfer(dt_ew, f.grain_permeability(k, eps, k1, k2), coupling_area(w, a, l as u32, r as u32), du);
                 dwater[l] -= q;
                 dwater[r] += q;
             }
@@ -402,7 +393,7 @@ impl PoreStage {
                     continue;
                 }
                 let akl = if l == OUTSIDE { coupling_area(w, a, r, l) } else { coupling_area(w, a, l, r) };
-                let q = dt_ew * perm * akl * du;
+                let q = darcy_transfer(dt_ew, perm, akl, du);
                 if l == OUTSIDE {
                     outflow -= q;
                 } else {
@@ -447,8 +438,9 @@ impl PoreStage {
     }
 
     /// Rebuilds the triangulation and pores on the current positions, mapping the water.
-    pub fn rebuild(&mut self, world: &World) {
-        let p = &world.particles;
+    /// `ground_displacement` (m) is the ground's, for the displacement check against the next
+    /// rebuild.
+    pub fn rebuild(&mut self, p: &Particles, ground_displacement: f64) {
         // the water's energy on the old network at the current positions (the pressures the
         // mapping samples stay those of the last step)
         let energy_before = if self.rebuilds > 0 {
@@ -496,7 +488,7 @@ impl PoreStage {
         if self.rebuilds > 0 {
             self.rebuild_energy += self.water_energy() - energy_before;
         }
-        self.reference = world.ground_frame_positions();
+        self.reference = crate::step::ground_frame_positions(p, ground_displacement);
         self.steps_since_rebuild = 0;
         self.inverted = false;
         self.rebuilds += 1;
@@ -515,37 +507,6 @@ impl PoreStage {
     }
 
     /// Maps the old pressures onto the new pores (see the module doc).
-    fn map_water(&mut self, old: &Topology, p: &Particles) {
-        let ew = self.settings.bulk_modulus;
-        let old_pressure = std::mem::take(&mut self.pressure);
-        let old_water = std::mem::take(&mut self.water);
-        let locator = Locator::new(old, p);
-        let n = self.topo.n_pores;
-        // area-weighted old pressure over each new pore's triangles (outside counts as U = 0)
-        let mut weighted = vec![0.0; n];
-        for &t in &self.topo.pore_triangles {
-            let (a, c) = Self::triangle_void_area(p, self.topo.triangles[t as usize]);
-            let q = locator.pore_at(old, p, c);
-            if q != OUTSIDE {
-                weighted[self.topo.triangle_pore[t as usize] as usize] += a * old_pressure[q as usize];
-            }
-        }
-        let mut water: Vec<f64> = (0..n).map(|k| self.area[k] / (1.0 - weighted[k] / self.area[k] / ew)).collect();
-        let residual = old_water.iter().sum::<f64>() - water.iter().sum::<f64>();
-        if old.is_closed() && self.topo.is_closed() {
-            // Closed scene: the same water, spread in proportion to area (a uniform shift of
-            // about E_w residual / total area, at the level of the sampling error).
-            let total: f64 = self.area.iter().sum();
-            for (w, a) in water.iter_mut().zip(&self.area) {
-                *w += residual * a / total;
-            }
-        } else {
-            // Open scene: the difference is exchanged with the outside reservoir, and booked.
-            self.outflow += residual;
-            self.rebuild_exchange += residual;
-        }
-        self.water = water;
-    }
 
     /// Largest particle displacement (ground frame) since the last rebuild exceeds the setting.
     fn moved_too_far(&self, world: &World) -> bool {
@@ -591,233 +552,7 @@ impl PoreStage {
         d.into_iter().fold(0.0, f64::max)
     }
 
-    /// Pore centroids (area-weighted centroids of their triangles), m.
-    pub fn centroids(&self, p: &Particles) -> Vec<Vec2> {
-        let n = self.topo.n_pores;
-        let mut sum = vec![Vec2::zeros(); n];
-        let mut w = vec![0.0; n];
-        for t in &self.triangles {
-            let [a, b, c] = t.v.map(|v| p.position[v as usize]);
-            let area = 0.5 * (b - a).perp(&(c - a));
-            sum[t.pore as usize] += (a + b + c) * (area / 3.0);
-            w[t.pore as usize] += area;
-        }
-        sum.iter().zip(&w).map(|(s, w)| s / *w).collect()
-    }
 
-    /// Area-weighted mean excess pressure of the pores whose centroid lies in each of the six
-    /// blocks of `region` (N/m); 0 for a block without pores.
-    pub fn block_pressure(&self, p: &Particles, region: &Region) -> [f64; 6] {
-        let c = self.centroids(p);
-        let mut num = [0.0; 6];
-        let mut den = [0.0; 6];
-        for b in 0..6 {
-            let blk = region.block(b);
-            for k in 0..self.topo.n_pores {
-                if c[k].x >= blk.x0 && c[k].x < blk.x1 && c[k].y >= blk.z0 && c[k].y < blk.z1 {
-                    num[b] += self.area[k] * self.pressure[k];
-                    den[b] += self.area[k];
-                }
-            }
-        }
-        let mut out = [0.0; 6];
-        for b in 0..6 {
-            out[b] = if den[b] > 0.0 { num[b] / den[b] } else { 0.0 };
-        }
-        out
-    }
-
-    /// Pore polygons: the corner particles of each pore's boundary loop(s), flattened, with
-    /// offsets (pore k is `vertices[offsets[k]..offsets[k + 1]]`; a pore with several loops, a
-    /// rare merged shape, has them one after the other).
-    pub fn polygons(&self) -> (Vec<u32>, Vec<u32>) {
-        use std::collections::BTreeMap;
-        let n = self.topo.n_pores;
-        // a side is on the pore's boundary when it appears once among the pore's triangles
-        let mut count: BTreeMap<(u32, u32, u32), u32> = BTreeMap::new();
-        for t in &self.triangles {
-            for s in 0..3 {
-                let (a, b) = (t.v[s], t.v[(s + 1) % 3]);
-                *count.entry((t.pore, a.min(b), a.max(b))).or_insert(0) += 1;
-            }
-        }
-        let mut directed: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
-        for t in &self.triangles {
-            for s in 0..3 {
-                let (a, b) = (t.v[s], t.v[(s + 1) % 3]);
-                if count[&(t.pore, a.min(b), a.max(b))] == 1 {
-                    directed[t.pore as usize].push((a, b));
-                }
-            }
-        }
-        let mut vertices = Vec::new();
-        let mut offsets = vec![0u32];
-        for mut edges in directed {
-            edges.sort_unstable();
-            let mut used = vec![false; edges.len()];
-            for start in 0..edges.len() {
-                if used[start] {
-                    continue;
-                }
-                let mut cur = start;
-                loop {
-                    used[cur] = true;
-                    vertices.push(edges[cur].0);
-                    let next_from = edges[cur].1;
-                    match (0..edges.len()).find(|&m| !used[m] && edges[m].0 == next_from) {
-                        Some(m) => cur = m,
-                        None => break,
-                    }
-                }
-            }
-            offsets.push(vertices.len() as u32);
-        }
-        (vertices, offsets)
-    }
-}
-
-#[derive(Debug, Default, Clone)]
-struct ImplicitScratch {
-    /// Per link (all kinds, in order): ends (b = OUTSIDE for the outside) and conductance
-    /// C = K A_ab / E_w, m^2 s / (N/m) ... per unit pressure.
-    a: Vec<u32>,
-    b: Vec<u32>,
-    c: Vec<f64>,
-    /// CG vectors.
-    x: Vec<f64>,
-    r: Vec<f64>,
-    z: Vec<f64>,
-    p: Vec<f64>,
-    q: Vec<f64>,
-    diag: Vec<f64>,
-    inv_s: Vec<f64>,
-    solves: u64,
-    iterations: u64,
-    unconverged: u64,
-}
-
-impl PoreStage {
-    /// y = M x for the implicit network matrix M = diag(1/s) + dt (conductance Laplacian).
-    fn apply(sc: &ImplicitScratch, dt: f64, x: &[f64], y: &mut [f64]) {
-        for k in 0..x.len() {
-            y[k] = sc.inv_s[k] * x[k];
-        }
-        for l in 0..sc.c.len() {
-            let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
-            if b == OUTSIDE {
-                y[a] += c * x[a];
-            } else {
-                let b = b as usize;
-                let f = c * (x[a] - x[b]);
-                y[a] += f;
-                y[b] -= f;
-            }
-        }
-    }
-
-    /// Backward Euler on the pressures, linearised; the water then moves by the fluxes of the
-    /// solved pressures (conservative whatever the residual).
-    fn implicit_flow(&mut self, dt: f64, tolerance: f64, max_iterations: usize) {
-        let ew = self.settings.bulk_modulus;
-        let n = self.water.len();
-        let mut sc = std::mem::take(&mut self.implicit);
-        sc.a.clear();
-        sc.b.clear();
-        sc.c.clear();
-        let links: Vec<(u32, u32, f64)> = self.links().collect();
-        for (a, b, k) in links {
-            let akl = coupling_area(&self.water, &self.area, a, b);
-            sc.a.push(a);
-            sc.b.push(b);
-            sc.c.push(k * akl / ew);
-        }
-        // 1/s with s = dU/dW = E_w A / W^2
-        sc.inv_s.clear();
-        sc.inv_s.extend((0..n).map(|k| self.water[k] * self.water[k] / (ew * self.area[k])));
-        sc.diag.clear();
-        sc.diag.extend_from_slice(&sc.inv_s);
-        for l in 0..sc.c.len() {
-            let c = dt * sc.c[l];
-            sc.diag[sc.a[l] as usize] += c;
-            if sc.b[l] != OUTSIDE {
-                sc.diag[sc.b[l] as usize] += c;
-            }
-        }
-        // b = -dt L U (the explicit fluxes)
-        for v in [&mut sc.x, &mut sc.r, &mut sc.z, &mut sc.p, &mut sc.q] {
-            v.clear();
-            v.resize(n, 0.0);
-        }
-        for l in 0..sc.c.len() {
-            let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
-            if b == OUTSIDE {
-                sc.r[a] -= c * self.pressure[a];
-            } else {
-                let b = b as usize;
-                let f = c * (self.pressure[a] - self.pressure[b]);
-                sc.r[a] -= f;
-                sc.r[b] += f;
-            }
-        }
-        // PCG from x = 0 (r = b)
-        let norm_b = sc.r.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let mut iterations = 0;
-        if norm_b > 0.0 {
-            for k in 0..n {
-                sc.z[k] = sc.r[k] / sc.diag[k];
-            }
-            sc.p.copy_from_slice(&sc.z);
-            let mut rz: f64 = sc.r.iter().zip(&sc.z).map(|(a, b)| a * b).sum();
-            while iterations < max_iterations {
-                iterations += 1;
-                let mut q = std::mem::take(&mut sc.q);
-                Self::apply(&sc, dt, &sc.p, &mut q);
-                sc.q = q;
-                let alpha = rz / sc.p.iter().zip(&sc.q).map(|(a, b)| a * b).sum::<f64>();
-                for k in 0..n {
-                    sc.x[k] += alpha * sc.p[k];
-                    sc.r[k] -= alpha * sc.q[k];
-                }
-                if sc.r.iter().map(|v| v * v).sum::<f64>().sqrt() <= tolerance * norm_b {
-                    break;
-                }
-                for k in 0..n {
-                    sc.z[k] = sc.r[k] / sc.diag[k];
-                }
-                let rz_new: f64 = sc.r.iter().zip(&sc.z).map(|(a, b)| a * b).sum();
-                let beta = rz_new / rz;
-                rz = rz_new;
-                for k in 0..n {
-                    sc.p[k] = sc.z[k] + beta * sc.p[k];
-                }
-            }
-            if iterations >= max_iterations {
-                sc.unconverged += 1;
-            }
-        }
-        sc.solves += 1;
-        sc.iterations += iterations as u64;
-        // fluxes of the new pressures U + dU
-        self.dwater.clear();
-        self.dwater.resize(n, 0.0);
-        for l in 0..sc.c.len() {
-            let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
-            if b == OUTSIDE {
-                let q = c * (self.pressure[a] + sc.x[a]);
-                self.dwater[a] -= q;
-                self.outflow += q;
-            } else {
-                let b = b as usize;
-                let q = c * (self.pressure[a] + sc.x[a] - self.pressure[b] - sc.x[b]);
-                self.dwater[a] -= q;
-                self.dwater[b] += q;
-            }
-        }
-        self.implicit = sc;
-        self.move_water();
-    }
-
-    /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).
     fn move_water(&mut self) {
         let half_inv_ew = 0.5 / self.settings.bulk_modulus;
         let mut dissipated = 0.0;
@@ -850,83 +585,13 @@ impl PoreStage {
         self.rebuild_energy
     }
 
-    /// Implicit solver statistics: (solves, total CG iterations, solves that hit the cap).
-    pub fn solver_stats(&self) -> (u64, u64, u64) {
-        (self.implicit.solves, self.implicit.iterations, self.implicit.unconverged)
-    }
 }
 
-/// Point location in a (possibly slightly distorted) old triangulation, by a bucket grid.
-struct Locator {
-    origin: Vec2,
-    cell: f64,
-    nx: usize,
-    ny: usize,
-    buckets: Vec<Vec<u32>>,
-}
-
-impl Locator {
-    fn new(old: &Topology, p: &Particles) -> Self {
-        let (mut lo, mut hi) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
-        for x in &p.position {
-            lo = lo.inf(x);
-            hi = hi.sup(x);
-        }
-        let mean_r = p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
-        let cell = (2.0 * mean_r).max(1e-12);
-        let nx = (((hi.x - lo.x) / cell).ceil() as usize).max(1) + 1;
-        let ny = (((hi.y - lo.y) / cell).ceil() as usize).max(1) + 1;
-        let mut buckets = vec![Vec::new(); nx * ny];
-        for (t, v) in old.triangles.iter().enumerate() {
-            let pts = v.map(|i| p.position[i as usize]);
-            let (mut a, mut b) = (pts[0], pts[0]);
-            for q in &pts[1..] {
-                a = a.inf(q);
-                b = b.sup(q);
-            }
-            let (x0, x1) = (((a.x - lo.x) / cell) as usize, (((b.x - lo.x) / cell) as usize).min(nx - 1));
-            let (y0, y1) = (((a.y - lo.y) / cell) as usize, (((b.y - lo.y) / cell) as usize).min(ny - 1));
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    buckets[y * nx + x].push(t as u32);
-                }
-            }
-        }
-        Self { origin: lo, cell, nx, ny, buckets }
-    }
-
-    /// The old pore containing `c` ([`OUTSIDE`] if none, or if it is an outside triangle).
-    fn pore_at(&self, old: &Topology, p: &Particles, c: Vec2) -> u32 {
-        let x = ((c.x - self.origin.x) / self.cell).floor();
-        let y = ((c.y - self.origin.y) / self.cell).floor();
-        if x < 0.0 || y < 0.0 || x as usize >= self.nx || y as usize >= self.ny {
-            return OUTSIDE;
-        }
-        let mut best = (f64::NEG_INFINITY, OUTSIDE);
-        for &t in &self.buckets[y as usize * self.nx + x as usize] {
-            let [a, b, d] = old.triangles[t as usize].map(|i| p.position[i as usize]);
-            // smallest signed barycentric-like margin; > 0 inside
-            let m = (b - a).perp(&(c - a)).min((d - b).perp(&(c - b))).min((a - d).perp(&(c - d)));
-            if m > best.0 {
-                best = (m, old.triangle_pore[t as usize]);
-                if m >= 0.0 {
-                    break;
-                }
-            }
-        }
-        best.1
-    }
-}
-
-impl Stage for PoreStage {
-    fn name(&self) -> &'static str {
-        "pore_water"
-    }
-
-    fn run(&mut self, world: &mut World) -> Result<()> {
+impl ForceStage for PoreStage {
+    fn add_forces(&mut self, world: &mut World, _kept: &Kept) -> Result<()> {
         self.steps_since_rebuild += 1;
         let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || self.moved_too_far(world) {
-            self.rebuild(world);
+            self.rebuild(&world.particles, world.ground.displacement);
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
             self.update_areas(&world.particles);
@@ -949,27 +614,30 @@ impl Stage for PoreStage {
         }
         Ok(())
     }
+}
 
+impl PoreStage {
     /// Books the water's work on the faces' open-gap segments (Eq. 3's arc force, when the case
-    /// asks for it: `water.ledger_gap_work`). Eq. 3 pushes the grains only through their arcs,
-    /// so this part of the change of the water's energy goes to no grain. Its power is
-    /// sum_i gap_force_i . v_i (this step's pressures and positions, see
-    /// [`Faces::push_with_gap_share`]), taken at the full-step velocities the closing kick left
-    /// and integrated by the trapezoidal rule. Booked inside the step instead, at the drift
-    /// velocities (half a step behind the positions and pressures), it left a first-order term
-    /// in the ledger.
+    /// asks for it: `water.ledger_gap_work`), after the step's closing kick. Eq. 3 pushes the
+    /// grains only through their arcs, so this part of the change of the water's energy goes to
+    /// no grain. Its power is sum_i gap_force_i . v_i (this step's pressures and positions),
+    /// taken at the full-step velocities the closing kick left and integrated by the
+    /// trapezoidal rule (at the drift velocities, half a step behind the positions and
+    /// pressures, it would be first order).
     ///
     /// (The trapezoid's left end is the last step end's power: zero at the start, where every
     /// pore holds W = A and no pressure. After `set_pressure` or `set_water` between steps the
     /// next step's left end is the old field's: a one-step O(dt) term in the ledger.)
-    fn end_step(&mut self, world: &World) {
+    pub fn end_step(&mut self, world: &World) {
         if self.settings.books_gap_work() {
             let power: f64 = self.gap_force.iter().zip(&world.particles.velocity).map(|(g, v)| g.dot(v)).sum();
             self.gap_work += 0.5 * world.dt * (self.gap_power_last + power);
             self.gap_power_last = power;
         }
     }
+}
 
+impl Ledger for PoreStage {
     fn potential_energy(&self, _world: &World) -> f64 {
         self.water_energy()
     }
@@ -979,31 +647,30 @@ impl Stage for PoreStage {
     fn dissipated_energy(&self) -> f64 {
         self.darcy_dissipation - self.rebuild_energy + self.gap_work
     }
-
-    fn pores(&self) -> Option<&PoreStage> {
-        Some(self)
-    }
-    fn pores_mut(&mut self) -> Option<&mut PoreStage> {
-        Some(self)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Pressures of two pores of water `w` and area `a`, N/m (Eq. 1).
+    fn pressures(ew: f64, w: &[f64; 2], a: &[f64; 2]) -> (f64, f64) {
+        (ew * (w[0] - a[0]) / w[0], ew * (w[1] - a[1]) / w[1])
+    }
+
     #[test]
     fn one_step_with_k_dt_one_equalises_two_pores_as_eq_6_7() {
         // Eq. 6-9: with K dt = 1 the transfer A_KL I_KL is the W' that makes U_K = U_L.
         let ew = 2.4e3;
-        let (mut wk, ak, mut wl, al) = (1.3e-7, 1.2e-7, 0.9e-7, 1.0e-7);
-        let (uk, ul) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
-        let w_prime = (al * wk - ak * wl) / (ak + al); // Eq. 7
-        let q = darcy_flux(1.0, wk, ak, uk, wl, al, ul, ew) * 1.0;
+        let (mut w, a) = ([1.3e-7, 0.9e-7], [1.2e-7, 1.0e-7]);
+        let (uk, ul) = pressures(ew, &w, &a);
+        let w_prime = (a[1] * w[0] - a[0] * w[1]) / (a[0] + a[1]); // Eq. 7
+        let (k, dt) = (1.0, 1.0);
+        let q = darcy_transfer(dt / ew, k, coupling_area(&w, &a, 0, 1), uk - ul);
         assert!((q - w_prime).abs() < 1e-12 * w_prime.abs(), "{q} vs {w_prime}");
-        wk -= q;
-        wl += q;
-        let (uk2, ul2) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
+        w[0] -= q;
+        w[1] += q;
+        let (uk2, ul2) = pressures(ew, &w, &a);
         assert!((uk2 - ul2).abs() < 1e-9 * uk.abs().max(ul.abs()), "{uk2} vs {ul2}");
         assert!(uk > ul && uk2 < uk && ul2 > ul);
     }
@@ -1011,20 +678,30 @@ mod tests {
     #[test]
     fn small_steps_relax_two_pores_to_the_common_pressure() {
         let ew = 2.4e3;
-        let (mut wk, ak, mut wl, al) = (1.3e-7, 1.2e-7, 1.0e-7, 1.0e-7);
-        let total = wk + wl;
+        let (mut w, a) = ([1.3e-7, 1.0e-7], [1.2e-7, 1.0e-7]);
+        let total = w[0] + w[1];
         // K dt = 0.01 per step; the pair relaxes at about K/2: 10,000 steps are 50 time constants
         for _ in 0..10_000 {
-            let (uk, ul) = (ew * (wk - ak) / wk, ew * (wl - al) / wl);
-            let q = darcy_flux(1.0e3, wk, ak, uk, wl, al, ul, ew) * 1.0e-5;
-            wk -= q;
-            wl += q;
+            let (uk, ul) = pressures(ew, &w, &a);
+            let q = darcy_transfer(1.0e-5 / ew, 1.0e3, coupling_area(&w, &a, 0, 1), uk - ul);
+            w[0] -= q;
+            w[1] += q;
         }
         // common pressure of the pair with its total water: W/A equal for both (Eq. 6)
-        let u_common = ew * (1.0 - (ak + al) / total);
+        let u_common = ew * (1.0 - (a[0] + a[1]) / total);
         assert!(u_common > 50.0);
-        assert!((ew * (wk - ak) / wk - u_common).abs() < 1e-9 * u_common.abs());
-        assert!((ew * (wl - al) / wl - u_common).abs() < 1e-9 * u_common.abs());
-        assert!((wk + wl - total).abs() < 1e-13 * total, "water is conserved to round-off");
+        let (uk, ul) = pressures(ew, &w, &a);
+        assert!((uk - u_common).abs() < 1e-9 * u_common.abs());
+        assert!((ul - u_common).abs() < 1e-9 * u_common.abs());
+        assert!((w[0] + w[1] - total).abs() < 1e-13 * total, "water is conserved to round-off");
+    }
+
+    #[test]
+    fn the_outside_couples_through_the_pores_water() {
+        // Eq. 10 to the reservoir: A_ab = W_a, so the transfer is dt K W_a U_a / E_w
+        let (w, a) = ([2.0e-7], [1.5e-7]);
+        let (ew, k, dt, u) = (2.4e3, 7.0, 1.0e-6, 30.0);
+        let q = darcy_transfer(dt / ew, k, coupling_area(&w, &a, 0, OUTSIDE), u);
+        assert!((q - dt * k * w[0] * u / ew).abs() < 1e-15 * q.abs());
     }
 }
