@@ -80,8 +80,8 @@ fn a_bad_case_leaves_an_existing_output_untouched() {
     let bad = dir.join("bad.toml");
     let text = std::fs::read_to_string(base.join("case2.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", base.join("packing.toml").display()));
     std::fs::write(&bad, text.replace("duration = 0.2 ", "duration = -0.2 ")).unwrap();
-    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    let err = sandquake_cli::run(&bad, &opts, Default::default()).unwrap_err();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
+    let err = sandquake_run::run(&bad, &opts, Default::default()).unwrap_err();
     assert!(err.to_string().contains("simulation.duration"), "{err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"previous results");
     std::fs::remove_dir_all(&dir).ok();
@@ -91,7 +91,7 @@ fn a_bad_case_leaves_an_existing_output_untouched() {
 fn convergence_reports_every_knob_against_the_finest_run() {
     use sandquake::case::{IntegratorName, PoreSolverName};
     let case = cases_dir().join("paper/case5.toml");
-    let knobs = sandquake_cli::convergence::Knobs {
+    let knobs = sandquake_run::convergence::Knobs {
         dts: vec![1e-6, 5e-7, 2.5e-7],
         integrators: vec![IntegratorName::VelocityVerlet, IntegratorName::SymplecticEuler],
         pore_solvers: vec![PoreSolverName::Explicit],
@@ -102,14 +102,14 @@ fn convergence_reports_every_knob_against_the_finest_run() {
         sample_interval: 1e-4,
         reference_integrator: IntegratorName::VelocityVerlet,
     };
-    let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs).unwrap();
+    let (rows, table) = sandquake_run::convergence::convergence(&case, &knobs).unwrap();
     assert_eq!(rows.len(), 6, "{table}"); // the reference + 2 + 3 (dry: no pore knobs)
     let err = |label: &str| rows.iter().find(|r| r.label == label).unwrap().position_error;
     // first order: symplectic Euler's error halves with dt; both fall with dt
     let (e1, e2) = (err("SymplecticEuler dt=1e-6"), err("SymplecticEuler dt=5e-7"));
     assert!(e1 > 1.5 * e2 && e2 > 0.0, "{table}");
     assert!(err("VelocityVerlet dt=1e-6") > err("VelocityVerlet dt=5e-7"), "{table}");
-    assert!(sandquake_cli::convergence::to_csv(&rows).lines().count() == 7);
+    assert!(sandquake_run::convergence::to_csv(&rows).lines().count() == 7);
 }
 
 #[test]
@@ -119,8 +119,8 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("case1.h5");
     let case = cases_dir().join("paper/case1.toml");
-    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), until: Some(0.003), quiet: true, threads: 1, estimate_error: Some(0.002), ..Default::default() };
-    sandquake_cli::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.003), quiet: true, threads: 1, estimate_error: Some(0.002), ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default()).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let attr = |name: &str| f.attr(name).unwrap_or_else(|_| panic!("attribute {name}")).read_scalar::<f64>().unwrap();
     assert_eq!(attr("error_estimate_window_s"), 0.002);
@@ -131,7 +131,7 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     assert!(position > 0.0 && position < 1e-3, "{position}");
     assert!(pressure > 0.0 && relative > 0.0 && relative < 0.5, "{pressure} N/m, {relative}");
     // the same comparison as `sandquake convergence` with dt/2 as its reference, to the bit
-    let knobs = sandquake_cli::convergence::Knobs {
+    let knobs = sandquake_run::convergence::Knobs {
         dts: vec![1e-6, 5e-7],
         integrators: vec![IntegratorName::VelocityVerlet],
         pore_solvers: vec![],
@@ -142,15 +142,15 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
         sample_interval: 1e-4,
         reference_integrator: IntegratorName::VelocityVerlet,
     };
-    let (rows, table) = sandquake_cli::convergence::convergence(&case, &knobs).unwrap();
+    let (rows, table) = sandquake_run::convergence::convergence(&case, &knobs).unwrap();
     let row = rows.iter().find(|r| r.label == "VelocityVerlet dt=1e-6").unwrap();
     assert_eq!(row.position_error, position, "{table}");
     assert_eq!(row.pressure_error, relative, "{table}");
     // a window that is no whole number of steps is snapped to one (the run and its dt/2 shadow
     // then end at the same time)
     let out2 = dir.join("case1_odd.h5");
-    let opts = sandquake_cli::RunOptions { output: Some(out2.clone()), until: Some(0.002), quiet: true, threads: 1, estimate_error: Some(0.0013334), ..Default::default() };
-    sandquake_cli::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out2.clone()), until: Some(0.002), quiet: true, threads: 1, estimate_error: Some(0.0013334), ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default()).unwrap();
     let window = hdf5::File::open(&out2).unwrap().attr("error_estimate_window_s").unwrap().read_scalar::<f64>().unwrap();
     assert!((window - 1333.0e-6).abs() < 1e-15, "{window}");
     std::fs::remove_dir_all(&dir).ok();

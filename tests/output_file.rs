@@ -21,8 +21,8 @@ fn attr_str(f: &hdf5::File, name: &str) -> String {
 #[test]
 fn output_has_the_documented_schema() {
     let out = tmp("schema.h5");
-    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
-    let report = sandquake_cli::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
+    let report = sandquake_run::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
     assert_eq!(report.steps, 20_000);
     let f = hdf5::File::open(&out).unwrap();
     assert!(attr_str(&f, "case_toml").contains("[contact.normal]"));
@@ -74,8 +74,8 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
         .replace("dt = 1.0e-6 ", "dt = 6.0e-6\nallow_unstable = true ");
     std::fs::write(&case, text).unwrap();
     let out = dir.join("unstable.h5");
-    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    let err = sandquake_cli::run(&case, &opts, Default::default()).unwrap_err();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
+    let err = sandquake_run::run(&case, &opts, Default::default()).unwrap_err();
     assert!(matches!(err, sandquake::Error::BlowUp { .. }), "{err}");
     let f = hdf5::File::open(&out).unwrap();
     assert_eq!(attr_str(&f, "status"), "blown_up");
@@ -91,8 +91,8 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
 #[test]
 fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
     let out = tmp("saturated.h5");
-    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), until: Some(0.01), quiet: true, threads: 1, ..Default::default() };
-    sandquake_cli::run(&paper("case1.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.01), quiet: true, threads: 1, ..Default::default() };
+    sandquake_run::run(&paper("case1.toml"), &opts, Default::default()).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
     assert_eq!(f.dataset("series/block_excess_pore_pressure").unwrap().shape(), vec![t.len(), 6]);
@@ -123,8 +123,8 @@ fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
     assert!(offsets.windows(2).all(|w| w[1] >= w[0] + 3), "every pore has at least three corners");
     // a dry run has none of them
     let dry = tmp("dry.h5");
-    let opts = sandquake_cli::RunOptions { output: Some(dry.clone()), until: Some(0.001), quiet: true, threads: 1, ..Default::default() };
-    sandquake_cli::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(dry.clone()), until: Some(0.001), quiet: true, threads: 1, ..Default::default() };
+    sandquake_run::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
     let f = hdf5::File::open(&dry).unwrap();
     assert!(f.dataset("series/total_water").is_err() && f.dataset("snapshots/000000/pore_area").is_err());
 }

@@ -48,8 +48,8 @@ fn run_case(name: &str) -> Run {
     let dir = std::env::temp_dir().join(format!("sandquake-saturated-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join(format!("{name}.h5"));
-    let opts = sandquake_cli::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    sandquake_cli::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default()).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let time: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
     let porosity: Vec<f64> = f.dataset("series/porosity").unwrap().read_raw().unwrap();

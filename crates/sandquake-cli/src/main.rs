@@ -120,7 +120,7 @@ fn main() -> ExitCode {
                 let stop = stop.clone();
                 let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
             }
-            run(&case, &RunOptions { output, until, threads, quiet, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop).map(|_| ())
+            run(&case, &RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop).map(|_| ())
         }
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
         Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, output } => {

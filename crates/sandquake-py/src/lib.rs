@@ -347,8 +347,8 @@ impl Simulation {
 #[pyfunction]
 #[pyo3(signature = (path, output, until = None, threads = 1))]
 fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, threads: usize) -> PyResult<()> {
-    let opts = sandquake_cli::RunOptions { output: Some(output.into()), until, threads, quiet: true, timings: false, estimate_error: None };
-    py.detach(|| sandquake_cli::run(Path::new(path), &opts, Default::default())).map(|_| ()).map_err(to_py)
+    let opts = sandquake_run::RunOptions { output: Some(output.into()), until, threads, quiet: true, summary: false, timings: false, estimate_error: None };
+    py.detach(|| sandquake_run::run(Path::new(path), &opts, Default::default())).map(|_| ()).map_err(to_py)
 }
 
 /// The native module.

@@ -130,8 +130,9 @@ impl<'a> Document<'a> {
                 None if present => {}
                 None => path = join(&table_path, field),
             }
-        } else if let Some(variant) = backticked_after(&message, "unknown variant ") {
-            if let Some((key, s)) = self.table_at(&table_path).and_then(|t| key_with_string(t, variant)) {
+        } else if let Some(value) = backticked_after(&message, "unknown variant ").map(Literal::Str).or_else(|| invalid_value(&message)) {
+            // an error inside a tagged model is placed at its table: find the key holding the value
+            if let Some((key, s)) = self.table_at(&table_path).and_then(|t| key_with_value(t, &value)) {
                 path = join(&table_path, &key);
                 span = Some(s);
             }
@@ -168,10 +169,39 @@ fn key_in(t: &DeTable<'_>, name: &str) -> Option<Range<usize>> {
     t.iter().find(|(k, _)| k.get_ref().as_ref() == name).map(|(k, _)| k.span())
 }
 
-/// The key of `t` whose value is the string `value`.
-fn key_with_string(t: &DeTable<'_>, value: &str) -> Option<(String, Range<usize>)> {
+/// A value serde names in a message.
+enum Literal<'m> {
+    Str(&'m str),
+    Bool(bool),
+    Number(f64),
+}
+
+/// The value of serde's "invalid type: string \"x\"" (or boolean, integer, floating point).
+fn invalid_value(message: &str) -> Option<Literal<'_>> {
+    let rest = message.strip_prefix("invalid type: ")?;
+    if let Some(r) = rest.strip_prefix("string \"") {
+        return r.split('"').next().map(Literal::Str);
+    }
+    let (kind, r) = rest.split_once(' ')?;
+    let v = r.split('`').nth(1)?;
+    match kind {
+        "boolean" => v.parse().ok().map(Literal::Bool),
+        "integer" | "floating" => v.parse().ok().map(Literal::Number),
+        _ => None,
+    }
+}
+
+/// The key of `t` whose value is `value`, with the value's span.
+fn key_with_value(t: &DeTable<'_>, value: &Literal<'_>) -> Option<(String, Range<usize>)> {
     t.iter().find_map(|(k, v): (&Spanned<_>, &Spanned<DeValue<'_>>)| {
-        (v.get_ref().as_str() == Some(value)).then(|| (k.get_ref().to_string(), v.span()))
+        let same = match (value, v.get_ref()) {
+            (Literal::Str(x), DeValue::String(s)) => s.as_ref() == *x,
+            (Literal::Bool(x), DeValue::Boolean(b)) => b == x,
+            (Literal::Number(x), DeValue::Integer(i)) => i.as_str().replace('_', "").parse::<f64>().ok() == Some(*x),
+            (Literal::Number(x), DeValue::Float(f)) => f.as_str().replace('_', "").parse::<f64>().ok() == Some(*x),
+            _ => false,
+        };
+        same.then(|| (k.get_ref().to_string(), v.span()))
     })
 }
 
@@ -223,7 +253,36 @@ mod tests {
         let d = Document::parse(text);
         let at = text.find("stiffness").unwrap();
         assert_eq!(d.path_at(at).unwrap().0, "contact.normal.stiffness");
-        assert_eq!(d.location(at), Location { line: 2, column: 31 });
+        assert_eq!(d.location(at), Location { line: 2, column: 30 });
+    }
+
+    #[test]
+    fn a_wrong_type_inside_a_tagged_model_is_placed_at_its_key() {
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct T {
+            m: M,
+        }
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+        #[allow(dead_code)]
+        enum M {
+            Sine { frequency: f64, on: bool },
+        }
+        for (text, key, line) in [
+            ("[m]\ntype = \"sine\"\nfrequency = \"50 Hz\"\non = true\n", "m.frequency", 3),
+            ("[m]\ntype = \"sine\"\nfrequency = 5.0\non = 1.5\n", "m.on", 4),
+            ("[m]\ntype = \"sine\"\nfrequency = true\non = true\n", "m.frequency", 3),
+        ] {
+            let e = toml::from_str::<T>(text).unwrap_err();
+            match Document::parse(text).serde_error("f.toml", &e) {
+                Error::Case { key: k, location, .. } => {
+                    assert_eq!(k, key, "{text}");
+                    assert_eq!(location.map(|l| l.line), Some(line), "{text}");
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -48,6 +48,21 @@ struct DissipativeState {
     power: f64,
 }
 
+/// The history a candidate pair carries from one evaluation to the next (and across
+/// neighbour-list rebuilds, while the pair stays listed).
+#[derive(Debug, Clone, Copy, Default)]
+struct PairHistory<NS: Copy + Default, TS: Copy + Default> {
+    /// The normal model's (the hysteretic spring's plastic overlap; `()` for a linear one).
+    normal: NS,
+    /// The tangential model's (the spring's stretch; `()` without a tangential law).
+    tangential: TS,
+    /// The dissipative part of its last force, for the energy ledger.
+    dissipative: DissipativeState,
+    /// Whether it touched at the last evaluation (a pair that touches now and did not then has
+    /// just closed; kept under the predicted integrator only, see [`pair_kernel`]).
+    touching: bool,
+}
+
 /// Pairs per parallel work item.
 const CHUNK: usize = 2048;
 
@@ -57,8 +72,9 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     law: ContactLaw<N, T, D>,
     generation: u64,
     pairs: Vec<[u32; 2]>,
-    normal_state: Vec<N::State>,
-    tangential_state: Vec<T::State>,
+    /// Per pair: what its next evaluation needs of the last.
+    history: Vec<PairHistory<N::State, T::State>>,
+    /// Per pair: the normal and tangential force of the last evaluation (what outputs read).
     normal_force: Vec<f64>,
     tangential_force: Vec<f64>,
     pair_force: Vec<PairForce>,
@@ -67,11 +83,6 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     /// Energy dissipated by the contacts so far, J (summed per chunk of `CHUNK` pairs, then
     /// over the chunks in order, so it does not depend on the thread count).
     dissipated: f64,
-    /// Per pair: the dissipative part of its last force (for the energy ledger).
-    dissipative_state: Vec<DissipativeState>,
-    /// Per pair: whether it touched at the last evaluation (a pair that touches now and did not
-    /// then has just closed; see [`pair_kernel`]).
-    touching: Vec<bool>,
     /// Whether the stage has evaluated once (the scene's forces at t = 0): from then on a pair
     /// that touches and did not at the last evaluation has just closed.
     started: bool,
@@ -83,15 +94,12 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             law,
             generation: u64::MAX,
             pairs: Vec::new(),
-            normal_state: Vec::new(),
-            tangential_state: Vec::new(),
+            history: Vec::new(),
             normal_force: Vec::new(),
             tangential_force: Vec::new(),
             pair_force: Vec::new(),
             max_overlap_ratio,
             dissipated: 0.0,
-            dissipative_state: Vec::new(),
-            touching: Vec::new(),
             started: false,
         }
     }
@@ -100,24 +108,18 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     /// are sorted, so this is one merge pass).
     fn remap(&mut self, new_pairs: &[[u32; 2]]) {
         let n = new_pairs.len();
-        let mut ns = vec![N::State::default(); n];
-        let mut ts = vec![T::State::default(); n];
+        let mut history = vec![PairHistory::default(); n];
         let mut nf = vec![0.0; n];
         let mut tf = vec![0.0; n];
-        let mut ds = vec![DissipativeState::default(); n];
-        let mut touching = vec![false; n];
         let (mut a, mut b) = (0, 0);
         while a < self.pairs.len() && b < n {
             match self.pairs[a].cmp(&new_pairs[b]) {
                 std::cmp::Ordering::Less => a += 1,
                 std::cmp::Ordering::Greater => b += 1,
                 std::cmp::Ordering::Equal => {
-                    ns[b] = self.normal_state[a];
-                    ts[b] = self.tangential_state[a];
+                    history[b] = self.history[a];
                     nf[b] = self.normal_force[a];
                     tf[b] = self.tangential_force[a];
-                    ds[b] = self.dissipative_state[a];
-                    touching[b] = self.touching[a];
                     a += 1;
                     b += 1;
                 }
@@ -125,12 +127,9 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         }
         self.pairs.clear();
         self.pairs.extend_from_slice(new_pairs);
-        self.normal_state = ns;
-        self.tangential_state = ts;
+        self.history = history;
         self.normal_force = nf;
         self.tangential_force = tf;
-        self.dissipative_state = ds;
-        self.touching = touching;
         self.pair_force.resize(n, PairForce::default());
     }
 
@@ -178,22 +177,20 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 /// the rate of the kept half-step velocities ([`Kept`]), the one the drift
 /// moved the particles with, so the spring stays consistent with the positions.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)] // 10: the law, the state it reads, the pair's own state, the sums it adds to
 fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
     law: &ContactLaw<N, T, D>,
     world: &World,
     kept: &Kept,
     pair: [u32; 2],
-    normal_state: &mut N::State,
-    tangential_state: &mut T::State,
+    history: &mut PairHistory<N::State, T::State>,
     normal_force: &mut f64,
     tangential_force: &mut f64,
     max_ratio: &mut f64,
     dissipated: &mut f64,
-    last: &mut DissipativeState,
-    touching: &mut bool,
     started: bool,
 ) -> PairForce {
+    let PairHistory { normal: normal_state, tangential: tangential_state, dissipative: last, touching } = history;
     let dissipative = D::DAMPS || T::SLIPS;
     let p = &world.particles;
     let (i, j) = (pair[0] as usize, pair[1] as usize);
@@ -434,14 +431,11 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                         world,
                         kept,
                         self.pairs[k],
-                        &mut self.normal_state[k],
-                        &mut self.tangential_state[k],
+                        &mut self.history[k],
                         &mut self.normal_force[k],
                         &mut self.tangential_force[k],
                         &mut max_ratio,
                         &mut chunk,
-                        &mut self.dissipative_state[k],
-                        &mut self.touching[k],
                         started,
                     );
                     if !pf.touching {
@@ -459,17 +453,14 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             let chunks: Vec<(f64, f64)> = self
                 .pairs
                 .par_chunks(CHUNK)
-                .zip(self.normal_state.par_chunks_mut(CHUNK))
-                .zip(self.tangential_state.par_chunks_mut(CHUNK))
+                .zip(self.history.par_chunks_mut(CHUNK))
                 .zip(self.normal_force.par_chunks_mut(CHUNK))
                 .zip(self.tangential_force.par_chunks_mut(CHUNK))
                 .zip(self.pair_force.par_chunks_mut(CHUNK))
-                .zip(self.dissipative_state.par_chunks_mut(CHUNK))
-                .zip(self.touching.par_chunks_mut(CHUNK))
-                .map(|(((((((pairs, ns), ts), nf), tf), out), ds), touching)| {
+                .map(|((((pairs, history), nf), tf), out)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, kept, pairs[k], &mut ns[k], &mut ts[k], &mut nf[k], &mut tf[k], &mut m, &mut d, &mut ds[k], &mut touching[k], started);
+                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, kept, pairs[k], &mut history[k], &mut nf[k], &mut tf[k], &mut m, &mut d, started);
                     }
                     (m, d)
                 })
@@ -501,9 +492,10 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
             let overlap = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).norm();
-            if self.law.normal.engaged(overlap, &self.normal_state[k]) {
-                e += self.law.normal.elastic_energy(overlap, &self.normal_state[k]);
-                e += self.law.tangential.elastic_energy(&self.tangential_state[k]);
+            let h = &self.history[k];
+            if self.law.normal.engaged(overlap, &h.normal) {
+                e += self.law.normal.elastic_energy(overlap, &h.normal);
+                e += self.law.tangential.elastic_energy(&h.tangential);
             }
         }
         e
@@ -591,16 +583,16 @@ mod tests {
         };
         let mut stage = ContactStage::new(law, 0.1);
         stage.remap(&[[0, 1], [0, 2], [1, 3]]);
-        stage.normal_state.copy_from_slice(&[1.0, 2.0, 3.0]);
-        stage.tangential_state.copy_from_slice(&[10.0, 20.0, 30.0]);
-        stage.touching.copy_from_slice(&[true, true, false]);
+        for (h, (n, (t, touching))) in stage.history.iter_mut().zip([1.0, 2.0, 3.0].into_iter().zip([10.0, 20.0, 30.0].into_iter().zip([true, true, false]))) {
+            (h.normal, h.tangential, h.touching) = (n, t, touching);
+        }
         // [0, 2] leaves, [0, 3] and [2, 3] arrive; [0, 1] and [1, 3] keep their history.
         stage.remap(&[[0, 1], [0, 3], [1, 3], [2, 3]]);
         assert_eq!(stage.pairs, vec![[0, 1], [0, 3], [1, 3], [2, 3]]);
-        assert_eq!(stage.normal_state, vec![1.0, 0.0, 3.0, 0.0]);
-        assert_eq!(stage.tangential_state, vec![10.0, 0.0, 30.0, 0.0]);
+        assert_eq!(stage.history.iter().map(|h| h.normal).collect::<Vec<_>>(), vec![1.0, 0.0, 3.0, 0.0]);
+        assert_eq!(stage.history.iter().map(|h| h.tangential).collect::<Vec<_>>(), vec![10.0, 0.0, 30.0, 0.0]);
         // a carried pair keeps whether it touched (else its next evaluation would take it for a
         // new contact and reset its spring); an arriving one has not touched
-        assert_eq!(stage.touching, vec![true, false, false, false]);
+        assert_eq!(stage.history.iter().map(|h| h.touching).collect::<Vec<_>>(), vec![true, false, false, false]);
     }
 }

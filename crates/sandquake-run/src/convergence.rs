@@ -2,7 +2,7 @@
 //!
 //! Variants: every integrator at every time step; every other pore solver, every rebuild
 //! interval and every Darcy-flow interval at the case's own time step. The reference is the run at the finest time step with
-//! the reference integrator (a setting, default velocity Verlet). For each variant: wall time, steps, and the error against
+//! the reference integrator (a setting; the CLI defaults to the predicted velocity Verlet). For each variant: wall time, steps, and the error against
 //! the reference of (a) grain positions at a short horizon (before the assembly's chaos
 //! separates trajectories), as RMS over grains in units of the mean radius; (b) the block
 //! excess-pressure histories over the whole run, RMS over samples and blocks relative to the
