@@ -1,4 +1,5 @@
-//! Every shipped case file passes `check`; bad files fail naming the file and the key.
+//! Bad case files fail naming the file, the line, the key and what is allowed, before any work
+//! (every shipped case file passes `check`: tests/case_file_checks.rs).
 
 use sandquake::case::Case;
 use sandquake::Error;
@@ -6,38 +7,6 @@ use std::path::{Path, PathBuf};
 
 fn cases_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
-}
-
-fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let p = entry.unwrap().path();
-        if p.is_dir() {
-            if !p.file_name().unwrap().to_string_lossy().starts_with('.') {
-                case_files(&p, out);
-            }
-        } else if p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing") {
-            out.push(p);
-        }
-    }
-}
-
-#[test]
-fn every_case_file_passes_check() {
-    let mut files = Vec::new();
-    case_files(&cases_dir(), &mut files);
-    assert!(files.len() >= 3, "{files:?}");
-    for f in files {
-        // stress cases may be meant to be refused (their first line says so)
-        let refused = std::fs::read_to_string(&f).unwrap().starts_with("# expect: refused");
-        match sandquake_cli::check(&f) {
-            Ok(report) => {
-                assert!(!refused, "{}: should be refused", f.display());
-                assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");
-            }
-            Err(sandquake::Error::Unstable(msg)) if refused => assert!(msg.contains("stability limit"), "{msg}"),
-            Err(e) => panic!("{}: {e}", f.display()),
-        }
-    }
 }
 
 /// A copy of case 2 with one line replaced, checked from the cases/paper directory.
@@ -72,8 +41,8 @@ fn a_wrong_key_or_value_is_named() {
 
 #[test]
 fn a_bad_case_leaves_an_existing_output_untouched() {
-    let dir = std::env::temp_dir().join(format!("sandquake-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("keep.h5");
     std::fs::write(&out, b"previous results").unwrap();
     let base = cases_dir().join("paper");
@@ -84,7 +53,6 @@ fn a_bad_case_leaves_an_existing_output_untouched() {
     let err = sandquake_run::run(&bad, &opts, Default::default()).unwrap_err();
     assert!(err.to_string().contains("simulation.duration"), "{err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"previous results");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -115,8 +83,8 @@ fn convergence_reports_every_knob_against_the_finest_run() {
 #[test]
 fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output() {
     use sandquake::case::IntegratorName;
-    let dir = std::env::temp_dir().join(format!("sandquake-estimate-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("case1.h5");
     let case = cases_dir().join("paper/case1.toml");
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.003), quiet: true, threads: 1, estimate_error: Some(0.002), ..Default::default() };
@@ -153,5 +121,4 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     sandquake_run::run(&case, &opts, Default::default()).unwrap();
     let window = hdf5::File::open(&out2).unwrap().attr("error_estimate_window_s").unwrap().read_scalar::<f64>().unwrap();
     assert!((window - 1333.0e-6).abs() < 1e-15, "{window}");
-    std::fs::remove_dir_all(&dir).ok();
 }

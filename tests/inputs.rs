@@ -36,8 +36,8 @@ fn el_centro_is_compressed_scaled_and_does_not_drift() {
 
 #[test]
 fn packing_cache_is_reused_and_rebuilt_when_a_setting_changes() {
-    let dir = std::env::temp_dir().join(format!("sandquake-cache-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let text = std::fs::read_to_string(paper_dir().join("packing.toml")).unwrap().replace("particles = 192 ", "particles = 40 ");
     let mut spec: PackingFile = sandquake::case::parse_toml(&text, "p").unwrap();
     spec.settle.min_time = 0.05;
@@ -58,5 +58,4 @@ fn packing_cache_is_reused_and_rebuilt_when_a_setting_changes() {
     let (other, built) = sandquake_io::load_or_settle(&case, 1, |_, _| {}).unwrap();
     assert!(built, "a changed seed rebuilds");
     assert_ne!(other.position, first.position);
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -7,10 +7,11 @@ fn paper(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/paper/{name}"))
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sandquake-out-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// A fresh temporary directory (removed when the test ends) and `name` in it.
+fn tmp(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    (dir, path)
 }
 
 fn attr_str(f: &hdf5::File, name: &str) -> String {
@@ -20,7 +21,7 @@ fn attr_str(f: &hdf5::File, name: &str) -> String {
 
 #[test]
 fn output_has_the_documented_schema() {
-    let out = tmp("schema.h5");
+    let (_dir_out, out) = tmp("schema.h5");
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
     let report = sandquake_run::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
     assert_eq!(report.steps, 20_000);
@@ -65,7 +66,7 @@ fn output_has_the_documented_schema() {
 
 #[test]
 fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
-    let dir = tmp("blowup");
+    let (_dir_dir, dir) = tmp("blowup");
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("unstable.toml");
     let text = std::fs::read_to_string(paper("case2.toml"))
@@ -90,7 +91,7 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
 
 #[test]
 fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
-    let out = tmp("saturated.h5");
+    let (_dir_out, out) = tmp("saturated.h5");
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.01), quiet: true, threads: 1, ..Default::default() };
     sandquake_run::run(&paper("case1.toml"), &opts, Default::default()).unwrap();
     let f = hdf5::File::open(&out).unwrap();
@@ -122,7 +123,7 @@ fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
     assert_eq!(*offsets.last().unwrap() as usize, vertices.len());
     assert!(offsets.windows(2).all(|w| w[1] >= w[0] + 3), "every pore has at least three corners");
     // a dry run has none of them
-    let dry = tmp("dry.h5");
+    let (_dir_dry, dry) = tmp("dry.h5");
     let opts = sandquake_run::RunOptions { output: Some(dry.clone()), until: Some(0.001), quiet: true, threads: 1, ..Default::default() };
     sandquake_run::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
     let f = hdf5::File::open(&dry).unwrap();

@@ -45,8 +45,8 @@ impl Run {
 
 fn run_case(name: &str) -> Run {
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/paper/{name}.toml"));
-    let dir = std::env::temp_dir().join(format!("sandquake-saturated-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = dir.join(format!("{name}.h5"));
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
     sandquake_run::run(&case, &opts, Default::default()).unwrap();

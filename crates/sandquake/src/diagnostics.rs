@@ -12,7 +12,6 @@ use crate::geometry::disk_rectangle_area;
 use crate::particles::Particles;
 use crate::scene::FrameGeometry;
 use crate::step::ContactView;
-use std::f64::consts::PI;
 
 /// The pore-water part of a sample.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -152,9 +151,4 @@ pub fn contact_statistics(view: &ContactView<'_>, n_free: usize) -> (f64, f64) {
         }
     }
     (ends as f64 / n_free.max(1) as f64, if count > 0 { sum / count as f64 } else { 0.0 })
-}
-
-/// Total grain area, m^2.
-pub fn grain_area(p: &Particles) -> f64 {
-    p.free().map(|i| PI * p.radius[i] * p.radius[i]).sum()
 }

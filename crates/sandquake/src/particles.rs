@@ -23,14 +23,6 @@ impl Kind {
     pub fn code(self) -> u8 {
         self as u8
     }
-    pub fn from_code(code: u8) -> Option<Kind> {
-        match code {
-            0 => Some(Kind::Free),
-            1 => Some(Kind::Wall),
-            2 => Some(Kind::Ground),
-            _ => None,
-        }
-    }
 }
 
 /// How mass and moment of inertia follow from radius and density.

@@ -8,9 +8,11 @@
 //! allowed name.
 
 pub mod locate;
+pub mod packing_schema;
 pub mod schema;
 pub mod validate;
 
+pub use packing_schema::*;
 pub use schema::*;
 
 use crate::error::{Error, Result};

@@ -3,6 +3,7 @@
 //! they may take. Every error names the key and, through [`Document`], its line and column.
 
 use super::locate::Document;
+use super::packing_schema::*;
 use super::schema::*;
 use crate::error::{Error, Result};
 

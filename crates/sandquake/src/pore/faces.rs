@@ -146,26 +146,14 @@ impl Faces {
         force[j as usize] += push * self.radius[k][1];
     }
 
-    /// Rate at which the motion of face `k`'s gap segment (the straight part of i -> j outside
-    /// both disks, from x_i + r_i w to x_j - r_j w) adds to the area of the pore on its left,
-    /// m^2/s, given the particle velocities: -integral of the segment's normal velocity along
-    /// it, = -(g / 2L) ((g + 2 r_j) v_i.n + (g + 2 r_i) v_j.n) with n the left normal. A pore's
-    /// area changes by its arcs' sweep (what Eq. 3's force does work through) plus these.
-    #[inline(always)]
-    pub fn gap_sweep_rate(&self, k: usize, velocity: &[Vec2]) -> f64 {
-        let w = self.unit[k];
-        let left = Vec2::new(-w.y, w.x);
-        let [i, j] = self.ends[k];
-        let (scale, [si, sj]) = self.gap_shares(k);
-        -scale * (si * velocity[i as usize].dot(&left) + sj * velocity[j as usize].dot(&left))
-    }
-
     /// How much of face `k`'s gap segment each of its grains carries: g / 2L and the lengths
-    /// (g + 2 r_j, g + 2 r_i) it multiplies (m) for i and j, the weights of their normal
-    /// velocities in the segment's sweep rate ([`Self::gap_sweep_rate`]) and of the pressure
-    /// jump in the gap's share of the energy-gradient force ([`Self::push_gradient`]). (The
-    /// common factor stays apart, as the sweep rate had it: multiplied into both lengths, the
-    /// pore stage measured 1-2 % slower.)
+    /// (g + 2 r_j, g + 2 r_i) it multiplies (m) for i and j. The motion of the gap segment (the
+    /// straight part of i -> j outside both disks) adds to the area of the pore on its left at
+    /// the sweep rate -(g / 2L) ((g + 2 r_j) v_i.n + (g + 2 r_i) v_j.n), n the left normal (a
+    /// pore's area changes by its arcs' sweep, what Eq. 3's force works through, plus these):
+    /// these are the weights of the two normal velocities in it, and of the pressure jump in the
+    /// gap's share of the energy-gradient force ([`Self::push_gradient`]). (The common factor
+    /// stays apart: multiplied into both lengths, the pore stage is slower.)
     #[inline(always)]
     fn gap_shares(&self, k: usize) -> (f64, [f64; 2]) {
         let [ri, rj] = self.radius[k];
@@ -174,8 +162,8 @@ impl Faces {
     }
 
     /// The pressure force of face `k` as minus the gradient of the water's energy: Eq. 3's arc
-    /// force ([`Self::push`]) plus the gap segment's share, the coefficients of
-    /// [`Self::gap_sweep_rate`]: (r_i + (g/2L)(g + 2 r_j)) and (r_j + (g/2L)(g + 2 r_i)) times
+    /// force ([`Self::push`]) plus the gap segment's share, the coefficients of the sweep rate
+    /// ([`Self::gap_shares`]): (r_i + (g/2L)(g + 2 r_j)) and (r_j + (g/2L)(g + 2 r_i)) times
     /// (U_left - U_right) J(w), N. Its power on the grains is then exactly the rate at which the
     /// pressure difference changes the two pores' areas.
     #[inline(always)]
@@ -192,7 +180,8 @@ impl Faces {
     /// Eq. 3's force of face `k` ([`Self::push`]), and into `gap_force` what the gap segment
     /// would add to it for the energy gradient ([`Self::push_gradient`] less [`Self::push`]):
     /// the face's power on its gap segment at any velocities v is then
-    /// gap_force_i . v_i + gap_force_j . v_j, = (U_L - U_R) [`Self::gap_sweep_rate`].
+    /// gap_force_i . v_i + gap_force_j . v_j, = (U_L - U_R) times the sweep rate
+    /// ([`Self::gap_shares`]).
     #[inline(always)]
     pub fn push_with_gap_share(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], gap_force: &mut [Vec2]) {
         let n = self.unit[k];

@@ -32,6 +32,8 @@ pub mod diagnostics;
 pub mod faces;
 mod implicit;
 pub mod network;
+mod darcy;
+mod limits;
 mod remap;
 pub mod triangulation;
 
@@ -39,10 +41,10 @@ use crate::error::Result;
 use crate::particles::Particles;
 use crate::step::{ForceStage, Kept, Ledger, World};
 use crate::Vec2;
+pub use darcy::{coupling_area, darcy_transfer};
 use faces::Faces;
 use implicit::ImplicitScratch;
 use network::{Topology, OUTSIDE};
-use triangulation::{regular_triangulation, Triangulation};
 
 /// Settings of the pore-water model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,31 +104,6 @@ pub enum PoreSolver {
     },
 }
 
-/// The Darcy transfer of Eqs. 8-11 across one link, m^2: `scale` K A_ab (U_a - U_b), with K the
-/// link's permeability (1/s), A_ab its coupling area ([`coupling_area`], Eq. 10) and U_a - U_b
-/// the pressure difference (N/m). With `scale` = dt / E_w it is the water that moves from a to
-/// b in a time dt (the explicit flow); with `scale` = 1 and a unit difference it is K A_ab, the
-/// implicit solver's link conductance times E_w. With K dt = 1 one step moves exactly the W' of
-/// Eq. 7, which makes the two pressures equal (Eq. 6). The one implementation of the flux law:
-/// the face loop, the implicit solver and the unit tests all call it.
-#[inline(always)]
-pub fn darcy_transfer(scale: f64, permeability: f64, coupling_area: f64, pressure_difference: f64) -> f64 {
-    scale * permeability * coupling_area * pressure_difference
-}
-
-/// A_ab of Eq. 10 between pore `a` and pore `b` or the [`OUTSIDE`] (m^2): W_a W_b / (A_a + A_b),
-/// or W_a to the outside.
-#[inline(always)]
-pub fn coupling_area(water: &[f64], area: &[f64], a: u32, b: u32) -> f64 {
-    let a = a as usize;
-    if b == OUTSIDE {
-        water[a]
-    } else {
-        water[a] * water[b as usize] / (area[a] + area[b as usize])
-    }
-}
-
-
 /// A pore triangle: its corners and its pore.
 #[derive(Debug, Clone, Copy)]
 struct PoreTriangle {
@@ -184,11 +161,6 @@ pub struct PoreStage {
     gap_power_last: f64,
 }
 
-/// Angle at corner `o` of the triangle (o, x, y), from exact atan2.
-fn exact_corner(o: Vec2, x: Vec2, y: Vec2) -> f64 {
-    let (u, w) = (x - o, y - o);
-    u.perp(&w).atan2(u.dot(&w))
-}
 
 impl PoreStage {
     /// Builds the network on the current positions, with W = A (zero excess pressure).
@@ -437,120 +409,11 @@ impl PoreStage {
         })
     }
 
-    /// Rebuilds the triangulation and pores on the current positions, mapping the water.
-    /// `ground_displacement` (m) is the ground's, for the displacement check against the next
-    /// rebuild.
-    pub fn rebuild(&mut self, p: &Particles, ground_displacement: f64) {
-        // the water's energy on the old network at the current positions (the pressures the
-        // mapping samples stay those of the last step)
-        let energy_before = if self.rebuilds > 0 {
-            self.update_areas(p);
-            self.water_energy()
-        } else {
-            0.0
-        };
-        let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
-        let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.permeability_frame > 0.0);
-        let old_topo = std::mem::replace(&mut self.topo, topo);
-        self.triangles.clear();
-        self.watch.clear();
-        let d = self.settings.rebuild_displacement * (1.0 + 1e-9);
-        for &t in &self.topo.pore_triangles {
-            let v = self.topo.triangles[t as usize];
-            let [x0, x1, x2] = v.map(|i| p.position[i as usize]);
-            let twice_area = (x1 - x0).perp(&(x2 - x0));
-            let perimeter = (x1 - x0).norm() + (x2 - x1).norm() + (x0 - x2).norm();
-            if twice_area <= d * perimeter + 4.0 * d * d {
-                self.watch.push(self.triangles.len() as u32);
-            }
-            self.triangles.push(PoreTriangle { v, pore: self.topo.triangle_pore[t as usize] });
-        }
-        // exact areas, and the constants that make the face sums equal them
-        let n = self.topo.n_pores;
-        self.area = vec![0.0; n];
-        for t in &self.triangles {
-            self.area[t.pore as usize] += Self::triangle_void_area(p, t.v).0;
-        }
-        self.faces = Faces::build(&self.topo, p);
-        self.origin = p.position.iter().sum::<Vec2>() / p.len().max(1) as f64;
-        self.area_constant = self.area.clone();
-        for k in 0..self.faces.len() {
-            self.faces.add_across(k, -self.faces.contribution(k, p, self.origin), &mut self.area_constant);
-        }
-        if self.rebuilds == 0 {
-            self.water = self.area.clone();
-            self.initial_water = self.water.iter().sum();
-        } else {
-            self.map_water(&old_topo, p);
-        }
-        self.pressure = vec![0.0; n];
-        let _ = self.update_pressure();
-        if self.rebuilds > 0 {
-            self.rebuild_energy += self.water_energy() - energy_before;
-        }
-        self.reference = crate::step::ground_frame_positions(p, ground_displacement);
-        self.steps_since_rebuild = 0;
-        self.inverted = false;
-        self.rebuilds += 1;
-    }
-
-    /// Void area (triangle minus corner sectors) and centroid of any triangle, from exact angles.
-    fn triangle_void_area(p: &Particles, v: [u32; 3]) -> (f64, Vec2) {
-        let [v0, v1, v2] = v.map(|x| x as usize);
-        let (a, b, c) = (p.position[v0], p.position[v1], p.position[v2]);
-        let area = 0.5 * (b - a).perp(&(c - a));
-        let sectors = 0.5
-            * (exact_corner(a, b, c) * p.radius[v0].powi(2)
-                + exact_corner(b, c, a) * p.radius[v1].powi(2)
-                + exact_corner(c, a, b) * p.radius[v2].powi(2));
-        (area - sectors, (a + b + c) / 3.0)
-    }
-
-    /// Maps the old pressures onto the new pores (see the module doc).
-
     /// Largest particle displacement (ground frame) since the last rebuild exceeds the setting.
     fn moved_too_far(&self, world: &World) -> bool {
         world.moved_beyond(&self.reference, self.settings.rebuild_displacement)
     }
 
-    /// Water stiffness felt by each particle, N/m: E_w sum over its pores of |S|^2 / A, with S
-    /// the integral of r n over its arcs in the pore (what the pressure force is proportional to).
-    pub fn particle_stiffness(&self, p: &Particles) -> Vec<f64> {
-        let mut s: std::collections::BTreeMap<(u32, u32), Vec2> = Default::default();
-        for t in &self.triangles {
-            for (c, f) in Self::corner_integrals(t, p).into_iter().enumerate() {
-                *s.entry((t.v[c], t.pore)).or_insert(Vec2::zeros()) += f;
-            }
-        }
-        let mut k_w = vec![0.0; p.len()];
-        let ew = self.settings.bulk_modulus;
-        for ((v, pore), sv) in s {
-            let a = self.area[pore as usize];
-            if a > 0.0 {
-                k_w[v as usize] += ew * sv.norm_squared() / a;
-            }
-        }
-        k_w
-    }
-
-    /// Number of Darcy links: the faces of the network, less the frame's when k3 = 0.
-    pub fn link_count(&self) -> usize {
-        let f = &self.faces;
-        (0..f.len()).filter(|&k| !f.frame[k] || self.settings.permeability_frame > 0.0).count()
-    }
-
-    /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
-    pub fn flow_rate_bound(&self) -> f64 {
-        let mut d = vec![0.0; self.topo.n_pores];
-        for (a, b, k) in self.links() {
-            let akl = coupling_area(&self.water, &self.area, a, b);
-            d[a as usize] += k * akl / self.area[a as usize];
-            if b != OUTSIDE {
-                d[b as usize] += k * akl / self.area[b as usize];
-            }
-        }
-        d.into_iter().fold(0.0, f64::max)
-    }
 
 
     fn move_water(&mut self) {
@@ -646,62 +509,5 @@ impl Ledger for PoreStage {
     /// across a rebuild), plus the work on the gap segments that Eq. 3 gives to no grain.
     fn dissipated_energy(&self) -> f64 {
         self.darcy_dissipation - self.rebuild_energy + self.gap_work
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Pressures of two pores of water `w` and area `a`, N/m (Eq. 1).
-    fn pressures(ew: f64, w: &[f64; 2], a: &[f64; 2]) -> (f64, f64) {
-        (ew * (w[0] - a[0]) / w[0], ew * (w[1] - a[1]) / w[1])
-    }
-
-    #[test]
-    fn one_step_with_k_dt_one_equalises_two_pores_as_eq_6_7() {
-        // Eq. 6-9: with K dt = 1 the transfer A_KL I_KL is the W' that makes U_K = U_L.
-        let ew = 2.4e3;
-        let (mut w, a) = ([1.3e-7, 0.9e-7], [1.2e-7, 1.0e-7]);
-        let (uk, ul) = pressures(ew, &w, &a);
-        let w_prime = (a[1] * w[0] - a[0] * w[1]) / (a[0] + a[1]); // Eq. 7
-        let (k, dt) = (1.0, 1.0);
-        let q = darcy_transfer(dt / ew, k, coupling_area(&w, &a, 0, 1), uk - ul);
-        assert!((q - w_prime).abs() < 1e-12 * w_prime.abs(), "{q} vs {w_prime}");
-        w[0] -= q;
-        w[1] += q;
-        let (uk2, ul2) = pressures(ew, &w, &a);
-        assert!((uk2 - ul2).abs() < 1e-9 * uk.abs().max(ul.abs()), "{uk2} vs {ul2}");
-        assert!(uk > ul && uk2 < uk && ul2 > ul);
-    }
-
-    #[test]
-    fn small_steps_relax_two_pores_to_the_common_pressure() {
-        let ew = 2.4e3;
-        let (mut w, a) = ([1.3e-7, 1.0e-7], [1.2e-7, 1.0e-7]);
-        let total = w[0] + w[1];
-        // K dt = 0.01 per step; the pair relaxes at about K/2: 10,000 steps are 50 time constants
-        for _ in 0..10_000 {
-            let (uk, ul) = pressures(ew, &w, &a);
-            let q = darcy_transfer(1.0e-5 / ew, 1.0e3, coupling_area(&w, &a, 0, 1), uk - ul);
-            w[0] -= q;
-            w[1] += q;
-        }
-        // common pressure of the pair with its total water: W/A equal for both (Eq. 6)
-        let u_common = ew * (1.0 - (a[0] + a[1]) / total);
-        assert!(u_common > 50.0);
-        let (uk, ul) = pressures(ew, &w, &a);
-        assert!((uk - u_common).abs() < 1e-9 * u_common.abs());
-        assert!((ul - u_common).abs() < 1e-9 * u_common.abs());
-        assert!((w[0] + w[1] - total).abs() < 1e-13 * total, "water is conserved to round-off");
-    }
-
-    #[test]
-    fn the_outside_couples_through_the_pores_water() {
-        // Eq. 10 to the reservoir: A_ab = W_a, so the transfer is dt K W_a U_a / E_w
-        let (w, a) = ([2.0e-7], [1.5e-7]);
-        let (ew, k, dt, u) = (2.4e3, 7.0, 1.0e-6, 30.0);
-        let q = darcy_transfer(dt / ew, k, coupling_area(&w, &a, 0, OUTSIDE), u);
-        assert!((q - dt * k * w[0] * u / ew).abs() < 1e-15 * q.abs());
     }
 }

@@ -12,12 +12,85 @@
 //! spreading it instead would shift every pressure by E_w times a triangle's share of the total
 //! area each time a surface triangle changes sides.
 
-use super::network::{Topology, OUTSIDE};
-use super::PoreStage;
+use super::faces::Faces;
+use super::network::{self, Topology, OUTSIDE};
+use super::triangulation::{regular_triangulation, Triangulation};
+use super::{PoreStage, PoreTriangle};
 use crate::particles::Particles;
 use crate::Vec2;
 
 impl PoreStage {
+    /// Rebuilds the triangulation and pores on the current positions, mapping the water.
+    /// `ground_displacement` (m) is the ground's, for the displacement check against the next
+    /// rebuild.
+    pub fn rebuild(&mut self, p: &Particles, ground_displacement: f64) {
+        // the water's energy on the old network at the current positions (the pressures the
+        // mapping samples stay those of the last step)
+        let energy_before = if self.rebuilds > 0 {
+            self.update_areas(p);
+            self.water_energy()
+        } else {
+            0.0
+        };
+        let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
+        let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.permeability_frame > 0.0);
+        let old_topo = std::mem::replace(&mut self.topo, topo);
+        self.triangles.clear();
+        self.watch.clear();
+        let d = self.settings.rebuild_displacement * (1.0 + 1e-9);
+        for &t in &self.topo.pore_triangles {
+            let v = self.topo.triangles[t as usize];
+            let [x0, x1, x2] = v.map(|i| p.position[i as usize]);
+            let twice_area = (x1 - x0).perp(&(x2 - x0));
+            let perimeter = (x1 - x0).norm() + (x2 - x1).norm() + (x0 - x2).norm();
+            if twice_area <= d * perimeter + 4.0 * d * d {
+                self.watch.push(self.triangles.len() as u32);
+            }
+            self.triangles.push(PoreTriangle { v, pore: self.topo.triangle_pore[t as usize] });
+        }
+        // exact areas, and the constants that make the face sums equal them
+        let n = self.topo.n_pores;
+        self.area = vec![0.0; n];
+        for t in &self.triangles {
+            self.area[t.pore as usize] += Self::triangle_void_area(p, t.v).0;
+        }
+        self.faces = Faces::build(&self.topo, p);
+        self.origin = p.position.iter().sum::<Vec2>() / p.len().max(1) as f64;
+        self.area_constant = self.area.clone();
+        for k in 0..self.faces.len() {
+            self.faces.add_across(k, -self.faces.contribution(k, p, self.origin), &mut self.area_constant);
+        }
+        if self.rebuilds == 0 {
+            self.water = self.area.clone();
+            self.initial_water = self.water.iter().sum();
+        } else {
+            self.map_water(&old_topo, p);
+        }
+        self.pressure = vec![0.0; n];
+        let _ = self.update_pressure();
+        if self.rebuilds > 0 {
+            self.rebuild_energy += self.water_energy() - energy_before;
+        }
+        self.reference = crate::step::ground_frame_positions(p, ground_displacement);
+        self.steps_since_rebuild = 0;
+        self.inverted = false;
+        self.rebuilds += 1;
+    }
+
+    /// Void area (triangle minus corner sectors) and centroid of any triangle, from exact angles.
+    pub(super) fn triangle_void_area(p: &Particles, v: [u32; 3]) -> (f64, Vec2) {
+        let [v0, v1, v2] = v.map(|x| x as usize);
+        let (a, b, c) = (p.position[v0], p.position[v1], p.position[v2]);
+        let area = 0.5 * (b - a).perp(&(c - a));
+        let sectors = 0.5
+            * (exact_corner(a, b, c) * p.radius[v0].powi(2)
+                + exact_corner(b, c, a) * p.radius[v1].powi(2)
+                + exact_corner(c, a, b) * p.radius[v2].powi(2));
+        (area - sectors, (a + b + c) / 3.0)
+    }
+
+    /// Maps the old pressures onto the new pores (see the module doc).
+
     /// Maps the old pressures onto the new pores (see the module doc).
     pub(super) fn map_water(&mut self, old: &Topology, p: &Particles) {
         let ew = self.settings.bulk_modulus;
@@ -113,4 +186,10 @@ impl Locator {
         }
         best.1
     }
+}
+
+/// Angle at corner `o` of the triangle (o, x, y), from exact atan2.
+fn exact_corner(o: Vec2, x: Vec2, y: Vec2) -> f64 {
+    let (u, w) = (x - o, y - o);
+    u.perp(&w).atan2(u.dot(&w))
 }

@@ -1,0 +1,265 @@
+//! The force of one candidate pair under a contact law, with its history and its bookings in
+//! the energy ledger: the kernel every monomorphised [`super::ContactStage`] loops over.
+
+use super::damping::DampingModel;
+use super::normal::NormalModel;
+use super::tangential::TangentialModel;
+use super::ContactLaw;
+use crate::step::{Kept, World};
+use crate::Vec2;
+
+/// Force of one pair: on j it is `force`, on i `-force`; torques on i and j.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PairForce {
+    pub(super) force: Vec2,
+    pub(super) torque_i: f64,
+    pub(super) torque_j: f64,
+    /// Whether the pair touches (a separated pair has nothing to scatter).
+    pub(super) touching: bool,
+}
+
+/// The dissipative part of a pair's last force (the dashpots; the whole tangential force while
+/// slipping), N, along the normal and the tangent, and its power at the velocities it was
+/// evaluated with, W: what the next evaluation needs to book its work at the full-step
+/// velocity (see [`pair_kernel`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct DissipativeState {
+    pub(super) normal: f64,
+    pub(super) tangential: f64,
+    pub(super) power: f64,
+}
+
+/// The history a candidate pair carries from one evaluation to the next (and across
+/// neighbour-list rebuilds, while the pair stays listed).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PairHistory<NS: Copy + Default, TS: Copy + Default> {
+    /// The normal model's (the hysteretic spring's plastic overlap; `()` for a linear one).
+    pub(super) normal: NS,
+    /// The tangential model's (the spring's stretch; `()` without a tangential law).
+    pub(super) tangential: TS,
+    /// The dissipative part of its last force, for the energy ledger.
+    pub(super) dissipative: DissipativeState,
+    /// Whether it touched at the last evaluation (a pair that touches now and did not then has
+    /// just closed; kept under the predicted integrator only, see [`pair_kernel`]).
+    pub(super) touching: bool,
+}
+
+/// Force of one candidate pair; updates its history. Returns the pair force and records normal
+/// and tangential force magnitudes. Pairs not touching have their history reset. Adds the
+/// energy the contact dissipates over the step (dashpots at the approach rate, plastic flow,
+/// Coulomb slip, and the tangential spring's energy when the contact opens) to `dissipated`, J.
+///
+/// Each dissipative force g is booked at the velocity it is evaluated with (-g v dt), but both
+/// integrators change the kinetic energy by exactly g (v_eval + v_next)/2 dt, with v_next the
+/// velocity of the next evaluation (velocity Verlet: v_(n+1/2) and v_(n+3/2), whose mean is
+/// v_(n+1); symplectic Euler: v_n and v_(n+1)). The difference is O(dt) per unit time and
+/// systematic: a heavily damped scene's ledger would not close (a third of the energy turned
+/// over at 0.9 of the stability limit). So the next evaluation re-books the pair's last g at
+/// the mean velocity, from its [`DissipativeState`], and the dissipated energy is the
+/// integrator's own (the direction of g is taken at the new evaluation: an O(dt^2) difference).
+///
+/// With `HALF` (the predicted velocity-Verlet integrator) the particles' velocities are the
+/// predicted full-step ones, which the dashpots see, and the tangential spring is stretched at
+/// the rate of the kept half-step velocities ([`Kept`]), the one the drift
+/// moved the particles with, so the spring stays consistent with the positions.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // 10: the law, the state it reads, the pair's own state, the sums it adds to
+pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
+    law: &ContactLaw<N, T, D>,
+    world: &World,
+    kept: &Kept,
+    pair: [u32; 2],
+    history: &mut PairHistory<N::State, T::State>,
+    normal_force: &mut f64,
+    tangential_force: &mut f64,
+    max_ratio: &mut f64,
+    dissipated: &mut f64,
+    started: bool,
+) -> PairForce {
+    let PairHistory { normal: normal_state, tangential: tangential_state, dissipative: last, touching } = history;
+    let dissipative = D::DAMPS || T::SLIPS;
+    let p = &world.particles;
+    let (i, j) = (pair[0] as usize, pair[1] as usize);
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let d = p.position[j] - p.position[i];
+    let reach = ri + rj;
+    let dist2 = d.norm_squared();
+    // Cheap rejection of separated pairs; a bonded model may still hold them.
+    if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
+        // the pair just opened if its spring holds energy or it left a dissipative force
+        let stored = T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0;
+        let booked = dissipative && (last.normal != 0.0 || last.tangential != 0.0);
+        if stored || booked {
+            let (approach, slip) = kicked_rates::<HALF>(world, kept, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
+            if stored {
+                *dissipated += law.tangential.opened(tangential_state, slip, world.dt, law.tangential.slipped(*tangential_force, *normal_force));
+            }
+            if booked {
+                // re-book its last dissipative force, and forget it
+                rebook(last, approach, slip, 0.0, 0.0, world.dt, dissipated);
+            }
+        }
+        *normal_state = N::State::default();
+        *tangential_state = T::State::default();
+        *normal_force = 0.0;
+        *tangential_force = 0.0;
+        if HALF {
+            *touching = false; // (only the predicted integrator resolves contact onsets)
+        }
+        return PairForce::default();
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    let overlap = reach - dist;
+    let ratio = overlap / ri.min(rj);
+    if ratio > *max_ratio {
+        *max_ratio = ratio;
+    }
+    let (approach, slip) = rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, T::ROTATES);
+    // the rates the kicks move between: the same, or the kept half-step ones under HALF
+    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(world, kept, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
+    let history = *normal_state;
+    // With HALF (the predicted integrator), a contact that closed during the last step gets the
+    // share of the dashpot impulse it was closed for: the dashpots switch on with a jump
+    // (c v at first touch), and a whole step of it is an O(dt) impulse error per contact event,
+    // which caps the scheme at first order in a granular assembly. The kicks spread the force
+    // at t_n over [t_n - dt/2, t_n + dt/2]; the contact began at t_c = t_n - overlap / approach,
+    // within the last step, so it has been closed for overlap / approach + dt/2 of the time the
+    // force now stands for. That share runs from 1/2 to 3/2: above 1 when the contact began in
+    // the first half of the step, whose [t_c, t_n - dt/2] the last evaluation (before the
+    // touch) could not cover; capping it at 1 lost c v dt/8 per contact on average, a
+    // first-order error. Its tangential spring has been stretched only since t_c, not over the
+    // whole step (the fraction `closed_for` of it). A new contact is one that did not touch at the last
+    // evaluation (not one without force: a contact held at zero force by the no-tension clamp,
+    // or in the hysteretic spring's plastic gap, is closed all along), and not at the scene's
+    // first evaluation (`started` false: a pair overlapping at t = 0 is in contact from the
+    // start, not since a step that never was).
+    let new_contact = HALF && started && !*touching && approach > 0.0;
+    let closed_for = if new_contact { (overlap / (approach * world.dt)).min(1.0) } else { 1.0 };
+    let onset = if new_contact {
+        // the dashpot stops the approach at the rate lambda = c (1/m_i + 1/m_j) (along the
+        // normal: a wall particle moves in x only, a ground one not at all): over the closed
+        // time tau its impulse is c v (1 - e^(-lambda tau)) / lambda, which is c v tau to first
+        // order and saturates at the pair's momentum where lambda dt is not small. The share is
+        // so in (0, 3/2], and (1/2, 3/2] as lambda dt goes to 0.
+        let tau = (closed_for + 0.5) * world.dt;
+        let lambda = law.damping.normal_coefficient() * (along_normal_inv_mass(p, i, n) + along_normal_inv_mass(p, j, n));
+        if lambda > 0.0 { -(-lambda * tau).exp_m1() / (lambda * world.dt) } else { closed_for + 0.5 }
+    } else {
+        1.0
+    };
+    if HALF {
+        *touching = true;
+    }
+    let fel = law.normal.elastic_force(overlap, normal_state);
+    let dashpot = law.damping.normal(approach);
+    // The contact's force now (what its Coulomb cap and the tangential spring's history
+    // follow), and the force the kicks apply, with a new contact's dashpot share: the share is
+    // an impulse over the window, not a force of the contact, and had it entered the cap or the
+    // spring's reset on slip it would have left a dt-independent error in the spring's history.
+    let force_now = law.normal.total_force(fel, dashpot, normal_state);
+    let fnorm = if new_contact { law.normal.total_force(fel, dashpot * onset, normal_state) } else { force_now };
+    // (whether the last evaluation slipped, from the forces it left, before they are replaced;
+    // a pair that slipped at its touch reads as slipping: it left no force, and a zero cap)
+    let was_slipping = T::ROTATES && law.tangential.slipped(*tangential_force, *normal_force);
+    *normal_force = force_now;
+    // the dashpot's share of the force actually applied (after the no-tension clamp)
+    let damping_force = fnorm - fel;
+    *dissipated += damping_force * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
+    // the tangential force and its dissipative part (none without a tangential law); the spring
+    // is stretched at the kicked slip rate, over the part of the step the pair was in contact
+    let (ft, gt) = if T::ROTATES {
+        let spring_rate = if HALF { kicked_slip * closed_for } else { slip };
+        // the history at the touch (its slip there, against the dashpots' forces alone),
+        // which the stretch since then adds to, and the tangential force the touch switched on
+        let (at_touch, spring_at_touch) = if new_contact {
+            law.tangential.at_touch(slip, law.damping.tangential(), law.normal.total_force(0.0, dashpot, normal_state), tangential_state, dissipated)
+        } else {
+            (0.0, 0.0)
+        };
+        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, world.dt, was_slipping, tangential_state, dissipated);
+        *tangential_force = ft;
+        if new_contact {
+            // the share of the window of the force the touch switched on, as for the normal
+            // dashpot, booked at the rate it is evaluated with like the part `force` booked
+            let extra = (onset - 1.0) * at_touch;
+            *dissipated -= extra * slip * world.dt;
+            if spring_at_touch != 0.0 && !law.tangential.slipped(ft, force_now) {
+                // a spring that took its reset at the touch and now sticks: its sticking spell
+                // began at the touch, not at an evaluation, and the kicks give the grains half a
+                // step of its force where it has worked for `closed_for` of one (against the
+                // start the law books, half of `closed_for`)
+                *dissipated += spring_at_touch * kicked_slip * world.dt * 0.5 * (closed_for - 1.0);
+            }
+            (ft + extra, gt + extra)
+        } else {
+            (ft, gt)
+        }
+    } else {
+        (0.0, 0.0)
+    };
+    if dissipative {
+        if HALF {
+            // book at the velocities the kicks move between (the half-step ones), not the
+            // predicted ones the forces were evaluated with
+            *dissipated += (damping_force * (kicked_approach - approach) - gt * (kicked_slip - slip)) * world.dt;
+        }
+        rebook(last, kicked_approach, kicked_slip, damping_force, gt, world.dt, dissipated);
+    }
+    if T::ROTATES {
+        let t = Vec2::new(-n.y, n.x);
+        PairForce { force: n * fnorm + t * ft, torque_i: -ft * ri, torque_j: -ft * rj, touching: true }
+    } else {
+        PairForce { force: n * fnorm, touching: true, ..PairForce::default() }
+    }
+}
+
+/// Inverse mass of particle `k` along the unit normal `n`, 1/kg, as the integrator moves it: a
+/// grain freely, a laminar wall particle in x only, a ground particle not at all.
+#[inline(always)]
+fn along_normal_inv_mass(p: &crate::particles::Particles, k: usize, n: Vec2) -> f64 {
+    if k < p.walls().start {
+        p.inv_mass[k]
+    } else if k < p.ground().start {
+        p.inv_mass[k] * n.x * n.x
+    } else {
+        0.0
+    }
+}
+
+/// Approach rate (m/s, positive closing) and, when the law `rotates` (a constant of the law, so
+/// the test folds away), slip rate of the contact point of j relative to i along the tangent
+/// (-n_y, n_x) (m/s; 0 without), from velocities `v`, `w`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rates(v: &[Vec2], w: &[f64], i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
+    let dv = v[j] - v[i];
+    let slip = if rotates { dv.dot(&Vec2::new(-n.y, n.x)) - w[j] * rj - w[i] * ri } else { 0.0 };
+    (-dv.dot(&n), slip)
+}
+
+/// [`rates`] at the velocities the kicks move between: the kept half-step ones under `HALF`,
+/// the particles' own otherwise.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn kicked_rates<const HALF: bool>(world: &World, kept: &Kept, i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
+    let h = kept;
+    let p = &world.particles;
+    if HALF {
+        rates(&h.linear, &h.angular, i, j, n, ri, rj, rotates)
+    } else {
+        rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, rotates)
+    }
+}
+
+/// At a pair's evaluation with approach rate `approach` and slip rate `slip` (m/s): books the
+/// last dissipative force again at the mean of its evaluation's velocity and this one (its
+/// power on the particles is -g_n approach + g_t slip, W), then keeps this evaluation's
+/// dissipative force (`normal`, `tangential`, N; zero for a pair that opened) and its power.
+#[inline(always)]
+fn rebook(last: &mut DissipativeState, approach: f64, slip: f64, normal: f64, tangential: f64, dt: f64, dissipated: &mut f64) {
+    let power = |normal: f64, tangential: f64| -normal * approach + tangential * slip;
+    *dissipated -= 0.5 * (power(last.normal, last.tangential) - last.power) * dt;
+    *last = DissipativeState { normal, tangential, power: power(normal, tangential) };
+}
+

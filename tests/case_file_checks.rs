@@ -1,0 +1,52 @@
+//! Every shipped case file passes `check` (or is refused with a stability message, when its
+//! first line says `# expect: refused`): one test per case file (libtest-mimic).
+
+use libtest_mimic::{Arguments, Failed, Trial};
+use std::path::{Path, PathBuf};
+
+fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.is_dir() {
+            if !p.file_name().unwrap().to_string_lossy().starts_with('.') {
+                case_files(&p, out);
+            }
+        } else if p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing") {
+            out.push(p);
+        }
+    }
+}
+
+fn passes_check(f: &Path) -> Result<(), Failed> {
+    // stress cases may be meant to be refused (their first line says so)
+    let refused = std::fs::read_to_string(f).unwrap().starts_with("# expect: refused");
+    match sandquake_cli::check(f) {
+        Ok(report) => {
+            assert!(!refused, "{}: should be refused", f.display());
+            assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");
+        }
+        Err(sandquake::Error::Unstable(msg)) if refused => assert!(msg.contains("stability limit"), "{msg}"),
+        Err(e) => panic!("{}: {e}", f.display()),
+    }
+    Ok(())
+}
+
+fn main() {
+    let args = Arguments::from_args();
+    let mut files = Vec::new();
+    case_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases"), &mut files);
+    files.sort();
+    // the shared packings are settled (and cached) once, before the checks run in parallel
+    for f in &files {
+        if let Ok(case) = sandquake::case::Case::from_path(f) {
+            let _ = sandquake_io::load_or_settle(&case, 1, |_, _| {});
+        }
+    }
+    let count = files.len();
+    let mut trials = vec![Trial::test("cases_are_found", move || if count >= 3 { Ok(()) } else { Err(format!("{count} case files").into()) })];
+    trials.extend(files.into_iter().map(|f| {
+        let name = format!("{}/{}", f.parent().unwrap().file_name().unwrap().to_string_lossy(), f.file_stem().unwrap().to_string_lossy());
+        Trial::test(name, move || passes_check(&f))
+    }));
+    libtest_mimic::run(&args, trials).exit();
+}
