@@ -39,6 +39,83 @@ fn a_wrong_key_or_value_is_named() {
     expect_key(variant("file = \"packing.toml\"", "file = \"missing.toml\""), "packing.file", "missing.toml");
 }
 
+/// A copy of paper case `name` with one line replaced, checked from the cases/paper directory.
+fn variant_of(name: &str, old: &str, new: &str) -> Result<Case, Error> {
+    let base = cases_dir().join("paper");
+    let text = std::fs::read_to_string(base.join(name)).unwrap();
+    assert!(text.contains(old), "{old}");
+    Case::from_toml(&text.replacen(old, new, 1), "bad.toml", &base)
+}
+
+/// The error's key, line, column and message.
+fn located(r: Result<Case, Error>) -> (String, usize, usize, String) {
+    match r {
+        Err(Error::Case { file, key, location: Some(l), message }) => {
+            assert_eq!(file, "bad.toml");
+            (key, l.line, l.column, message)
+        }
+        other => panic!("expected a located case error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_misspelt_key_under_a_commented_header_is_named_with_its_line_and_the_near_key() {
+    // case 1's `[water]                     # saturated: ...` header carries a comment
+    let text = std::fs::read_to_string(cases_dir().join("paper/case1.toml")).unwrap();
+    let line = text.lines().position(|l| l.starts_with("bulk_modulus")).unwrap() + 1;
+    let (key, l, c, message) = located(variant_of("case1.toml", "bulk_modulus = ", "bulk_modulu = "));
+    assert_eq!((key.as_str(), l, c), ("water.bulk_modulu", line, 1));
+    assert!(message.contains("did you mean `bulk_modulus`?"), "{message}");
+    // and the error's text leads with file:line:column
+    let e = variant_of("case1.toml", "bulk_modulus = ", "bulk_modulu = ").unwrap_err().to_string();
+    assert!(e.starts_with(&format!("bad.toml:{line}:1: key `water.bulk_modulu`")), "{e}");
+}
+
+#[test]
+fn a_key_of_another_model_is_refused_by_the_schema() {
+    // case 5's normal spring is linear_bonded: it has no unloading ratio
+    let (key, _, _, message) = located(variant_of("case5.toml", "model = \"linear_bonded\"", "model = \"linear_bonded\"\nunloading_ratio = 4.0"));
+    assert_eq!(key, "contact.normal.unloading_ratio");
+    assert!(message.contains("unknown field `unloading_ratio`") && message.contains("model = \"linear_bonded\" takes `stiffness`"), "{message}");
+    // a key the model needs and does not have
+    let (key, _, _, message) = located(variant("friction = 0.5", "# no friction"));
+    assert_eq!(key, "contact.tangential.friction");
+    assert!(message.contains("missing field `friction`") && message.contains("model = \"coulomb\" requires"), "{message}");
+    // a misspelt model
+    let (key, _, _, message) = located(variant("model = \"hysteretic\"", "model = \"hysteretc\""));
+    assert_eq!(key, "contact.normal.model");
+    assert!(message.contains("did you mean `hysteretic`?"), "{message}");
+    // a record's key under a sine motion
+    let (key, _, _, message) = located(variant("frequency = 50.0", "frequency = 50.0\npeak = 3.0"));
+    assert_eq!(key, "motion.peak");
+    assert!(message.contains("unknown field `peak`"), "{message}");
+}
+
+#[test]
+fn an_error_inside_an_inline_table_names_its_key_path() {
+    let text = std::fs::read_to_string(cases_dir().join("paper/case2.toml")).unwrap();
+    let a = text.find("[contact.normal]").unwrap();
+    let b = text.find("[contact.tangential]").unwrap();
+    let inline = text[..a].to_string()
+        + "[contact]\nnormal = { model = \"hysteretic\", stiffness = 1.4e5, unloading_ratio = 4.0, stifness = 2.0 }\n"
+        + &text[b..];
+    let r = Case::from_toml(&inline, "bad.toml", &cases_dir().join("paper"));
+    let (key, l, c, message) = located(r);
+    let line = inline.lines().position(|l| l.starts_with("normal = {")).unwrap() + 1;
+    assert_eq!(key, "contact.normal.stifness", "{message}");
+    assert_eq!(l, line);
+    assert_eq!(c, inline.lines().nth(line - 1).unwrap().find("stifness").unwrap() + 1);
+}
+
+#[test]
+fn a_value_out_of_range_is_named_with_its_line() {
+    let text = std::fs::read_to_string(cases_dir().join("paper/case2.toml")).unwrap();
+    let line = text.lines().position(|l| l.starts_with("friction = ")).unwrap() + 1;
+    let (key, l, c, message) = located(variant("friction = 0.5", "friction = 20.0"));
+    assert_eq!((key.as_str(), l, c), ("contact.tangential.friction", line, 1));
+    assert!(message.contains("[0, 10]"), "{message}");
+}
+
 #[test]
 fn a_bad_case_leaves_an_existing_output_untouched() {
     let tmp = tempfile::tempdir().unwrap();

@@ -268,9 +268,9 @@ fn predicted_integrators_ledger_closes_on_contacts_that_slip_as_they_close() {
 fn ledger_books_the_ends_of_sticking_spells() {
     // A contact that sticks and slips in turn, or opens while its spring holds force: the
     // kicks give the grains half a step of the spring's work at each end of a sticking spell
-    // that its stored energy does not show; booked at the switch, the residual is second order.
-    // Before (velocity Verlet, dt 8e-8 and 4e-8 s): Coulomb without a tangential dashpot
-    // -4.6e-4, -2.3e-4; the stick law 5.5e-4, 2.8e-4; now -5.6e-6, -1.2e-6 for both.
+    // that its stored energy does not show; booked at the switch, the residual is second order
+    // (about -5.6e-6 and -1.2e-6 at dt 8e-8 and 4e-8 s; unbooked it would be first order, about
+    // 5e-4 and 2.5e-4).
     use sandquake::case::IntegratorName::*;
     for (label, law, eta_t, integrator) in [
         ("Coulomb, no tangential dashpot", coulomb(3.5e4, 0.5), 0.0, VelocityVerlet),

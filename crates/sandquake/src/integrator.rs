@@ -99,11 +99,7 @@ impl<const ROTATES: bool, const PREDICT: bool> Integrator for VelocityVerlet<ROT
             ok &= p.velocity[i].norm_squared() <= self.guard.speed_limit2[i];
         }
         restore_ground_velocity(p, world.ground.velocity);
-        if ok {
-            Ok(())
-        } else {
-            Err(self.guard.diagnose(world))
-        }
+        self.guard.verdict(ok, world)
     }
 
     fn kept(&self) -> &Kept {
@@ -123,11 +119,7 @@ impl<const ROTATES: bool> Integrator for SymplecticEuler<ROTATES> {
         for i in p.free().chain(p.walls()) {
             ok &= p.velocity[i].norm_squared() <= self.guard.speed_limit2[i];
         }
-        if ok {
-            Ok(())
-        } else {
-            Err(self.guard.diagnose(world))
-        }
+        self.guard.verdict(ok, world)
     }
 
     fn kept(&self) -> &Kept {
@@ -210,6 +202,15 @@ struct Guard {
 impl Guard {
     fn new(p: &Particles, dt: f64, max_step_fraction: f64) -> Self {
         Self { speed_limit2: p.radius.iter().map(|r| (max_step_fraction * r / dt).powi(2)).collect(), max_step_fraction }
+    }
+
+    /// Ok when every particle passed (`ok`), else the diagnosis.
+    fn verdict(&self, ok: bool, world: &World) -> Result<()> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.diagnose(world))
+        }
     }
 
     fn diagnose(&self, world: &World) -> Error {

@@ -2,19 +2,34 @@
 //!
 //! A 2D distinct element model of sand grains (disks) shaken by an earthquake, following the
 //! seed paper (see `shared/MODEL.md` for the equation-by-equation reading). This crate is pure
-//! Rust: no Python, no HDF5. The CLI (`sandquake-cli`) and the I/O crate (`sandquake-io`) sit on
-//! top of it.
+//! Rust: no Python, no HDF5. The I/O crate (`sandquake-io`), the run driver (`sandquake-run`),
+//! the CLI (`sandquake-cli`) and the Python package (`sandquake-py`) sit on top of it.
 //!
-//! Layout, one module per piece of physics or machinery:
+//! From a case file to a running simulation, one stage each:
+//! 1. [`case`]: the TOML text to a validated [`case::Case`] (the schema refuses what does not
+//!    belong; errors name file, line, column and key).
+//! 2. [`scene::SceneSpec`]: everything a scene is besides its particles; with a packing,
+//!    [`simulation::start_state`] is the preparation phase (a saturated packing relaxed under
+//!    buoyant weight).
+//! 3. [`scene::Scene`]: the particles, their stability limits and the time step.
+//! 4. [`step::Step`]: the stages the scene needs, one typed field each (a dry scene has no pore
+//!    stage, a still one no ground motion), in an order written once.
+//! 5. [`Simulation`]: the step and its world, stepped in a thread pool.
+//!
+//! What the structure keeps: each combination of contact sub-models is its own monomorphised
+//! kernel ([`contact`]), with `()` state where a model has none; sums that do not depend on the
+//! thread count; every stage books its part of the energy ledger ([`step::Ledger`]); particles
+//! sorted by kind, so loops take index ranges, never flags ([`particles`]).
+//!
+//! Modules:
 //! - [`particles`]: structure-of-arrays particle state (free grains and frame).
-//! - [`case`]: the TOML case file, validated with errors that name file, key and allowed range.
 //! - [`packing`]: deterministic packing by dropping.
 //! - [`broad_phase`]: Verlet neighbour list from parry's BVH, plus the brute-force oracle.
 //! - [`contact`]: the contact law composed of normal, tangential and damping sub-models.
-//! - [`frame`]: the laminar shear walls.
+//! - [`pore`]: the pore network, its pressures and Darcy flow.
+//! - [`frame`]: the laminar shear walls; [`forces`]: gravity, the shaken water, the ground's work.
 //! - [`ground_motion`]: sine and accelerogram input, integrated without drift.
-//! - [`step`], [`forces`], [`integrator`]: the step as a typed structure of named stages;
-//!   [`scene`] builds it from a scene spec, [`simulation`] steps it.
+//! - [`integrator`]: velocity Verlet (plain, predicted) and symplectic Euler.
 //! - [`timestep`]: stable time step from every stiffness in the scene.
 //! - [`diagnostics`]: porosity, blocks, energies, coordination.
 

@@ -152,8 +152,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for Cont
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
     /// One step of every candidate pair, with the kernel for `HALF` (see [`pair_kernel`]). Not
-    /// inlined: each kernel is its own function, laid out on its own (inlined into `run`, the
-    /// predicted kernel's extra code cost the velocity-Verlet one 12 %).
+    /// inlined: each kernel is its own function, laid out on its own, so the predicted
+    /// kernel's extra code does not slow the velocity-Verlet one.
     #[inline(never)]
     fn run_pairs<const HALF: bool>(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
         if self.generation != world.neighbors.generation {

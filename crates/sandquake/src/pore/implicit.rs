@@ -146,8 +146,6 @@ impl PoreStage {
         self.move_water();
     }
 
-    /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`)
-
     /// Implicit solver statistics: (solves, total CG iterations, solves that hit the cap).
     pub fn solver_stats(&self) -> (u64, u64, u64) {
         (self.implicit.solves, self.implicit.iterations, self.implicit.unconverged)

@@ -415,7 +415,7 @@ impl PoreStage {
     }
 
 
-
+    /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).
     fn move_water(&mut self) {
         let half_inv_ew = 0.5 / self.settings.bulk_modulus;
         let mut dissipated = 0.0;

@@ -90,8 +90,6 @@ impl PoreStage {
     }
 
     /// Maps the old pressures onto the new pores (see the module doc).
-
-    /// Maps the old pressures onto the new pores (see the module doc).
     pub(super) fn map_water(&mut self, old: &Topology, p: &Particles) {
         let ew = self.settings.bulk_modulus;
         let old_pressure = std::mem::take(&mut self.pressure);
