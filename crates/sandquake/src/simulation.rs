@@ -254,7 +254,15 @@ impl Simulation {
 
     /// The ledger per stage of the step: (name, potential, dissipated, work input), J.
     pub fn energy_by_stage(&self) -> Vec<(&'static str, f64, f64, f64)> {
-        self.step.ledgers().into_iter().map(|(name, s)| (name, s.potential_energy(&self.world), s.dissipated_energy(), s.work_input())).collect()
+        let ledgers = self.step.ledgers();
+        self.info
+            .stages
+            .iter()
+            .map(|&name| match ledgers.iter().find(|(n, _)| *n == name) {
+                Some((_, s)) => (name, s.potential_energy(&self.world), s.dissipated_energy(), s.work_input()),
+                None => (name, 0.0, 0.0, 0.0),
+            })
+            .collect()
     }
 
     /// Energy-balance residual, J: kinetic + potential + dissipated - work input, less the same
@@ -312,6 +320,25 @@ impl Simulation {
                 outflow: pores.outflow(),
                 max_excess_pore_pressure: pores.pressure().iter().cloned().fold(f64::NEG_INFINITY, f64::max),
             }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench_scene;
+
+    #[test]
+    fn the_ledger_sums_in_step_order() {
+        // Step::ledgers lists the energetic stages a second time; it must follow the order
+        // Step::advance runs them in (the energy sums, and so the outputs, depend on it)
+        for spec in [bench_scene::spec(true), bench_scene::saturated_spec(true)] {
+            let sim = Simulation::new(&bench_scene::deposit(300, 3), spec, 1).unwrap();
+            let ledger: Vec<&str> = sim.step.ledgers().iter().map(|(n, _)| *n).collect();
+            let in_step: Vec<&str> = sim.info.stages.iter().copied().filter(|n| ledger.contains(n)).collect();
+            assert_eq!(ledger, in_step);
+            assert!(ledger.contains(&"contacts") && ledger.contains(&"ground_work"), "{ledger:?}");
         }
     }
 }
