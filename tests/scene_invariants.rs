@@ -144,3 +144,32 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
     assert!(warned(1.0e-6));
     assert!(!warned(5.0e-7));
 }
+
+#[test]
+fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_implicit_solves() {
+    // A saturated shaking scene over 4096 pairs (the parallel contact path), through neighbour
+    // and pore rebuilds (every 100 steps) and pressure remaps, with the explicit and the
+    // implicit pore solver: positions, velocities, pressures and the ledger are the same bits
+    // with 1, 2 and 3 threads.
+    use sandquake::case::PoreSolverName;
+    let st = bench_scene::deposit(3000, 7);
+    for solver in [PoreSolverName::Explicit, PoreSolverName::Implicit] {
+        let run = |threads| {
+            let mut spec = bench_scene::saturated_spec(true);
+            let w = spec.water.as_mut().unwrap();
+            w.pore_solver = solver;
+            w.rebuild_interval = 100;
+            let mut sim = Simulation::new(&st, spec, threads).unwrap();
+            sim.step(300).unwrap();
+            assert!(sim.contacts().pairs.len() > 4096);
+            let pores = sim.pores().unwrap();
+            assert!(pores.rebuilds >= 3, "{} pore rebuilds", pores.rebuilds);
+            let p = &sim.world().particles;
+            let e = sim.energy();
+            (p.position.clone(), p.velocity.clone(), pores.pressure().to_vec(), pores.water().to_vec(), e.dissipated, e.potential)
+        };
+        let one = run(1);
+        assert_eq!(one, run(2), "{solver:?}: 2 threads differ from 1");
+        assert_eq!(one, run(3), "{solver:?}: 3 threads differ from 1");
+    }
+}

@@ -30,7 +30,6 @@ pub struct ContactLaw<N, T, D> {
 
 /// Pairs per parallel work item.
 const CHUNK: usize = 2048;
-
 /// The contact stage: owns the per-pair history (tangential spring, plastic overlap), keeps it
 /// across neighbour-list rebuilds, and adds the contact forces to the world.
 pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
@@ -43,6 +42,11 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     normal_force: Vec<f64>,
     tangential_force: Vec<f64>,
     pair_force: Vec<PairForce>,
+    /// Per chunk of pairs: the largest overlap ratio and the dissipated energy (the parallel
+    /// path's partial sums, added in chunk order).
+    chunk_sums: Vec<(f64, f64)>,
+    /// The arrays of the previous neighbour list, kept to reuse their memory at the next remap.
+    spare: (Vec<PairHistory<N::State, T::State>>, Vec<f64>, Vec<f64>),
     /// Overlap guard: largest allowed overlap / smaller radius.
     max_overlap_ratio: f64,
     /// Energy dissipated by the contacts so far, J (summed per chunk of `CHUNK` pairs, then
@@ -63,6 +67,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             normal_force: Vec::new(),
             tangential_force: Vec::new(),
             pair_force: Vec::new(),
+            chunk_sums: Vec::new(),
+            spare: (Vec::new(), Vec::new(), Vec::new()),
             max_overlap_ratio,
             dissipated: 0.0,
             started: false,
@@ -73,9 +79,13 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     /// are sorted, so this is one merge pass).
     fn remap(&mut self, new_pairs: &[[u32; 2]]) {
         let n = new_pairs.len();
-        let mut history = vec![PairHistory::default(); n];
-        let mut nf = vec![0.0; n];
-        let mut tf = vec![0.0; n];
+        let (mut history, mut nf, mut tf) = std::mem::take(&mut self.spare);
+        history.clear();
+        history.resize(n, PairHistory::default());
+        nf.clear();
+        nf.resize(n, 0.0);
+        tf.clear();
+        tf.resize(n, 0.0);
         let (mut a, mut b) = (0, 0);
         while a < self.pairs.len() && b < n {
             match self.pairs[a].cmp(&new_pairs[b]) {
@@ -92,9 +102,10 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         }
         self.pairs.clear();
         self.pairs.extend_from_slice(new_pairs);
-        self.history = history;
-        self.normal_force = nf;
-        self.tangential_force = tf;
+        let old_history = std::mem::replace(&mut self.history, history);
+        let old_nf = std::mem::replace(&mut self.normal_force, nf);
+        let old_tf = std::mem::replace(&mut self.tangential_force, tf);
+        self.spare = (old_history, old_nf, old_tf);
         self.pair_force.resize(n, PairForce::default());
     }
 
@@ -196,7 +207,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             // Parallel: pair forces in chunks, then the same scatter in pair order, so the sums
             // are bit-identical to the sequential path.
             let w: &World = world;
-            let chunks: Vec<(f64, f64)> = self
+            let mut chunks = std::mem::take(&mut self.chunk_sums);
+            self
                 .pairs
                 .par_chunks(CHUNK)
                 .zip(self.history.par_chunks_mut(CHUNK))
@@ -210,11 +222,12 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
                     }
                     (m, d)
                 })
-                .collect();
-            for (m, d) in chunks {
+                .collect_into_vec(&mut chunks);
+            for &(m, d) in &chunks {
                 max_ratio = max_ratio.max(m);
                 dissipated += d;
             }
+            self.chunk_sums = chunks;
             for (k, pf) in self.pair_force.iter().enumerate().filter(|(_, pf)| pf.touching) {
                 let [i, j] = self.pairs[k];
                 scatter(world, i as usize, j as usize, pf, T::ROTATES);
