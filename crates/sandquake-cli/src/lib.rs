@@ -80,37 +80,147 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     Ok(o)
 }
 
-/// Times the step on a generated shaking scene; returns the result line.
-/// With `saturated`, the same settled packing is shaken with the paper's undrained pore water.
-/// `flow_interval` sets the saturated scene's Darcy-flow interval (steps).
-pub fn bench(particles: usize, steps: u64, threads: usize, settle_steps: u64, saturated: bool, flow_interval: u64) -> sandquake::Result<String> {
-    let packing = bench_scene::deposit(particles, 12345);
-    let mut settle = Simulation::new(&packing, bench_scene::spec(false), threads)?;
-    settle.step(settle_steps)?;
+/// What `sandquake bench` times.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Free grains of the generated scene.
+    pub particles: usize,
+    /// Timed steps.
+    pub steps: u64,
+    /// Worker threads (results do not depend on them).
+    pub threads: usize,
+    /// Untimed settling steps before the timed ones (dry, still).
+    pub settle_steps: u64,
+    /// Shake it saturated, with the paper's undrained pore water.
+    pub saturated: bool,
+    /// Saturated: steps between Darcy-flow updates.
+    pub flow_interval: u64,
+    /// Time each stage of the step (two clock reads per stage and step).
+    pub timings: bool,
+}
+
+/// What a bench measured.
+#[derive(Debug, Clone)]
+pub struct BenchReport {
+    pub particles: usize,
+    /// Grains and frame particles.
+    pub total_particles: usize,
+    pub saturated: bool,
+    pub threads: usize,
+    pub steps: u64,
+    /// Wall time of the timed steps, s.
+    pub wall_s: f64,
+    /// Free grains x steps / wall time.
+    pub particle_steps_per_s: f64,
+    pub steps_per_s: f64,
+    pub contacts_per_grain: f64,
+    pub neighbor_rebuilds: u64,
+    /// Wall time of the set-up (deposit, settling, scene), s.
+    pub setup_s: f64,
+    /// The process's peak resident memory, bytes (Linux; 0 elsewhere).
+    pub peak_rss_bytes: u64,
+    /// The peak's growth over the resident memory before the scene was made, per particle
+    /// (grains and frame), bytes: what the scene and its step cost.
+    pub bytes_per_particle: f64,
+    /// Per stage of the step: name and wall time, s (with `timings`).
+    pub stages: Vec<(&'static str, f64)>,
+}
+
+impl BenchReport {
+    /// One line of `key=value`s.
+    pub fn line(&self) -> String {
+        let mut l = format!(
+            "sandquake N={} {} threads={} steps={} wall_s={:.3} contacts_per_grain={:.2} rebuilds={} particle_steps_per_s={:.4e} steps_per_s={:.1} setup_s={:.1} peak_rss_MB={:.1} bytes_per_particle={:.0}",
+            self.particles,
+            if self.saturated { "saturated" } else { "dry" },
+            self.threads,
+            self.steps,
+            self.wall_s,
+            self.contacts_per_grain,
+            self.neighbor_rebuilds,
+            self.particle_steps_per_s,
+            self.steps_per_s,
+            self.setup_s,
+            self.peak_rss_bytes as f64 / 1.0e6,
+            self.bytes_per_particle
+        );
+        for (name, t) in &self.stages {
+            let _ = write!(l, " stage_{name}_s={t:.4}");
+        }
+        l
+    }
+
+    /// The same as one JSON object.
+    pub fn json(&self) -> String {
+        let stages: Vec<String> = self.stages.iter().map(|(n, t)| format!("\"{n}\": {t}")).collect();
+        format!(
+            "{{\"particles\": {}, \"total_particles\": {}, \"scene\": \"{}\", \"threads\": {}, \"steps\": {}, \"wall_s\": {}, \"particle_steps_per_s\": {}, \"steps_per_s\": {}, \"contacts_per_grain\": {}, \"neighbor_rebuilds\": {}, \"setup_s\": {}, \"peak_rss_bytes\": {}, \"bytes_per_particle\": {}, \"stage_wall_s\": {{{}}}}}",
+            self.particles,
+            self.total_particles,
+            if self.saturated { "saturated" } else { "dry" },
+            self.threads,
+            self.steps,
+            self.wall_s,
+            self.particle_steps_per_s,
+            self.steps_per_s,
+            self.contacts_per_grain,
+            self.neighbor_rebuilds,
+            self.setup_s,
+            self.peak_rss_bytes,
+            self.bytes_per_particle,
+            stages.join(", ")
+        )
+    }
+}
+
+/// A field of /proc/self/status in bytes (VmRSS, VmHWM); 0 where there is none.
+fn proc_status_bytes(field: &str) -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with(field)).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .map_or(0, |kb| kb * 1024)
+}
+
+/// Times the step on a generated shaking scene like the LAMMPS peer's (`shared/bench/lammps`):
+/// dropped, settled `settle_steps` dry, then shaken (saturated with `saturated`) for `steps`.
+pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
+    let rss_before = proc_status_bytes("VmRSS:");
+    let setup = Instant::now();
+    let packing = bench_scene::deposit(o.particles, 12345);
+    let mut settle = Simulation::new(&packing, bench_scene::spec(false), o.threads)?;
+    settle.step(o.settle_steps)?;
     let roles = packing.role.clone();
     let settled = settle.packing_state(&roles);
-    let mut spec = if saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
+    drop(settle);
+    let mut spec = if o.saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
     if let Some(w) = spec.water.as_mut() {
-        w.flow_interval = flow_interval.max(1);
+        w.flow_interval = o.flow_interval.max(1);
     }
-    let mut sim = Simulation::new(&settled, spec, threads)?;
-    if std::env::var_os("SANDQUAKE_BENCH_TIMINGS").is_some() {
+    let mut sim = Simulation::new(&settled, spec, o.threads)?;
+    if o.timings {
         sim.enable_timings();
     }
+    let setup_s = setup.elapsed().as_secs_f64();
     let t0 = Instant::now();
-    sim.step(steps)?;
+    sim.step(o.steps)?;
     let wall = t0.elapsed().as_secs_f64();
-    if let Some(t) = sim.timings() {
-        for (name, d) in t {
-            eprintln!("  {name:<16} {:>9.4} s", d.as_secs_f64());
-        }
-    }
-    let (z, _) = sandquake::diagnostics::contact_statistics(&sim.contacts(), particles);
-    let rate = particles as f64 * steps as f64 / wall;
-    Ok(format!(
-        "sandquake N={particles} {} threads={} steps={steps} wall_s={wall:.3} contacts_per_grain={z:.2} rebuilds={} particle_steps_per_s={rate:.4e}",
-        if saturated { "saturated" } else { "dry" },
-        sim.threads(),
-        sim.world().monitor.rebuilds
-    ))
+    let (z, _) = sandquake::diagnostics::contact_statistics(&sim.contacts(), o.particles);
+    let total = sim.world().particles.len();
+    let peak = proc_status_bytes("VmHWM:");
+    Ok(BenchReport {
+        particles: o.particles,
+        total_particles: total,
+        saturated: o.saturated,
+        threads: sim.threads(),
+        steps: o.steps,
+        wall_s: wall,
+        particle_steps_per_s: o.particles as f64 * o.steps as f64 / wall,
+        steps_per_s: o.steps as f64 / wall,
+        contacts_per_grain: z,
+        neighbor_rebuilds: sim.world().monitor.rebuilds,
+        setup_s,
+        peak_rss_bytes: peak,
+        bytes_per_particle: peak.saturating_sub(rss_before) as f64 / total as f64,
+        stages: sim.timings().unwrap_or_default().into_iter().map(|(n, d)| (n, d.as_secs_f64())).collect(),
+    })
 }

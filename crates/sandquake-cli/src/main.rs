@@ -1,7 +1,7 @@
 //! `sandquake`: run TOML case files and write HDF5, check cases, benchmark the step.
 
 use clap::{Parser, Subcommand};
-use sandquake_cli::{bench, check, exit_code, run, RunOptions};
+use sandquake_cli::{bench, check, exit_code, run, BenchOptions, RunOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -81,7 +81,8 @@ enum Command {
         #[arg(short, long, default_value = "convergence.csv")]
         output: PathBuf,
     },
-    /// Time the step on a generated dry shaking scene of N grains.
+    /// Time the step on a generated shaking scene of N grains (dry, or --saturated): speed,
+    /// set-up time, memory per particle, per-stage times (--timings).
     Bench {
         #[arg(long, default_value_t = 20000)]
         particles: usize,
@@ -98,6 +99,12 @@ enum Command {
         /// Saturated: steps between Darcy-flow updates of the water.
         #[arg(long, default_value_t = 1)]
         flow_interval: u64,
+        /// Time each stage of the step.
+        #[arg(long)]
+        timings: bool,
+        /// Print the result as one JSON object instead of a line.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -148,8 +155,9 @@ fn main() -> ExitCode {
             })();
             result
         }
-        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval } => {
-            bench(particles, steps, threads, settle_steps, saturated, flow_interval).map(|l| println!("{l}"))
+        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, timings, json } => {
+            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, timings })
+                .map(|r| println!("{}", if json { r.json() } else { r.line() }))
         }
     };
     match result {
