@@ -15,6 +15,12 @@ use crate::Vec2;
 
 /// Deposits `n` grains in a frame; returns the packing (grains, laminar walls, bottom row).
 pub fn deposit(n: usize, seed: u64) -> PackingState {
+    deposit_with(n, seed, false)
+}
+
+/// [`deposit`], with every drop searching all the disks when `exhaustive` (the oracle the grid
+/// search is tested against).
+pub fn deposit_with(n: usize, seed: u64, exhaustive: bool) -> PackingState {
     let mut rng = SplitMix64::new(seed);
     let r_frame = 1.0e-3;
     let width = (n as f64).sqrt() * 2.2e-3;
@@ -23,7 +29,8 @@ pub fn deposit(n: usize, seed: u64) -> PackingState {
     let radii: Vec<f64> = (0..n).map(|_| 1.0e-3 * (0.15 * rng.normal()).exp().clamp(0.5, 1.5)).collect();
     let mut frame = FrameLayoutSection { bottom_particles: n_bottom, wall_particles: 0, radius: r_frame, wall_spacing: 2.2e-3 };
     let bottom = crate::packing::bottom_row(&frame);
-    let mut dep = Deposit::new(r_frame, x_right - r_frame, 3.0e-3);
+    let mut dep = Deposit::new(r_frame, x_right - r_frame, 3.0e-3, -3.0e-3);
+    dep.exhaustive = exhaustive;
     for b in &bottom {
         dep.insert(*b, r_frame);
     }
@@ -47,14 +54,22 @@ pub fn deposit(n: usize, seed: u64) -> PackingState {
 
 /// Sequential drop-and-roll deposition (Visscher-Bolsterli): a disk falls until it touches one,
 /// rolls over it until it touches a second (or a wall), and stops when its centre lies between
-/// its two supports; otherwise it rolls on or falls again.
+/// its two supports; otherwise it rolls on or falls again. The disks are found through a grid of
+/// square cells (columns x rows), so a drop looks at the disks near it, not at its whole column:
+/// O(N) in all, where a column index alone made it O(N^1.5).
 struct Deposit {
     left: f64,
     right: f64,
+    /// Cell side, m: at least the largest reach r + r_j between two disks.
     cell: f64,
-    buckets: Vec<Vec<usize>>,
+    /// Height of row 0's bottom, m.
+    floor: f64,
+    /// Per column, per row: the disks whose centre lies in the cell, in insertion order.
+    cells: Vec<Vec<Vec<usize>>>,
     centre: Vec<Vec2>,
     radius: Vec<f64>,
+    /// Test oracle: look at every disk (the exhaustive search the grid must agree with).
+    exhaustive: bool,
 }
 
 /// A support: a disk index or a wall (its x).
@@ -65,34 +80,60 @@ enum Support {
 }
 
 impl Deposit {
-    fn new(left: f64, right: f64, cell: f64) -> Self {
+    fn new(left: f64, right: f64, cell: f64, floor: f64) -> Self {
         let columns = ((right - left) / cell).ceil() as usize + 3;
-        Self { left, right, cell, buckets: vec![Vec::new(); columns], centre: Vec::new(), radius: Vec::new() }
+        Self { left, right, cell, floor, cells: vec![Vec::new(); columns], centre: Vec::new(), radius: Vec::new(), exhaustive: false }
     }
     fn column(&self, x: f64) -> usize {
-        (((x - self.left) / self.cell).floor() + 1.0).clamp(0.0, (self.buckets.len() - 1) as f64) as usize
+        (((x - self.left) / self.cell).floor() + 1.0).clamp(0.0, (self.cells.len() - 1) as f64) as usize
+    }
+    fn row(&self, y: f64) -> usize {
+        ((y - self.floor) / self.cell).floor().max(0.0) as usize
     }
     fn insert(&mut self, c: Vec2, r: f64) {
-        let col = self.column(c.x);
-        self.buckets[col].push(self.centre.len());
+        let (col, row) = (self.column(c.x), self.row(c.y));
+        let rows = &mut self.cells[col];
+        if rows.len() <= row {
+            rows.resize(row + 1, Vec::new());
+        }
+        rows[row].push(self.centre.len());
         self.centre.push(c);
         self.radius.push(r);
     }
-    fn near(&self, x: f64, reach: f64) -> impl Iterator<Item = usize> + '_ {
-        let (a, b) = (self.column(x - reach), self.column(x + reach));
-        (a..=b).flat_map(move |c| self.buckets[c].iter().copied())
+    /// The disks of the columns within `reach` of `x` and of the rows `rows` (all with
+    /// `exhaustive`), with the rank the search order gives ties: (column, disk).
+    fn near(&self, x: f64, reach: f64, rows: std::ops::RangeInclusive<usize>) -> impl Iterator<Item = (usize, (usize, usize))> + '_ {
+        let (a, b) = if self.exhaustive { (0, self.cells.len() - 1) } else { (self.column(x - reach), self.column(x + reach)) };
+        let rows = if self.exhaustive { 0..=usize::MAX } else { rows };
+        (a..=b).flat_map(move |c| {
+            let col = &self.cells[c];
+            let (lo, hi) = (*rows.start(), (*rows.end()).min(col.len().saturating_sub(1)));
+            col.get(lo..=hi).into_iter().flatten().flat_map(move |cell| cell.iter().map(move |&j| (j, (c, j))))
+        })
     }
-    /// Highest resting contact of a disk falling vertically at `x` from height `from`.
+    /// Highest resting contact of a disk falling vertically at `x` from height `from` (ties go
+    /// to the lowest (column, disk)).
     fn fall(&self, x: f64, r: f64, from: f64) -> (Vec2, usize) {
-        let mut best = (f64::NEG_INFINITY, usize::MAX);
-        for j in self.near(x, r + 1.5e-3) {
-            let reach = r + self.radius[j];
-            let dx = x - self.centre[j].x;
-            if dx.abs() < reach {
-                let z = self.centre[j].y + (reach * reach - dx * dx).sqrt();
-                if z <= from + 1e-12 && z > best.0 {
-                    best = (z, j);
+        let mut best = (f64::NEG_INFINITY, usize::MAX, (usize::MAX, usize::MAX));
+        let top = self.cells.iter().map(Vec::len).max().unwrap_or(0);
+        // rows from the top down: a disk in row q touches below (q + 2) cells above the floor,
+        // so once that is under the best contact found, no lower row can do better
+        for q in (0..top).rev() {
+            if !self.exhaustive && self.floor + (q + 2) as f64 * self.cell < best.0 {
+                break;
+            }
+            for (j, rank) in self.near(x, r + 1.5e-3, q..=q) {
+                let reach = r + self.radius[j];
+                let dx = x - self.centre[j].x;
+                if dx.abs() < reach {
+                    let z = self.centre[j].y + (reach * reach - dx * dx).sqrt();
+                    if z <= from + 1e-12 && (z > best.0 || (z == best.0 && rank < best.2)) {
+                        best = (z, j, rank);
+                    }
                 }
+            }
+            if self.exhaustive {
+                break; // the exhaustive search took every row at once
             }
         }
         (Vec2::new(x, best.0), best.1)
@@ -109,6 +150,7 @@ impl Deposit {
             let phi0 = ((p.x - a.x) / big_r).clamp(-1.0, 1.0).asin() * s; // >= 0 along the roll
             // First obstacle along the arc phi in [phi0, pi/2] (phi measured from the vertical, towards s).
             let mut hit: Option<(f64, Support)> = None;
+            let mut hit_rank = (usize::MAX, usize::MAX, usize::MAX);
             let wall_x = if s > 0.0 { self.right - r } else { self.left + r };
             let w = (wall_x - a.x) * s / big_r;
             if w <= 1.0 {
@@ -117,7 +159,8 @@ impl Deposit {
                     hit = Some((phi.max(phi0), Support::Wall(if s > 0.0 { self.right } else { self.left })));
                 }
             }
-            for j in self.near(a.x, big_r + r + 1.5e-3) {
+            let reach = big_r + r + 1.5e-3;
+            for (j, (col, _)) in self.near(a.x, reach, self.row(a.y - reach)..=self.row(a.y + reach)) {
                 if j == pivot {
                     continue;
                 }
@@ -132,14 +175,22 @@ impl Deposit {
                 let h = (big_r * big_r - along * along).max(0.0).sqrt();
                 let base = a + d * (along / dist);
                 let perp = Vec2::new(-d.y, d.x) / dist;
-                for q in [base + perp * h, base - perp * h] {
+                for (k, q) in [base + perp * h, base - perp * h].into_iter().enumerate() {
                     let rel = q - a;
                     if rel.y < -1e-12 {
                         continue; // below the pivot's centre: not on the rolling arc
                     }
                     let phi = (rel.x * s / big_r).clamp(-1.0, 1.0).asin();
-                    if phi > phi0 + 1e-12 && hit.map_or(true, |(best, _)| phi < best) {
+                    // the first obstacle; ties go to the lowest (column, disk, intersection)
+                    let rank = (col, j, k);
+                    let better = match hit {
+                        None => true,
+                        Some((best, Support::Wall(_))) => phi < best,
+                        Some((best, Support::Disk(_))) => phi < best || (phi == best && rank < hit_rank),
+                    };
+                    if phi > phi0 + 1e-12 && better {
                         hit = Some((phi, Support::Disk(j)));
+                        hit_rank = rank;
                     }
                 }
             }
@@ -228,5 +279,21 @@ pub fn spec(shaking: bool) -> SceneSpec {
         dt_safety: 0.5,
         allow_unstable: false,
         integrator: IntegratorName::VelocityVerlet,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_deposit_equals_the_exhaustive_search() {
+        // the cell grid only skips disks that cannot be the answer: the same packing, bit for bit
+        for (n, seed) in [(300, 1), (2000, 12345)] {
+            let fast = deposit(n, seed);
+            let oracle = deposit_with(n, seed, true);
+            assert_eq!(fast.position, oracle.position, "N = {n}");
+            assert_eq!(fast.radius, oracle.radius);
+        }
     }
 }
