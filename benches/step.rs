@@ -9,8 +9,13 @@
 //! comparison, where both keep the packing's contacts (the generated bench scene's dry variant
 //! flies apart under 1.8 g and keeps half the contacts of the saturated one).
 //!
-//! `cargo bench -p sandquake-benches` (or `sandquake bench --particles N --steps S [--saturated]`
-//! for one line).
+//! The `stage` group times single stages on the settled saturated scene at N = 239 and 20,000:
+//! the contact forces, the neighbour-list rebuild, the pore stage with the explicit and with
+//! the implicit flow (areas, pressures, forces, Darcy flow; no rebuild), and the pore network's
+//! rebuild (triangulation, faces, pressure remap).
+//!
+//! `cargo bench -p sandquake-benches` (or `sandquake bench --particles N --steps S [--saturated]
+//! [--timings]` for one line).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sandquake::packing::PackingState;
@@ -55,5 +60,43 @@ fn paper_cases(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, full_step, paper_cases);
+fn stages(c: &mut Criterion) {
+    use sandquake::case::PoreSolverName;
+    use sandquake::step::ForceStage;
+    let mut group = c.benchmark_group("stage");
+    group.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    for n in [239usize, 20000] {
+        let state = settled(n, 10_000);
+        group.throughput(Throughput::Elements(n as u64));
+        for solver in [PoreSolverName::Explicit, PoreSolverName::Implicit] {
+            let mut spec = bench_scene::saturated_spec(true);
+            let w = spec.water.as_mut().expect("saturated");
+            w.pore_solver = solver;
+            w.rebuild_interval = u64::MAX; // time the stage, not its rebuilds
+            w.rebuild_displacement = f64::INFINITY;
+            let mut sim = Simulation::new(&state, spec, 1).expect("saturated scene");
+            sim.step(10).expect("step");
+            let (step, world) = sim.parts_mut();
+            let kept = step.integrator.kept().clone();
+            let name = match solver {
+                PoreSolverName::Explicit => "pores_explicit",
+                PoreSolverName::Implicit => "pores_implicit",
+            };
+            let pores = step.pores.as_mut().expect("pore stage");
+            group.bench_with_input(BenchmarkId::new(name, n), &(), |b, _| b.iter(|| pores.add_forces(world, &kept).expect("pores")));
+            if solver == PoreSolverName::Explicit {
+                group.bench_with_input(BenchmarkId::new("pore_rebuild", n), &(), |b, _| {
+                    b.iter(|| pores.rebuild(&world.particles, world.ground.displacement))
+                });
+                group.bench_with_input(BenchmarkId::new("contacts", n), &(), |b, _| {
+                    b.iter(|| step.contacts.add_forces(world, &kept).expect("contacts"))
+                });
+                group.bench_with_input(BenchmarkId::new("neighbor_rebuild", n), &(), |b, _| b.iter(|| step.broad_phase.rebuild(world)));
+            }
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, full_step, paper_cases, stages);
 criterion_main!(benches);

@@ -155,6 +155,11 @@ impl Simulation {
     pub fn world(&self) -> &World {
         &self.world
     }
+    /// The step's stages and the world they act on, to time or drive one stage alone (the
+    /// per-stage benches). Stepping a stage out of its order leaves the ledger unclosed.
+    pub fn parts_mut(&mut self) -> (&mut Step, &mut World) {
+        (&mut self.step, &mut self.world)
+    }
     pub fn threads(&self) -> usize {
         self.world.threads
     }
