@@ -147,12 +147,12 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
 
 #[test]
 fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_implicit_solves() {
-    // A saturated shaking scene over 4096 pairs (the parallel contact path), through neighbour
-    // and pore rebuilds (every 100 steps) and pressure remaps, with the explicit and the
-    // implicit pore solver: positions, velocities, pressures and the ledger are the same bits
-    // with 1, 2 and 3 threads.
+    // A saturated shaking scene over 4096 pairs and 8192 internal pore faces (the parallel
+    // contact path and face advance), through neighbour and pore rebuilds (every 100 steps) and
+    // pressure remaps, with the explicit and the implicit pore solver: positions, velocities,
+    // pressures and the ledger are the same bits with 1, 2 and 3 threads.
     use sandquake::case::PoreSolverName;
-    let st = bench_scene::deposit(3000, 7);
+    let st = bench_scene::deposit(6000, 7);
     for solver in [PoreSolverName::Explicit, PoreSolverName::Implicit] {
         let run = |threads| {
             let mut spec = bench_scene::saturated_spec(true);
@@ -164,6 +164,7 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
             assert!(sim.contacts().pairs.len() > 4096);
             let pores = sim.pores().unwrap();
             assert!(pores.rebuilds >= 3, "{} pore rebuilds", pores.rebuilds);
+            assert!(pores.internal_faces() > 8192, "{} internal faces", pores.internal_faces());
             let p = &sim.world().particles;
             let e = sim.energy();
             (p.position.clone(), p.velocity.clone(), pores.pressure().to_vec(), pores.water().to_vec(), e.dissipated, e.potential)

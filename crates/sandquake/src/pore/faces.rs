@@ -104,15 +104,31 @@ impl Faces {
     /// the pore on its left (the negative goes to the right), m^2, shoelace about `origin`.
     #[inline(always)]
     pub fn advance(&mut self, k: usize, p: &Particles, origin: Vec2) -> f64 {
-        let [i, j] = self.ends[k];
-        let xi = p.position[i as usize];
-        let d = p.position[j as usize] - xi;
-        let len = d.norm();
-        let inv = 1.0 / len;
-        self.angle[k] += rotation_angle(self.unit[k], d, inv);
-        self.gap[k] = len - self.reach[k];
-        self.unit[k] = d * inv;
-        0.5 * (xi - origin).perp(&d) - self.half_r2_diff[k] * self.angle[k]
+        advance_face(self.ends[k], self.reach[k], self.half_r2_diff[k], &mut self.angle[k], &mut self.gap[k], &mut self.unit[k], p, origin)
+    }
+
+    /// [`Self::advance`] for every internal face, in parallel chunks, each contribution into
+    /// `contribution` (one per internal face).
+    pub fn advance_internal_in_parallel(&mut self, p: &Particles, origin: Vec2, contribution: &mut [f64]) {
+        use rayon::prelude::*;
+        const CHUNK: usize = 4096;
+        let n = self.internal;
+        let (ends, reach, half_r2_diff) = (&self.ends[..n], &self.reach[..n], &self.half_r2_diff[..n]);
+        (
+            self.angle[..n].par_chunks_mut(CHUNK),
+            self.gap[..n].par_chunks_mut(CHUNK),
+            self.unit[..n].par_chunks_mut(CHUNK),
+            contribution.par_chunks_mut(CHUNK),
+            ends.par_chunks(CHUNK),
+            reach.par_chunks(CHUNK),
+            half_r2_diff.par_chunks(CHUNK),
+        )
+            .into_par_iter()
+            .for_each(|(angle, gap, unit, out, ends, reach, h)| {
+                for k in 0..angle.len() {
+                    out[k] = advance_face(ends[k], reach[k], h[k], &mut angle[k], &mut gap[k], &mut unit[k], p, origin);
+                }
+            });
     }
 
     /// The same contribution without advancing (the exact state after a rebuild).
@@ -216,6 +232,22 @@ impl Faces {
         let touching = (self.gap[k] <= contact_gap) as u8 as f64;
         open + (contact - open) * touching
     }
+}
+
+/// Face i -> j (`ends`) advanced to the current positions: its direction angle, gap and unit
+/// vector; returns its area contribution (see [`Faces::advance`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn advance_face(ends: [u32; 2], reach: f64, half_r2_diff: f64, angle: &mut f64, gap: &mut f64, unit: &mut Vec2, p: &Particles, origin: Vec2) -> f64 {
+    let [i, j] = ends;
+    let xi = p.position[i as usize];
+    let d = p.position[j as usize] - xi;
+    let len = d.norm();
+    let inv = 1.0 / len;
+    *angle += rotation_angle(*unit, d, inv);
+    *gap = len - reach;
+    *unit = d * inv;
+    0.5 * (xi - origin).perp(&d) - half_r2_diff * *angle
 }
 
 /// Rotation angle from the unit vector `prev` to `now` (of inverse length `inv_now`): asin of

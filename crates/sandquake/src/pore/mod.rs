@@ -104,6 +104,9 @@ pub enum PoreSolver {
     },
 }
 
+/// Internal faces from which a step's face advance runs in parallel.
+const PARALLEL_FACES: usize = 8192;
+
 /// A pore triangle: its corners and its pore.
 #[derive(Debug, Clone, Copy)]
 struct PoreTriangle {
@@ -128,6 +131,8 @@ pub struct PoreStage {
     area: Vec<f64>,
     water: Vec<f64>,
     pressure: Vec<f64>,
+    /// Per internal face: its area contribution this step, m^2 (scratch of the parallel path).
+    contribution: Vec<f64>,
     /// Water change of the current step, m^2 (scratch).
     dwater: Vec<f64>,
     /// Implicit solver scratch and statistics.
@@ -177,6 +182,7 @@ impl PoreStage {
             water: Vec::new(),
             pressure: Vec::new(),
             dwater: Vec::new(),
+            contribution: Vec::new(),
             implicit: ImplicitScratch::default(),
             outflow: 0.0,
             rebuild_exchange: 0.0,
@@ -197,6 +203,11 @@ impl PoreStage {
 
     pub fn settings(&self) -> &PoreSettings {
         &self.settings
+    }
+    /// Faces between two pores of grains (the step's hot loop; the parallel advance runs from
+    /// `PARALLEL_FACES` = 8,192 of them).
+    pub fn internal_faces(&self) -> usize {
+        self.faces.internal
     }
     pub fn topology(&self) -> &Topology {
         &self.topo
@@ -290,14 +301,28 @@ impl PoreStage {
 
     /// Pore areas on the current positions: advances every face and sums its contributions
     /// (see [`faces`]); sets the turned-over flag from the watched triangles.
-    fn update_areas(&mut self, p: &Particles) {
+    ///
+    /// With `threads` > 1 on a large network the internal faces advance in parallel (each its
+    /// own) and their contributions are then added in face order: the same sums as one thread.
+    fn update_areas(&mut self, p: &Particles, threads: usize) {
         self.area.copy_from_slice(&self.area_constant);
         let (f, area, o) = (&mut self.faces, &mut self.area, self.origin);
-        for k in 0..f.internal {
-            let c = f.advance(k, p, o);
-            let [l, r] = f.sides[k];
-            area[l as usize] += c;
-            area[r as usize] -= c;
+        if threads > 1 && f.internal >= PARALLEL_FACES {
+            let contribution = &mut self.contribution;
+            contribution.clear();
+            contribution.resize(f.internal, 0.0);
+            f.advance_internal_in_parallel(p, o, contribution);
+            for (c, &[l, r]) in contribution.iter().zip(&f.sides) {
+                area[l as usize] += c;
+                area[r as usize] -= c;
+            }
+        } else {
+            for k in 0..f.internal {
+                let c = f.advance(k, p, o);
+                let [l, r] = f.sides[k];
+                area[l as usize] += c;
+                area[r as usize] -= c;
+            }
         }
         for k in f.internal..f.len() {
             let c = f.advance(k, p, o);
@@ -457,7 +482,7 @@ impl ForceStage for PoreStage {
             self.rebuild(&world.particles, world.ground.displacement);
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
-            self.update_areas(&world.particles);
+            self.update_areas(&world.particles, world.threads);
             self.update_pressure()
         };
         if !valid {

@@ -27,7 +27,7 @@ impl PoreStage {
         // the water's energy on the old network at the current positions (the pressures the
         // mapping samples stay those of the last step)
         let energy_before = if self.rebuilds > 0 {
-            self.update_areas(p);
+            self.update_areas(p, 1);
             self.water_energy()
         } else {
             0.0
