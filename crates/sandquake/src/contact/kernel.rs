@@ -5,8 +5,20 @@ use super::damping::DampingModel;
 use super::normal::NormalModel;
 use super::tangential::TangentialModel;
 use super::ContactLaw;
-use crate::step::{Kept, World};
+use crate::particles::Particles;
+use crate::step::Kept;
 use crate::Vec2;
+
+/// What the kernel reads besides the pair's own state: the particles (positions, velocities,
+/// radii, inverse masses), the integrator's kept velocities, the time step, s, and whether the
+/// stage has evaluated before (the scene's forces at t = 0 are its first evaluation).
+#[derive(Clone, Copy)]
+pub(super) struct Inputs<'a> {
+    pub(super) particles: &'a Particles,
+    pub(super) kept: &'a Kept,
+    pub(super) dt: f64,
+    pub(super) started: bool,
+}
 
 /// Force of one pair: on j it is `force`, on i `-force`; torques on i and j.
 #[derive(Debug, Clone, Copy, Default)]
@@ -63,22 +75,20 @@ pub(super) struct PairHistory<NS: Copy + Default, TS: Copy + Default> {
 /// the rate of the kept half-step velocities ([`Kept`]), the one the drift
 /// moved the particles with, so the spring stays consistent with the positions.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)] // 10: the law, the state it reads, the pair's own state, the sums it adds to
+#[allow(clippy::too_many_arguments)] // 8: the law, what it reads, the pair's own state, the sums it adds to
 pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
     law: &ContactLaw<N, T, D>,
-    world: &World,
-    kept: &Kept,
+    input: &Inputs<'_>,
     pair: [u32; 2],
     history: &mut PairHistory<N::State, T::State>,
     normal_force: &mut f64,
     tangential_force: &mut f64,
     max_ratio: &mut f64,
     dissipated: &mut f64,
-    started: bool,
 ) -> PairForce {
+    let Inputs { particles: p, dt, started, .. } = *input;
     let PairHistory { normal: normal_state, tangential: tangential_state, dissipative: last, touching } = history;
     let dissipative = D::DAMPS || T::SLIPS;
-    let p = &world.particles;
     let (i, j) = (pair[0] as usize, pair[1] as usize);
     let (ri, rj) = (p.radius[i], p.radius[j]);
     let d = p.position[j] - p.position[i];
@@ -90,13 +100,13 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
         let stored = T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0;
         let booked = dissipative && (last.normal != 0.0 || last.tangential != 0.0);
         if stored || booked {
-            let (approach, slip) = kicked_rates::<HALF>(world, kept, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
+            let (approach, slip) = kicked_rates::<HALF>(input, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES);
             if stored {
-                *dissipated += law.tangential.opened(tangential_state, slip, world.dt, law.tangential.slipped(*tangential_force, *normal_force));
+                *dissipated += law.tangential.opened(tangential_state, slip, dt, law.tangential.slipped(*tangential_force, *normal_force));
             }
             if booked {
                 // re-book its last dissipative force, and forget it
-                rebook(last, approach, slip, 0.0, 0.0, world.dt, dissipated);
+                rebook(last, approach, slip, 0.0, 0.0, dt, dissipated);
             }
         }
         *normal_state = N::State::default();
@@ -117,7 +127,7 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
     }
     let (approach, slip) = rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, T::ROTATES);
     // the rates the kicks move between: the same, or the kept half-step ones under HALF
-    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(world, kept, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
+    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(input, i, j, n, ri, rj, T::ROTATES) } else { (approach, slip) };
     let history = *normal_state;
     // With HALF (the predicted integrator), a contact that closed during the last step gets the
     // share of the dashpot impulse it was closed for: the dashpots switch on with a jump
@@ -135,16 +145,16 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
     // first evaluation (`started` false: a pair overlapping at t = 0 is in contact from the
     // start, not since a step that never was).
     let new_contact = HALF && started && !*touching && approach > 0.0;
-    let closed_for = if new_contact { (overlap / (approach * world.dt)).min(1.0) } else { 1.0 };
+    let closed_for = if new_contact { (overlap / (approach * dt)).min(1.0) } else { 1.0 };
     let onset = if new_contact {
         // the dashpot stops the approach at the rate lambda = c (1/m_i + 1/m_j) (along the
         // normal: a wall particle moves in x only, a ground one not at all): over the closed
         // time tau its impulse is c v (1 - e^(-lambda tau)) / lambda, which is c v tau to first
         // order and saturates at the pair's momentum where lambda dt is not small. The share is
         // so in (0, 3/2], and (1/2, 3/2] as lambda dt goes to 0.
-        let tau = (closed_for + 0.5) * world.dt;
+        let tau = (closed_for + 0.5) * dt;
         let lambda = law.damping.normal_coefficient() * (along_normal_inv_mass(p, i, n) + along_normal_inv_mass(p, j, n));
-        if lambda > 0.0 { -(-lambda * tau).exp_m1() / (lambda * world.dt) } else { closed_for + 0.5 }
+        if lambda > 0.0 { -(-lambda * tau).exp_m1() / (lambda * dt) } else { closed_for + 0.5 }
     } else {
         1.0
     };
@@ -165,7 +175,7 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
     *normal_force = force_now;
     // the dashpot's share of the force actually applied (after the no-tension clamp)
     let damping_force = fnorm - fel;
-    *dissipated += damping_force * approach * world.dt + law.normal.plastic_dissipation(&history, normal_state);
+    *dissipated += damping_force * approach * dt + law.normal.plastic_dissipation(&history, normal_state);
     // the tangential force and its dissipative part (none without a tangential law); the spring
     // is stretched at the kicked slip rate, over the part of the step the pair was in contact
     let (ft, gt) = if T::ROTATES {
@@ -177,19 +187,19 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
         } else {
             (0.0, 0.0)
         };
-        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, world.dt, was_slipping, tangential_state, dissipated);
+        let (ft, gt) = law.tangential.force(slip, spring_rate, law.damping.tangential(), force_now, dt, was_slipping, tangential_state, dissipated);
         *tangential_force = ft;
         if new_contact {
             // the share of the window of the force the touch switched on, as for the normal
             // dashpot, booked at the rate it is evaluated with like the part `force` booked
             let extra = (onset - 1.0) * at_touch;
-            *dissipated -= extra * slip * world.dt;
+            *dissipated -= extra * slip * dt;
             if spring_at_touch != 0.0 && !law.tangential.slipped(ft, force_now) {
                 // a spring that took its reset at the touch and now sticks: its sticking spell
                 // began at the touch, not at an evaluation, and the kicks give the grains half a
                 // step of its force where it has worked for `closed_for` of one (against the
                 // start the law books, half of `closed_for`)
-                *dissipated += spring_at_touch * kicked_slip * world.dt * 0.5 * (closed_for - 1.0);
+                *dissipated += spring_at_touch * kicked_slip * dt * 0.5 * (closed_for - 1.0);
             }
             (ft + extra, gt + extra)
         } else {
@@ -202,9 +212,9 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
         if HALF {
             // book at the velocities the kicks move between (the half-step ones), not the
             // predicted ones the forces were evaluated with
-            *dissipated += (damping_force * (kicked_approach - approach) - gt * (kicked_slip - slip)) * world.dt;
+            *dissipated += (damping_force * (kicked_approach - approach) - gt * (kicked_slip - slip)) * dt;
         }
-        rebook(last, kicked_approach, kicked_slip, damping_force, gt, world.dt, dissipated);
+        rebook(last, kicked_approach, kicked_slip, damping_force, gt, dt, dissipated);
     }
     if T::ROTATES {
         let t = Vec2::new(-n.y, n.x);
@@ -242,9 +252,8 @@ fn rates(v: &[Vec2], w: &[f64], i: usize, j: usize, n: Vec2, ri: f64, rj: f64, r
 /// the particles' own otherwise.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kicked_rates<const HALF: bool>(world: &World, kept: &Kept, i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
-    let h = kept;
-    let p = &world.particles;
+fn kicked_rates<const HALF: bool>(input: &Inputs<'_>, i: usize, j: usize, n: Vec2, ri: f64, rj: f64, rotates: bool) -> (f64, f64) {
+    let (h, p) = (input.kept, input.particles);
     if HALF {
         rates(&h.linear, &h.angular, i, j, n, ri, rj, rotates)
     } else {

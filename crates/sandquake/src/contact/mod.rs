@@ -15,7 +15,7 @@ use crate::case::{ContactSection, DampingLaw, NormalLaw, TangentialLaw};
 use crate::error::{Error, Result};
 use crate::step::{ContactForces, ContactView, ForceStage, Kept, Ledger, World};
 use damping::{Dashpot, DampingModel, Undamped};
-use kernel::{pair_kernel, PairForce, PairHistory};
+use kernel::{pair_kernel, Inputs, PairForce, PairHistory};
 use normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
 use rayon::prelude::*;
 use tangential::{CoulombSpring, Frictionless, StickSpring, TangentialModel};
@@ -174,65 +174,62 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             self.generation = world.neighbors.generation;
         }
         let law = self.law;
-        let started = self.started;
+        let input = Inputs { particles: &world.particles, kept, dt: world.dt, started: self.started };
         self.started = true;
-        let mut max_ratio = 0.0f64;
-        let mut dissipated = 0.0;
-        if world.threads <= 1 || self.pairs.len() < 2 * CHUNK {
-            // Sequential: compute and scatter in one pass, in pair order.
-            for start in (0..self.pairs.len()).step_by(CHUNK) {
-                let mut chunk = 0.0;
-                for k in start..(start + CHUNK).min(self.pairs.len()) {
-                    let pf = pair_kernel::<N, T, D, HALF>(
-                        &law,
-                        world,
-                        kept,
-                        self.pairs[k],
-                        &mut self.history[k],
-                        &mut self.normal_force[k],
-                        &mut self.tangential_force[k],
-                        &mut max_ratio,
-                        &mut chunk,
-                        started,
-                    );
-                    if !pf.touching {
-                        continue;
-                    }
-                    let [i, j] = self.pairs[k];
-                    scatter(world, i as usize, j as usize, &pf, T::ROTATES);
-                }
-                dissipated += chunk;
-            }
+        let (force, torque) = (&mut world.force, &mut world.torque);
+        let n_chunks = self.pairs.len().div_ceil(CHUNK);
+        // The pairs' chunks up to `fused` are computed and scattered in one pass, in pair order;
+        // those after it are computed into `pair_force` (by the other threads, while the first
+        // runs) and scattered after, in pair order: every particle gets the same additions in
+        // the same order on any thread count, and the energy sums are per chunk, added in chunk
+        // order.
+        let fused = if world.threads <= 1 || n_chunks < 2 {
+            n_chunks
         } else {
-            // Parallel: pair forces in chunks, then the same scatter in pair order, so the sums
-            // are bit-identical to the sequential path.
-            let w: &World = world;
-            let mut chunks = std::mem::take(&mut self.chunk_sums);
-            self
-                .pairs
+            // the one-pass share that balances the two: computing alone and storing a pair's
+            // force costs about 1.1 times computing and scattering it in one pass (N = 20,000)
+            let t = world.threads as f64;
+            (((n_chunks as f64) / (1.0 + (t - 1.0) / 1.1)).round() as usize).clamp(1, n_chunks)
+        };
+        let split = (fused * CHUNK).min(self.pairs.len());
+        let (pairs_a, pairs_b) = self.pairs.split_at(split);
+        let (history_a, history_b) = self.history.split_at_mut(split);
+        let (nf_a, nf_b) = self.normal_force.split_at_mut(split);
+        let (tf_a, tf_b) = self.tangential_force.split_at_mut(split);
+        let pair_force_b = &mut self.pair_force[split..];
+        let mut sums_b = std::mem::take(&mut self.chunk_sums);
+        let mut stored = |sums: &mut Vec<(f64, f64)>| {
+            pairs_b
                 .par_chunks(CHUNK)
-                .zip(self.history.par_chunks_mut(CHUNK))
-                .zip(self.normal_force.par_chunks_mut(CHUNK))
-                .zip(self.tangential_force.par_chunks_mut(CHUNK))
-                .zip(self.pair_force.par_chunks_mut(CHUNK))
+                .zip(history_b.par_chunks_mut(CHUNK))
+                .zip(nf_b.par_chunks_mut(CHUNK))
+                .zip(tf_b.par_chunks_mut(CHUNK))
+                .zip(pair_force_b.par_chunks_mut(CHUNK))
                 .map(|((((pairs, history), nf), tf), out)| {
                     let (mut m, mut d) = (0.0f64, 0.0);
                     for k in 0..pairs.len() {
-                        out[k] = pair_kernel::<N, T, D, HALF>(&law, w, kept, pairs[k], &mut history[k], &mut nf[k], &mut tf[k], &mut m, &mut d, started);
+                        out[k] = pair_kernel::<N, T, D, HALF>(&law, &input, pairs[k], &mut history[k], &mut nf[k], &mut tf[k], &mut m, &mut d);
                     }
                     (m, d)
                 })
-                .collect_into_vec(&mut chunks);
-            for &(m, d) in &chunks {
-                max_ratio = max_ratio.max(m);
-                dissipated += d;
-            }
-            self.chunk_sums = chunks;
-            for (k, pf) in self.pair_force.iter().enumerate().filter(|(_, pf)| pf.touching) {
-                let [i, j] = self.pairs[k];
-                scatter(world, i as usize, j as usize, pf, T::ROTATES);
+                .collect_into_vec(sums);
+        };
+        let (mut max_ratio, mut dissipated) = if pairs_b.is_empty() {
+            sums_b.clear();
+            one_pass::<N, T, D, HALF>(&law, &input, pairs_a, history_a, nf_a, tf_a, force, torque)
+        } else {
+            rayon::join(|| one_pass::<N, T, D, HALF>(&law, &input, pairs_a, history_a, nf_a, tf_a, force, torque), || stored(&mut sums_b)).0
+        };
+        for &(m, d) in &sums_b {
+            max_ratio = max_ratio.max(m);
+            dissipated += d;
+        }
+        for (&[i, j], pf) in pairs_b.iter().zip(pair_force_b.iter()) {
+            if pf.touching {
+                scatter(force, torque, i as usize, j as usize, pf, T::ROTATES);
             }
         }
+        self.chunk_sums = sums_b;
         self.dissipated += dissipated;
         world.monitor.max_overlap_ratio = max_ratio;
         if max_ratio > world.monitor.max_overlap_ratio_run {
@@ -261,13 +258,43 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     }
 }
 
+/// The pairs computed and scattered in one pass, in pair order; returns the largest overlap
+/// ratio and the energy dissipated, summed per chunk of `CHUNK` pairs and then over the chunks
+/// in order.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn scatter(world: &mut World, i: usize, j: usize, pf: &PairForce, rotates: bool) {
-    world.force[i] -= pf.force;
-    world.force[j] += pf.force;
+fn one_pass<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
+    law: &ContactLaw<N, T, D>,
+    input: &Inputs<'_>,
+    pairs: &[[u32; 2]],
+    history: &mut [PairHistory<N::State, T::State>],
+    normal_force: &mut [f64],
+    tangential_force: &mut [f64],
+    force: &mut [crate::Vec2],
+    torque: &mut [f64],
+) -> (f64, f64) {
+    let (mut max_ratio, mut dissipated) = (0.0f64, 0.0);
+    for start in (0..pairs.len()).step_by(CHUNK) {
+        let mut chunk = 0.0;
+        for k in start..(start + CHUNK).min(pairs.len()) {
+            let pf = pair_kernel::<N, T, D, HALF>(law, input, pairs[k], &mut history[k], &mut normal_force[k], &mut tangential_force[k], &mut max_ratio, &mut chunk);
+            if pf.touching {
+                let [i, j] = pairs[k];
+                scatter(force, torque, i as usize, j as usize, &pf, T::ROTATES);
+            }
+        }
+        dissipated += chunk;
+    }
+    (max_ratio, dissipated)
+}
+
+#[inline(always)]
+fn scatter(force: &mut [crate::Vec2], torque: &mut [f64], i: usize, j: usize, pf: &PairForce, rotates: bool) {
+    force[i] -= pf.force;
+    force[j] += pf.force;
     if rotates {
-        world.torque[i] += pf.torque_i;
-        world.torque[j] += pf.torque_j;
+        torque[i] += pf.torque_i;
+        torque[j] += pf.torque_j;
     }
 }
 
