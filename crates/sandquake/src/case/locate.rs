@@ -153,7 +153,12 @@ impl<'a> Document<'a> {
             message = format!("{message}, which {tag} requires");
         }
         let location = span.map(|s| self.location(s.start));
-        Error::Case { file: file.into(), key: if path.is_empty() { "(document)".into() } else { path }, location, message }
+        let key = match (path.is_empty(), self.root.is_some()) {
+            (false, _) => path,
+            (true, true) => "(document)".into(),
+            (true, false) => "(TOML syntax)".into(),
+        };
+        Error::Case { file: file.into(), key, location, message }
     }
 }
 
@@ -282,6 +287,24 @@ mod tests {
                 }
                 other => panic!("{other:?}"),
             }
+        }
+    }
+
+    #[test]
+    fn a_syntax_error_is_named_as_such_with_its_line() {
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct T {
+            a: f64,
+        }
+        let text = "# a comment\na = = 1.0\n";
+        let e = toml::from_str::<T>(text).unwrap_err();
+        match Document::parse(text).serde_error("f.toml", &e) {
+            Error::Case { key, location, .. } => {
+                assert_eq!(key, "(TOML syntax)");
+                assert_eq!(location.map(|l| l.line), Some(2));
+            }
+            other => panic!("{other:?}"),
         }
     }
 
