@@ -29,7 +29,9 @@ pub fn deposit_with(n: usize, seed: u64, exhaustive: bool) -> PackingState {
     let radii: Vec<f64> = (0..n).map(|_| 1.0e-3 * (0.15 * rng.normal()).exp().clamp(0.5, 1.5)).collect();
     let mut frame = FrameLayoutSection { bottom_particles: n_bottom, wall_particles: 0, radius: r_frame, wall_spacing: 2.2e-3 };
     let bottom = crate::packing::bottom_row(&frame);
-    let mut dep = Deposit::new(r_frame, x_right - r_frame, 3.0e-3, -3.0e-3);
+    // cells of the largest reach between two disks (radii up to 1.5 mm)
+    let cell = 2.0 * 1.5e-3f64.max(r_frame);
+    let mut dep = Deposit::new(r_frame, x_right - r_frame, cell, -cell);
     dep.exhaustive = exhaustive;
     for b in &bottom {
         dep.insert(*b, r_frame);
@@ -66,6 +68,8 @@ struct Deposit {
     floor: f64,
     /// Per column, per row: the disks whose centre lies in the cell, in insertion order.
     cells: Vec<Vec<Vec<usize>>>,
+    /// Rows in the tallest column.
+    top: usize,
     centre: Vec<Vec2>,
     radius: Vec<f64>,
     /// Test oracle: look at every disk (the exhaustive search the grid must agree with).
@@ -82,7 +86,7 @@ enum Support {
 impl Deposit {
     fn new(left: f64, right: f64, cell: f64, floor: f64) -> Self {
         let columns = ((right - left) / cell).ceil() as usize + 3;
-        Self { left, right, cell, floor, cells: vec![Vec::new(); columns], centre: Vec::new(), radius: Vec::new(), exhaustive: false }
+        Self { left, right, cell, floor, cells: vec![Vec::new(); columns], top: 0, centre: Vec::new(), radius: Vec::new(), exhaustive: false }
     }
     fn column(&self, x: f64) -> usize {
         (((x - self.left) / self.cell).floor() + 1.0).clamp(0.0, (self.cells.len() - 1) as f64) as usize
@@ -96,6 +100,7 @@ impl Deposit {
         if rows.len() <= row {
             rows.resize(row + 1, Vec::new());
         }
+        self.top = self.top.max(rows.len());
         rows[row].push(self.centre.len());
         self.centre.push(c);
         self.radius.push(r);
@@ -115,11 +120,11 @@ impl Deposit {
     /// to the lowest (column, disk)).
     fn fall(&self, x: f64, r: f64, from: f64) -> (Vec2, usize) {
         let mut best = (f64::NEG_INFINITY, usize::MAX, (usize::MAX, usize::MAX));
-        let top = self.cells.iter().map(Vec::len).max().unwrap_or(0);
-        // rows from the top down: a disk in row q touches below (q + 2) cells above the floor,
-        // so once that is under the best contact found, no lower row can do better
-        for q in (0..top).rev() {
-            if !self.exhaustive && self.floor + (q + 2) as f64 * self.cell < best.0 {
+        // rows from the top down: a disk in row q touches below (q + 2) cells above the floor
+        // (a reach r + r_j is at most the cell), so once (q + 3) cells, a row of margin for
+        // round-off, is under the best contact found, no lower row can do better
+        for q in (0..self.top).rev() {
+            if !self.exhaustive && self.floor + (q + 3) as f64 * self.cell < best.0 {
                 break;
             }
             for (j, rank) in self.near(x, r + 1.5e-3, q..=q) {

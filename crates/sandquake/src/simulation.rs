@@ -135,9 +135,15 @@ impl Simulation {
         self.timed = Some(Timed::default());
     }
 
-    /// Wall time per stage so far (stage name, time), in step order, when timing is on.
+    /// Wall time per stage so far (stage name, time; the two halves of the integrator as one),
+    /// in step order, when timing is on.
     pub fn timings(&self) -> Option<Vec<(&'static str, Duration)>> {
-        self.timed.as_ref().map(|t| t.times.clone())
+        self.timed.as_ref().map(|t| {
+            let mut times = t.times.clone();
+            // a stage added by set_ground_motion was timed first after the others
+            times.sort_by_key(|(name, _)| self.info.stages.iter().position(|s| s == name).unwrap_or(usize::MAX));
+            times
+        })
     }
 
     pub fn time(&self) -> f64 {

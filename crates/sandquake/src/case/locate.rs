@@ -21,7 +21,13 @@ impl<'a> Document<'a> {
 
     /// 1-based line and column of byte `offset`.
     pub fn location(&self, offset: usize) -> Location {
-        let before = &self.text[..offset.min(self.text.len())];
+        // (the parser's spans lie on character boundaries; another offset counts from the
+        // character it falls in)
+        let mut end = offset.min(self.text.len());
+        while !self.text.is_char_boundary(end) {
+            end -= 1;
+        }
+        let before = &self.text[..end];
         let line = before.matches('\n').count() + 1;
         let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
         Location { line, column }

@@ -309,8 +309,7 @@ impl PoreStage {
         let (f, area, o) = (&mut self.faces, &mut self.area, self.origin);
         if threads > 1 && f.internal >= PARALLEL_FACES {
             let contribution = &mut self.contribution;
-            contribution.clear();
-            contribution.resize(f.internal, 0.0);
+            contribution.resize(f.internal, 0.0); // every entry is written below
             f.advance_internal_in_parallel(p, o, contribution);
             for (c, &[l, r]) in contribution.iter().zip(&f.sides) {
                 area[l as usize] += c;
