@@ -1,6 +1,8 @@
 //! Every shipped case file passes `check` (or is refused with a stability message, when its
 //! first line says `# expect: refused`): one test per case file (libtest-mimic).
 
+mod common;
+
 use libtest_mimic::{Arguments, Failed, Trial};
 use std::path::{Path, PathBuf};
 
@@ -36,12 +38,7 @@ fn main() {
     let mut files = Vec::new();
     case_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases"), &mut files);
     files.sort();
-    // the shared packings are settled (and cached) once, before the checks run in parallel
-    for f in &files {
-        if let Ok(case) = sandquake::case::Case::from_path(f) {
-            let _ = sandquake_io::load_or_settle(&case, 1, |_, _| {});
-        }
-    }
+    common::settle_shared_packings(&files);
     let count = files.len();
     let mut trials = vec![Trial::test("cases_are_found", move || if count >= 3 { Ok(()) } else { Err(format!("{count} case files").into()) })];
     trials.extend(files.into_iter().map(|f| {

@@ -11,10 +11,7 @@ fn cases_dir() -> PathBuf {
 
 /// A copy of case 2 with one line replaced, checked from the cases/paper directory.
 fn variant(old: &str, new: &str) -> Result<Case, Error> {
-    let base = cases_dir().join("paper");
-    let text = std::fs::read_to_string(base.join("case2.toml")).unwrap();
-    assert!(text.contains(old), "{old}");
-    Case::from_toml(&text.replacen(old, new, 1), "bad.toml", &base)
+    variant_of("case2.toml", old, new)
 }
 
 fn expect_key(r: Result<Case, Error>, want_key: &str, want_msg: &str) {

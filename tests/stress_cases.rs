@@ -3,6 +3,8 @@
 //! the limit, as its first line declares. One test per case file (libtest-mimic), so that one
 //! failing case does not hide the others.
 
+mod common;
+
 use libtest_mimic::{Arguments, Failed, Trial};
 use sandquake::case::Case;
 use sandquake::Simulation;
@@ -56,13 +58,7 @@ fn stable_or_refused_as_declared(f: &Path) -> Result<(), Failed> {
 fn main() {
     let args = Arguments::from_args();
     let files = stress_files();
-    // the packings the cases share are settled (and cached) once, before the cases run in
-    // parallel
-    for f in &files {
-        if let Ok(case) = Case::from_path(f) {
-            let _ = sandquake_io::load_or_settle(&case, 1, |_, _| {});
-        }
-    }
+    common::settle_shared_packings(&files);
     let count = files.len();
     let mut trials = vec![Trial::test("the_suite_has_its_eighteen_stress_cases", move || {
         if count >= 18 {

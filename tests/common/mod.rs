@@ -15,6 +15,16 @@ pub fn paper_case(name: &str) -> (Case, PackingState) {
     (case, packing)
 }
 
+/// Settles (and caches) once the packings the case files share, before their tests run in
+/// parallel (two tests settling the same packing at once would both write its cache file).
+pub fn settle_shared_packings(files: &[std::path::PathBuf]) {
+    for f in files {
+        if let Ok(case) = Case::from_path(f) {
+            let _ = sandquake_io::load_or_settle(&case, 1, |_, _| {});
+        }
+    }
+}
+
 /// A packing from positions, radii and roles (already sorted free, wall, bottom), at rest.
 pub fn state(position: Vec<Vec2>, radius: Vec<f64>, role: Vec<Role>) -> PackingState {
     let n = position.len();

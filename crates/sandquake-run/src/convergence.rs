@@ -142,7 +142,7 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
 fn start_state(case: &Case) -> Result<PackingState> {
     let (settled, _) = load_or_settle(case, 1, |_, _| {})?;
     let spec = SceneSpec::from_case(case)?;
-    sandquake::simulation::start_state(&settled, &spec, 1)
+    Ok(sandquake::simulation::start_state(&settled, &spec, 1)?.into_owned())
 }
 
 /// Mean radius and number of the free grains.

@@ -8,6 +8,7 @@ use crate::packing::{PackingState, Role};
 use crate::forces::{GroundWork, WaterAcceleration};
 use crate::scene::{Scene, SceneInfo, SceneSpec};
 use crate::step::{ContactView, Direct, Shaking, Step, Timed, World};
+use std::borrow::Cow;
 use std::time::Duration;
 
 /// A running scene: its world and its step, stepped in a thread pool.
@@ -32,10 +33,10 @@ pub struct Simulation {
 /// weight with static water and no shaking, the state its pores close on (W = A, U = 0). The
 /// one preparation phase `run`, Python and `convergence` share; a study of several variants can
 /// start them all from one relaxed state.
-pub fn start_state(state: &PackingState, spec: &SceneSpec, threads: usize) -> Result<PackingState> {
+pub fn start_state<'a>(state: &'a PackingState, spec: &SceneSpec, threads: usize) -> Result<Cow<'a, PackingState>> {
     match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
-        Some(w) => relax_under_buoyancy(state, spec, w.initial_relaxation, threads),
-        None => Ok(state.clone()),
+        Some(w) => relax_under_buoyancy(state, spec, w.initial_relaxation, threads).map(Cow::Owned),
+        None => Ok(Cow::Borrowed(state)),
     }
 }
 

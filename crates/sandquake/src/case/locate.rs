@@ -35,19 +35,8 @@ impl<'a> Document<'a> {
 
     /// The span of the key at dotted `path` (e.g. `water.bulk_modulus`), if the file has it.
     pub fn key_span(&self, path: &str) -> Option<Range<usize>> {
-        let mut table = self.root.as_ref()?;
-        let mut parts = path.split('.').peekable();
-        while let Some(part) = parts.next() {
-            let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == part)?;
-            if parts.peek().is_none() {
-                return Some(k.span());
-            }
-            table = match v.get_ref() {
-                DeValue::Table(t) => t,
-                _ => return None,
-            };
-        }
-        None
+        let (table, key) = path.rsplit_once('.').unwrap_or(("", path));
+        key_in(self.table_at(table)?, key)
     }
 
     /// The dotted path of the deepest key whose name or value holds byte `offset`, with the
@@ -79,12 +68,10 @@ impl<'a> Document<'a> {
         walk(self.root.as_ref()?, offset, "")
     }
 
+    /// The table at dotted `path` (the whole document for "").
     fn table_at(&self, path: &str) -> Option<&DeTable<'a>> {
         let mut table = self.root.as_ref()?;
-        if path.is_empty() {
-            return Some(table);
-        }
-        for part in path.split('.') {
+        for part in path.split('.').filter(|p| !p.is_empty()) {
             let (_, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == part)?;
             table = match v.get_ref() {
                 DeValue::Table(t) => t,
@@ -114,29 +101,27 @@ impl<'a> Document<'a> {
     /// message names: an unknown, missing or duplicate field, or the key holding an unknown
     /// variant), its line and column, and for a misspelt key the nearest allowed one.
     pub fn serde_error(&self, file: &str, e: &toml::de::Error) -> Error {
-        let message = e.message().trim().to_string();
+        let serde_message = e.message().trim();
         let found = e.span().and_then(|s| self.path_at(s.start));
         let (mut path, mut span) = match found {
             Some((p, s)) => (p, Some(s)),
             None => (String::new(), e.span()),
         };
         // a field the message names, inside the table at `path`
-        let named = backticked_after(&message, "unknown field ")
-            .or_else(|| backticked_after(&message, "duplicate field "))
+        let named = backticked_after(serde_message, "unknown field ")
+            .or_else(|| backticked_after(serde_message, "duplicate field "))
             .map(|f| (f, true))
-            .or_else(|| backticked_after(&message, "missing field ").map(|f| (f, false)));
+            .or_else(|| backticked_after(serde_message, "missing field ").map(|f| (f, false)));
         let table_path = path.clone();
         if let Some((field, present)) = named {
-            let inside = if present { self.table_at(&table_path).and_then(|t| key_in(t, field)) } else { None };
-            match inside {
-                Some(s) => {
-                    path = join(&table_path, field);
-                    span = Some(s);
-                }
-                None if present => {}
-                None => path = join(&table_path, field),
+            if !present {
+                // a missing key is placed at its table
+                path = join(&table_path, field);
+            } else if let Some(s) = self.table_at(&table_path).and_then(|t| key_in(t, field)) {
+                path = join(&table_path, field);
+                span = Some(s);
             }
-        } else if let Some(value) = backticked_after(&message, "unknown variant ").map(Literal::Str).or_else(|| invalid_value(&message)) {
+        } else if let Some(value) = backticked_after(serde_message, "unknown variant ").map(Literal::Str).or_else(|| invalid_value(serde_message)) {
             // an error inside a tagged model is placed at its table: find the key holding the value
             if let Some((key, s)) = self.table_at(&table_path).and_then(|t| key_with_value(t, &value)) {
                 path = join(&table_path, &key);
@@ -144,10 +129,9 @@ impl<'a> Document<'a> {
             }
         }
         let tag = self.table_at(&table_path).and_then(model_tag);
-        let serde_message = message;
-        let mut message = serde_message.clone();
-        if let Some(misspelt) = backticked_after(&serde_message, "unknown field ").or_else(|| backticked_after(&serde_message, "unknown variant ")) {
-            let allowed = expected_names(&serde_message);
+        let mut message = serde_message.to_string();
+        if let Some(misspelt) = backticked_after(serde_message, "unknown field ").or_else(|| backticked_after(serde_message, "unknown variant ")) {
+            let allowed = expected_names(serde_message);
             if let (Some(tag), true) = (&tag, message.starts_with("unknown field")) {
                 let list = allowed.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ");
                 message = format!("unknown field `{misspelt}`: {tag} takes {list}");

@@ -46,14 +46,15 @@ impl Case {
     /// Parses and validates case text; `name` is used in error messages, `base_dir` resolves
     /// relative paths.
     pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
-        let file = parse_case_file(text, name)?;
-        let packing_ref = file.packing.as_ref().ok_or_else(|| {
-            Document::parse(text).error_at(name, "packing.file", "is required: the packing file (TOML) the case starts from")
-        })?;
+        let doc = Document::parse(text);
+        let file = parse_case_in(text, name, &doc)?;
+        let packing_ref = file
+            .packing
+            .as_ref()
+            .ok_or_else(|| doc.error_at(name, "packing.file", "is required: the packing file (TOML) the case starts from"))?;
         let packing_path = base_dir.join(&packing_ref.file);
-        let packing_text = std::fs::read_to_string(&packing_path).map_err(|e| {
-            Document::parse(text).error_at(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display()))
-        })?;
+        let packing_text = std::fs::read_to_string(&packing_path)
+            .map_err(|e| doc.error_at(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display())))?;
         let packing = parse_packing_file(&packing_text, &packing_path.display().to_string())?;
         Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), file, packing_path, packing })
     }
@@ -66,9 +67,12 @@ impl Case {
 
 /// Parses and validates case text (without loading its packing).
 pub fn parse_case_file(text: &str, name: &str) -> Result<CaseFile> {
-    let doc = Document::parse(text);
-    let file: CaseFile = parse_in(text, name, &doc)?;
-    validate::case(&file, name, &doc)?;
+    parse_case_in(text, name, &Document::parse(text))
+}
+
+fn parse_case_in(text: &str, name: &str, doc: &Document<'_>) -> Result<CaseFile> {
+    let file: CaseFile = parse_in(text, name, doc)?;
+    validate::case(&file, name, doc)?;
     Ok(file)
 }
 
