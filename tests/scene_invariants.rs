@@ -38,8 +38,9 @@ fn energy_is_conserved_without_damping_or_friction() {
 
 #[test]
 fn same_numbers_with_one_two_and_three_threads() {
-    // Large enough (over 4096 pairs) that the parallel contact path runs; with both kernels of
-    // the contact stage (the predicted integrator's carries the per-pair onset flag).
+    // 3,000 grains: three tiles of 1,024 particles for the contact pass, run in parallel, with
+    // cross pairs between them; with both kernels of the contact stage (the predicted
+    // integrator's carries the per-pair onset flag).
     use sandquake::case::IntegratorName::*;
     let st = bench_scene::deposit(3000, 7);
     for integrator in [VelocityVerlet, VelocityVerletPredicted] {
@@ -147,8 +148,8 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
 
 #[test]
 fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_implicit_solves() {
-    // A saturated shaking scene over 4096 pairs and 8192 internal pore faces (the parallel
-    // contact path and face advance), through neighbour and pore rebuilds (every 100 steps) and
+    // A saturated shaking scene of 6,000 grains, over 8192 internal pore faces (the parallel
+    // contact tiles, integrator loops and face advance), through neighbour and pore rebuilds (every 100 steps) and
     // pressure remaps, with the explicit and the implicit pore solver: positions, velocities,
     // pressures and the ledger are the same bits with 1, 2 and 3 threads.
     use sandquake::case::PoreSolverName;

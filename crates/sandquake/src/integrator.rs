@@ -16,6 +16,7 @@
 
 use crate::case::IntegratorName;
 use crate::error::{Error, Result};
+use crate::par;
 use crate::particles::Particles;
 use crate::step::{Kept, World};
 use crate::Vec2;
@@ -77,20 +78,41 @@ impl<const ROTATES: bool, const PREDICT: bool> Integrator for VelocityVerlet<ROT
         let half = 0.5 * world.dt;
         let p = &mut world.particles;
         let kept = &self.kept;
-        let mut ok = true;
-        for i in p.free() {
-            if PREDICT {
-                p.velocity[i] = kept.linear[i]; // back from the prediction to v_half
-            }
-            p.velocity[i] += world.force[i] * (half * p.inv_mass[i]);
-            if ROTATES {
-                if PREDICT {
-                    p.angular_velocity[i] = kept.angular[i];
+        let n = p.n_free();
+        let slices = (
+            &mut p.velocity[..n],
+            &mut p.angular_velocity[..n],
+            kept.linear.get(..n).unwrap_or_default(),
+            kept.angular.get(..n).unwrap_or_default(),
+            &world.force[..n],
+            &world.torque[..n],
+            &p.inv_mass[..n],
+            &p.inv_inertia[..n],
+            &self.guard.speed_limit2[..n],
+        );
+        let mut ok = par::for_each(
+            slices,
+            n,
+            par::worth_it(n, world.threads),
+            &|(v, w, kv, kw, f, t, im, ii, limit2), n| {
+                let mut ok = true;
+                for i in 0..n {
+                    if PREDICT {
+                        v[i] = kv[i]; // back from the prediction to v_half
+                    }
+                    v[i] += f[i] * (half * im[i]);
+                    if ROTATES {
+                        if PREDICT {
+                            w[i] = kw[i];
+                        }
+                        w[i] += t[i] * half * ii[i];
+                    }
+                    ok &= v[i].norm_squared() <= limit2[i];
                 }
-                p.angular_velocity[i] += world.torque[i] * half * p.inv_inertia[i];
-            }
-            ok &= p.velocity[i].norm_squared() <= self.guard.speed_limit2[i];
-        }
+                ok
+            },
+            &|a, b| a & b,
+        );
         for i in p.walls() {
             if PREDICT {
                 p.velocity[i].x = kept.linear[i].x;
@@ -135,23 +157,43 @@ fn kick_drift<const ROTATES: bool, const PREDICT: bool>(world: &mut World, fract
     let dt = world.dt;
     let kick = fraction * dt;
     let p = &mut world.particles;
-    for i in p.free() {
-        let dv = world.force[i] * (kick * p.inv_mass[i]);
-        p.velocity[i] += dv;
-        p.position[i] += p.velocity[i] * dt;
-        if PREDICT {
-            kept.linear[i] = p.velocity[i];
-            p.velocity[i] += dv;
-        }
-        if ROTATES {
-            let dw = world.torque[i] * kick * p.inv_inertia[i];
-            p.angular_velocity[i] += dw;
-            if PREDICT {
-                kept.angular[i] = p.angular_velocity[i];
-                p.angular_velocity[i] += dw;
+    let n = p.n_free();
+    let slices = (
+        &mut p.velocity[..n],
+        &mut p.position[..n],
+        &mut p.angular_velocity[..n],
+        kept.linear.get_mut(..n).unwrap_or_default(),
+        kept.angular.get_mut(..n).unwrap_or_default(),
+        &world.force[..n],
+        &world.torque[..n],
+        &p.inv_mass[..n],
+        &p.inv_inertia[..n],
+    );
+    par::for_each(
+        slices,
+        n,
+        par::worth_it(n, world.threads),
+        &|(v, x, w, kv, kw, f, t, im, ii), n| {
+            for i in 0..n {
+                let dv = f[i] * (kick * im[i]);
+                v[i] += dv;
+                x[i] += v[i] * dt;
+                if PREDICT {
+                    kv[i] = v[i];
+                    v[i] += dv;
+                }
+                if ROTATES {
+                    let dw = t[i] * kick * ii[i];
+                    w[i] += dw;
+                    if PREDICT {
+                        kw[i] = w[i];
+                        w[i] += dw;
+                    }
+                }
             }
-        }
-    }
+        },
+        &|(), ()| (),
+    );
     for i in p.walls() {
         let dv = world.force[i].x * kick * p.inv_mass[i];
         p.velocity[i].x += dv;

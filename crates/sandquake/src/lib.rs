@@ -45,6 +45,7 @@ pub mod geometry;
 pub mod ground_motion;
 pub mod integrator;
 pub mod packing;
+pub mod par;
 pub mod particles;
 pub mod pore;
 pub mod rng;

@@ -138,6 +138,10 @@ impl Particles {
     pub fn free(&self) -> Range<usize> {
         0..self.n_free
     }
+    /// Number of free grains (they come first).
+    pub fn n_free(&self) -> usize {
+        self.n_free
+    }
     /// Index range of the laminar wall particles.
     pub fn walls(&self) -> Range<usize> {
         self.n_free..self.n_free + self.n_wall

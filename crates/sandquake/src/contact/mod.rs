@@ -17,7 +17,6 @@ use crate::step::{ContactForces, ContactView, ForceStage, Kept, Ledger, World};
 use damping::{Dashpot, DampingModel, Undamped};
 use kernel::{pair_kernel, Inputs, PairForce, PairHistory};
 use normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
-use rayon::prelude::*;
 use tangential::{CoulombSpring, Frictionless, StickSpring, TangentialModel};
 
 /// A contact law: normal, tangential and damping sub-models.
@@ -28,8 +27,6 @@ pub struct ContactLaw<N, T, D> {
     pub damping: D,
 }
 
-/// Pairs per parallel work item.
-const CHUNK: usize = 2048;
 /// The contact stage: owns the per-pair history (tangential spring, plastic overlap), keeps it
 /// across neighbour-list rebuilds, and adds the contact forces to the world.
 pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
@@ -41,16 +38,18 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     /// Per pair: the normal and tangential force of the last evaluation (what outputs read).
     normal_force: Vec<f64>,
     tangential_force: Vec<f64>,
+    /// Per pair: its last force, written for cross pairs only.
     pair_force: Vec<PairForce>,
-    /// Per chunk of pairs: the largest overlap ratio and the dissipated energy (the parallel
-    /// path's partial sums, added in chunk order).
-    chunk_sums: Vec<(f64, f64)>,
+    /// The pairs by tile.
+    tiles: Tiles,
+    /// Per tile: the largest overlap ratio and the dissipated energy of its pairs, J.
+    tile_sums: Vec<(f64, f64)>,
     /// The arrays of the previous neighbour list, kept to reuse their memory at the next remap.
     spare: (Vec<PairHistory<N::State, T::State>>, Vec<f64>, Vec<f64>),
     /// Overlap guard: largest allowed overlap / smaller radius.
     max_overlap_ratio: f64,
-    /// Energy dissipated by the contacts so far, J (summed per chunk of `CHUNK` pairs, then
-    /// over the chunks in order, so it does not depend on the thread count).
+    /// Energy dissipated by the contacts so far, J (summed per pair, per tile in pair order,
+    /// then over the tiles in order, so it does not depend on the thread count).
     dissipated: f64,
     /// Whether the stage has evaluated once (the scene's forces at t = 0): from then on a pair
     /// that touches and did not at the last evaluation has just closed.
@@ -67,7 +66,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             normal_force: Vec::new(),
             tangential_force: Vec::new(),
             pair_force: Vec::new(),
-            chunk_sums: Vec::new(),
+            tiles: Tiles::default(),
+            tile_sums: Vec::new(),
             spare: (Vec::new(), Vec::new(), Vec::new()),
             max_overlap_ratio,
             dissipated: 0.0,
@@ -165,71 +165,66 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     /// One step of every candidate pair, with the kernel for `HALF` (see [`pair_kernel`]). Not
     /// inlined: each kernel is its own function, laid out on its own, so the predicted
     /// kernel's extra code does not slow the velocity-Verlet one.
+    ///
+    /// The pairs go tile by tile (see [`Tiles`]): each tile computes its pairs in order and
+    /// adds each to its two particles, except a cross pair, whose force is added to its first
+    /// particle and kept; then every tile adds the cross forces it receives, in pair order. On
+    /// several threads the tiles run in parallel; every particle gets the same additions in the
+    /// same order on any thread count, and the dissipated energy is summed per tile in pair
+    /// order, then over the tiles in order.
     #[inline(never)]
     fn run_pairs<const HALF: bool>(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
         if self.generation != world.neighbors.generation {
             let pairs = std::mem::take(&mut world.neighbors.pairs);
             self.remap(&pairs);
+            self.tiles.rebuild(&pairs, world.particles.len());
             world.neighbors.pairs = pairs;
             self.generation = world.neighbors.generation;
         }
         let law = self.law;
         let input = Inputs { particles: &world.particles, kept, dt: world.dt, started: self.started };
         self.started = true;
-        let (force, torque) = (&mut world.force, &mut world.torque);
-        let n_chunks = self.pairs.len().div_ceil(CHUNK);
-        // The pairs' chunks up to `fused` are computed and scattered in one pass, in pair order;
-        // those after it are computed into `pair_force` (by the other threads, while the first
-        // runs) and scattered after, in pair order: every particle gets the same additions in
-        // the same order on any thread count, and the energy sums are per chunk, added in chunk
-        // order.
-        let fused = if world.threads <= 1 || n_chunks < 2 {
-            n_chunks
+        let tiles = &self.tiles;
+        let n_tiles = tiles.len();
+        self.tile_sums.resize(n_tiles, (0.0, 0.0));
+        let pairs = &self.pairs;
+        let state = TileSlices {
+            history: &mut self.history[..],
+            normal_force: &mut self.normal_force[..],
+            tangential_force: &mut self.tangential_force[..],
+            cross: &mut self.pair_force[..],
+            force: &mut world.force[..],
+            torque: &mut world.torque[..],
+            sums: &mut self.tile_sums[..],
+            pair_base: 0,
+            particle_base: 0,
+            tile_base: 0,
+        };
+        let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
+            s.sums[0] = own_pairs::<N, T, D, HALF>(&law, &input, pairs, tiles.pairs_of(u), &mut s);
+        };
+        if world.threads <= 1 || n_tiles < 2 {
+            tiles.in_order(state, &tile_pass);
         } else {
-            // the one-pass share that balances the two: computing alone and storing a pair's
-            // force costs about 1.1 times computing and scattering it in one pass (N = 20,000)
-            let t = world.threads as f64;
-            (((n_chunks as f64) / (1.0 + (t - 1.0) / 1.1)).round() as usize).clamp(1, n_chunks)
-        };
-        let split = (fused * CHUNK).min(self.pairs.len());
-        let (pairs_a, pairs_b) = self.pairs.split_at(split);
-        let (history_a, history_b) = self.history.split_at_mut(split);
-        let (nf_a, nf_b) = self.normal_force.split_at_mut(split);
-        let (tf_a, tf_b) = self.tangential_force.split_at_mut(split);
-        let pair_force_b = &mut self.pair_force[split..];
-        let mut sums_b = std::mem::take(&mut self.chunk_sums);
-        let mut stored = |sums: &mut Vec<(f64, f64)>| {
-            pairs_b
-                .par_chunks(CHUNK)
-                .zip(history_b.par_chunks_mut(CHUNK))
-                .zip(nf_b.par_chunks_mut(CHUNK))
-                .zip(tf_b.par_chunks_mut(CHUNK))
-                .zip(pair_force_b.par_chunks_mut(CHUNK))
-                .map(|((((pairs, history), nf), tf), out)| {
-                    let (mut m, mut d) = (0.0f64, 0.0);
-                    for k in 0..pairs.len() {
-                        out[k] = pair_kernel::<N, T, D, HALF>(&law, &input, pairs[k], &mut history[k], &mut nf[k], &mut tf[k], &mut m, &mut d);
-                    }
-                    (m, d)
-                })
-                .collect_into_vec(sums);
-        };
-        let (mut max_ratio, mut dissipated) = if pairs_b.is_empty() {
-            sums_b.clear();
-            one_pass::<N, T, D, HALF>(&law, &input, pairs_a, history_a, nf_a, tf_a, force, torque)
-        } else {
-            rayon::join(|| one_pass::<N, T, D, HALF>(&law, &input, pairs_a, history_a, nf_a, tf_a, force, torque), || stored(&mut sums_b)).0
-        };
-        for &(m, d) in &sums_b {
+            tiles.in_parallel(0..n_tiles, state, &tile_pass);
+        }
+        // the cross forces, each added to its second particle (a few per cent of the pairs,
+        // in one pass: each particle's in pair order)
+        for &k in &tiles.incoming {
+            let pf = &self.pair_force[k as usize];
+            if pf.touching {
+                let j = pairs[k as usize][1] as usize;
+                world.force[j] += pf.force;
+                if T::ROTATES {
+                    world.torque[j] += pf.torque_j;
+                }
+            }
+        }
+        let (mut max_ratio, mut dissipated) = (0.0f64, 0.0);
+        for &(m, d) in &self.tile_sums {
             max_ratio = max_ratio.max(m);
             dissipated += d;
         }
-        for (&[i, j], pf) in pairs_b.iter().zip(pair_force_b.iter()) {
-            if pf.touching {
-                scatter(force, torque, i as usize, j as usize, pf, T::ROTATES);
-            }
-        }
-        self.chunk_sums = sums_b;
         self.dissipated += dissipated;
         world.monitor.max_overlap_ratio = max_ratio;
         if max_ratio > world.monitor.max_overlap_ratio_run {
@@ -258,44 +253,152 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     }
 }
 
-/// The pairs computed and scattered in one pass, in pair order; returns the largest overlap
-/// ratio and the energy dissipated, summed per chunk of `CHUNK` pairs and then over the chunks
-/// in order.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn one_pass<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
+/// Particles per tile of the contact pass: a constant, so that the tiles, and with them every
+/// sum, do not depend on the thread count. 1,024 gives 20 tiles at N = 20,000 (enough for two
+/// or three threads to share evenly) and one at the paper's N = 239.
+const TILE: usize = 1024;
+
+/// The pairs grouped by fixed tiles of [`TILE`] particles: a tile owns the pairs whose first
+/// particle it holds (a contiguous range, as pairs are sorted). A pair whose second particle
+/// lies in a later tile is a cross pair: its force reaches two tiles.
+#[derive(Default)]
+struct Tiles {
+    /// Tile u's pairs are `pair_start[u]..pair_start[u + 1]`.
+    pair_start: Vec<usize>,
+    /// The cross pairs by the tile of their second particle, then in pair order.
+    incoming: Vec<u32>,
+}
+
+impl Tiles {
+    fn len(&self) -> usize {
+        self.pair_start.len() - 1
+    }
+
+    fn pairs_of(&self, u: usize) -> std::ops::Range<usize> {
+        self.pair_start[u]..self.pair_start[u + 1]
+    }
+
+    /// Groups the sorted `pairs` of `n_particles` particles (at a neighbour-list rebuild; the
+    /// buffers are reused).
+    fn rebuild(&mut self, pairs: &[[u32; 2]], n_particles: usize) {
+        let n_tiles = n_particles.div_ceil(TILE).max(1);
+        let tile = |k: u32| k as usize / TILE;
+        self.pair_start.clear();
+        self.pair_start.push(0);
+        self.incoming.clear();
+        let mut k = 0;
+        for u in 0..n_tiles {
+            while k < pairs.len() && tile(pairs[k][0]) == u {
+                if tile(pairs[k][1]) != u {
+                    self.incoming.push(k as u32);
+                }
+                k += 1;
+            }
+            self.pair_start.push(k);
+        }
+        // by receiving tile, stably: each particle's cross forces stay in pair order
+        self.incoming.sort_by_key(|&k| tile(pairs[k as usize][1]));
+    }
+
+    /// Runs `work(u, state of tile u)` for every tile in order, on this thread.
+    fn in_order<H>(&self, mut state: TileSlices<'_, H>, work: &impl Fn(usize, TileSlices<'_, H>)) {
+        for u in 0..self.len() - 1 {
+            let (a, b) = state.split(self.pair_start[u + 1], (u + 1) * TILE, u + 1);
+            work(u, a);
+            state = b;
+        }
+        work(self.len() - 1, state);
+    }
+
+    /// Runs `work(u, state of tile u)` for every tile of `tiles`, in parallel.
+    fn in_parallel<H: Send>(&self, tiles: std::ops::Range<usize>, state: TileSlices<'_, H>, work: &(impl Fn(usize, TileSlices<'_, H>) + Sync)) {
+        if tiles.len() == 1 {
+            work(tiles.start, state);
+            return;
+        }
+        let mid = tiles.start + tiles.len() / 2;
+        let (a, b) = state.split(self.pair_start[mid], mid * TILE, mid);
+        rayon::join(|| self.in_parallel(tiles.start..mid, a, work), || self.in_parallel(mid..tiles.end, b, work));
+    }
+}
+
+/// The part of the stage's arrays a run of tiles works on: its pairs' and its particles'.
+/// `*_base` are the global indices of each slice's first element.
+struct TileSlices<'a, H> {
+    history: &'a mut [H],
+    normal_force: &'a mut [f64],
+    tangential_force: &'a mut [f64],
+    /// The cross pairs' forces (the other pairs' entries are not written).
+    cross: &'a mut [PairForce],
+    force: &'a mut [crate::Vec2],
+    torque: &'a mut [f64],
+    sums: &'a mut [(f64, f64)],
+    pair_base: usize,
+    particle_base: usize,
+    tile_base: usize,
+}
+
+impl<H> TileSlices<'_, H> {
+    /// Splits at global pair index `pair`, particle index `particle` and tile index `tile`.
+    fn split(self, pair: usize, particle: usize, tile: usize) -> (Self, Self) {
+        fn cut<T>(s: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
+            s.split_at_mut(at.min(s.len()))
+        }
+        let (p, q, t) = (pair - self.pair_base, particle - self.particle_base, tile - self.tile_base);
+        let (h0, h1) = cut(self.history, p);
+        let (n0, n1) = cut(self.normal_force, p);
+        let (t0, t1) = cut(self.tangential_force, p);
+        let (c0, c1) = cut(self.cross, p);
+        let (x0, x1) = cut(self.force, q);
+        let (w0, w1) = cut(self.torque, q);
+        let (s0, s1) = cut(self.sums, t);
+        (
+            Self { history: h0, normal_force: n0, tangential_force: t0, cross: c0, force: x0, torque: w0, sums: s0, ..self },
+            Self { history: h1, normal_force: n1, tangential_force: t1, cross: c1, force: x1, torque: w1, sums: s1, pair_base: pair, particle_base: particle, tile_base: tile },
+        )
+    }
+}
+
+/// One tile's pairs `range`, in order, each computed and added to its two particles; a cross
+/// pair (second particle beyond the tile) only to its first, its force kept in `cross`.
+/// Returns the largest overlap ratio and the energy dissipated, J, summed in pair order.
+#[inline(never)]
+fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
     law: &ContactLaw<N, T, D>,
     input: &Inputs<'_>,
     pairs: &[[u32; 2]],
-    history: &mut [PairHistory<N::State, T::State>],
-    normal_force: &mut [f64],
-    tangential_force: &mut [f64],
-    force: &mut [crate::Vec2],
-    torque: &mut [f64],
+    range: std::ops::Range<usize>,
+    s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
 ) -> (f64, f64) {
     let (mut max_ratio, mut dissipated) = (0.0f64, 0.0);
-    for start in (0..pairs.len()).step_by(CHUNK) {
-        let mut chunk = 0.0;
-        for k in start..(start + CHUNK).min(pairs.len()) {
-            let pf = pair_kernel::<N, T, D, HALF>(law, input, pairs[k], &mut history[k], &mut normal_force[k], &mut tangential_force[k], &mut max_ratio, &mut chunk);
-            if pf.touching {
-                let [i, j] = pairs[k];
-                scatter(force, torque, i as usize, j as usize, &pf, T::ROTATES);
+    let TileSlices { history, normal_force, tangential_force, cross, force, torque, particle_base: first, .. } = s;
+    let (history, normal_force, tangential_force) = (&mut history[..], &mut normal_force[..], &mut tangential_force[..]);
+    let (cross, force, torque, first) = (&mut cross[..], &mut force[..], &mut torque[..], *first);
+    let end = first + force.len();
+    let start = range.start;
+    for k in range {
+        let [i, j] = pairs[k];
+        let (i, j) = (i as usize - first, j as usize);
+        let l = k - start;
+        let pf = pair_kernel::<N, T, D, HALF>(law, input, pairs[k], &mut history[l], &mut normal_force[l], &mut tangential_force[l], &mut max_ratio, &mut dissipated);
+        if pf.touching {
+            force[i] -= pf.force;
+            if T::ROTATES {
+                torque[i] += pf.torque_i;
             }
+            if j < end {
+                force[j - first] += pf.force;
+                if T::ROTATES {
+                    torque[j - first] += pf.torque_j;
+                }
+            } else {
+                cross[l] = pf;
+            }
+        } else if j >= end {
+            cross[l].touching = false;
         }
-        dissipated += chunk;
     }
     (max_ratio, dissipated)
-}
-
-#[inline(always)]
-fn scatter(force: &mut [crate::Vec2], torque: &mut [f64], i: usize, j: usize, pf: &PairForce, rotates: bool) {
-    force[i] -= pf.force;
-    force[j] += pf.force;
-    if rotates {
-        torque[i] += pf.torque_i;
-        torque[j] += pf.torque_j;
-    }
 }
 
 /// Summary of the chosen law, for `check` and the time-step estimate.
@@ -359,6 +462,20 @@ pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<d
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tiles_own_the_pairs_of_their_first_particle_and_list_cross_pairs_by_receiving_tile() {
+        let t = TILE as u32;
+        // tile 0: (0,1) own, (1, t) cross to 1, (2, 2t) cross to 2; tile 1: (t, t+1) own,
+        // (t+1, 2t+1) cross to 2; tile 2: none
+        let pairs = [[0, 1], [1, t], [2, 2 * t], [t, t + 1], [t + 1, 2 * t + 1]];
+        let mut tiles = Tiles::default();
+        tiles.rebuild(&pairs, 2 * TILE + 5);
+        assert_eq!(tiles.len(), 3);
+        assert_eq!((tiles.pairs_of(0), tiles.pairs_of(1), tiles.pairs_of(2)), (0..3, 3..5, 5..5));
+        // tile 1 receives pair 1; tile 2 pairs 2 then 4 (pair order within a receiving tile)
+        assert_eq!(tiles.incoming, vec![1, 2, 4]);
+    }
 
     #[test]
     fn tangential_plastic_and_touching_history_follow_a_contact_across_rebuilds() {
