@@ -152,13 +152,15 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
     // contact tiles, integrator loops and face advance), through neighbour and pore rebuilds (every 100 steps) and
     // pressure remaps, with the explicit and the implicit pore solver: positions, velocities,
     // pressures and the ledger are the same bits with 1, 2 and 3 threads.
-    use sandquake::case::PoreSolverName;
+    // Both pore forces: Eq. 3's arcs with the gap work booked, and the energy gradient.
+    use sandquake::case::{PoreForceName, PoreSolverName};
     let st = bench_scene::deposit(6000, 7);
-    for solver in [PoreSolverName::Explicit, PoreSolverName::Implicit] {
+    for (solver, pore_force) in [(PoreSolverName::Explicit, PoreForceName::Arcs), (PoreSolverName::Implicit, PoreForceName::Arcs), (PoreSolverName::Explicit, PoreForceName::Gradient)] {
         let run = |threads| {
             let mut spec = bench_scene::saturated_spec(true);
             let w = spec.water.as_mut().unwrap();
             w.pore_solver = solver;
+            w.pore_force = pore_force;
             w.rebuild_interval = 100;
             let mut sim = Simulation::new(&st, spec, threads).unwrap();
             sim.step(300).unwrap();
@@ -171,7 +173,7 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
             (p.position.clone(), p.velocity.clone(), pores.pressure().to_vec(), pores.water().to_vec(), e.dissipated, e.potential)
         };
         let one = run(1);
-        assert_eq!(one, run(2), "{solver:?}: 2 threads differ from 1");
-        assert_eq!(one, run(3), "{solver:?}: 3 threads differ from 1");
+        assert_eq!(one, run(2), "{solver:?}, {pore_force:?}: 2 threads differ from 1");
+        assert_eq!(one, run(3), "{solver:?}, {pore_force:?}: 3 threads differ from 1");
     }
 }

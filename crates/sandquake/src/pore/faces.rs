@@ -225,6 +225,25 @@ impl Faces {
         }
     }
 
+    /// [`Self::push_face`] as numbers, for a pass that adds them later: the push
+    /// (U_L - U_R) J(w), N/m, and what multiplies it into the force on i and on j (m), and, with
+    /// `GAP`, into their gap forces. The same products as `push_face`, so the same bits.
+    #[inline(always)]
+    pub fn face_push<const GAP: bool, const GRADIENT: bool>(&self, k: usize, pressure_jump: f64) -> FacePush {
+        let n = self.unit[k];
+        let push = Vec2::new(n.y, -n.x) * pressure_jump;
+        let [ri, rj] = self.radius[k];
+        if GRADIENT {
+            let (scale, [si, sj]) = self.gap_shares(k);
+            FacePush { push, on: [ri + scale * si, rj + scale * sj], gap: [0.0; 2] }
+        } else if GAP {
+            let (scale, [si, sj]) = self.gap_shares(k);
+            FacePush { push, on: [ri, rj], gap: [scale * si, scale * sj] }
+        } else {
+            FacePush { push, on: [ri, rj], gap: [0.0; 2] }
+        }
+    }
+
     /// Permeability of grain face `k` by its current gap: k2 within `contact_gap`, else k1.
     /// Without a branch: which of the two it is changes from face to face unpredictably.
     #[inline(always)]
@@ -232,6 +251,17 @@ impl Faces {
         let touching = (self.gap[k] <= contact_gap) as u8 as f64;
         open + (contact - open) * touching
     }
+}
+
+/// A face's pressure force, to be added later (see [`Faces::face_push`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FacePush {
+    /// (U_L - U_R) J(w), N/m.
+    pub push: Vec2,
+    /// Its multipliers into the force on i and on j, m.
+    pub on: [f64; 2],
+    /// Its multipliers into the gap forces of i and j, m (`GAP` only).
+    pub gap: [f64; 2],
 }
 
 /// Face i -> j (`ends`) advanced to the current positions: its direction angle, gap and unit

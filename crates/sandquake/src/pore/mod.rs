@@ -42,7 +42,7 @@ use crate::particles::Particles;
 use crate::step::{ForceStage, Kept, Ledger, World};
 use crate::Vec2;
 pub use darcy::{coupling_area, darcy_transfer};
-use faces::Faces;
+use faces::{FacePush, Faces};
 use implicit::ImplicitScratch;
 use network::{Topology, OUTSIDE};
 
@@ -133,6 +133,9 @@ pub struct PoreStage {
     pressure: Vec<f64>,
     /// Per internal face: its area contribution this step, m^2 (scratch of the parallel path).
     contribution: Vec<f64>,
+    /// Per internal face: its pressure force and Darcy transfer this step (scratch of the
+    /// parallel path).
+    face_push: Vec<(FacePush, f64)>,
     /// Water change of the current step, m^2 (scratch).
     dwater: Vec<f64>,
     /// Implicit solver scratch and statistics.
@@ -183,6 +186,7 @@ impl PoreStage {
             pressure: Vec::new(),
             dwater: Vec::new(),
             contribution: Vec::new(),
+            face_push: Vec::new(),
             implicit: ImplicitScratch::default(),
             outflow: 0.0,
             rebuild_exchange: 0.0,
@@ -276,13 +280,28 @@ impl PoreStage {
     /// U = E_w (W - A) / W for every pore; returns false if some pore has lost its water
     /// (W <= 0) or its pressure is not finite.
     fn update_pressure(&mut self) -> bool {
+        self.update_pressure_on(1)
+    }
+
+    /// [`Self::update_pressure`], in parallel pieces on a large network with `threads` > 1.
+    fn update_pressure_on(&mut self, threads: usize) -> bool {
         let ew = self.settings.bulk_modulus;
-        let mut ok = true;
-        for ((u, w), a) in self.pressure.iter_mut().zip(&self.water).zip(&self.area) {
-            *u = ew * (w - a) / w;
-            ok &= *w > 0.0 && u.is_finite();
-        }
-        ok
+        let n = self.pressure.len();
+        crate::par::for_each(
+            (&mut self.pressure[..], &self.water[..], &self.area[..]),
+            n,
+            threads > 1 && n >= PARALLEL_FACES,
+            &|(pressure, water, area), n| {
+                let mut ok = true;
+                for k in 0..n {
+                    let (w, a) = (water[k], area[k]);
+                    pressure[k] = ew * (w - a) / w;
+                    ok &= w > 0.0 && pressure[k].is_finite();
+                }
+                ok
+            },
+            &|a, b| a & b,
+        )
     }
 
     /// The diagnosis when [`Self::update_pressure`] failed.
@@ -353,7 +372,7 @@ impl PoreStage {
     /// With `GRADIENT` the grains are pushed by [`Faces::push_gradient`] instead.
     ///
     /// With `GAP` the gap segments' shares go to `gap_force` (see `end_step`).
-    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], dt: f64) {
+    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], dt: f64, threads: usize) {
         let s = &self.settings;
         let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
         let dt_ew = dt / ew;
@@ -367,14 +386,56 @@ impl PoreStage {
         if GAP {
             gap_force.iter_mut().for_each(|g| *g = Vec2::zeros());
         }
-        for k in 0..f.internal {
-            let [l, r] = f.sides[k].map(|x| x as usize);
-            let du = u[l] - u[r];
-            f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
-            if FLOW {
-                let q = darcy_transfer(dt_ew, f.grain_permeability(k, eps, k1, k2), coupling_area(w, a, l as u32, r as u32), du);
-                dwater[l] -= q;
-                dwater[r] += q;
+        let n = f.internal;
+        if threads > 1 && n >= PARALLEL_FACES {
+            // each face's force and transfer computed in parallel; then the forces added to the
+            // grains and the transfers to the pores, each in face order (the same sums as one
+            // thread), the two at once
+            use rayon::prelude::*;
+            const CHUNK: usize = 4096;
+            let out = &mut self.face_push;
+            out.resize(n, Default::default()); // every entry is written below
+            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+                for (m, o) in out.iter_mut().enumerate() {
+                    let k = c * CHUNK + m;
+                    let [l, r] = f.sides[k].map(|x| x as usize);
+                    let du = u[l] - u[r];
+                    let q = if FLOW { darcy_transfer(dt_ew, f.grain_permeability(k, eps, k1, k2), coupling_area(w, a, l as u32, r as u32), du) } else { 0.0 };
+                    *o = (f.face_push::<GAP, GRADIENT>(k, du), q);
+                }
+            });
+            let out = &self.face_push;
+            rayon::join(
+                || {
+                    for (&(fp, _), &[i, j]) in out.iter().zip(&f.ends) {
+                        let (i, j) = (i as usize, j as usize);
+                        force[i] += fp.push * fp.on[0];
+                        force[j] += fp.push * fp.on[1];
+                        if GAP {
+                            gap_force[i] += fp.push * fp.gap[0];
+                            gap_force[j] += fp.push * fp.gap[1];
+                        }
+                    }
+                },
+                || {
+                    if FLOW {
+                        for (&(_, q), &[l, r]) in out.iter().zip(&f.sides) {
+                            dwater[l as usize] -= q;
+                            dwater[r as usize] += q;
+                        }
+                    }
+                },
+            );
+        } else {
+            for k in 0..n {
+                let [l, r] = f.sides[k].map(|x| x as usize);
+                let du = u[l] - u[r];
+                f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
+                if FLOW {
+                    let q = darcy_transfer(dt_ew, f.grain_permeability(k, eps, k1, k2), coupling_area(w, a, l as u32, r as u32), du);
+                    dwater[l] -= q;
+                    dwater[r] += q;
+                }
             }
         }
         let mut outflow = 0.0;
@@ -410,13 +471,13 @@ impl PoreStage {
 
     /// [`Self::push_and_flow`] with the case's pore force and gap-work booking (chosen once per
     /// step, not per face; the gradient force hands the gap work to the grains: nothing to book).
-    fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64) {
+    fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64, threads: usize) {
         if self.settings.gradient_force {
-            self.push_and_flow::<FLOW, false, true>(force, dt)
+            self.push_and_flow::<FLOW, false, true>(force, dt, threads)
         } else if self.settings.books_gap_work() {
-            self.push_and_flow::<FLOW, true, false>(force, dt)
+            self.push_and_flow::<FLOW, true, false>(force, dt, threads)
         } else {
-            self.push_and_flow::<FLOW, false, false>(force, dt)
+            self.push_and_flow::<FLOW, false, false>(force, dt, threads)
         }
     }
 
@@ -482,7 +543,7 @@ impl ForceStage for PoreStage {
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
             self.update_areas(&world.particles, world.threads);
-            self.update_pressure()
+            self.update_pressure_on(world.threads)
         };
         if !valid {
             return Err(self.pressure_error(world));
@@ -492,9 +553,9 @@ impl ForceStage for PoreStage {
         let flow_step = world.step % self.settings.flow_interval == 0;
         let dt = world.dt * self.settings.flow_interval as f64;
         if flow_step && self.settings.solver == PoreSolver::Explicit {
-            self.push_with_flow::<true>(&mut world.force, dt)
+            self.push_with_flow::<true>(&mut world.force, dt, world.threads)
         } else {
-            self.push_with_flow::<false>(&mut world.force, dt)
+            self.push_with_flow::<false>(&mut world.force, dt, world.threads)
         };
         if let (true, PoreSolver::Implicit { tolerance, max_iterations }) = (flow_step, self.settings.solver) {
             self.implicit_flow(dt, tolerance, max_iterations);
