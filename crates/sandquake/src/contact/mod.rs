@@ -38,8 +38,8 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     /// Per pair: the normal and tangential force of the last evaluation (what outputs read).
     normal_force: Vec<f64>,
     tangential_force: Vec<f64>,
-    /// Per pair: its last force, written for cross pairs only.
-    pair_force: Vec<PairForce>,
+    /// Per cross pair (see [`Tiles`]), in pair order: its force this step.
+    cross_force: Vec<PairForce>,
     /// The pairs by tile.
     tiles: Tiles,
     /// Per tile: the largest overlap ratio and the dissipated energy of its pairs, J.
@@ -65,7 +65,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             history: Vec::new(),
             normal_force: Vec::new(),
             tangential_force: Vec::new(),
-            pair_force: Vec::new(),
+            cross_force: Vec::new(),
             tiles: Tiles::default(),
             tile_sums: Vec::new(),
             spare: (Vec::new(), Vec::new(), Vec::new()),
@@ -106,7 +106,6 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         let old_nf = std::mem::replace(&mut self.normal_force, nf);
         let old_tf = std::mem::replace(&mut self.tangential_force, tf);
         self.spare = (old_history, old_nf, old_tf);
-        self.pair_force.resize(n, PairForce::default());
     }
 
     fn overlap_error(&self, world: &World) -> Error {
@@ -178,6 +177,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             let pairs = std::mem::take(&mut world.neighbors.pairs);
             self.remap(&pairs);
             self.tiles.rebuild(&pairs, world.particles.len());
+            self.cross_force.resize(self.tiles.cross_pair.len(), PairForce::default());
             world.neighbors.pairs = pairs;
             self.generation = world.neighbors.generation;
         }
@@ -192,13 +192,14 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             history: &mut self.history[..],
             normal_force: &mut self.normal_force[..],
             tangential_force: &mut self.tangential_force[..],
-            cross: &mut self.pair_force[..],
+            cross: &mut self.cross_force[..],
             force: &mut world.force[..],
             torque: &mut world.torque[..],
             sums: &mut self.tile_sums[..],
             pair_base: 0,
             particle_base: 0,
             tile_base: 0,
+            cross_base: 0,
         };
         let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
             s.sums[0] = own_pairs::<N, T, D, HALF>(&law, &input, pairs, tiles.pairs_of(u), &mut s);
@@ -210,10 +211,10 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         }
         // the cross forces, each added to its second particle (a few per cent of the pairs,
         // in one pass: each particle's in pair order)
-        for &k in &tiles.incoming {
-            let pf = &self.pair_force[k as usize];
+        for &c in &tiles.incoming {
+            let pf = &self.cross_force[c as usize];
             if pf.touching {
-                let j = pairs[k as usize][1] as usize;
+                let j = pairs[tiles.cross_pair[c as usize] as usize][1] as usize;
                 world.force[j] += pf.force;
                 if T::ROTATES {
                     world.torque[j] += pf.torque_j;
@@ -265,7 +266,12 @@ const TILE: usize = 1024;
 struct Tiles {
     /// Tile u's pairs are `pair_start[u]..pair_start[u + 1]`.
     pair_start: Vec<usize>,
-    /// The cross pairs by the tile of their second particle, then in pair order.
+    /// Per cross pair, in pair order: its pair index.
+    cross_pair: Vec<u32>,
+    /// Tile u's cross pairs are `cross_start[u]..cross_start[u + 1]` of `cross_pair`.
+    cross_start: Vec<usize>,
+    /// The cross pairs (indices into `cross_pair`) by the tile of their second particle, then
+    /// in pair order.
     incoming: Vec<u32>,
 }
 
@@ -285,25 +291,31 @@ impl Tiles {
         let tile = |k: u32| k as usize / TILE;
         self.pair_start.clear();
         self.pair_start.push(0);
-        self.incoming.clear();
+        self.cross_start.clear();
+        self.cross_start.push(0);
+        self.cross_pair.clear();
         let mut k = 0;
         for u in 0..n_tiles {
             while k < pairs.len() && tile(pairs[k][0]) == u {
                 if tile(pairs[k][1]) != u {
-                    self.incoming.push(k as u32);
+                    self.cross_pair.push(k as u32);
                 }
                 k += 1;
             }
             self.pair_start.push(k);
+            self.cross_start.push(self.cross_pair.len());
         }
         // by receiving tile, stably: each particle's cross forces stay in pair order
-        self.incoming.sort_by_key(|&k| tile(pairs[k as usize][1]));
+        self.incoming.clear();
+        self.incoming.extend(0..self.cross_pair.len() as u32);
+        let cross_pair = &self.cross_pair;
+        self.incoming.sort_by_key(|&c| tile(pairs[cross_pair[c as usize] as usize][1]));
     }
 
     /// Runs `work(u, state of tile u)` for every tile in order, on this thread.
     fn in_order<H>(&self, mut state: TileSlices<'_, H>, work: &impl Fn(usize, TileSlices<'_, H>)) {
         for u in 0..self.len() - 1 {
-            let (a, b) = state.split(self.pair_start[u + 1], (u + 1) * TILE, u + 1);
+            let (a, b) = state.split(self.pair_start[u + 1], (u + 1) * TILE, u + 1, self.cross_start[u + 1]);
             work(u, a);
             state = b;
         }
@@ -317,7 +329,7 @@ impl Tiles {
             return;
         }
         let mid = tiles.start + tiles.len() / 2;
-        let (a, b) = state.split(self.pair_start[mid], mid * TILE, mid);
+        let (a, b) = state.split(self.pair_start[mid], mid * TILE, mid, self.cross_start[mid]);
         rayon::join(|| self.in_parallel(tiles.start..mid, a, work), || self.in_parallel(mid..tiles.end, b, work));
     }
 }
@@ -328,7 +340,7 @@ struct TileSlices<'a, H> {
     history: &'a mut [H],
     normal_force: &'a mut [f64],
     tangential_force: &'a mut [f64],
-    /// The cross pairs' forces (the other pairs' entries are not written).
+    /// The forces of its cross pairs.
     cross: &'a mut [PairForce],
     force: &'a mut [crate::Vec2],
     torque: &'a mut [f64],
@@ -336,25 +348,27 @@ struct TileSlices<'a, H> {
     pair_base: usize,
     particle_base: usize,
     tile_base: usize,
+    cross_base: usize,
 }
 
 impl<H> TileSlices<'_, H> {
-    /// Splits at global pair index `pair`, particle index `particle` and tile index `tile`.
-    fn split(self, pair: usize, particle: usize, tile: usize) -> (Self, Self) {
+    /// Splits at global pair index `pair`, particle index `particle`, tile index `tile` and
+    /// cross pair `cross`.
+    fn split(self, pair: usize, particle: usize, tile: usize, cross: usize) -> (Self, Self) {
         fn cut<T>(s: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
             s.split_at_mut(at.min(s.len()))
         }
-        let (p, q, t) = (pair - self.pair_base, particle - self.particle_base, tile - self.tile_base);
+        let (p, q, t, c) = (pair - self.pair_base, particle - self.particle_base, tile - self.tile_base, cross - self.cross_base);
         let (h0, h1) = cut(self.history, p);
         let (n0, n1) = cut(self.normal_force, p);
         let (t0, t1) = cut(self.tangential_force, p);
-        let (c0, c1) = cut(self.cross, p);
+        let (c0, c1) = cut(self.cross, c);
         let (x0, x1) = cut(self.force, q);
         let (w0, w1) = cut(self.torque, q);
         let (s0, s1) = cut(self.sums, t);
         (
             Self { history: h0, normal_force: n0, tangential_force: t0, cross: c0, force: x0, torque: w0, sums: s0, ..self },
-            Self { history: h1, normal_force: n1, tangential_force: t1, cross: c1, force: x1, torque: w1, sums: s1, pair_base: pair, particle_base: particle, tile_base: tile },
+            Self { history: h1, normal_force: n1, tangential_force: t1, cross: c1, force: x1, torque: w1, sums: s1, pair_base: pair, particle_base: particle, tile_base: tile, cross_base: cross },
         )
     }
 }
@@ -376,6 +390,7 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
     let (cross, force, torque, first) = (&mut cross[..], &mut force[..], &mut torque[..], *first);
     let end = first + force.len();
     let start = range.start;
+    let mut c = 0;
     for k in range {
         let [i, j] = pairs[k];
         let (i, j) = (i as usize - first, j as usize);
@@ -392,10 +407,12 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
                     torque[j - first] += pf.torque_j;
                 }
             } else {
-                cross[l] = pf;
+                cross[c] = pf;
+                c += 1;
             }
         } else if j >= end {
-            cross[l].touching = false;
+            cross[c].touching = false;
+            c += 1;
         }
     }
     (max_ratio, dissipated)
@@ -473,8 +490,10 @@ mod tests {
         tiles.rebuild(&pairs, 2 * TILE + 5);
         assert_eq!(tiles.len(), 3);
         assert_eq!((tiles.pairs_of(0), tiles.pairs_of(1), tiles.pairs_of(2)), (0..3, 3..5, 5..5));
+        assert_eq!(tiles.cross_pair, vec![1, 2, 4]);
+        assert_eq!(tiles.cross_start, vec![0, 2, 3, 3]);
         // tile 1 receives pair 1; tile 2 pairs 2 then 4 (pair order within a receiving tile)
-        assert_eq!(tiles.incoming, vec![1, 2, 4]);
+        assert_eq!(tiles.incoming.iter().map(|&c| tiles.cross_pair[c as usize]).collect::<Vec<_>>(), vec![1, 2, 4]);
     }
 
     #[test]
