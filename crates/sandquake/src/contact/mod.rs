@@ -167,8 +167,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     ///
     /// The pairs go tile by tile (see [`Tiles`]): each tile computes its pairs in order and
     /// adds each to its two particles, except a cross pair, whose force is added to its first
-    /// particle and kept; then every tile adds the cross forces it receives, in pair order. On
-    /// several threads the tiles run in parallel; every particle gets the same additions in the
+    /// particle and kept; then the kept forces are added to their second particles in one pass,
+    /// in pair order. On several threads the tiles run in parallel; every particle gets the same additions in the
     /// same order on any thread count, and the dissipated energy is summed per tile in pair
     /// order, then over the tiles in order.
     #[inline(never)]
