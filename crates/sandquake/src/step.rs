@@ -104,14 +104,52 @@ impl World {
     /// Whether some particle has moved more than `distance` (m, ground frame) from `reference`
     /// (taken by [`Self::ground_frame_positions`]).
     pub fn moved_beyond(&self, reference: &[Vec2], distance: f64) -> bool {
-        let shift = Vec2::new(self.ground.displacement, 0.0);
-        let limit2 = distance * distance;
-        let mut moved = false;
-        for (x, r) in self.particles.position.iter().zip(reference) {
-            moved |= (x - shift - r).norm_squared() > limit2;
-        }
-        moved
+        moved_beyond(&self.particles, self.ground.displacement, reference, distance)
     }
+
+    /// The world as the contact stage reads and writes it, borrowed field by field, so that a
+    /// stage reading only the particles can run beside it.
+    pub fn contact_world(&mut self) -> ContactWorld<'_> {
+        ContactWorld {
+            particles: &self.particles,
+            neighbors: &self.neighbors,
+            force: &mut self.force,
+            torque: &mut self.torque,
+            monitor: &mut self.monitor,
+            dt: self.dt,
+            step: self.step,
+            time: self.time,
+            threads: self.threads,
+        }
+    }
+}
+
+/// Whether some particle of `p` has moved more than `distance` (m) from `reference` (positions
+/// in the frame of the ground, now displaced by `ground_displacement`, m).
+pub fn moved_beyond(p: &Particles, ground_displacement: f64, reference: &[Vec2], distance: f64) -> bool {
+    let shift = Vec2::new(ground_displacement, 0.0);
+    let limit2 = distance * distance;
+    let mut moved = false;
+    for (x, r) in p.position.iter().zip(reference) {
+        moved |= (x - shift - r).norm_squared() > limit2;
+    }
+    moved
+}
+
+/// What the contact stage reads (particles, neighbour list, step) and writes (forces, torques,
+/// the overlap monitor) of the [`World`].
+pub struct ContactWorld<'a> {
+    pub particles: &'a Particles,
+    pub neighbors: &'a NeighborList,
+    pub force: &'a mut [Vec2],
+    pub torque: &'a mut [f64],
+    pub monitor: &'a mut Monitor,
+    /// Time step, s.
+    pub dt: f64,
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    pub threads: usize,
 }
 
 /// Positions of `p` in the frame of a ground displaced by `displacement` (m).
@@ -192,6 +230,8 @@ pub trait ForceStage: Ledger + Send {
 pub trait ContactForces: ForceStage {
     /// The contact list of the last evaluation.
     fn view(&self) -> ContactView<'_>;
+    /// [`ForceStage::add_forces`] on the parts of the world the contacts use.
+    fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()>;
 }
 
 /// The ground motion of a shaking scene: it sets the ground state at the head of the step, and
@@ -204,6 +244,10 @@ pub struct Shaking {
 /// How a step's stages are run: directly, timed, or only listed.
 pub trait Runner {
     fn run(&mut self, name: &'static str, stage: impl FnOnce() -> Result<()>) -> Result<()>;
+    /// Whether independent stages may run at the same time (not when each is timed or listed).
+    fn concurrent(&self) -> bool {
+        false
+    }
 }
 
 /// Runs each stage.
@@ -212,6 +256,10 @@ impl Runner for Direct {
     #[inline(always)]
     fn run(&mut self, _name: &'static str, stage: impl FnOnce() -> Result<()>) -> Result<()> {
         stage()
+    }
+
+    fn concurrent(&self) -> bool {
+        true
     }
 }
 
@@ -282,9 +330,25 @@ impl Step {
         if let Some(w) = &mut self.shaken_water {
             r.run("water_acceleration", || w.add_forces(world, kept))?;
         }
-        r.run("contacts", || self.contacts.add_forces(world, kept))?;
-        if let Some(p) = &mut self.pores {
-            r.run("pore_water", || p.add_forces(world, kept))?;
+        match &mut self.pores {
+            Some(pores) if r.concurrent() && world.threads > 1 && pores.is_large() => {
+                // the pore network's geometry reads only the particles: it runs beside the
+                // contacts, and its forces are added after theirs, as in step order
+                let (g, step, time, threads) = (world.ground.displacement, world.step, world.time + world.dt, world.threads);
+                let contacts = &mut self.contacts;
+                let cw = world.contact_world();
+                let particles = cw.particles;
+                let (c, p) = rayon::join(|| contacts.add_contact_forces(cw, kept), || pores.prepare(particles, g, step, time, threads));
+                c?;
+                p?;
+                pores.push_and_move_water(world)?;
+            }
+            pores => {
+                r.run("contacts", || self.contacts.add_forces(world, kept))?;
+                if let Some(p) = pores {
+                    r.run("pore_water", || p.add_forces(world, kept))?;
+                }
+            }
         }
         if let Some(w) = &mut self.walls {
             r.run("wall_shear", || w.add_forces(world, kept))?;

@@ -13,7 +13,7 @@ pub mod tangential;
 
 use crate::case::{ContactSection, DampingLaw, NormalLaw, TangentialLaw};
 use crate::error::{Error, Result};
-use crate::step::{ContactForces, ContactView, ForceStage, Kept, Ledger, World};
+use crate::step::{ContactForces, ContactView, ContactWorld, ForceStage, Kept, Ledger, World};
 use damping::{Dashpot, DampingModel, Undamped};
 use kernel::{pair_kernel, Inputs, PairForce, PairHistory};
 use normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
@@ -108,7 +108,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
         self.spare = (old_history, old_nf, old_tf);
     }
 
-    fn overlap_error(&self, world: &World) -> Error {
+    fn overlap_error(&self, world: &ContactWorld<'_>) -> Error {
         let p = &world.particles;
         let (mut worst, mut at) = (0.0, 0);
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
@@ -135,12 +135,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ForceStage for ContactStage<N, T, D> {
     fn add_forces(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
-        // which kernel: decided once per step, not per pair
-        if kept.is_kept() {
-            self.run_pairs::<true>(world, kept)
-        } else {
-            self.run_pairs::<false>(world, kept)
-        }
+        self.add_contact_forces(world.contact_world(), kept)
     }
 }
 
@@ -158,6 +153,15 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for Cont
     fn view(&self) -> ContactView<'_> {
         ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force }
     }
+
+    fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
+        // which kernel: decided once per step, not per pair
+        if kept.is_kept() {
+            self.run_pairs::<true>(world, kept)
+        } else {
+            self.run_pairs::<false>(world, kept)
+        }
+    }
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
@@ -172,17 +176,16 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     /// same order on any thread count, and the dissipated energy is summed per tile in pair
     /// order, then over the tiles in order.
     #[inline(never)]
-    fn run_pairs<const HALF: bool>(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
-        if self.generation != world.neighbors.generation {
-            let pairs = std::mem::take(&mut world.neighbors.pairs);
-            self.remap(&pairs);
-            self.tiles.rebuild(&pairs, world.particles.len());
+    fn run_pairs<const HALF: bool>(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
+        let neighbors = world.neighbors;
+        if self.generation != neighbors.generation {
+            self.remap(&neighbors.pairs);
+            self.tiles.rebuild(&neighbors.pairs, world.particles.len());
             self.cross_force.resize(self.tiles.cross_pair.len(), PairForce::default());
-            world.neighbors.pairs = pairs;
-            self.generation = world.neighbors.generation;
+            self.generation = neighbors.generation;
         }
         let law = self.law;
-        let input = Inputs { particles: &world.particles, kept, dt: world.dt, started: self.started };
+        let input = Inputs { particles: world.particles, kept, dt: world.dt, started: self.started };
         self.started = true;
         let tiles = &self.tiles;
         let n_tiles = tiles.len();
@@ -232,7 +235,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             world.monitor.max_overlap_ratio_run = max_ratio;
         }
         if !(max_ratio <= self.max_overlap_ratio) {
-            return Err(self.overlap_error(world));
+            return Err(self.overlap_error(&world));
         }
         Ok(())
     }

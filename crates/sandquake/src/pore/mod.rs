@@ -305,11 +305,11 @@ impl PoreStage {
     }
 
     /// The diagnosis when [`Self::update_pressure`] failed.
-    fn pressure_error(&self, world: &World) -> crate::Error {
+    fn pressure_error(&self, step: u64, time: f64) -> crate::Error {
         let k = (0..self.water.len()).find(|&k| !(self.water[k] > 0.0 && self.pressure[k].is_finite())).unwrap_or(0);
         crate::Error::BlowUp {
-            step: world.step + 1,
-            time: world.time + world.dt,
+            step: step + 1,
+            time,
             particle: self.triangles.iter().find(|t| t.pore as usize == k).map(|t| t.v[0] as usize).unwrap_or(0),
             quantity: format!("water of pore {k} (m^2; its pressure {:e} N/m)", self.pressure[k]),
             value: self.water[k],
@@ -494,10 +494,6 @@ impl PoreStage {
         })
     }
 
-    /// Largest particle displacement (ground frame) since the last rebuild exceeds the setting.
-    fn moved_too_far(&self, world: &World) -> bool {
-        world.moved_beyond(&self.reference, self.settings.rebuild_displacement)
-    }
 
 
     /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).
@@ -537,19 +533,41 @@ impl PoreStage {
 
 impl ForceStage for PoreStage {
     fn add_forces(&mut self, world: &mut World, _kept: &Kept) -> Result<()> {
+        self.prepare(&world.particles, world.ground.displacement, world.step, world.time + world.dt, world.threads)?;
+        self.push_and_move_water(world)
+    }
+}
+
+impl PoreStage {
+    /// Whether the network is large enough for its faces to run in parallel (and its
+    /// geometry beside the contact stage).
+    pub fn is_large(&self) -> bool {
+        self.faces.internal >= PARALLEL_FACES
+    }
+
+    /// The first part of the stage, on the particles alone: the network rebuilt, or its areas
+    /// and pressures on the current positions (in step `step`, ending at `time`, s: for a
+    /// diagnosis).
+    pub fn prepare(&mut self, p: &Particles, ground_displacement: f64, step: u64, time: f64, threads: usize) -> Result<()> {
         self.steps_since_rebuild += 1;
-        let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || self.moved_too_far(world) {
-            self.rebuild(&world.particles, world.ground.displacement);
+        let moved = crate::step::moved_beyond(p, ground_displacement, &self.reference, self.settings.rebuild_displacement);
+        let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || moved {
+            self.rebuild(p, ground_displacement);
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
-            self.update_areas(&world.particles, world.threads);
-            self.update_pressure_on(world.threads)
+            self.update_areas(p, threads);
+            self.update_pressure_on(threads)
         };
         if !valid {
-            return Err(self.pressure_error(world));
+            return Err(self.pressure_error(step, time));
         }
-        // Pressure forces (Eq. 3) and Darcy flow (Eqs. 8-11), explicit: every flux from this
-        // step's W, A and U, every `flow_interval` steps with that many time steps.
+        Ok(())
+    }
+
+    /// The second part: the pressure forces (Eq. 3) added to the grains and the Darcy flow
+    /// (Eqs. 8-11), explicit (every flux from this step's W, A and U) or implicit, every
+    /// `flow_interval` steps with that many time steps.
+    pub fn push_and_move_water(&mut self, world: &mut World) -> Result<()> {
         let flow_step = world.step % self.settings.flow_interval == 0;
         let dt = world.dt * self.settings.flow_interval as f64;
         if flow_step && self.settings.solver == PoreSolver::Explicit {
