@@ -115,12 +115,16 @@ pub struct BenchReport {
     pub steps_per_s: f64,
     pub contacts_per_grain: f64,
     pub neighbor_rebuilds: u64,
+    /// Pore network rebuilds in the timed steps (0 when dry).
+    pub pore_rebuilds: u64,
     /// Wall time of the set-up (deposit, settling, scene), s.
     pub setup_s: f64,
-    /// The process's peak resident memory, bytes (Linux; 0 elsewhere).
+    /// The process's peak resident memory while the timed scene was built and stepped, bytes
+    /// (Linux; 0 elsewhere).
     pub peak_rss_bytes: u64,
-    /// The peak's growth over the resident memory before the scene was made, per particle
-    /// (grains and frame), bytes: what the scene and its step cost.
+    /// That peak's growth over the resident memory just before the scene was made, per
+    /// particle (grains and frame), bytes: what the scene and its step cost (the deposit and
+    /// the settling, done before, are not in it).
     pub bytes_per_particle: f64,
     /// Per stage of the step: name and wall time, s (with `timings`).
     pub stages: Vec<(&'static str, f64)>,
@@ -130,7 +134,7 @@ impl BenchReport {
     /// One line of `key=value`s.
     pub fn line(&self) -> String {
         let mut l = format!(
-            "sandquake N={} {} threads={} steps={} wall_s={:.3} contacts_per_grain={:.2} rebuilds={} particle_steps_per_s={:.4e} steps_per_s={:.1} setup_s={:.1} peak_rss_MB={:.1} bytes_per_particle={:.0}",
+            "sandquake N={} {} threads={} steps={} wall_s={:.3} contacts_per_grain={:.2} rebuilds={} pore_rebuilds={} particle_steps_per_s={:.4e} steps_per_s={:.1} setup_s={:.1} peak_rss_MB={:.1} bytes_per_particle={:.0}",
             self.particles,
             if self.saturated { "saturated" } else { "dry" },
             self.threads,
@@ -138,6 +142,7 @@ impl BenchReport {
             self.wall_s,
             self.contacts_per_grain,
             self.neighbor_rebuilds,
+            self.pore_rebuilds,
             self.particle_steps_per_s,
             self.steps_per_s,
             self.setup_s,
@@ -154,7 +159,7 @@ impl BenchReport {
     pub fn json(&self) -> String {
         let stages: Vec<String> = self.stages.iter().map(|(n, t)| format!("\"{n}\": {t}")).collect();
         format!(
-            "{{\"particles\": {}, \"total_particles\": {}, \"scene\": \"{}\", \"threads\": {}, \"steps\": {}, \"wall_s\": {}, \"particle_steps_per_s\": {}, \"steps_per_s\": {}, \"contacts_per_grain\": {}, \"neighbor_rebuilds\": {}, \"setup_s\": {}, \"peak_rss_bytes\": {}, \"bytes_per_particle\": {}, \"stage_wall_s\": {{{}}}}}",
+            "{{\"particles\": {}, \"total_particles\": {}, \"scene\": \"{}\", \"threads\": {}, \"steps\": {}, \"wall_s\": {}, \"particle_steps_per_s\": {}, \"steps_per_s\": {}, \"contacts_per_grain\": {}, \"neighbor_rebuilds\": {}, \"pore_rebuilds\": {}, \"setup_s\": {}, \"peak_rss_bytes\": {}, \"bytes_per_particle\": {}, \"stage_wall_s\": {{{}}}}}",
             self.particles,
             self.total_particles,
             if self.saturated { "saturated" } else { "dry" },
@@ -165,6 +170,7 @@ impl BenchReport {
             self.steps_per_s,
             self.contacts_per_grain,
             self.neighbor_rebuilds,
+            self.pore_rebuilds,
             self.setup_s,
             self.peak_rss_bytes,
             self.bytes_per_particle,
@@ -184,7 +190,6 @@ fn proc_status_bytes(field: &str) -> u64 {
 /// Times the step on a generated shaking scene like the LAMMPS peer's (`shared/bench/lammps`):
 /// dropped, settled `settle_steps` dry, then shaken (saturated with `saturated`) for `steps`.
 pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
-    let rss_before = proc_status_bytes("VmRSS:");
     let setup = Instant::now();
     let packing = bench_scene::deposit(o.particles, 12345);
     let mut settle = Simulation::new(&packing, bench_scene::spec(false), o.threads)?;
@@ -192,15 +197,21 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     let roles = packing.role.clone();
     let settled = settle.packing_state(&roles);
     drop(settle);
+    drop(packing);
+    // the peak from here on: Linux resets the process's high-water mark on "5" to clear_refs
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+    let rss_before = proc_status_bytes("VmRSS:");
     let mut spec = if o.saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
     if let Some(w) = spec.water.as_mut() {
         w.flow_interval = o.flow_interval.max(1);
     }
     let mut sim = Simulation::new(&settled, spec, o.threads)?;
+    drop(settled);
     if o.timings {
         sim.enable_timings();
     }
     let setup_s = setup.elapsed().as_secs_f64();
+    let pore_rebuilds_before = sim.pores().map_or(0, |p| p.rebuilds);
     let t0 = Instant::now();
     sim.step(o.steps)?;
     let wall = t0.elapsed().as_secs_f64();
@@ -218,6 +229,7 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
         steps_per_s: o.steps as f64 / wall,
         contacts_per_grain: z,
         neighbor_rebuilds: sim.world().monitor.rebuilds,
+        pore_rebuilds: sim.pores().map_or(0, |p| p.rebuilds) - pore_rebuilds_before,
         setup_s,
         peak_rss_bytes: peak,
         bytes_per_particle: peak.saturating_sub(rss_before) as f64 / total as f64,

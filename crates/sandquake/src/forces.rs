@@ -22,9 +22,18 @@ impl Gravity {
 
 impl ForceStage for Gravity {
     fn add_forces(&mut self, world: &mut World, _kept: &Kept) -> Result<()> {
-        for (f, w) in world.force.iter_mut().zip(&self.weight) {
-            f.y -= w;
-        }
+        let n = self.weight.len();
+        crate::par::for_each(
+            (&mut world.force[..n], &self.weight[..]),
+            n,
+            crate::par::worth_it(n, world.threads),
+            &|(force, weight), _| {
+                for (f, w) in force.iter_mut().zip(weight) {
+                    f.y -= w;
+                }
+            },
+            &|(), ()| (),
+        );
         Ok(())
     }
 }

@@ -320,8 +320,17 @@ impl Step {
             Ok(())
         })?;
         r.run("reset_forces", || {
-            world.force.fill(Vec2::zeros());
-            world.torque.fill(0.0);
+            let n = world.force.len();
+            crate::par::for_each(
+                (&mut world.force[..], &mut world.torque[..]),
+                n,
+                crate::par::worth_it(n, world.threads),
+                &|(force, torque), _| {
+                    force.fill(Vec2::zeros());
+                    torque.fill(0.0);
+                },
+                &|(), ()| (),
+            );
             Ok(())
         })?;
         if let Some(g) = &mut self.gravity {
