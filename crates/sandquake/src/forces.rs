@@ -26,7 +26,7 @@ impl ForceStage for Gravity {
         crate::par::for_each(
             (&mut world.force[..n], &self.weight[..]),
             n,
-            crate::par::worth_it(n, world.threads),
+            crate::par::pieces(n, world.threads),
             &|(force, weight), _| {
                 for (f, w) in force.iter_mut().zip(weight) {
                     f.y -= w;

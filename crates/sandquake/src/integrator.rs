@@ -93,7 +93,7 @@ impl<const ROTATES: bool, const PREDICT: bool> Integrator for VelocityVerlet<ROT
         let mut ok = par::for_each(
             slices,
             n,
-            par::worth_it(n, world.threads),
+            par::pieces(n, world.threads),
             &|(v, w, kv, kw, f, t, im, ii, limit2), n| {
                 let mut ok = true;
                 for i in 0..n {
@@ -172,7 +172,7 @@ fn kick_drift<const ROTATES: bool, const PREDICT: bool>(world: &mut World, fract
     par::for_each(
         slices,
         n,
-        par::worth_it(n, world.threads),
+        par::pieces(n, world.threads),
         &|(v, x, w, kv, kw, f, t, im, ii), n| {
             for i in 0..n {
                 let dv = f[i] * (kick * im[i]);

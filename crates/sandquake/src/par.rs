@@ -1,15 +1,11 @@
-//! Loops over particles split across threads: a set of slices is halved recursively (the halves
-//! run under `rayon::join`) down to pieces of at most a given length. The split points depend
-//! only on the length, never on the thread count, so a reduction over the pieces is the same on
-//! any number of threads.
+//! Loops over particles split across threads: a set of slices is cut into one piece per thread
+//! (the pieces run under `rayon::join`). For loops whose every entry is computed on its own, with
+//! at most an order-free reduction (a logical and), so the cut changes no number.
 
 /// Particles above which the per-particle loops (integrator, reset, gravity, displacement
 /// check) run in parallel: at N = 4,096 a loop of a few nanoseconds a particle takes about as
 /// long as waking a second thread (measured: `sandquake bench`, 2 threads, N = 2,000-20,000).
 pub const PARALLEL_PARTICLES: usize = 4096;
-
-/// Pieces of at most this many particles.
-const PIECE: usize = 2048;
 
 /// Slices that can be cut at an index (an empty one stays empty: a loop that does not use an
 /// array passes it empty).
@@ -51,26 +47,33 @@ cut_tuple!(A, B, C, D, E, F, G);
 cut_tuple!(A, B, C, D, E, F, G, H);
 cut_tuple!(A, B, C, D, E, F, G, H, I);
 
-/// `work(slices, n)` over the first `len` entries of `slices`: on this thread when `parallel`
-/// is false, else in pieces in parallel, the pieces' results combined by `join` (in index
-/// order, pairwise by halves).
+/// `work(slices, n)` over the first `len` entries of `slices`, cut into `pieces` about equal
+/// pieces run in parallel (one piece: on this thread), their results combined by `join`. The
+/// pieces follow the thread count, so `work` must give the same numbers whatever the cut (each
+/// entry on its own) and `join` must not depend on the order (a logical and, say).
 pub fn for_each<S: Cut, R: Send>(
     slices: S,
     len: usize,
-    parallel: bool,
+    pieces: usize,
     work: &(impl Fn(S, usize) -> R + Sync),
     join: &(impl Fn(R, R) -> R + Sync),
 ) -> R {
-    if !parallel || len <= PIECE {
+    if pieces <= 1 || len < 2 {
         return work(slices, len);
     }
-    let mid = len / 2;
+    let left = pieces / 2;
+    let mid = len * left / pieces;
     let (a, b) = slices.cut(mid);
-    let (x, y) = rayon::join(|| for_each(a, mid, true, work, join), || for_each(b, len - mid, true, work, join));
+    let (x, y) = rayon::join(|| for_each(a, mid, left, work, join), || for_each(b, len - mid, pieces - left, work, join));
     join(x, y)
 }
 
-/// Whether a loop over `n` particles with `threads` threads runs in parallel.
-pub fn worth_it(n: usize, threads: usize) -> bool {
-    threads > 1 && n >= PARALLEL_PARTICLES
+/// Pieces for a loop over `n` particles with `threads` threads: one each, or one in all below
+/// [`PARALLEL_PARTICLES`].
+pub fn pieces(n: usize, threads: usize) -> usize {
+    if n >= PARALLEL_PARTICLES {
+        threads.max(1)
+    } else {
+        1
+    }
 }

@@ -324,7 +324,7 @@ impl Step {
             crate::par::for_each(
                 (&mut world.force[..], &mut world.torque[..]),
                 n,
-                crate::par::worth_it(n, world.threads),
+                crate::par::pieces(n, world.threads),
                 &|(force, torque), _| {
                     force.fill(Vec2::zeros());
                     torque.fill(0.0);

@@ -290,7 +290,7 @@ impl PoreStage {
         crate::par::for_each(
             (&mut self.pressure[..], &self.water[..], &self.area[..]),
             n,
-            threads > 1 && n >= PARALLEL_FACES,
+            if n >= PARALLEL_FACES { threads } else { 1 },
             &|(pressure, water, area), n| {
                 let mut ok = true;
                 for k in 0..n {
