@@ -63,7 +63,12 @@ impl VerletBroadPhase {
             }
         });
         // The traversal yields pairs in no fixed order: sort for determinism.
-        keys.sort_unstable();
+        if world.threads > 1 && keys.len() >= 1 << 15 {
+            use rayon::slice::ParallelSliceMut;
+            keys.par_sort_unstable();
+        } else {
+            keys.sort_unstable();
+        }
         keys.dedup();
         let pairs = &mut world.neighbors.pairs;
         pairs.clear();

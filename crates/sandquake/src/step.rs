@@ -104,7 +104,7 @@ impl World {
     /// Whether some particle has moved more than `distance` (m, ground frame) from `reference`
     /// (taken by [`Self::ground_frame_positions`]).
     pub fn moved_beyond(&self, reference: &[Vec2], distance: f64) -> bool {
-        moved_beyond(&self.particles, self.ground.displacement, reference, distance)
+        moved_beyond(&self.particles, self.ground.displacement, reference, distance, self.threads)
     }
 
     /// The world as the contact stage reads and writes it, borrowed field by field, so that a
@@ -125,15 +125,24 @@ impl World {
 }
 
 /// Whether some particle of `p` has moved more than `distance` (m) from `reference` (positions
-/// in the frame of the ground, now displaced by `ground_displacement`, m).
-pub fn moved_beyond(p: &Particles, ground_displacement: f64, reference: &[Vec2], distance: f64) -> bool {
+/// in the frame of the ground, now displaced by `ground_displacement`, m); on `threads` threads.
+pub fn moved_beyond(p: &Particles, ground_displacement: f64, reference: &[Vec2], distance: f64, threads: usize) -> bool {
     let shift = Vec2::new(ground_displacement, 0.0);
     let limit2 = distance * distance;
-    let mut moved = false;
-    for (x, r) in p.position.iter().zip(reference) {
-        moved |= (x - shift - r).norm_squared() > limit2;
-    }
-    moved
+    let n = p.position.len().min(reference.len());
+    crate::par::for_each(
+        (&p.position[..n], &reference[..n]),
+        n,
+        crate::par::pieces(n, threads),
+        &|(position, reference), _| {
+            let mut moved = false;
+            for (x, r) in position.iter().zip(reference) {
+                moved |= (x - shift - r).norm_squared() > limit2;
+            }
+            moved
+        },
+        &|a, b| a | b,
+    )
 }
 
 /// What the contact stage reads (particles, neighbour list, step) and writes (forces, torques,

@@ -550,7 +550,7 @@ impl PoreStage {
     /// diagnosis).
     pub fn prepare(&mut self, p: &Particles, ground_displacement: f64, step: u64, time: f64, threads: usize) -> Result<()> {
         self.steps_since_rebuild += 1;
-        let moved = crate::step::moved_beyond(p, ground_displacement, &self.reference, self.settings.rebuild_displacement);
+        let moved = crate::step::moved_beyond(p, ground_displacement, &self.reference, self.settings.rebuild_displacement, threads);
         let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || moved {
             self.rebuild(p, ground_displacement);
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
