@@ -95,6 +95,8 @@ pub struct BenchOptions {
     pub saturated: bool,
     /// Saturated: steps between Darcy-flow updates.
     pub flow_interval: u64,
+    /// Saturated: the implicit pore solver instead of the explicit one.
+    pub implicit: bool,
     /// Time each stage of the step (two clock reads per stage and step).
     pub timings: bool,
 }
@@ -204,6 +206,9 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     let mut spec = if o.saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
     if let Some(w) = spec.water.as_mut() {
         w.flow_interval = o.flow_interval.max(1);
+        if o.implicit {
+            w.pore_solver = sandquake::case::PoreSolverName::Implicit;
+        }
     }
     let mut sim = Simulation::new(&settled, spec, o.threads)?;
     drop(settled);

@@ -99,6 +99,9 @@ enum Command {
         /// Saturated: steps between Darcy-flow updates of the water.
         #[arg(long, default_value_t = 1)]
         flow_interval: u64,
+        /// Saturated: solve the pore flow implicitly (backward Euler, conjugate gradients).
+        #[arg(long)]
+        implicit: bool,
         /// Time each stage of the step.
         #[arg(long)]
         timings: bool,
@@ -155,8 +158,8 @@ fn main() -> ExitCode {
             })();
             result
         }
-        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, timings, json } => {
-            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, timings })
+        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, json } => {
+            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings })
                 .map(|r| println!("{}", if json { r.json() } else { r.line() }))
         }
     };

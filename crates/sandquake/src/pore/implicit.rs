@@ -52,8 +52,7 @@ impl PoreStage {
         sc.a.clear();
         sc.b.clear();
         sc.c.clear();
-        let links: Vec<(u32, u32, f64)> = self.links().collect();
-        for (a, b, k) in links {
+        for (a, b, k) in self.links() {
             let akl = coupling_area(&self.water, &self.area, a, b);
             sc.a.push(a);
             sc.b.push(b);
