@@ -2,9 +2,10 @@
 //! (the pieces run under `rayon::join`). For loops whose every entry is computed on its own, with
 //! at most an order-free reduction (a logical and), so the cut changes no number.
 
-/// Particles above which the per-particle loops (integrator, reset, gravity, displacement
-/// check) run in parallel: at N = 4,096 a loop of a few nanoseconds a particle takes about as
-/// long as waking a second thread (measured: `sandquake bench`, 2 threads, N = 2,000-20,000).
+/// Particles from which the per-particle loops (integrator, reset, gravity, displacement
+/// checks) run in parallel. Measured with `sandquake bench --threads 2` (dry, 10,000 steps),
+/// against a threshold of 1,024: at N = 1,500 the split loops cost a quarter of the speed
+/// (2.0 against 2.6e7 particle-steps/s), and at N = 3,000 they break even.
 pub const PARALLEL_PARTICLES: usize = 4096;
 
 /// Slices that can be cut at an index (an empty one stays empty: a loop that does not use an
