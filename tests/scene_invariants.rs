@@ -38,7 +38,7 @@ fn energy_is_conserved_without_damping_or_friction() {
 
 #[test]
 fn same_numbers_with_one_two_and_three_threads() {
-    // 3,000 grains: three tiles of 1,024 particles for the contact pass, run in parallel, with
+    // 3,000 grains and the frame: several tiles of 1,024 particles for the contact pass, run in parallel, with
     // cross pairs between them; with both kernels of the contact stage (the predicted
     // integrator's carries the per-pair onset flag).
     use sandquake::case::IntegratorName::*;
@@ -176,4 +176,29 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
         assert_eq!(one, run(2), "{solver:?}, {pore_force:?}: 2 threads differ from 1");
         assert_eq!(one, run(3), "{solver:?}, {pore_force:?}: 3 threads differ from 1");
     }
+}
+
+#[test]
+fn a_contact_error_leaves_the_same_pore_state_on_one_and_two_threads() {
+    // On two threads a large pore network's geometry runs beside the contact stage, so when the
+    // contacts fail it has already been brought to the step's positions: one thread must leave
+    // the same state. A grain pushed onto its neighbour makes the next step's overlap too large.
+    let st = bench_scene::deposit(6000, 7);
+    let run = |threads| {
+        let mut sim = Simulation::new(&st, bench_scene::saturated_spec(true), threads).unwrap();
+        sim.step(20).unwrap();
+        assert!(sim.pores().unwrap().is_large());
+        {
+            let (_, world) = sim.parts_mut();
+            let [i, j] = world.neighbors.pairs[world.neighbors.pairs.len() / 2];
+            let (i, j) = (i as usize, j as usize);
+            world.particles.position[i] = world.particles.position[j] + Vec2::new(1.0e-5, 0.0);
+        }
+        let err = sim.step(1).expect_err("the overlap guard should stop the step");
+        assert!(format!("{err}").contains("overlap"), "{err}");
+        let pores = sim.pores().unwrap();
+        (pores.area().to_vec(), pores.pressure().to_vec(), pores.water().to_vec(), pores.rebuilds)
+    };
+    let one = run(1);
+    assert_eq!(one, run(2), "the pore state after a contact error differs between 1 and 2 threads");
 }

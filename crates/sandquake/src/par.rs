@@ -1,6 +1,6 @@
 //! Loops over particles split across threads: a set of slices is cut into one piece per thread
 //! (the pieces run under `rayon::join`). For loops whose every entry is computed on its own, with
-//! at most an order-free reduction (a logical and), so the cut changes no number.
+//! at most an order-free reduction (a logical and or or), so the cut changes no number.
 
 /// Particles from which the per-particle loops (integrator, reset, gravity, displacement
 /// checks) run in parallel. Measured with `sandquake bench --threads 2` (dry, 10,000 steps),

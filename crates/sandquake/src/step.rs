@@ -362,7 +362,16 @@ impl Step {
                 pores.push_and_move_water(world)?;
             }
             pores => {
-                r.run("contacts", || self.contacts.add_forces(world, kept))?;
+                let contacts = r.run("contacts", || self.contacts.add_forces(world, kept));
+                if let Err(e) = contacts {
+                    // as the concurrent path leaves it: a large network's geometry has been
+                    // brought to the positions the contacts failed on (so the state after an
+                    // error is the same on any thread count)
+                    if let Some(p) = pores.as_mut().filter(|p| p.is_large()) {
+                        let _ = p.prepare(&world.particles, world.ground.displacement, world.step, world.time + world.dt, world.threads);
+                    }
+                    return Err(e);
+                }
                 if let Some(p) = pores {
                     r.run("pore_water", || p.add_forces(world, kept))?;
                 }
@@ -374,7 +383,8 @@ impl Step {
         Ok(())
     }
 
-    /// One time step. On an error the state is left at the failing stage.
+    /// One time step. On an error the state is left at the failing stage (a contact error with a
+    /// large pore network: with that network's geometry brought to the current positions too).
     pub fn advance(&mut self, world: &mut World, r: &mut impl Runner) -> Result<()> {
         if let Some(s) = &self.shaking {
             r.run("ground_motion", || {

@@ -171,10 +171,11 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
     ///
     /// The pairs go tile by tile (see [`Tiles`]): each tile computes its pairs in order and
     /// adds each to its two particles, except a cross pair, whose force is added to its first
-    /// particle and kept; then the kept forces are added to their second particles in one pass,
-    /// in pair order. On several threads the tiles run in parallel; every particle gets the same additions in the
-    /// same order on any thread count, and the dissipated energy is summed per tile in pair
-    /// order, then over the tiles in order.
+    /// particle and kept; then the kept forces are added to their second particles in one pass
+    /// (each particle's in pair order, after the additions of its own tile). On several threads
+    /// the tiles run in parallel; every particle gets the same additions in the same order on
+    /// any thread count, and the dissipated energy is summed per tile in pair order, then over
+    /// the tiles in order.
     #[inline(never)]
     fn run_pairs<const HALF: bool>(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
         let neighbors = world.neighbors;
@@ -213,7 +214,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             tiles.in_parallel(0..n_tiles, state, &tile_pass);
         }
         // the cross forces, each added to its second particle (a few per cent of the pairs,
-        // in one pass: each particle's in pair order)
+        // in one pass: each particle's in pair order, after those of its own tile)
         for &c in &tiles.incoming {
             let pf = &self.cross_force[c as usize];
             if pf.touching {
@@ -258,8 +259,8 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
 }
 
 /// Particles per tile of the contact pass: a constant, so that the tiles, and with them every
-/// sum, do not depend on the thread count. 1,024 gives 20 tiles at N = 20,000 (enough for two
-/// or three threads to share evenly) and one at the paper's N = 239.
+/// sum, do not depend on the thread count. 1,024 gives about 20 tiles at N = 20,000 (grains and
+/// frame; enough for two or three threads to share evenly) and one at the paper's N = 239.
 const TILE: usize = 1024;
 
 /// The pairs grouped by fixed tiles of [`TILE`] particles: a tile owns the pairs whose first
@@ -280,7 +281,7 @@ struct Tiles {
 
 impl Tiles {
     fn len(&self) -> usize {
-        self.pair_start.len() - 1
+        self.pair_start.len().saturating_sub(1)
     }
 
     fn pairs_of(&self, u: usize) -> std::ops::Range<usize> {
@@ -317,6 +318,9 @@ impl Tiles {
 
     /// Runs `work(u, state of tile u)` for every tile in order, on this thread.
     fn in_order<H>(&self, mut state: TileSlices<'_, H>, work: &impl Fn(usize, TileSlices<'_, H>)) {
+        if self.len() == 0 {
+            return;
+        }
         for u in 0..self.len() - 1 {
             let (a, b) = state.split(self.pair_start[u + 1], (u + 1) * TILE, u + 1, self.cross_start[u + 1]);
             work(u, a);
