@@ -163,8 +163,16 @@ pub struct ContactWorld<'a> {
 
 /// Positions of `p` in the frame of a ground displaced by `displacement` (m).
 pub fn ground_frame_positions(p: &Particles, displacement: f64) -> Vec<Vec2> {
+    let mut out = Vec::new();
+    ground_frame_positions_into(p, displacement, &mut out);
+    out
+}
+
+/// [`ground_frame_positions`] into `out`, reusing its memory.
+pub fn ground_frame_positions_into(p: &Particles, displacement: f64, out: &mut Vec<Vec2>) {
     let shift = Vec2::new(displacement, 0.0);
-    p.position.iter().map(|x| x - shift).collect()
+    out.clear();
+    out.extend(p.position.iter().map(|x| x - shift));
 }
 
 /// The half-step velocities the predicted velocity-Verlet integrator keeps between its two
