@@ -200,10 +200,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> 
             force: &mut world.force[..],
             torque: &mut world.torque[..],
             sums: &mut self.tile_sums[..],
-            pair_base: 0,
-            particle_base: 0,
-            tile_base: 0,
-            cross_base: 0,
+            first_tile: 0,
         };
         let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
             s.sums[0] = own_pairs::<N, T, D, HALF>(&law, &input, pairs, tiles.pairs_of(u), &mut s);
@@ -322,7 +319,7 @@ impl Tiles {
             return;
         }
         for u in 0..self.len() - 1 {
-            let (a, b) = state.split(self.pair_start[u + 1], (u + 1) * TILE, u + 1, self.cross_start[u + 1]);
+            let (a, b) = state.split(self, u + 1);
             work(u, a);
             state = b;
         }
@@ -336,13 +333,13 @@ impl Tiles {
             return;
         }
         let mid = tiles.start + tiles.len() / 2;
-        let (a, b) = state.split(self.pair_start[mid], mid * TILE, mid, self.cross_start[mid]);
+        let (a, b) = state.split(self, mid);
         rayon::join(|| self.in_parallel(tiles.start..mid, a, work), || self.in_parallel(mid..tiles.end, b, work));
     }
 }
 
-/// The part of the stage's arrays a run of tiles works on: its pairs' and its particles'.
-/// `*_base` are the global indices of each slice's first element.
+/// The part of the stage's arrays a run of tiles from `first_tile` on works on: its pairs',
+/// its cross pairs', its particles' and its tiles' entries.
 struct TileSlices<'a, H> {
     history: &'a mut [H],
     normal_force: &'a mut [f64],
@@ -352,20 +349,24 @@ struct TileSlices<'a, H> {
     force: &'a mut [crate::Vec2],
     torque: &'a mut [f64],
     sums: &'a mut [(f64, f64)],
-    pair_base: usize,
-    particle_base: usize,
-    tile_base: usize,
-    cross_base: usize,
+    first_tile: usize,
 }
 
 impl<H> TileSlices<'_, H> {
-    /// Splits at global pair index `pair`, particle index `particle`, tile index `tile` and
-    /// cross pair `cross`.
-    fn split(self, pair: usize, particle: usize, tile: usize, cross: usize) -> (Self, Self) {
+    /// The first particle of these slices.
+    fn first_particle(&self) -> usize {
+        self.first_tile * TILE
+    }
+
+    /// Splits before tile `tile` of `tiles`.
+    fn split(self, tiles: &Tiles, tile: usize) -> (Self, Self) {
         fn cut<T>(s: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
             s.split_at_mut(at.min(s.len()))
         }
-        let (p, q, t, c) = (pair - self.pair_base, particle - self.particle_base, tile - self.tile_base, cross - self.cross_base);
+        let u = self.first_tile;
+        let p = tiles.pair_start[tile] - tiles.pair_start[u];
+        let c = tiles.cross_start[tile] - tiles.cross_start[u];
+        let (q, t) = ((tile - u) * TILE, tile - u);
         let (h0, h1) = cut(self.history, p);
         let (n0, n1) = cut(self.normal_force, p);
         let (t0, t1) = cut(self.tangential_force, p);
@@ -374,8 +375,8 @@ impl<H> TileSlices<'_, H> {
         let (w0, w1) = cut(self.torque, q);
         let (s0, s1) = cut(self.sums, t);
         (
-            Self { history: h0, normal_force: n0, tangential_force: t0, cross: c0, force: x0, torque: w0, sums: s0, ..self },
-            Self { history: h1, normal_force: n1, tangential_force: t1, cross: c1, force: x1, torque: w1, sums: s1, pair_base: pair, particle_base: particle, tile_base: tile, cross_base: cross },
+            Self { history: h0, normal_force: n0, tangential_force: t0, cross: c0, force: x0, torque: w0, sums: s0, first_tile: u },
+            Self { history: h1, normal_force: n1, tangential_force: t1, cross: c1, force: x1, torque: w1, sums: s1, first_tile: tile },
         )
     }
 }
@@ -392,9 +393,10 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
     s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
 ) -> (f64, f64) {
     let (mut max_ratio, mut dissipated) = (0.0f64, 0.0);
-    let TileSlices { history, normal_force, tangential_force, cross, force, torque, particle_base: first, .. } = s;
+    let first = s.first_particle();
+    let TileSlices { history, normal_force, tangential_force, cross, force, torque, .. } = s;
     let (history, normal_force, tangential_force) = (&mut history[..], &mut normal_force[..], &mut tangential_force[..]);
-    let (cross, force, torque, first) = (&mut cross[..], &mut force[..], &mut torque[..], *first);
+    let (cross, force, torque) = (&mut cross[..], &mut force[..], &mut torque[..]);
     let end = first + force.len();
     let start = range.start;
     let mut c = 0;
