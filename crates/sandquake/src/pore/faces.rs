@@ -151,24 +151,13 @@ impl Faces {
         }
     }
 
-    /// The pressure force of face `k` (Eq. 3 summed over its corners) on both its grains:
-    /// r (U_left - U_right) J(w), with `pressure_jump` = U_left - U_right, N.
-    #[inline(always)]
-    pub fn push(&self, k: usize, pressure_jump: f64, force: &mut [Vec2]) {
-        let n = self.unit[k];
-        let push = Vec2::new(n.y, -n.x) * pressure_jump;
-        let [i, j] = self.ends[k];
-        force[i as usize] += push * self.radius[k][0];
-        force[j as usize] += push * self.radius[k][1];
-    }
-
     /// How much of face `k`'s gap segment each of its grains carries: g / 2L and the lengths
     /// (g + 2 r_j, g + 2 r_i) it multiplies (m) for i and j. The motion of the gap segment (the
     /// straight part of i -> j outside both disks) adds to the area of the pore on its left at
     /// the sweep rate -(g / 2L) ((g + 2 r_j) v_i.n + (g + 2 r_i) v_j.n), n the left normal (a
     /// pore's area changes by its arcs' sweep, what Eq. 3's force works through, plus these):
     /// these are the weights of the two normal velocities in it, and of the pressure jump in the
-    /// gap's share of the energy-gradient force ([`Self::push_gradient`]). (The common factor
+    /// gap's share of the energy-gradient force ([`Self::face_push`]). (The common factor
     /// stays apart: multiplied into both lengths, the pore stage is slower.)
     #[inline(always)]
     fn gap_shares(&self, k: usize) -> (f64, [f64; 2]) {
@@ -177,57 +166,24 @@ impl Faces {
         (0.5 * g / (g + ri + rj), [g + 2.0 * rj, g + 2.0 * ri])
     }
 
-    /// The pressure force of face `k` as minus the gradient of the water's energy: Eq. 3's arc
-    /// force ([`Self::push`]) plus the gap segment's share, the coefficients of the sweep rate
-    /// ([`Self::gap_shares`]): (r_i + (g/2L)(g + 2 r_j)) and (r_j + (g/2L)(g + 2 r_i)) times
-    /// (U_left - U_right) J(w), N. Its power on the grains is then exactly the rate at which the
-    /// pressure difference changes the two pores' areas.
-    #[inline(always)]
-    pub fn push_gradient(&self, k: usize, pressure_jump: f64, force: &mut [Vec2]) {
-        let n = self.unit[k];
-        let push = Vec2::new(n.y, -n.x) * pressure_jump;
-        let [i, j] = self.ends[k];
-        let [ri, rj] = self.radius[k];
-        let (scale, [si, sj]) = self.gap_shares(k);
-        force[i as usize] += push * (ri + scale * si);
-        force[j as usize] += push * (rj + scale * sj);
-    }
-
-    /// Eq. 3's force of face `k` ([`Self::push`]), and into `gap_force` what the gap segment
-    /// would add to it for the energy gradient ([`Self::push_gradient`] less [`Self::push`]):
-    /// the face's power on its gap segment at any velocities v is then
-    /// gap_force_i . v_i + gap_force_j . v_j, = (U_L - U_R) times the sweep rate
-    /// ([`Self::gap_shares`]).
-    #[inline(always)]
-    pub fn push_with_gap_share(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], gap_force: &mut [Vec2]) {
-        let n = self.unit[k];
-        let push = Vec2::new(n.y, -n.x) * pressure_jump;
-        let [i, j] = self.ends[k].map(|x| x as usize);
-        let [ri, rj] = self.radius[k];
-        let (scale, [si, sj]) = self.gap_shares(k);
-        force[i] += push * ri;
-        force[j] += push * rj;
-        gap_force[i] += push * (scale * si);
-        gap_force[j] += push * (scale * sj);
-    }
-
-    /// Face `k`'s pressure force on its grains: Eq. 3's ([`Self::push`]), with `GAP` also its
-    /// gap segment's share into `gap_force` ([`Self::push_with_gap_share`]), or with `GRADIENT`
-    /// the water energy's gradient ([`Self::push_gradient`]).
+    /// Face `k`'s pressure force on its grains, added to `force` (and with `GAP` its gap
+    /// share to `gap_force`): see [`Self::face_push`].
     #[inline(always)]
     pub fn push_face<const GAP: bool, const GRADIENT: bool>(&self, k: usize, pressure_jump: f64, force: &mut [Vec2], gap_force: &mut [Vec2]) {
-        if GRADIENT {
-            self.push_gradient(k, pressure_jump, force);
-        } else if GAP {
-            self.push_with_gap_share(k, pressure_jump, force, gap_force);
-        } else {
-            self.push(k, pressure_jump, force);
-        }
+        self.face_push::<GAP, GRADIENT>(k, pressure_jump).add::<GAP>(self.ends[k], force, gap_force);
     }
 
-    /// [`Self::push_face`] as numbers, for a pass that adds them later: the push
-    /// (U_L - U_R) J(w), N/m, and what multiplies it into the force on i and on j (m), and, with
-    /// `GAP`, into their gap forces. The same products as `push_face`, so the same bits.
+    /// Face `k`'s pressure force on its grains, as numbers (the push (U_L - U_R) J(w), N/m, with
+    /// `pressure_jump` = U_L - U_R, and what multiplies it into the force on i and on j, m):
+    /// - **Eq. 3**, summed over the face's corners: r_i and r_j.
+    /// - With `GAP`, also what the gap segment would add to it for the energy gradient, into
+    ///   `gap_force`: the face's power on its gap segment at any velocities v is then
+    ///   gap_force_i . v_i + gap_force_j . v_j, = (U_L - U_R) times the sweep rate
+    ///   ([`Self::gap_shares`]).
+    /// - With `GRADIENT`, minus the gradient of the water's energy: Eq. 3's arc force plus the
+    ///   gap segment's share, (r_i + (g/2L)(g + 2 r_j)) and (r_j + (g/2L)(g + 2 r_i)). Its power
+    ///   on the grains is then exactly the rate at which the pressure difference changes the two
+    ///   pores' areas.
     #[inline(always)]
     pub fn face_push<const GAP: bool, const GRADIENT: bool>(&self, k: usize, pressure_jump: f64) -> FacePush {
         let n = self.unit[k];
@@ -262,6 +218,20 @@ pub struct FacePush {
     pub on: [f64; 2],
     /// Its multipliers into the gap forces of i and j, m (`GAP` only).
     pub gap: [f64; 2],
+}
+
+impl FacePush {
+    /// Adds it to the face's grains `ends` (i, j), and with `GAP` its gap share to `gap_force`.
+    #[inline(always)]
+    pub fn add<const GAP: bool>(&self, ends: [u32; 2], force: &mut [Vec2], gap_force: &mut [Vec2]) {
+        let [i, j] = ends.map(|x| x as usize);
+        force[i] += self.push * self.on[0];
+        force[j] += self.push * self.on[1];
+        if GAP {
+            gap_force[i] += self.push * self.gap[0];
+            gap_force[j] += self.push * self.gap[1];
+        }
+    }
 }
 
 /// Face i -> j (`ends`) advanced to the current positions: its direction angle, gap and unit

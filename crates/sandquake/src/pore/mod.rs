@@ -369,7 +369,8 @@ impl PoreStage {
     /// Pressure forces (Eq. 3) on the face particles and, with `FLOW`, the explicit Darcy
     /// fluxes of this step's W, A and U over `dt` into `dwater` (and `outflow`).
     ///
-    /// With `GRADIENT` the grains are pushed by [`Faces::push_gradient`] instead.
+    /// With `GRADIENT` the grains are pushed by the water energy's gradient instead (see
+    /// [`Faces::face_push`]).
     ///
     /// With `GAP` the gap segments' shares go to `gap_force` (see `end_step`).
     fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], dt: f64, threads: usize) {
@@ -407,14 +408,8 @@ impl PoreStage {
             let out = &self.face_push;
             rayon::join(
                 || {
-                    for (&(fp, _), &[i, j]) in out.iter().zip(&f.ends) {
-                        let (i, j) = (i as usize, j as usize);
-                        force[i] += fp.push * fp.on[0];
-                        force[j] += fp.push * fp.on[1];
-                        if GAP {
-                            gap_force[i] += fp.push * fp.gap[0];
-                            gap_force[j] += fp.push * fp.gap[1];
-                        }
+                    for ((fp, _), &ends) in out.iter().zip(&f.ends) {
+                        fp.add::<GAP>(ends, force, gap_force);
                     }
                 },
                 || {
