@@ -75,7 +75,7 @@ impl VerletBroadPhase {
         pairs.extend(keys.iter().map(|k| [(k >> 32) as u32, *k as u32]));
         world.neighbors.generation = world.neighbors.generation.wrapping_add(1);
         world.monitor.rebuilds += 1;
-        crate::step::ground_frame_positions_into(&world.particles, world.ground.displacement, &mut self.reference);
+        crate::step::ground_frame_positions(&world.particles, world.ground.displacement, &mut self.reference);
         self.built = true;
     }
 }

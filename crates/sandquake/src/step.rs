@@ -95,14 +95,8 @@ impl World {
         }
     }
 
-    /// Positions in the frame moving with the ground (a common translation changes no
-    /// distance), for the displacement checks of stages that cache geometry.
-    pub fn ground_frame_positions(&self) -> Vec<Vec2> {
-        ground_frame_positions(&self.particles, self.ground.displacement)
-    }
-
     /// Whether some particle has moved more than `distance` (m, ground frame) from `reference`
-    /// (taken by [`Self::ground_frame_positions`]).
+    /// (taken by [`ground_frame_positions`]).
     pub fn moved_beyond(&self, reference: &[Vec2], distance: f64) -> bool {
         moved_beyond(&self.particles, self.ground.displacement, reference, distance, self.threads)
     }
@@ -161,15 +155,10 @@ pub struct ContactWorld<'a> {
     pub threads: usize,
 }
 
-/// Positions of `p` in the frame of a ground displaced by `displacement` (m).
-pub fn ground_frame_positions(p: &Particles, displacement: f64) -> Vec<Vec2> {
-    let mut out = Vec::new();
-    ground_frame_positions_into(p, displacement, &mut out);
-    out
-}
-
-/// [`ground_frame_positions`] into `out`, reusing its memory.
-pub fn ground_frame_positions_into(p: &Particles, displacement: f64, out: &mut Vec<Vec2>) {
+/// Positions of `p` in the frame of a ground displaced by `displacement` (m), into `out` (its
+/// memory reused): a common translation changes no distance, so the stages that cache geometry
+/// check displacements against these.
+pub fn ground_frame_positions(p: &Particles, displacement: f64, out: &mut Vec<Vec2>) {
     let shift = Vec2::new(displacement, 0.0);
     out.clear();
     out.extend(p.position.iter().map(|x| x - shift));
@@ -376,7 +365,7 @@ impl Step {
                     // brought to the positions the contacts failed on (so the state after an
                     // error is the same on any thread count)
                     if let Some(p) = pores.as_mut().filter(|p| p.is_large()) {
-                        let _ = p.prepare(&world.particles, world.ground.displacement, world.step, world.time + world.dt, world.threads);
+                        let _ = p.prepare_in(world);
                     }
                     return Err(e);
                 }

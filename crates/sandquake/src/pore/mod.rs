@@ -528,7 +528,7 @@ impl PoreStage {
 
 impl ForceStage for PoreStage {
     fn add_forces(&mut self, world: &mut World, _kept: &Kept) -> Result<()> {
-        self.prepare(&world.particles, world.ground.displacement, world.step, world.time + world.dt, world.threads)?;
+        self.prepare_in(world)?;
         self.push_and_move_water(world)
     }
 }
@@ -538,6 +538,11 @@ impl PoreStage {
     /// geometry beside the contact stage).
     pub fn is_large(&self) -> bool {
         self.faces.internal >= PARALLEL_FACES
+    }
+
+    /// [`Self::prepare`] on the world's particles, in its current step.
+    pub fn prepare_in(&mut self, world: &World) -> Result<()> {
+        self.prepare(&world.particles, world.ground.displacement, world.step, world.time + world.dt, world.threads)
     }
 
     /// The first part of the stage, on the particles alone: the network rebuilt, or its areas
