@@ -45,6 +45,7 @@ pub fn spec(normal: NormalLaw, tangential: TangentialLaw, damping: DampingLaw, g
         dt: Some(dt),
         dt_safety: 0.5,
         allow_unstable: false,
+        start: None,
         integrator: IntegratorName::VelocityVerlet,
     }
 }

@@ -57,6 +57,17 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     let _ = writeln!(o, "  walls        {:?}", f.frame.walls);
     let _ = writeln!(o, "  motion       {}", info.motion);
     let _ = writeln!(o, "               peak ground displacement {:.3e} m, baseline correction peak {:.3e} m/s^2", info.motion_peak_displacement, info.motion_correction_peak);
+    let _ = writeln!(o, "  start        {}", match &f.start {
+        Some(st) => format!(
+            "relaxed {:.4} s under the case's law without shaking (bound {:e}); unbalanced force at t = 0: {:.3e}",
+            info.relaxed_for, st.unbalanced_force, info.start_unbalanced_force
+        ),
+        None if info.relaxed_for > 0.0 => format!(
+            "relaxed {:.4} s under buoyant weight, contact histories not carried; unbalanced force at t = 0: {:.3e} (add a [start] section to begin in equilibrium)",
+            info.relaxed_for, info.start_unbalanced_force
+        ),
+        None => format!("the packing as settled; unbalanced force at t = 0: {:.3e} (add a [start] section to begin in equilibrium)", info.start_unbalanced_force),
+    });
     let _ = writeln!(o, "  stages       {}", info.stages.join(" -> "));
     let _ = writeln!(o, "  time-step limits ({:?} integrator, damped):", f.simulation.integrator);
     for l in &info.limits {

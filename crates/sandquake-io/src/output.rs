@@ -91,6 +91,8 @@ impl OutputWriter {
             string_attr(&file, "motion", &info.motion)?;
             string_attr(&file, "dt_binding_limit", &info.binding.name)?;
             f64_attr(&file, "dt_limit", info.binding.dt_max)?;
+            f64_attr(&file, "relaxed_before_start_s", info.relaxed_for)?;
+            f64_attr(&file, "start_unbalanced_force", info.start_unbalanced_force)?;
             let g = file.create_group("series")?;
             for name in SCALAR_SERIES {
                 g.new_dataset::<f64>().shape((0..,)).chunk((BLOCK,)).create(name)?;

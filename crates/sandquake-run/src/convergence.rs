@@ -13,6 +13,7 @@
 use sandquake::case::{Case, IntegratorName, PoreSolverName};
 use sandquake::packing::{PackingState, Role};
 use sandquake::scene::SceneSpec;
+use sandquake::simulation::Start;
 use sandquake::{Error, Result, Simulation, Vec2};
 use sandquake_io::load_or_settle;
 use std::fmt::Write as _;
@@ -82,7 +83,7 @@ impl Variant {
 
 /// Runs variant `v` from `packing` for `until` s: grain positions at `horizon` s, block
 /// pressures and porosity every `sample_interval` s (which `v.dt` must divide).
-fn run_variant(case: &Case, packing: &PackingState, v: &Variant, horizon: f64, sample_interval: f64, until: f64, base_dt: f64) -> Result<Trace> {
+fn run_variant(case: &Case, start: &Start<'_>, v: &Variant, horizon: f64, sample_interval: f64, until: f64, base_dt: f64) -> Result<Trace> {
     let mut spec = SceneSpec::from_case(case)?;
     spec.dt = Some(v.dt);
     spec.integrator = v.integrator;
@@ -100,7 +101,7 @@ fn run_variant(case: &Case, packing: &PackingState, v: &Variant, horizon: f64, s
             w.flow_interval = f;
         }
     }
-    let mut sim = Simulation::new(packing, spec, 1)?;
+    let mut sim = Simulation::with_carried(&start.packing, start.carried.as_ref(), spec, 1)?;
     let per_sample = (sample_interval / v.dt).round() as u64;
     if per_sample == 0 || ((per_sample as f64) * v.dt - sample_interval).abs() > 1e-9 * sample_interval {
         return Err(Error::InvalidArgument(format!("dt {:e} s must divide the sample interval {:e} s", v.dt, sample_interval)));
@@ -136,13 +137,15 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// The state every variant starts from: the case's settled packing, relaxed once under buoyant
-/// weight (at the case's own dt) when the case is saturated, so that the errors measure the
-/// shaking run only, not the divergence of 0.02 s of relaxation run at different steps.
-fn start_state(case: &Case) -> Result<PackingState> {
+/// The state every variant starts from: the case's settled packing, relaxed once (under
+/// buoyant weight when saturated, or into equilibrium under the case's law with a `[start]`
+/// section) at the case's own dt, so that the errors measure the shaking run only, not the
+/// divergence of the relaxation run at different steps.
+fn start_state(case: &Case) -> Result<Start<'static>> {
     let (settled, _) = load_or_settle(case, 1, |_, _| {})?;
     let spec = SceneSpec::from_case(case)?;
-    Ok(sandquake::simulation::start_state(&settled, &spec, 1)?.into_owned())
+    let start = sandquake::simulation::start_state(&settled, &spec, 1)?;
+    Ok(Start { packing: std::borrow::Cow::Owned(start.packing.into_owned()), carried: start.carried, relaxed_for: start.relaxed_for })
 }
 
 /// Mean radius and number of the free grains.
@@ -196,7 +199,7 @@ impl ErrorEstimate {
 /// settled packing, relaxed when saturated; with the pore rebuilds at the same times) and
 /// compares them: what halving the step would change, which for a scheme of order p is
 /// (1 - 2^-p) of the run's own error (3/4 for second order, 1/2 for first).
-pub fn estimate_error(case: &Case, start: &PackingState, dt: f64, window: f64) -> Result<ErrorEstimate> {
+pub fn estimate_error(case: &Case, start: &Start<'_>, dt: f64, window: f64) -> Result<ErrorEstimate> {
     if !(window > 0.0 && window.is_finite()) {
         return Err(Error::InvalidArgument(format!("--estimate-window must be a positive time in s, got {window}")));
     }
@@ -209,7 +212,7 @@ pub fn estimate_error(case: &Case, start: &PackingState, dt: f64, window: f64) -
     let run = |step: f64| run_variant(case, start, &Variant::new("dt", format!("dt={step:e}"), step, integrator), window, sample_interval, window, dt);
     let t0 = Instant::now();
     let (run, shadow) = (run(dt)?, run(0.5 * dt)?);
-    let (mean_r, n_grains) = grain_scale(start);
+    let (mean_r, n_grains) = grain_scale(&start.packing);
     let (position, pressure, porosity) = errors(&run, &shadow, n_grains, mean_r);
     let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
     let scale = rms(shadow.pressure.iter().flat_map(|b| b.iter().copied()));
@@ -252,7 +255,7 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     let reference = Variant::new("reference", format!("{ref_integrator:?} dt={finest:e}"), finest, ref_integrator);
     let run = |v: &Variant| run_variant(&case, &packing, v, knobs.horizon, knobs.sample_interval, until, base_dt);
     let r = run(&reference)?;
-    let (mean_r, n_grains) = grain_scale(&packing);
+    let (mean_r, n_grains) = grain_scale(&packing.packing);
     let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);
     let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0, status: "ok".into() }];
     for v in variants {

@@ -8,6 +8,9 @@ pub mod convergence;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sandquake::case::Case;
+use sandquake::scene::SceneSpec;
+use sandquake::simulation::Start;
+use std::borrow::Cow;
 use sandquake::{Error, Simulation};
 use sandquake_io::{load_or_settle, OutputWriter, RunStatus};
 use std::path::{Path, PathBuf};
@@ -56,6 +59,13 @@ pub fn settle_progress(quiet: bool) -> impl FnMut(f64, f64) {
 
 /// The case, its settled packing (loaded or settled and cached) and its simulation at t = 0.
 pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Simulation)> {
+    let (case, packing, _, sim) = prepare_start(path, threads, quiet)?;
+    Ok((case, packing, sim))
+}
+
+/// [`prepare`], with the start the simulation was built from (the packing relaxed and its
+/// contact histories, when the case relaxes before t = 0).
+fn prepare_start(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Start<'static>, Simulation)> {
     let case = Case::from_path(path)?;
     if !quiet {
         eprintln!("packing {} ({})", case.packing.packing.name, case.packing_path.display());
@@ -64,15 +74,30 @@ pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(C
     if built && !quiet {
         eprintln!("  settled and cached");
     }
-    let sim = Simulation::from_case(&case, &packing, threads)?;
-    Ok((case, packing, sim))
+    let spec = SceneSpec::from_case(&case)?;
+    let start = sandquake::simulation::start_state(&packing, &spec, threads)?;
+    let start = Start { packing: Cow::Owned(start.packing.into_owned()), carried: start.carried, relaxed_for: start.relaxed_for };
+    let sim = Simulation::from_start(&start, spec, threads)?;
+    if !quiet {
+        report_start(&sim);
+    }
+    Ok((case, packing, start, sim))
+}
+
+/// Prints how the run starts: its relaxation and its unbalanced force at t = 0.
+fn report_start(sim: &Simulation) {
+    let info = sim.info();
+    if info.relaxed_for > 0.0 {
+        eprintln!("  relaxed {:.4} s before t = 0 (no shaking)", info.relaxed_for);
+    }
+    eprintln!("  unbalanced force at t = 0: {:.3e} (mean net force on a grain / mean contact force)", info.start_unbalanced_force);
 }
 
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
 pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
     let RunOptions { output, until, threads, quiet, summary, timings, estimate_error } = opts.clone();
     // Everything is validated before the output file is touched, so a bad case loses nothing.
-    let (case, packing, mut sim) = prepare(path, threads, quiet)?;
+    let (case, _, start, mut sim) = prepare_start(path, threads, quiet)?;
     let duration = until.unwrap_or(case.file.simulation.duration);
     if !(duration > 0.0) {
         return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {duration}")));
@@ -84,7 +109,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         sim.enable_timings();
     }
     // the error estimate starts from the run's own start (the saturated relaxation done once)
-    let start = estimate_error.map(|_| sim.packing_state(&packing.role));
+    let start = estimate_error.map(|_| start);
     let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     let dt = sim.dt();
     let total = (duration / dt).round() as u64;

@@ -146,6 +146,7 @@ pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
         dt: Some(st.dt),
         dt_safety: 0.5,
         allow_unstable: false,
+        start: None,
         integrator: IntegratorName::VelocityVerlet,
     }
 }

@@ -16,6 +16,18 @@ use crate::pore::{PoreSettings, PoreStage};
 use crate::step::{ContactForces, Shaking, Step, World};
 use crate::timestep::{binding, StabilityLimit};
 
+/// What a scene carries from the scene its packing relaxed in: the frame's rest positions (a
+/// laminar wall's springs were loaded there), the wall particles' velocities and the contact
+/// histories.
+#[derive(Debug, Clone)]
+pub struct Carried {
+    /// Every particle's rest position, m (only the laminar walls' differ from the packing).
+    pub rest_position: Vec<crate::Vec2>,
+    /// Every particle's velocity, m/s (the wall particles' are taken).
+    pub wall_velocity: Vec<crate::Vec2>,
+    pub contacts: crate::contact::ContactHistory,
+}
+
 /// Everything that defines a scene besides its particles.
 #[derive(Debug, Clone)]
 pub struct SceneSpec {
@@ -31,6 +43,8 @@ pub struct SceneSpec {
     pub dt_safety: f64,
     pub allow_unstable: bool,
     pub integrator: IntegratorName,
+    /// Relax into equilibrium before t = 0 ([`crate::simulation::start_state`]).
+    pub start: Option<StartSection>,
 }
 
 impl SceneSpec {
@@ -59,6 +73,7 @@ impl SceneSpec {
             integrator: f.simulation.integrator,
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
+            start: f.start.clone(),
         })
     }
 
@@ -154,6 +169,10 @@ pub struct SceneInfo {
     pub motion_peak_displacement: f64,
     pub motion_correction_peak: f64,
     pub warnings: Vec<String>,
+    /// Simulated time the packing relaxed before t = 0, s ([`crate::simulation::start_state`]).
+    pub relaxed_for: f64,
+    /// The unbalanced force at t = 0 ([`crate::Simulation::unbalanced_force`]).
+    pub start_unbalanced_force: f64,
 }
 
 /// A scene ready to step: its particles, the stages whose build the time step depends on
@@ -169,7 +188,10 @@ pub struct Scene {
 impl Scene {
     /// The particles of a packing under a scene spec, their stability limits and time step
     /// (refusing a fixed one above the binding limit unless `allow_unstable`).
-    pub fn build(state: &PackingState, spec: SceneSpec) -> Result<Scene> {
+    /// `carried`: the frame's rest positions and velocities, and the contact histories, of the
+    /// scene the packing relaxed in ([`crate::simulation::start_state`]); without, the frame
+    /// rests where the packing has it.
+    pub fn build(state: &PackingState, carried: Option<&Carried>, spec: SceneSpec) -> Result<Scene> {
         let rigid = spec.frame.walls == WallModelName::Rigid;
         let kind: Vec<Kind> = state
             .role
@@ -189,6 +211,16 @@ impl Scene {
         }
         if particles.free().is_empty() {
             return Err(Error::InvalidArgument("the scene has no free grains".into()));
+        }
+        if let Some(c) = carried {
+            if c.rest_position.len() != particles.len() || c.wall_velocity.len() != particles.len() {
+                return Err(Error::InvalidArgument(format!("a carried start has {} particles, the packing {}", c.rest_position.len(), particles.len())));
+            }
+            // laminar walls relaxed against their springs: they rest where the springs do
+            for i in particles.walls() {
+                particles.rest_position[i] = c.rest_position[i];
+                particles.velocity[i] = c.wall_velocity[i];
+            }
         }
 
         let (contacts, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
@@ -251,6 +283,8 @@ impl Scene {
             motion_peak_displacement: spec.motion.peak_displacement(),
             motion_correction_peak: spec.motion.correction_peak,
             warnings,
+            relaxed_for: 0.0,
+            start_unbalanced_force: f64::NAN,
         };
         Ok(Scene { particles, spec, info, contacts, pores })
     }

@@ -2,11 +2,12 @@
 //! a saturated scene starts from ([`start_state`]).
 
 use crate::case::Case;
+use crate::contact::ContactHistory;
 use crate::diagnostics::{self, SeriesSample};
 use crate::error::{Error, Result};
 use crate::packing::{PackingState, Role};
 use crate::forces::{GroundWork, WaterAcceleration};
-use crate::scene::{Scene, SceneInfo, SceneSpec};
+use crate::scene::{Carried, Scene, SceneInfo, SceneSpec};
 use crate::step::{ContactView, Direct, Shaking, Step, Timed, World};
 use std::borrow::Cow;
 use std::time::Duration;
@@ -28,26 +29,80 @@ pub struct Simulation {
     accelerating_water: Option<f64>,
 }
 
-/// The state a scene starts from: the packing as given, or, for a saturated scene with pore
-/// pressure and `water.initial_relaxation` > 0, the packing relaxed that long under buoyant
-/// weight with static water and no shaking, the state its pores close on (W = A, U = 0). The
-/// one preparation phase `run`, Python and `convergence` share; a study of several variants can
-/// start them all from one relaxed state.
-pub fn start_state<'a>(state: &'a PackingState, spec: &SceneSpec, threads: usize) -> Result<Cow<'a, PackingState>> {
-    match spec.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > 0.0) {
-        Some(w) => relax_under_buoyancy(state, spec, w.initial_relaxation, threads).map(Cow::Owned),
-        None => Ok(Cow::Borrowed(state)),
+/// The state a scene starts from, and how it got there ([`start_state`]).
+#[derive(Debug, Clone)]
+pub struct Start<'a> {
+    pub packing: Cow<'a, PackingState>,
+    /// What the run goes on with from the relaxation under the case's law: the contact
+    /// histories, the laminar walls' rest positions and velocities (none when the scene starts
+    /// from the packing as given, or from a relaxation under buoyancy alone).
+    pub carried: Option<Carried>,
+    /// Simulated time spent relaxing before t = 0, s.
+    pub relaxed_for: f64,
+}
+
+/// The state a scene starts from:
+/// - with a `[start]` section: the packing relaxed under the scene's own contact law, frame and
+///   gravity (buoyant weight with static water when saturated: no pore pressure, so the pores
+///   close on W = A, U = 0 at t = 0), without shaking, until its unbalanced force
+///   ([`Simulation::unbalanced_force`]) is below `start.unbalanced_force`, checked every
+///   millisecond, and for at least `water.initial_relaxation`; its contact histories carry
+///   into the run. Refused when not balanced within `start.max_time`;
+/// - without, for a saturated scene with pore pressure and `water.initial_relaxation` > 0: the
+///   packing relaxed that long under buoyant weight (its contact histories are not carried);
+/// - otherwise the packing as given.
+///
+/// The one preparation phase `run`, Python and `convergence` share; a study of several
+/// variants can start them all from one relaxed state.
+pub fn start_state<'a>(state: &'a PackingState, spec: &SceneSpec, threads: usize) -> Result<Start<'a>> {
+    let min_time = spec.water.as_ref().filter(|w| w.pore_pressure).map_or(0.0, |w| w.initial_relaxation);
+    match &spec.start {
+        Some(start) => {
+            let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
+            let chunk = ((1.0e-3 / sim.dt()).round() as u64).max(1);
+            loop {
+                let unbalanced = sim.unbalanced_force();
+                if sim.time() >= min_time && unbalanced <= start.unbalanced_force {
+                    break;
+                }
+                if sim.time() >= start.max_time {
+                    return Err(Error::case(
+                        "case",
+                        "start.max_time",
+                        format!(
+                            "the packing is not in equilibrium after relaxing {} s under the case's law: unbalanced force {unbalanced:.3e} > start.unbalanced_force = {:.3e}; relax longer (start.max_time) or accept a looser bound",
+                            start.max_time, start.unbalanced_force
+                        ),
+                    ));
+                }
+                sim.step(chunk)?;
+            }
+            let carried = Carried { rest_position: sim.world.particles.rest_position.clone(), wall_velocity: sim.world.particles.velocity.clone(), contacts: sim.step.contacts.history() };
+            Ok(Start { packing: Cow::Owned(sim.packing_state(&state.role)), carried: Some(carried), relaxed_for: sim.time() })
+        }
+        None if min_time > 0.0 => {
+            let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
+            sim.step((min_time / sim.dt()).round() as u64)?;
+            Ok(Start { packing: Cow::Owned(sim.packing_state(&state.role)), carried: None, relaxed_for: sim.time() })
+        }
+        None => Ok(Start { packing: Cow::Borrowed(state), carried: None, relaxed_for: 0.0 }),
     }
 }
 
-/// The packing relaxed for `duration` s under buoyant weight with static water and no shaking.
-pub fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
+/// The scene a packing relaxes in before t = 0: the scene's own, still, with static water only.
+fn relaxation_spec(spec: &SceneSpec) -> SceneSpec {
     let mut s = spec.clone();
     if let Some(w) = s.water.as_mut() {
         w.pore_pressure = false;
     }
     s.motion = crate::ground_motion::GroundMotion::still();
-    let mut sim = Simulation::new(state, s, threads)?;
+    s.start = None;
+    s
+}
+
+/// The packing relaxed for `duration` s under buoyant weight with static water and no shaking.
+pub fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
+    let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
     sim.step((duration / sim.dt()).round() as u64)?;
     Ok(sim.packing_state(&state.role))
 }
@@ -78,8 +133,14 @@ impl Simulation {
     /// `threads` = 0 uses rayon's global pool, otherwise a pool of that many threads. Results
     /// do not depend on the thread count.
     pub fn new(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
+        Self::with_carried(state, None, spec, threads)
+    }
+
+    /// [`Self::new`], going on with what `carried` brings from a scene of the same law on the
+    /// same particles (see [`start_state`]).
+    pub fn with_carried(state: &PackingState, carried: Option<&Carried>, spec: SceneSpec, threads: usize) -> Result<Self> {
         let accelerating_water = spec.accelerating_water_fraction();
-        let (step, world, info) = Scene::build(state, spec)?.into_step();
+        let (step, world, info) = Scene::build(state, carried, spec)?.into_step();
         let pool = if threads == 0 {
             None
         } else {
@@ -92,6 +153,9 @@ impl Simulation {
         };
         let mut sim = Self { world, step, info, pool, timed: None, initial_energy: 0.0, energy_scale: 0.0, accelerating_water };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
+        if let Some(c) = carried {
+            sim.step.contacts.set_history(&c.contacts)?;
+        }
         // Forces at t = 0, so the first kick has them.
         let (world, step) = (&mut sim.world, &mut sim.step);
         let mut run = || step.forces(world, &mut Direct);
@@ -99,6 +163,7 @@ impl Simulation {
             Some(p) => p.install(run)?,
             None => run()?,
         }
+        sim.info.start_unbalanced_force = sim.unbalanced_force();
         // the ledger starts here (what the first force evaluation booked is in it)
         sim.initial_energy = sim.energy().total();
         sim.energy_scale = diagnostics::kinetic_energy(&sim.world.particles) + sim.step.contacts.potential_energy(&sim.world);
@@ -107,8 +172,14 @@ impl Simulation {
 
     /// The scene of a packing after its preparation phase ([`start_state`]).
     pub fn prepared(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
-        let start = start_state(state, &spec, threads)?;
-        Self::new(&start, spec, threads)
+        Self::from_start(&start_state(state, &spec, threads)?, spec, threads)
+    }
+
+    /// The scene from a start [`start_state`] made for it.
+    pub fn from_start(start: &Start<'_>, spec: SceneSpec, threads: usize) -> Result<Self> {
+        let mut sim = Self::with_carried(&start.packing, start.carried.as_ref(), spec, threads)?;
+        sim.info.relaxed_for = start.relaxed_for;
+        Ok(sim)
     }
 
     /// A simulation of a case, from its (settled) packing, after the preparation phase.
@@ -243,6 +314,29 @@ impl Simulation {
                 }
                 self.info.stages = self.step.stage_names(&mut self.world);
             }
+        }
+    }
+
+    /// The unbalanced force (YADE's `unbalancedForce`): the mean magnitude of the net force on
+    /// a grain (contacts, weight, water) over the mean magnitude of the force-carrying contacts'
+    /// forces (grain-grain and grain-frame), at the last force evaluation. Zero in equilibrium;
+    /// about 1 for grains in free fall or a packing far from balance. Infinite without contacts.
+    pub fn unbalanced_force(&self) -> f64 {
+        let p = &self.world.particles;
+        let free = p.free();
+        let net = free.clone().map(|i| self.world.force[i].norm()).sum::<f64>() / free.len().max(1) as f64;
+        let v = self.contacts();
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (fnorm, ft) in v.normal_force.iter().zip(v.tangential_force) {
+            if *fnorm != 0.0 || *ft != 0.0 {
+                sum += fnorm.hypot(*ft);
+                count += 1;
+            }
+        }
+        if count == 0 {
+            f64::INFINITY
+        } else {
+            net / (sum / count as f64)
         }
     }
 

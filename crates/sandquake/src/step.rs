@@ -236,6 +236,12 @@ pub trait ForceStage: Ledger + Send {
 pub trait ContactForces: ForceStage {
     /// The contact list of the last evaluation.
     fn view(&self) -> ContactView<'_>;
+    /// The contact histories by pair, to carry to another scene of the same law.
+    fn history(&self) -> crate::contact::ContactHistory;
+    /// Takes the histories of `history` for the pairs it shares with the next neighbour list
+    /// (before the first evaluation: the scene goes on from the state they came from). Refuses
+    /// the histories of another law.
+    fn set_history(&mut self, history: &crate::contact::ContactHistory) -> Result<()>;
     /// [`ForceStage::add_forces`] on the parts of the world the contacts use.
     fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()>;
 }

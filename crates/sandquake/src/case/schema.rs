@@ -28,8 +28,40 @@ pub struct CaseFile {
     pub broad_phase: BroadPhaseSection,
     #[serde(default)]
     pub guard: GuardSection,
+    /// How the run starts: relaxed into equilibrium before t = 0, or from the packing as settled.
+    #[serde(default)]
+    pub start: Option<StartSection>,
     #[serde(default)]
     pub output: OutputSection,
+}
+
+/// Relax the packing before t = 0 under the case's own contact law, frame, gravity and (when
+/// saturated) buoyant weight with static water, without shaking, until it is in equilibrium. A
+/// packing settled under another law (the packing file's) is out of balance under the case's:
+/// relaxing under its own law, and carrying the contact histories it builds (plastic overlaps,
+/// tangential springs) into the run, makes t = 0 a state of rest and the effective stresses
+/// measured there those of a ground in equilibrium.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StartSection {
+    /// Bound on the unbalanced force at t = 0: the mean magnitude of the net force on a grain
+    /// over the mean magnitude of the contact forces (YADE's `unbalancedForce`), dimensionless.
+    #[serde(default = "default_unbalanced_force")]
+    pub unbalanced_force: f64,
+    /// Longest relaxation, s of simulated time: a packing not balanced by then is refused.
+    #[serde(default = "default_max_relaxation")]
+    pub max_time: f64,
+}
+fn default_unbalanced_force() -> f64 {
+    1.0e-3
+}
+fn default_max_relaxation() -> f64 {
+    1.0
+}
+impl Default for StartSection {
+    fn default() -> Self {
+        Self { unbalanced_force: default_unbalanced_force(), max_time: default_max_relaxation() }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

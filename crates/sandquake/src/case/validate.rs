@@ -112,6 +112,10 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     c.positive("broad_phase.skin", f.broad_phase.skin, "m")?;
     c.range("guard.max_overlap", f.guard.max_overlap, 1e-6, 1.0, "a fraction of the smaller radius")?;
     c.range("guard.max_step_displacement", f.guard.max_step_displacement, 1e-6, 1.0, "a fraction of the radius")?;
+    if let Some(st) = &f.start {
+        c.range("start.unbalanced_force", st.unbalanced_force, 1e-9, 0.5, "a ratio of mean net force to mean contact force")?;
+        c.positive("start.max_time", st.max_time, "s")?;
+    }
     c.positive("output.series_interval", f.output.series_interval, "s")?;
     c.positive("output.snapshot_interval", f.output.snapshot_interval, "s")?;
     Ok(())

@@ -19,6 +19,65 @@ use kernel::{pair_kernel, Inputs, PairForce, PairHistory};
 use normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
 use tangential::{CoulombSpring, Frictionless, StickSpring, TangentialModel};
 
+/// A sub-model's per-pair history written as one number, so that a scene's contact histories
+/// can be carried to another scene of the same law ([`ContactHistory`]).
+pub trait HistoryValue: Copy + Default {
+    fn encode(self) -> f64;
+    fn decode(value: f64) -> Self;
+}
+
+impl HistoryValue for () {
+    fn encode(self) -> f64 {
+        0.0
+    }
+    fn decode(_: f64) -> Self {}
+}
+
+impl HistoryValue for f64 {
+    fn encode(self) -> f64 {
+        self
+    }
+    fn decode(value: f64) -> Self {
+        value
+    }
+}
+
+impl HistoryValue for bool {
+    fn encode(self) -> f64 {
+        if self {
+            1.0
+        } else {
+            0.0
+        }
+    }
+    fn decode(value: f64) -> Self {
+        value != 0.0
+    }
+}
+
+/// The contact histories of a scene, by pair: what a scene built on the same positions under the
+/// same law needs to go on with the same contact forces (the plastic overlaps, the tangential
+/// springs' stretch, which pairs touch, and the last forces, which tell whether a pair slipped).
+/// The energy ledger's per-pair dissipative forces are not carried: a new scene starts its
+/// ledger at its first force evaluation.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContactHistory {
+    /// The law's sub-models ("normal/tangential/damping"): histories go only to the same law.
+    pub law: String,
+    /// The candidate pairs (i, j), i < j, sorted.
+    pub pairs: Vec<[u32; 2]>,
+    /// The normal model's state per pair (the hysteretic spring's largest overlap, m; 1 for a
+    /// bonded pair; 0 for a linear spring).
+    pub normal_state: Vec<f64>,
+    /// The tangential spring's stretch per pair, m (0 without a tangential law).
+    pub tangential_state: Vec<f64>,
+    /// Whether the pair touched at the last evaluation.
+    pub touching: Vec<bool>,
+    /// The last normal and tangential force per pair, N.
+    pub normal_force: Vec<f64>,
+    pub tangential_force: Vec<f64>,
+}
+
 /// A contact law: normal, tangential and damping sub-models.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactLaw<N, T, D> {
@@ -57,6 +116,11 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
 }
 
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
+    /// The law's name in a [`ContactHistory`].
+    fn law_name() -> String {
+        format!("{}/{}/{}", N::NAME, T::NAME, D::NAME)
+    }
+
     pub fn new(law: ContactLaw<N, T, D>, max_overlap_ratio: f64) -> Self {
         Self {
             law,
@@ -152,6 +216,46 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> Ledger for ContactStag
 impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for ContactStage<N, T, D> {
     fn view(&self) -> ContactView<'_> {
         ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force }
+    }
+
+    fn history(&self) -> ContactHistory {
+        ContactHistory {
+            law: Self::law_name(),
+            pairs: self.pairs.clone(),
+            normal_state: self.history.iter().map(|h| h.normal.encode()).collect(),
+            tangential_state: self.history.iter().map(|h| h.tangential.encode()).collect(),
+            touching: self.history.iter().map(|h| h.touching).collect(),
+            normal_force: self.normal_force.clone(),
+            tangential_force: self.tangential_force.clone(),
+        }
+    }
+
+    fn set_history(&mut self, h: &ContactHistory) -> Result<()> {
+        let n = h.pairs.len();
+        let lengths = [h.normal_state.len(), h.tangential_state.len(), h.touching.len(), h.normal_force.len(), h.tangential_force.len()];
+        if h.law != Self::law_name() || lengths.iter().any(|&l| l != n) || h.pairs.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(Error::InvalidArgument(format!(
+                "contact histories of the law {} ({n} pairs) cannot go to a scene of the law {}: a history carries to the same law, one entry per sorted pair",
+                h.law,
+                Self::law_name()
+            )));
+        }
+        self.pairs.clear();
+        self.pairs.extend_from_slice(&h.pairs);
+        self.history.clear();
+        self.history.extend((0..n).map(|k| PairHistory {
+            normal: N::State::decode(h.normal_state[k]),
+            tangential: T::State::decode(h.tangential_state[k]),
+            dissipative: Default::default(),
+            touching: h.touching[k],
+        }));
+        self.normal_force.clear();
+        self.normal_force.extend_from_slice(&h.normal_force);
+        self.tangential_force.clear();
+        self.tangential_force.extend_from_slice(&h.tangential_force);
+        // the next evaluation takes the neighbour list afresh, carrying these by pair
+        self.generation = u64::MAX;
+        Ok(())
     }
 
     fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
