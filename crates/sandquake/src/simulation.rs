@@ -2,7 +2,6 @@
 //! a saturated scene starts from ([`start_state`]).
 
 use crate::case::Case;
-use crate::contact::ContactHistory;
 use crate::diagnostics::{self, SeriesSample};
 use crate::error::{Error, Result};
 use crate::packing::{PackingState, Role};
