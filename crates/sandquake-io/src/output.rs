@@ -8,6 +8,7 @@ use crate::io_err;
 use crate::{scalar_attr, string_attr};
 use ndarray::{Array1, Array2};
 use sandquake::diagnostics::SeriesSample;
+use sandquake::layers::{LayerGrid, LayerSample};
 use sandquake::{Result, Simulation};
 use std::path::{Path, PathBuf};
 
@@ -37,11 +38,34 @@ const SCALAR_SERIES: [&str; 7] =
 const PORE_SERIES: [&str; 3] = ["total_water", "water_outflow", "max_excess_pore_pressure"];
 const BLOCK: usize = 256;
 
+/// The layer series of a run: the skeleton's, and the water's when it has pore pressure.
+fn layer_series(saturated: bool) -> &'static [&'static str] {
+    const ALL: [&str; 7] = ["layer_sigma_v", "layer_sigma_h", "layer_shear", "layer_porosity", "layer_coordination", "layer_excess_pore_pressure", "layer_r_u"];
+    if saturated {
+        &ALL
+    } else {
+        &ALL[..5]
+    }
+}
+
+/// Grows the (T, L) series `name` to `rows.end` and writes `rows` of it.
+fn append_layers(g: &hdf5::Group, name: &str, n: usize, values: impl Iterator<Item = f64>, rows: std::ops::Range<usize>) -> hdf5::Result<()> {
+    let flat: Vec<f64> = values.collect();
+    let ds = g.dataset(name)?;
+    ds.resize((rows.end, n))?;
+    let arr = Array2::from_shape_vec((rows.len(), n), flat).map_err(|e| hdf5::Error::from(e.to_string()))?;
+    ds.write_slice(&arr, (rows, ..))
+}
+
 /// Writes one run's output.
 pub struct OutputWriter {
     path: PathBuf,
     file: hdf5::File,
     buffer: Vec<SeriesSample>,
+    /// The layer samples of the buffered series samples (one each, when the run has layers).
+    layer_buffer: Vec<LayerSample>,
+    /// Number of layers (0: none written).
+    layers: usize,
     written: usize,
     snapshots: usize,
 }
@@ -108,7 +132,36 @@ impl OutputWriter {
             file.flush()
         })()
         .map_err(e)?;
-        Ok(Self { path: path.to_path_buf(), file, buffer: Vec::new(), written: 0, snapshots: 0 })
+        Ok(Self { path: path.to_path_buf(), file, buffer: Vec::new(), layer_buffer: Vec::new(), layers: 0, written: 0, snapshots: 0 })
+    }
+
+    /// Writes the layers' grid (`/layers`) and creates their series (`/series/layer_*`, one row
+    /// per series sample, one column per layer, bottom up); from now on every sample is pushed
+    /// with its layer sample ([`Self::push_sample_with_layers`]). Before the first sample.
+    pub fn add_layers(&mut self, grid: &LayerGrid, saturated: bool) -> Result<()> {
+        let n = grid.len();
+        (|| -> hdf5::Result<()> {
+            let g = self.file.create_group("layers")?;
+            g.new_dataset_builder().with_data(&Array1::from(grid.bounds[..n].to_vec())).create("z_bottom")?;
+            g.new_dataset_builder().with_data(&Array1::from(grid.bounds[1..].to_vec())).create("z_top")?;
+            g.new_dataset_builder().with_data(&Array1::from(grid.depth())).create("depth")?;
+            g.new_dataset_builder().with_data(&Array1::from(grid.initial_sigma_v.clone())).create("initial_sigma_v")?;
+            f64_attr(&g, "surface_height", grid.surface)?;
+            let s = self.file.group("series")?;
+            for name in layer_series(saturated) {
+                s.new_dataset::<f64>().shape((0.., n)).chunk((BLOCK, n)).create(*name)?;
+            }
+            self.file.flush()
+        })()
+        .map_err(|e| io_err(&self.path, e))?;
+        self.layers = n;
+        Ok(())
+    }
+
+    /// Buffers one series sample and its layer sample.
+    pub fn push_sample_with_layers(&mut self, s: SeriesSample, layers: LayerSample) -> Result<()> {
+        self.layer_buffer.push(layers);
+        self.push_sample(s)
     }
 
     /// Buffers one series sample; writes a block when the buffer is full.
@@ -127,6 +180,10 @@ impl OutputWriter {
         }
         let (a, b) = (self.written, self.written + self.buffer.len());
         let buf = std::mem::take(&mut self.buffer);
+        let layer_buf = std::mem::take(&mut self.layer_buffer);
+        if self.layers > 0 && layer_buf.len() != buf.len() {
+            return Err(sandquake::Error::InvalidArgument(format!("{} series samples but {} layer samples: push every sample with its layers", buf.len(), layer_buf.len())));
+        }
         (|| -> hdf5::Result<()> {
             let g = self.file.group("series")?;
             let columns: [Vec<f64>; 7] = [
@@ -149,6 +206,24 @@ impl OutputWriter {
                 ];
                 append_columns(&g, &PORE_SERIES, columns, a..b)?;
                 append_blocks(&g, "block_excess_pore_pressure", pore.iter().map(|s| s.block_excess_pore_pressure), a..b)?;
+            }
+            if self.layers > 0 {
+                let n = self.layers;
+                let saturated = !layer_buf[0].r_u.is_empty();
+                for &name in layer_series(saturated) {
+                    let pick = |l: &LayerSample| -> Vec<f64> {
+                        match name {
+                            "layer_sigma_v" => l.sigma_v.clone(),
+                            "layer_sigma_h" => l.sigma_h.clone(),
+                            "layer_shear" => l.shear.clone(),
+                            "layer_porosity" => l.porosity.clone(),
+                            "layer_coordination" => l.coordination.clone(),
+                            "layer_excess_pore_pressure" => l.excess_pore_pressure.clone(),
+                            _ => l.r_u.clone(),
+                        }
+                    };
+                    append_layers(&g, name, n, layer_buf.iter().flat_map(pick), a..b)?;
+                }
             }
             self.file.flush()
         })()

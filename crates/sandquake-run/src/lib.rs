@@ -8,6 +8,7 @@ pub mod convergence;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sandquake::case::Case;
+use sandquake::layers::LayerGrid;
 use sandquake::scene::SceneSpec;
 use sandquake::simulation::Start;
 use std::borrow::Cow;
@@ -117,7 +118,15 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     let (series_every, snap_every) = (every(case.file.output.series_interval), every(case.file.output.snapshot_interval));
 
     let mut writer = OutputWriter::create(&out, &case.text, &sim)?;
-    writer.push_sample(sim.sample())?;
+    let layers = (case.file.output.layers > 0).then(|| LayerGrid::at_start(&sim, case.file.output.layers));
+    if let Some(grid) = &layers {
+        writer.add_layers(grid, sim.pores().is_some())?;
+    }
+    let push = |writer: &mut OutputWriter, sim: &Simulation| match &layers {
+        Some(grid) => writer.push_sample_with_layers(sim.sample(), grid.sample(sim)),
+        None => writer.push_sample(sim.sample()),
+    };
+    push(&mut writer, &sim)?;
     writer.write_snapshot(&sim)?;
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
     bar.set_style(
@@ -142,7 +151,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         }
         let s = sim.steps();
         if s % series_every == 0 || s == total {
-            writer.push_sample(sim.sample())?;
+            push(&mut writer, &sim)?;
         }
         if s % snap_every == 0 && s != total {
             writer.write_snapshot(&sim)?;

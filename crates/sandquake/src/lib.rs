@@ -44,6 +44,7 @@ pub mod frame;
 pub mod geometry;
 pub mod ground_motion;
 pub mod integrator;
+pub mod layers;
 pub mod packing;
 pub mod par;
 pub mod particles;

@@ -607,6 +607,13 @@ pub struct OutputSection {
     /// Interval between snapshots, s (a snapshot is also written at the start and the end).
     #[serde(default = "default_snapshot_interval")]
     pub snapshot_interval: f64,
+    /// Horizontal layers of equal height the ground is cut into at t = 0, for the effective
+    /// stress, r_u, porosity and coordination by depth (`/series/layer_*`); 0 for none.
+    #[serde(default = "default_layers")]
+    pub layers: usize,
+}
+fn default_layers() -> usize {
+    5
 }
 fn default_series_interval() -> f64 {
     1.0e-4
@@ -616,6 +623,6 @@ fn default_snapshot_interval() -> f64 {
 }
 impl Default for OutputSection {
     fn default() -> Self {
-        Self { series_interval: default_series_interval(), snapshot_interval: default_snapshot_interval() }
+        Self { series_interval: default_series_interval(), snapshot_interval: default_snapshot_interval(), layers: default_layers() }
     }
 }

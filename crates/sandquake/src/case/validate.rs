@@ -118,6 +118,9 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     }
     c.positive("output.series_interval", f.output.series_interval, "s")?;
     c.positive("output.snapshot_interval", f.output.snapshot_interval, "s")?;
+    if f.output.layers > 1000 {
+        return Err(c.err("output.layers", format!("must be a number of layers in [0, 1000], got {}", f.output.layers)));
+    }
     Ok(())
 }
 

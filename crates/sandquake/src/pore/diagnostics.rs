@@ -42,6 +42,29 @@ impl PoreStage {
         out
     }
 
+    /// Area-weighted mean excess pressure of the pores whose centroid lies in each of
+    /// `regions` (N/m); 0 for a region without pores.
+    pub fn region_pressure(&self, p: &Particles, regions: &[Region]) -> Vec<f64> {
+        let c = self.centroids(p);
+        regions
+            .iter()
+            .map(|r| {
+                let (mut num, mut den) = (0.0, 0.0);
+                for k in 0..self.topo.n_pores {
+                    if c[k].x >= r.x0 && c[k].x < r.x1 && c[k].y >= r.z0 && c[k].y < r.z1 {
+                        num += self.area[k] * self.pressure[k];
+                        den += self.area[k];
+                    }
+                }
+                if den > 0.0 {
+                    num / den
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
     /// Pore polygons: the corner particles of each pore's boundary loop(s), flattened, with
     /// offsets (pore k is `vertices[offsets[k]..offsets[k + 1]]`; a pore with several loops, a
     /// rare merged shape, has them one after the other).
