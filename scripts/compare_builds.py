@@ -31,7 +31,9 @@ PHYSICS_ATTRS = [
 
 def cases():
     for f in sorted((ROOT / "cases").rglob("*.toml")):
-        if f.name.startswith("packing"):
+        # packing files, and the large grounds (first line "# check: parse-only"), whose
+        # packings take minutes to settle
+        if f.name.startswith("packing") or f.read_text().startswith("# check: parse-only"):
             continue
         yield f
 

@@ -1,5 +1,7 @@
 //! Every shipped case file passes `check` (or is refused with a stability message, when its
-//! first line says `# expect: refused`): one test per case file (libtest-mimic).
+//! first line says `# expect: refused`): one test per case file (libtest-mimic). A case whose
+//! first line says `# check: parse-only` (the 10,000-grain grounds, whose packings take minutes
+//! to settle) is read and validated, with its packing file, without settling.
 
 mod common;
 
@@ -21,7 +23,12 @@ fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 fn passes_check(f: &Path) -> Result<(), Failed> {
     // stress cases may be meant to be refused (their first line says so)
-    let refused = std::fs::read_to_string(f).unwrap().starts_with("# expect: refused");
+    let text = std::fs::read_to_string(f).unwrap();
+    let refused = text.starts_with("# expect: refused");
+    if text.starts_with("# check: parse-only") {
+        sandquake::case::Case::from_path(f).map_err(|e| format!("{}: {e}", f.display()))?;
+        return Ok(());
+    }
     match sandquake_cli::check(f) {
         Ok(report) => {
             assert!(!refused, "{}: should be refused", f.display());

@@ -41,3 +41,36 @@ def test_error_vs_runtime_plot_from_a_convergence_csv(tmp_path):
     assert len(fig.axes[0].lines) == 2
     fig.savefig(tmp_path / "e.png", dpi=60)
     assert (tmp_path / "e.png").stat().st_size > 3000
+
+
+def test_layer_figures_render_from_a_saturated_run(paper, tmp_path):
+    out = tmp_path / "case1.h5"
+    sandquake.run_case(str(paper / "case1.toml"), str(out), until=0.02)
+    r = results.open_result(str(out))
+    # the layers the case file asks for by default: five, bottom up, with r_u = u / sigma'_v0
+    assert r.layers is not None and len(r.layers["depth"]) == 5
+    assert r.series["layer_r_u"].shape == (r.time.size, 5)
+    np.testing.assert_array_equal(r.series["layer_r_u"], r.series["layer_excess_pore_pressure"] / r.layers["initial_sigma_v"])
+    assert r.layers["surface_height"] > r.layers["z_top"][-2]
+    snap = r.snapshots[-1]
+    for name, fig in [
+        ("r_u.png", plot.layer_r_u(r)),
+        ("profiles.png", plot.r_u_profiles(r, [0.0, 0.01, 0.02])),
+        ("settlement.png", plot.settlement([("case 1", r)])),
+        ("field.png", plot.pore_pressure_field(snap)),
+    ]:
+        path = tmp_path / name
+        fig.savefig(path, dpi=60)
+        assert path.stat().st_size > 5000, name
+
+
+def test_seed_curve_and_the_generation_plot():
+    # Seed et al. (1975): r_u = 1/2 at N/N_L = 2^-alpha, 0 at 0 and 1 at 1
+    np.testing.assert_allclose(plot.seed_curve(np.array([0.0, 0.5 ** 0.7, 1.0])), [0.0, 0.5, 1.0], atol=1e-12)
+    t = np.linspace(0.0, 2.0, 2001)
+    r_u = np.clip(t, 0.0, 1.0)[:, None] * np.ones((1, 3))
+    r = results.Result(path="synthetic", attrs={}, series={"time": t, "layer_r_u": r_u}, layers={"depth": np.array([3.0, 2.0, 1.0])})
+    fig = plot.generation_curve([("linear", r, 1, 10.0, 0.0)])
+    # the run's line reaches N/N_L = 1 (r_u = 0.95 at t = 0.95 s plus half the one-period window)
+    line = fig.axes[0].lines[1]
+    assert abs(line.get_xdata()[-1] - 1.0) < 1e-9 and line.get_ydata()[-1] >= 0.95

@@ -19,6 +19,10 @@ pub fn paper_case(name: &str) -> (Case, PackingState) {
 /// parallel (two tests settling the same packing at once would both write its cache file).
 pub fn settle_shared_packings(files: &[std::path::PathBuf]) {
     for f in files {
+        let parse_only = std::fs::read_to_string(f).is_ok_and(|t| t.starts_with("# check: parse-only"));
+        if parse_only {
+            continue;
+        }
         if let Ok(case) = Case::from_path(f) {
             let _ = sandquake_io::load_or_settle(&case, 1, |_, _| {});
         }
@@ -46,6 +50,7 @@ pub fn spec(normal: NormalLaw, tangential: TangentialLaw, damping: DampingLaw, g
         dt_safety: 0.5,
         allow_unstable: false,
         start: None,
+        source: String::new(),
         integrator: IntegratorName::VelocityVerlet,
     }
 }

@@ -284,6 +284,7 @@ pub fn spec(shaking: bool) -> SceneSpec {
         dt_safety: 0.5,
         allow_unstable: false,
         start: None,
+        source: String::new(),
         integrator: IntegratorName::VelocityVerlet,
     }
 }

@@ -147,6 +147,7 @@ pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
         dt_safety: 0.5,
         allow_unstable: false,
         start: None,
+        source: String::new(),
         integrator: IntegratorName::VelocityVerlet,
     }
 }

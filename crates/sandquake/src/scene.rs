@@ -45,6 +45,8 @@ pub struct SceneSpec {
     pub integrator: IntegratorName,
     /// Relax into equilibrium before t = 0 ([`crate::simulation::start_state`]).
     pub start: Option<StartSection>,
+    /// The case file the spec was read from, for error messages ("" for a scene from arrays).
+    pub source: String,
 }
 
 impl SceneSpec {
@@ -74,6 +76,7 @@ impl SceneSpec {
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
             start: f.start.clone(),
+            source: name.to_string(),
         })
     }
 
@@ -235,9 +238,10 @@ impl Scene {
             pores
         });
         let bind = binding(&limits).expect("at least the normal contact limit").clone();
+        let crowd = crowded_grain_limit(&particles, &law, &spec);
         let mut warnings = Vec::new();
         let dt = match spec.dt {
-            None => spec.dt_safety * bind.dt_max,
+            None => (spec.dt_safety * bind.dt_max).min(crowd.dt_max),
             Some(dt) => {
                 if dt > bind.dt_max {
                     let what = if bind.mass > 0.0 {
@@ -257,6 +261,13 @@ impl Scene {
                 dt
             }
         };
+        if dt > crowd.dt_max {
+            warnings.push(format!(
+                "dt = {dt:.3e} s exceeds {:.3e} s, the limit of the {}: a light grain with many contacts then chatters at the time step (a period-2 oscillation its no-tension clamp bounds), which keeps the assembly from coming to rest (measured in cases/ground: an unbalanced force of 2e-2 against 1e-4 at half the step); dt <= {:.3e} s or dt = \"auto\" is stable",
+                crowd.dt_max, crowd.name, crowd.dt_max
+            ));
+        }
+        limits.push(crowd);
         // Stable up to its limit, the predicted integrator is accurate only well below it (its
         // predicted velocity feeds the dashpots back; docs/accuracy.md).
         let own = binding(&limits[..integrator_limits]).unwrap_or(&bind);
@@ -336,6 +347,25 @@ fn pore_limits(pores: &PoreStage, p: &Particles) -> Vec<StabilityLimit> {
 }
 
 /// Every stability limit of the scene (see [`crate::timestep`]).
+/// The normal contacts of a lightest grain with six neighbours (the most a grain can touch among
+/// grains no smaller), as a bound on the whole assembly's stiffest mode: for each grain, the
+/// largest eigenvalue of M^-1 K is at most (Gershgorin) the sum over its row, 2 lambda_max(sum
+/// k n n^T) / m, and six contacts at least 60 degrees apart give lambda_max = 3. Its dashpots are
+/// the same multiple of K (one law), so the limit is the pair's with k and c three times larger.
+/// Advisory: a given dt above it is not refused (the paper's Table 2 dt is above it for its
+/// lightest grains, and the chatter it causes stays bounded), but warned of; `dt = "auto"` stays
+/// below it.
+pub fn crowded_grain_limit(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> StabilityLimit {
+    let m_min = p.free().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
+    StabilityLimit::for_integrator(
+        format!("normal contacts ({}) of a lightest grain among six neighbours (advisory)", law.description),
+        3.0 * law.normal_stiffness,
+        0.5 * m_min,
+        3.0 * law.normal_damping,
+        spec.integrator,
+    )
+}
+
 pub fn stability_limits(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> Vec<StabilityLimit> {
     let mut limits = Vec::new();
     let free = p.free();

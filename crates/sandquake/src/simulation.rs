@@ -66,7 +66,7 @@ pub fn start_state<'a>(state: &'a PackingState, spec: &SceneSpec, threads: usize
                 }
                 if sim.time() >= start.max_time {
                     return Err(Error::case(
-                        "case",
+                        if spec.source.is_empty() { "scene" } else { &spec.source },
                         "start.max_time",
                         format!(
                             "the packing is not in equilibrium after relaxing {} s under the case's law: unbalanced force {unbalanced:.3e} > start.unbalanced_force = {:.3e}; relax longer (start.max_time) or accept a looser bound",

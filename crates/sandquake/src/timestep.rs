@@ -18,8 +18,10 @@
 //! radius at most 1, found by bisection ([`predicted_limit`]); without damping both are
 //! 2 sqrt(m/k).
 //!
-//! These are single-contact estimates; a grain with several stiff contacts is stiffer, which is
-//! what the safety factor of `dt = "auto"` (default 0.5) covers.
+//! These are single-contact estimates. A grain with several stiff contacts is stiffer: the
+//! advisory limit of a lightest grain among six neighbours
+//! ([`crate::scene::crowded_grain_limit`]) bounds the assembly's stiffest mode, and
+//! `dt = "auto"` (the safety factor, default 0.5, times the binding limit) stays below it too.
 
 use crate::case::IntegratorName;
 

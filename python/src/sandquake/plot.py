@@ -2,7 +2,13 @@
 
 - `particles`: particles with velocity arrows and normal-force chains (Figs. 5, 8, 10, 13, 19);
 - `block_pressures`: excess pore-pressure histories of the six blocks (Figs. 11, 14, 17, 18);
-- `porosity`: porosity histories of one or more runs (Figs. 15, 16, 20).
+- `porosity`: porosity histories of one or more runs (Figs. 15, 16, 20);
+- `layer_r_u`: the pore-pressure ratio r_u of each layer over time, and as a depth-time map;
+- `r_u_profiles`: r_u and the effective stress against depth at chosen times;
+- `settlement`: the surface settlement of one or more runs;
+- `pore_pressure_field`: a snapshot's pores coloured by excess pressure, with the grains;
+- `generation_curve`: r_u of a layer against the number of cycles over those to liquefaction,
+  beside Seed et al. (1975)'s curve.
 
 Every function draws into a new figure (or the given axes) and returns the figure; it never
 opens a window (the Agg backend works without a display).
@@ -119,5 +125,132 @@ def error_vs_runtime(csv_path: str, error: str = "position_error_over_mean_radiu
     ax.set_ylabel(error.replace("_", " "))
     ax.legend(fontsize=8)
     ax.set_title(title if title is not None else "error against run time")
+    fig.tight_layout()
+    return fig
+
+
+def _layers(result: Result):
+    if result.layers is None or "layer_r_u" not in result.series:
+        raise ValueError(f"{result.path}: no layer pore-pressure series (a dry run, or output.layers = 0)")
+    return result.layers
+
+
+def layer_r_u(result: Result, title: Optional[str] = None):
+    """r_u = excess pore pressure / initial vertical effective stress of every layer over time
+    (left, a line per layer coloured by depth) and as a depth-time map (right)."""
+    lay = _layers(result)
+    t, r_u, depth = result.time, result.series["layer_r_u"], np.asarray(lay["depth"])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    cmap = plt.get_cmap("viridis")
+    for l in range(r_u.shape[1]):
+        a.plot(t, r_u[:, l], lw=0.8, color=cmap(l / max(r_u.shape[1] - 1, 1)), label=f"{depth[l] * 1e3:.0f} mm")
+    a.axhline(1.0, color="0.4", lw=0.6, ls="--")
+    a.set_xlabel("t (s)")
+    a.set_ylabel("r_u")
+    a.legend(title="depth", fontsize=7)
+    edges = np.concatenate([[lay["surface_height"] - lay["z_bottom"][0]], lay["surface_height"] - np.asarray(lay["z_top"])]) * 1e3
+    dt = t[1] - t[0] if t.size > 1 else 1.0
+    m = b.pcolormesh(np.append(t, t[-1] + dt), edges, r_u.T, cmap="magma", vmin=0.0, vmax=1.0)
+    b.invert_yaxis()
+    b.set_xlabel("t (s)")
+    b.set_ylabel("depth (mm)")
+    fig.colorbar(m, ax=b, label="r_u")
+    fig.suptitle(title if title is not None else "pore-pressure ratio by depth")
+    fig.tight_layout()
+    return fig
+
+
+def r_u_profiles(result: Result, times: Iterable[float], title: Optional[str] = None):
+    """r_u (left) and sigma'_v / sigma'_v0 (right) against depth, at each of `times` (s)."""
+    lay = _layers(result)
+    t, depth = result.time, np.asarray(lay["depth"]) * 1e3
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    for when in times:
+        k = int(np.argmin(np.abs(t - when)))
+        a.plot(result.series["layer_r_u"][k], depth, marker="o", label=f"t = {t[k]:.2f} s")
+        b.plot(result.series["layer_sigma_v"][k] / np.asarray(lay["initial_sigma_v"]), depth, marker="o")
+    a.invert_yaxis()
+    a.axvline(1.0, color="0.4", lw=0.6, ls="--")
+    a.set_xlabel("r_u")
+    a.set_ylabel("depth (mm)")
+    a.legend(fontsize=7)
+    b.axvline(0.0, color="0.4", lw=0.6)
+    b.set_xlabel("sigma'_v / sigma'_v0")
+    fig.suptitle(title if title is not None else "pore-pressure ratio and effective stress against depth")
+    fig.tight_layout()
+    return fig
+
+
+def settlement(results: Iterable[Tuple[str, Result]], title: Optional[str] = None):
+    """Settlement of the free surface (its height at t = 0 less now, mm) of several runs."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, r in results:
+        h = r.series["surface_height"]
+        ax.plot(r.time, (h[0] - h) * 1e3, label=label, lw=1.0)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("settlement (mm)")
+    ax.legend()
+    ax.set_title(title if title is not None else "surface settlement")
+    fig.tight_layout()
+    return fig
+
+
+def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = None, title: Optional[str] = None):
+    """A snapshot's pores as polygons coloured by excess pressure (N/m), the grains outlined."""
+    from matplotlib.collections import PolyCollection
+
+    if snapshot.pores is None:
+        raise ValueError("the snapshot has no pores (a dry run)")
+    fig = ax.figure if ax is not None else plt.figure(figsize=(10, 4))
+    ax = ax if ax is not None else fig.add_subplot(111)
+    pos_mm = snapshot.position * 1e3
+    verts, offsets = snapshot.pores["polygon_vertices"], snapshot.pores["polygon_offsets"]
+    polys = [pos_mm[verts[offsets[k]:offsets[k + 1]]] for k in range(len(offsets) - 1)]
+    u = snapshot.pores["pressure"]
+    lim = vmax if vmax is not None else max(np.abs(u).max(), 1e-300)
+    pc = PolyCollection(polys, array=u, cmap="coolwarm", edgecolors="none")
+    pc.set_clim(-lim, lim)
+    ax.add_collection(pc)
+    circles = [Circle((x, z), r * 1e3) for (x, z), r in zip(pos_mm, snapshot.radius)]
+    ax.add_collection(PatchCollection(circles, facecolors="none", edgecolors="0.3", linewidths=0.2))
+    fig.colorbar(pc, ax=ax, label="excess pore pressure (N/m)")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.set_title(title if title is not None else f"t = {snapshot.time:.2f} s")
+    return fig
+
+
+def seed_curve(cycle_ratio: np.ndarray, alpha: float = 0.7) -> np.ndarray:
+    """Seed et al. (1975): r_u = 1/2 + (1/pi) asin(2 (N/N_L)^(1/alpha) - 1), for N/N_L in [0, 1]."""
+    x = np.clip(np.asarray(cycle_ratio, dtype=float), 0.0, 1.0)
+    return 0.5 + np.arcsin(2.0 * x ** (1.0 / alpha) - 1.0) / np.pi
+
+
+def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], title: Optional[str] = None):
+    """r_u of a layer against the number of cycles N over N_L, those to r_u = 0.95, beside Seed
+    et al. (1975)'s curve. Each run is (label, result, layer, frequency Hz, shaking start s); r_u
+    is taken as its running mean over one period, so the cycle's own swing does not count."""
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    x = np.linspace(0.0, 1.0, 201)
+    ax.plot(x, seed_curve(x), color="k", lw=1.5, label="Seed et al. (1975), alpha = 0.7")
+    for label, r, layer, frequency, start in runs:
+        t = r.time
+        w = max(int(round(1.0 / frequency / (t[1] - t[0]))), 1)
+        mean = np.convolve(r.series["layer_r_u"][:, layer], np.ones(w) / w, mode="valid")
+        tm = t[w - 1:] - 0.5 / frequency
+        reached = np.nonzero(mean >= 0.95)[0]
+        if len(reached) == 0:
+            continue
+        n_l = (tm[reached[0]] - start) * frequency
+        keep = (tm >= start) & (tm <= tm[reached[0]])
+        ax.plot((tm[keep] - start) * frequency / n_l, mean[keep], lw=1.0, label=f"{label} (N_L = {n_l:.1f})")
+    ax.set_xlabel("N / N_L")
+    ax.set_ylabel("r_u")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=7)
+    ax.set_title(title if title is not None else "pore-pressure generation")
     fig.tight_layout()
     return fig

@@ -32,6 +32,9 @@ class Result:
     attrs: Dict[str, object]
     series: Dict[str, np.ndarray]
     snapshots: List[Snapshot] = field(default_factory=list)
+    #: The layers of the effective-stress series (`/layers`: z_bottom, z_top, depth,
+    #: initial_sigma_v, surface_height), None for a run written without them.
+    layers: Optional[Dict[str, object]] = None
 
     @property
     def time(self) -> np.ndarray:
@@ -55,6 +58,10 @@ def open_result(path: str, snapshots: bool = True) -> Result:
     with h5py.File(path, "r") as f:
         attrs = {k: _attr(v) for k, v in f.attrs.items()}
         series = {k: f["series"][k][()] for k in f["series"]}
+        layers = None
+        if "layers" in f:
+            layers = {k: f["layers"][k][()] for k in f["layers"]}
+            layers.update({k: _attr(v) for k, v in f["layers"].attrs.items()})
         snaps = []
         if snapshots:
             for name in sorted(f["snapshots"]):
@@ -77,4 +84,4 @@ def open_result(path: str, snapshots: bool = True) -> Result:
                         pores=pores,
                     )
                 )
-    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps)
+    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps, layers=layers)
