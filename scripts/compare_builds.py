@@ -53,6 +53,10 @@ def run(binary, case, until, out):
     return subprocess.run(args, capture_output=True, text=True)
 
 
+#: Whether a series only the new build writes counts as no difference (`--allow-new-series`).
+args_new_series_ok = False
+
+
 def differences(a_path, b_path):
     diffs = []
     with h5py.File(a_path, "r") as a, h5py.File(b_path, "r") as b:
@@ -62,6 +66,8 @@ def differences(a_path, b_path):
                 diffs.append(f"attribute {name}: {va!r} != {vb!r}")
         sa, sb = a["series"], b["series"]
         for name in sorted(set(sa) | set(sb)):
+            if name in sb and name not in sa and args_new_series_ok:
+                continue  # a series the new build adds (the old one's are all compared)
             if name not in sa or name not in sb:
                 diffs.append(f"series/{name} only in one file")
             elif not np.array_equal(sa[name][()], sb[name][()]):
@@ -88,7 +94,10 @@ def main():
     ap.add_argument("--steps", type=int, default=100_000, help="cap on each run's steps")
     ap.add_argument("--out", default="/tmp/sandquake-compare")
     ap.add_argument("--reuse-old", action="store_true", help="keep the old binary's outputs from an earlier call")
+    ap.add_argument("--allow-new-series", action="store_true", help="a series only the new build writes is not a difference (the old build's are all compared)")
     args = ap.parse_args()
+    global args_new_series_ok
+    args_new_series_ok = args.allow_new_series
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     failed = 0
