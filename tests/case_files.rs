@@ -196,3 +196,12 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     let window = hdf5::File::open(&out2).unwrap().attr("error_estimate_window_s").unwrap().read_scalar::<f64>().unwrap();
     assert!((window - 1333.0e-6).abs() < 1e-15, "{window}");
 }
+
+#[test]
+fn a_start_shorter_than_the_saturated_relaxation_is_refused_before_any_work() {
+    // case 1 relaxes 0.02 s under buoyant weight before its pores close; a [start] that may
+    // relax only 0.01 s could never end
+    expect_key(variant_of("case1.toml", "[motion]", "[start]\nmax_time = 0.01\n\n[motion]"), "start.max_time", "water.initial_relaxation");
+    expect_key(variant_of("case1.toml", "[motion]", "[start]\nunbalanced_force = 2.0\n\n[motion]"), "start.unbalanced_force", "got 2");
+    expect_key(variant_of("case1.toml", "[motion]", "[start]\nbound = 1e-3\n\n[motion]"), "start.bound", "unknown field");
+}

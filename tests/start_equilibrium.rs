@@ -73,12 +73,18 @@ fn carried_contact_histories_keep_the_relaxed_forces() {
     // new scene evaluates once more, at the full-step velocities)
     let v = with.contacts();
     let h = &carried.contacts;
-    assert_eq!(v.pairs, &h.pairs[..]);
     let touching: Vec<f64> = h.normal_force.iter().copied().filter(|f| *f != 0.0).collect();
     let mean = touching.iter().sum::<f64>() / touching.len() as f64;
+    // by pair: the two neighbour lists, built at different moments, may differ by pairs within
+    // the skin that do not touch
+    let now: std::collections::HashMap<[u32; 2], (f64, f64)> = v.pairs.iter().enumerate().map(|(k, p)| (*p, (v.normal_force[k], v.tangential_force[k]))).collect();
     for k in 0..h.pairs.len() {
-        assert!((v.normal_force[k] - h.normal_force[k]).abs() < 1e-3 * mean, "pair {:?}: {} against {}", h.pairs[k], v.normal_force[k], h.normal_force[k]);
-        assert!((v.tangential_force[k] - h.tangential_force[k]).abs() < 1e-3 * mean, "pair {:?}", h.pairs[k]);
+        if h.normal_force[k] == 0.0 && h.tangential_force[k] == 0.0 {
+            continue;
+        }
+        let (fnorm, ft) = *now.get(&h.pairs[k]).unwrap_or_else(|| panic!("touching pair {:?} not listed", h.pairs[k]));
+        assert!((fnorm - h.normal_force[k]).abs() < 1e-3 * mean, "pair {:?}: {} against {}", h.pairs[k], fnorm, h.normal_force[k]);
+        assert!((ft - h.tangential_force[k]).abs() < 1e-3 * mean, "pair {:?}", h.pairs[k]);
     }
 }
 

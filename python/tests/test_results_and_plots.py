@@ -51,7 +51,7 @@ def test_layer_figures_render_from_a_saturated_run(paper, tmp_path):
     assert r.layers is not None and len(r.layers["depth"]) == 5
     assert r.series["layer_r_u"].shape == (r.time.size, 5)
     np.testing.assert_array_equal(r.series["layer_r_u"], r.series["layer_excess_pore_pressure"] / r.layers["initial_sigma_v"])
-    assert r.layers["surface_height"] > r.layers["z_top"][-2]
+    assert r.layers["surface_height"] == r.layers["z_top"][-1] and np.all(np.diff(r.layers["depth"]) < 0)
     snap = r.snapshots[-1]
     for name, fig in [
         ("r_u.png", plot.layer_r_u(r)),
@@ -71,6 +71,8 @@ def test_seed_curve_and_the_generation_plot():
     r_u = np.clip(t, 0.0, 1.0)[:, None] * np.ones((1, 3))
     r = results.Result(path="synthetic", attrs={}, series={"time": t, "layer_r_u": r_u}, layers={"depth": np.array([3.0, 2.0, 1.0])})
     fig = plot.generation_curve([("linear", r, 1, 10.0, 0.0)])
-    # the run's line reaches N/N_L = 1 (r_u = 0.95 at t = 0.95 s plus half the one-period window)
+    # r_u = t: its one-period (0.1 s) mean reaches 0.95 over [0.9, 1.0] s, centred at 0.95 s, so
+    # N_L = 9.5 cycles at 10 Hz; the line runs from 0 to N/N_L = 1
     line = fig.axes[0].lines[1]
+    assert "N_L = 9.5" in line.get_label(), line.get_label()
     assert abs(line.get_xdata()[-1] - 1.0) < 1e-9 and line.get_ydata()[-1] >= 0.95

@@ -140,6 +140,9 @@ impl OutputWriter {
     /// with its layer sample ([`Self::push_sample_with_layers`]). Before the first sample.
     pub fn add_layers(&mut self, grid: &LayerGrid, saturated: bool) -> Result<()> {
         let n = grid.len();
+        if self.written + self.buffer.len() > 0 || n == 0 {
+            return Err(sandquake::Error::InvalidArgument("layers are added before the first sample, and at least one".into()));
+        }
         (|| -> hdf5::Result<()> {
             let g = self.file.create_group("layers")?;
             g.new_dataset_builder().with_data(&Array1::from(grid.bounds[..n].to_vec())).create("z_bottom")?;
@@ -179,11 +182,15 @@ impl OutputWriter {
             return Ok(());
         }
         let (a, b) = (self.written, self.written + self.buffer.len());
+        if self.layers > 0 && self.layer_buffer.len() != self.buffer.len() {
+            return Err(sandquake::Error::InvalidArgument(format!(
+                "{} series samples but {} layer samples: push every sample with its layers",
+                self.buffer.len(),
+                self.layer_buffer.len()
+            )));
+        }
         let buf = std::mem::take(&mut self.buffer);
         let layer_buf = std::mem::take(&mut self.layer_buffer);
-        if self.layers > 0 && layer_buf.len() != buf.len() {
-            return Err(sandquake::Error::InvalidArgument(format!("{} series samples but {} layer samples: push every sample with its layers", buf.len(), layer_buf.len())));
-        }
         (|| -> hdf5::Result<()> {
             let g = self.file.group("series")?;
             let columns: [Vec<f64>; 7] = [

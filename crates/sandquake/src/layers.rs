@@ -2,8 +2,10 @@
 //!
 //! The layers span the internal region's width (between the walls' inner faces, moving with the
 //! ground) and its depth at t = 0 (from the floor to the free surface then), cut into equal
-//! heights; they stay where they were cut, so settlement shows as the top layer emptying. A grain
-//! belongs to the layer holding its centre.
+//! heights; they stay where they were cut, so settlement shows as the top layer emptying. For the
+//! stresses and the coordination a grain belongs to the layer holding its centre's height (a
+//! grain in a gap of the walls too); the porosity and the pore pressure are taken inside the
+//! walls' inner faces.
 //!
 //! Each layer's effective stress is the Love-Weber average of its grains' contact forces:
 //! sigma'_ab = -(1/A) sum over its grains p and their contacts c of (x_c - x_p)_a f_b, with f the
@@ -44,7 +46,8 @@ pub struct LayerSample {
     /// Area-weighted mean excess pore pressure of the pores whose centroid is in the layer,
     /// N/m (saturated scenes with pore pressure; empty otherwise).
     pub excess_pore_pressure: Vec<f64>,
-    /// excess_pore_pressure / initial_sigma_v (empty without pore pressure).
+    /// excess_pore_pressure / initial_sigma_v (empty without pore pressure; NaN for a layer
+    /// whose skeleton carried nothing at t = 0, where r_u has no meaning).
     pub r_u: Vec<f64>,
 }
 
@@ -156,7 +159,7 @@ impl LayerGrid {
         let (excess_pore_pressure, r_u) = match sim.pores() {
             Some(pores) => {
                 let u = pores.region_pressure(p, &regions);
-                let r_u = u.iter().zip(&self.initial_sigma_v).map(|(u, s)| u / s).collect();
+                let r_u = u.iter().zip(&self.initial_sigma_v).map(|(u, s)| if *s > 0.0 { u / s } else { f64::NAN }).collect();
                 (u, r_u)
             }
             None => (Vec::new(), Vec::new()),

@@ -9,8 +9,9 @@
 //! 1. [`case`]: the TOML text to a validated [`case::Case`] (the schema refuses what does not
 //!    belong; errors name file, line, column and key).
 //! 2. [`scene::SceneSpec`]: everything a scene is besides its particles; with a packing,
-//!    [`simulation::start_state`] is the preparation phase (a saturated packing relaxed under
-//!    buoyant weight).
+//!    [`simulation::start_state`] is the preparation phase (with a `[start]` section the packing
+//!    relaxed into equilibrium under the case's law, its contact histories carried into the run;
+//!    without, a saturated packing relaxed under buoyant weight).
 //! 3. [`scene::Scene`]: the particles, their stability limits and the time step.
 //! 4. [`step::Step`]: the stages the scene needs, one typed field each (a dry scene has no pore
 //!    stage, a still one no ground motion), in an order written once.

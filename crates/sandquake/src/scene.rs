@@ -346,12 +346,13 @@ fn pore_limits(pores: &PoreStage, p: &Particles) -> Vec<StabilityLimit> {
     limits
 }
 
-/// Every stability limit of the scene (see [`crate::timestep`]).
 /// The normal contacts of a lightest grain with six neighbours (the most a grain can touch among
-/// grains no smaller), as a bound on the whole assembly's stiffest mode: for each grain, the
-/// largest eigenvalue of M^-1 K is at most (Gershgorin) the sum over its row, 2 lambda_max(sum
-/// k n n^T) / m, and six contacts at least 60 degrees apart give lambda_max = 3. Its dashpots are
-/// the same multiple of K (one law), so the limit is the pair's with k and c three times larger.
+/// grains no smaller), as a bound on the normal-contact modes of the whole assembly: each
+/// contact's 2 x 2 blocks make K <= 2 diag(K), so the largest eigenvalue of M^-1 K is at most
+/// 2 lambda_max(sum k n n^T) / m over the grains, and six contacts at least 60 degrees apart give
+/// lambda_max = 3. The dashpots are the same multiple of K (one law), so the limit is the pair's
+/// with k and c three times larger. (The tangential springs and rotation are left to their own
+/// limit.)
 /// Advisory: a given dt above it is not refused (the paper's Table 2 dt is above it for its
 /// lightest grains, and the chatter it causes stays bounded), but warned of; `dt = "auto"` stays
 /// below it.
@@ -366,6 +367,7 @@ pub fn crowded_grain_limit(p: &Particles, law: &LawSummary, spec: &SceneSpec) ->
     )
 }
 
+/// Every stability limit of the scene (see [`crate::timestep`]).
 pub fn stability_limits(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> Vec<StabilityLimit> {
     let mut limits = Vec::new();
     let free = p.free();

@@ -196,7 +196,8 @@ def settlement(results: Iterable[Tuple[str, Result]], title: Optional[str] = Non
 
 
 def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = None, title: Optional[str] = None):
-    """A snapshot's pores as polygons coloured by excess pressure (N/m), the grains outlined."""
+    """A snapshot's pores as polygons coloured by excess pressure (N/m), the grains outlined. (A
+    pore of several boundary loops, a rare merged shape, is drawn as one polygon through them.)"""
     from matplotlib.collections import PolyCollection
 
     if snapshot.pores is None:
@@ -244,6 +245,8 @@ def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], titl
         if len(reached) == 0:
             continue
         n_l = (tm[reached[0]] - start) * frequency
+        if n_l <= 0:
+            continue  # reached before the shaking started: no cycles to count
         keep = (tm >= start) & (tm <= tm[reached[0]])
         ax.plot((tm[keep] - start) * frequency / n_l, mean[keep], lw=1.0, label=f"{label} (N_L = {n_l:.1f})")
     ax.set_xlabel("N / N_L")

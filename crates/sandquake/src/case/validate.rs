@@ -115,6 +115,9 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     if let Some(st) = &f.start {
         c.range("start.unbalanced_force", st.unbalanced_force, 1e-9, 0.5, "a ratio of mean net force to mean contact force")?;
         c.positive("start.max_time", st.max_time, "s")?;
+        if let Some(w) = f.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > st.max_time) {
+            return Err(c.err("start.max_time", format!("must be at least water.initial_relaxation ({} s): the start relaxes that long at least", w.initial_relaxation)));
+        }
     }
     c.positive("output.series_interval", f.output.series_interval, "s")?;
     c.positive("output.snapshot_interval", f.output.snapshot_interval, "s")?;

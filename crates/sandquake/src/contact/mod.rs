@@ -58,6 +58,8 @@ impl HistoryValue for bool {
 /// The contact histories of a scene, by pair: what a scene built on the same positions under the
 /// same law needs to go on with the same contact forces (the plastic overlaps, the tangential
 /// springs' stretch, which pairs touch, and the last forces, which tell whether a pair slipped).
+/// The new scene's first evaluation, at the same positions, stretches each tangential spring once
+/// more by its slip rate times dt: negligible for a state at rest, the use it is made for.
 /// The energy ledger's per-pair dissipative forces are not carried: a new scene starts its
 /// ledger at its first force evaluation.
 #[derive(Debug, Clone, PartialEq, Default)]
