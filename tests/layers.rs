@@ -46,10 +46,8 @@ fn moments(sim: &Simulation, floor: f64, specific_weight: f64) -> (f64, f64) {
     for (k, &[i, j]) in v.pairs.iter().enumerate() {
         let (i, j) = (i as usize, j as usize);
         if i < p.free().end && j >= p.free().end {
-            let d = p.position[j] - p.position[i];
-            let n = d / d.norm();
-            let f_on_i = -(n * v.normal_force[k] + sandquake::Vec2::new(-n.y, n.x) * v.tangential_force[k]);
-            wall += (p.position[i].y + p.radius[i] * n.y - floor) * f_on_i.y;
+            let (n, f_on_j) = v.pair_force(p, k);
+            wall += (p.position[i].y + p.radius[i] * n.y - floor) * -f_on_j.y;
         }
     }
     let weight = p.free().map(|i| p.mass[i] * specific_weight * (p.position[i].y - floor)).sum();

@@ -7,7 +7,7 @@ mod common;
 use sandquake::case::StartSection;
 use sandquake::scene::SceneSpec;
 use sandquake::simulation::start_state;
-use sandquake::{Simulation, Vec2};
+use sandquake::Simulation;
 
 /// The scene of paper case `name` with a `[start]` section of the default bound.
 fn with_start(name: &str) -> (sandquake::packing::PackingState, SceneSpec) {
@@ -27,11 +27,8 @@ fn frame_support_and_weight(sim: &Simulation, gravity: f64, buoyancy: f64) -> (f
     for (k, &[i, j]) in v.pairs.iter().enumerate() {
         let (i, j) = (i as usize, j as usize);
         if i < n_free && j >= n_free && (v.normal_force[k] != 0.0 || v.tangential_force[k] != 0.0) {
-            let d = p.position[j] - p.position[i];
-            let n = d / d.norm();
-            let t = Vec2::new(-n.y, n.x);
-            // the pair's force on j is n fn + t ft; the grain i gets the opposite
-            support -= (n * v.normal_force[k] + t * v.tangential_force[k]).y;
+            // the grain i gets minus the pair's force on j
+            support -= v.pair_force(p, k).1.y;
         }
     }
     let weight: f64 = p.free().map(|i| p.mass[i] * gravity * (1.0 - buoyancy)).sum();

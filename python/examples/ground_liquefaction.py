@@ -47,6 +47,7 @@ def summarise(name: str, r: results.Result, frequency: float, shaking: float) ->
     w = max(int(round(1.0 / frequency / (t[1] - t[0]))), 1)
     s = r.series
     r_u = running_mean(s["layer_r_u"], w)
+    sigma_v = running_mean(s["layer_sigma_v"], w) / np.asarray(r.layers["initial_sigma_v"])
     depth = np.asarray(r.layers["depth"])
     k_end_shake = int(np.argmin(np.abs(t - shaking)))
     print(f"\n{name}: porosity at t = 0 {s['porosity'][0]:.4f}, unbalanced force at t = 0 {r.attrs.get('start_unbalanced_force', float('nan')):.2e}")
@@ -56,7 +57,7 @@ def summarise(name: str, r: results.Result, frequency: float, shaking: float) ->
         k = int(np.argmax(r_u[:, l]))
         if r_u[k, l] > best[0]:
             best = (r_u[k, l], l, k)
-        sig = running_mean(s["layer_sigma_v"], w)[k, l] / r.layers["initial_sigma_v"][l]
+        sig = sigma_v[k, l]
         print(
             f"  {l:5d}  {depth[l] * 1e3:9.1f}  {r.layers['initial_sigma_v'][l]:14.3f}  {s['layer_porosity'][0, l]:9.3f}  {r_u[k, l]:7.3f}  {t[k]:7.3f}"
             f"  {s['layer_coordination'][k, l]:5.2f} ({s['layer_coordination'][0, l]:4.2f})  {sig:23.3f}  {r_u[k_end_shake, l]:15.3f}  {r_u[-1, l]:7.3f}"

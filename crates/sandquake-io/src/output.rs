@@ -38,14 +38,18 @@ const SCALAR_SERIES: [&str; 7] =
 const PORE_SERIES: [&str; 3] = ["total_water", "water_outflow", "max_excess_pore_pressure"];
 const BLOCK: usize = 256;
 
-/// The layer series of a run: the skeleton's, and the water's when it has pore pressure.
+/// The layer series, in the order of [`layer_columns`]: the skeleton's five, then the water's two
+/// (written when the run has pore pressure).
+const LAYER_SERIES: [&str; 7] = ["layer_sigma_v", "layer_sigma_h", "layer_shear", "layer_porosity", "layer_coordination", "layer_excess_pore_pressure", "layer_r_u"];
+
+/// The layer series a run writes: the skeleton's, and the water's when it has pore pressure.
 fn layer_series(saturated: bool) -> &'static [&'static str] {
-    const ALL: [&str; 7] = ["layer_sigma_v", "layer_sigma_h", "layer_shear", "layer_porosity", "layer_coordination", "layer_excess_pore_pressure", "layer_r_u"];
-    if saturated {
-        &ALL
-    } else {
-        &ALL[..5]
-    }
+    &LAYER_SERIES[..if saturated { 7 } else { 5 }]
+}
+
+/// A layer sample's values, one per layer, in the order of [`LAYER_SERIES`].
+fn layer_columns(l: &LayerSample) -> [&[f64]; 7] {
+    [&l.sigma_v, &l.sigma_h, &l.shear, &l.porosity, &l.coordination, &l.excess_pore_pressure, &l.r_u]
 }
 
 /// Grows the (T, L) series `name` to `rows.end` and writes `rows` of it.
@@ -217,19 +221,8 @@ impl OutputWriter {
             if self.layers > 0 {
                 let n = self.layers;
                 let saturated = !layer_buf[0].r_u.is_empty();
-                for &name in layer_series(saturated) {
-                    let pick = |l: &LayerSample| -> Vec<f64> {
-                        match name {
-                            "layer_sigma_v" => l.sigma_v.clone(),
-                            "layer_sigma_h" => l.sigma_h.clone(),
-                            "layer_shear" => l.shear.clone(),
-                            "layer_porosity" => l.porosity.clone(),
-                            "layer_coordination" => l.coordination.clone(),
-                            "layer_excess_pore_pressure" => l.excess_pore_pressure.clone(),
-                            _ => l.r_u.clone(),
-                        }
-                    };
-                    append_layers(&g, name, n, layer_buf.iter().flat_map(pick), a..b)?;
+                for (c, &name) in layer_series(saturated).iter().enumerate() {
+                    append_layers(&g, name, n, layer_buf.iter().flat_map(|l| layer_columns(l)[c].iter().copied()), a..b)?;
                 }
             }
             self.file.flush()

@@ -144,8 +144,7 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
 fn start_state(case: &Case) -> Result<Start<'static>> {
     let (settled, _) = load_or_settle(case, 1, |_, _| {})?;
     let spec = SceneSpec::from_case(case)?;
-    let start = sandquake::simulation::start_state(&settled, &spec, 1)?;
-    Ok(Start { packing: std::borrow::Cow::Owned(start.packing.into_owned()), carried: start.carried, relaxed_for: start.relaxed_for })
+    Ok(sandquake::simulation::start_state(&settled, &spec, 1)?.into_owned())
 }
 
 /// Mean radius and number of the free grains.

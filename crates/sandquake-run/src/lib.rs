@@ -11,7 +11,6 @@ use sandquake::case::Case;
 use sandquake::layers::LayerGrid;
 use sandquake::scene::SceneSpec;
 use sandquake::simulation::Start;
-use std::borrow::Cow;
 use sandquake::{Error, Simulation};
 use sandquake_io::{load_or_settle, OutputWriter, RunStatus};
 use std::path::{Path, PathBuf};
@@ -76,8 +75,7 @@ fn prepare_start(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<
         eprintln!("  settled and cached");
     }
     let spec = SceneSpec::from_case(&case)?;
-    let start = sandquake::simulation::start_state(&packing, &spec, threads)?;
-    let start = Start { packing: Cow::Owned(start.packing.into_owned()), carried: start.carried, relaxed_for: start.relaxed_for };
+    let start = sandquake::simulation::start_state(&packing, &spec, threads)?.into_owned();
     let sim = Simulation::from_start(&start, spec, threads)?;
     if !quiet {
         report_start(&sim);

@@ -112,23 +112,28 @@ pub fn region(p: &Particles, g: &FrameGeometry, shift: f64) -> Region {
 
 /// Porosity of the region and of its six blocks.
 pub fn porosity(p: &Particles, region: &Region) -> (f64, [f64; 6]) {
-    let blocks: Vec<Region> = (0..6).map(|b| region.block(b)).collect();
     let mut solid = 0.0;
-    let mut block_solid = [0.0; 6];
     for i in p.free() {
         let (c, r) = (p.position[i], p.radius[i]);
         solid += disk_rectangle_area(c.x, c.y, r, region.x0, region.x1, region.z0, region.z1);
-        for (b, blk) in blocks.iter().enumerate() {
-            if c.x + r > blk.x0 && c.x - r < blk.x1 && c.y + r > blk.z0 && c.y - r < blk.z1 {
-                block_solid[b] += disk_rectangle_area(c.x, c.y, r, blk.x0, blk.x1, blk.z0, blk.z1);
+    }
+    let blocks: [Region; 6] = std::array::from_fn(|b| region.block(b));
+    let block = region_porosity(p, &blocks);
+    (1.0 - solid / region.area(), std::array::from_fn(|b| block[b]))
+}
+
+/// Porosity of each of `regions`: the grains' areas clipped exactly to it, over its area.
+pub fn region_porosity(p: &Particles, regions: &[Region]) -> Vec<f64> {
+    let mut solid = vec![0.0; regions.len()];
+    for i in p.free() {
+        let (c, r) = (p.position[i], p.radius[i]);
+        for (s, g) in solid.iter_mut().zip(regions) {
+            if c.x + r > g.x0 && c.x - r < g.x1 && c.y + r > g.z0 && c.y - r < g.z1 {
+                *s += disk_rectangle_area(c.x, c.y, r, g.x0, g.x1, g.z0, g.z1);
             }
         }
     }
-    let mut block_porosity = [0.0; 6];
-    for b in 0..6 {
-        block_porosity[b] = 1.0 - block_solid[b] / blocks[b].area();
-    }
-    (1.0 - solid / region.area(), block_porosity)
+    solid.iter().zip(regions).map(|(s, g)| 1.0 - s / g.area()).collect()
 }
 
 /// Kinetic energy (translation and rotation) of grains and wall particles, J.

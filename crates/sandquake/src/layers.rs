@@ -16,8 +16,7 @@
 //! where the water carries all the grains' buoyant weight the skeleton carried at the start
 //! (liquefaction).
 
-use crate::diagnostics::{region, Region};
-use crate::geometry::disk_rectangle_area;
+use crate::diagnostics::{region, region_porosity, Region};
 use crate::Simulation;
 
 /// The layers of a run, cut at its start, and their effective stress then.
@@ -106,12 +105,9 @@ impl LayerGrid {
                 continue;
             }
             let (i, j) = (i as usize, j as usize);
-            let d = p.position[j] - p.position[i];
-            let nrm = d / d.norm();
-            let t = crate::Vec2::new(-nrm.y, nrm.x);
-            // force on j; i gets its opposite. Grain i's contact point is at r_i nrm from its
-            // centre, j's at -r_j nrm: both terms are then +r nrm (x) f_j
-            let f = nrm * fnorm + t * ft;
+            // the force on j (i gets its opposite). Grain i's contact point is at r_i nrm from
+            // its centre, j's at -r_j nrm: both terms are then +r nrm (x) f_j
+            let (nrm, f) = v.pair_force(p, k);
             for (q, r) in [(i, p.radius[i]), (j, p.radius[j])] {
                 if q >= n_free {
                     continue;
@@ -143,19 +139,7 @@ impl LayerGrid {
         let (sigma_v, sigma_h, shear, coordination) = self.stresses(sim);
         let regions = self.regions(sim);
         let p = &sim.world().particles;
-        // each grain clipped to the layers it reaches
-        let mut solid = vec![0.0; regions.len()];
-        let last = regions.len() - 1;
-        for i in p.free() {
-            let (c, r) = (p.position[i], p.radius[i]);
-            let lo = self.bounds.partition_point(|&b| b <= c.y - r).saturating_sub(1);
-            let hi = self.bounds.partition_point(|&b| b < c.y + r).min(last + 1);
-            for l in lo..hi.max(lo) {
-                let g = &regions[l.min(last)];
-                solid[l.min(last)] += disk_rectangle_area(c.x, c.y, r, g.x0, g.x1, g.z0, g.z1);
-            }
-        }
-        let porosity = solid.iter().zip(&regions).map(|(s, r)| 1.0 - s / r.area()).collect();
+        let porosity = region_porosity(p, &regions);
         let (excess_pore_pressure, r_u) = match sim.pores() {
             Some(pores) => {
                 let u = pores.region_pressure(p, &regions);

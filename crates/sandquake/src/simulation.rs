@@ -40,6 +40,13 @@ pub struct Start<'a> {
     pub relaxed_for: f64,
 }
 
+impl Start<'_> {
+    /// The same start, owning its packing.
+    pub fn into_owned(self) -> Start<'static> {
+        Start { packing: Cow::Owned(self.packing.into_owned()), carried: self.carried, relaxed_for: self.relaxed_for }
+    }
+}
+
 /// The state a scene starts from:
 /// - with a `[start]` section: the packing relaxed under the scene's own contact law, frame and
 ///   gravity (buoyant weight with static water when saturated: no pore pressure, so the pores
@@ -97,13 +104,6 @@ fn relaxation_spec(spec: &SceneSpec) -> SceneSpec {
     s.motion = crate::ground_motion::GroundMotion::still();
     s.start = None;
     s
-}
-
-/// The packing relaxed for `duration` s under buoyant weight with static water and no shaking.
-pub fn relax_under_buoyancy(state: &PackingState, spec: &SceneSpec, duration: f64, threads: usize) -> Result<PackingState> {
-    let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
-    sim.step((duration / sim.dt()).round() as u64)?;
-    Ok(sim.packing_state(&state.role))
 }
 
 /// Energies of the scene, J (per metre of depth: the scene is 2D).

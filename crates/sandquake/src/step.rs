@@ -204,6 +204,17 @@ pub struct ContactView<'a> {
     pub tangential_force: &'a [f64],
 }
 
+impl ContactView<'_> {
+    /// Pair `k`'s unit normal n, from i towards j, and the force on j, n f_n + t f_t with t =
+    /// (-n_z, n_x), N (i gets its opposite), at the positions of `p`.
+    pub fn pair_force(&self, p: &crate::particles::Particles, k: usize) -> (Vec2, Vec2) {
+        let [i, j] = self.pairs[k];
+        let d = p.position[j as usize] - p.position[i as usize];
+        let n = d / d.norm();
+        (n, n * self.normal_force[k] + Vec2::new(-n.y, n.x) * self.tangential_force[k])
+    }
+}
+
 /// A stage's part of the energy ledger, J (per metre of depth). Zero for what it has none of.
 pub trait Ledger {
     /// Energy held by its springs or fields.

@@ -91,17 +91,22 @@ def block_pressures(result: Result, title: Optional[str] = None, ylim=None):
     return fig
 
 
-def porosity(results: Iterable[Tuple[str, Result]], title: Optional[str] = None):
-    """Porosity histories of several runs, one line each (label, result)."""
+def _per_run(results: Iterable[Tuple[str, Result]], value, ylabel: str, title: str):
+    """One line per run (label, result) of `value(result)` against time."""
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, r in results:
-        ax.plot(r.time, r.series["porosity"], label=label, lw=1.0)
+        ax.plot(r.time, value(r), label=label, lw=1.0)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("porosity")
+    ax.set_ylabel(ylabel)
     ax.legend()
-    ax.set_title(title if title is not None else "porosity of the internal assembly")
+    ax.set_title(title)
     fig.tight_layout()
     return fig
+
+
+def porosity(results: Iterable[Tuple[str, Result]], title: Optional[str] = None):
+    """Porosity histories of several runs, one line each (label, result)."""
+    return _per_run(results, lambda r: r.series["porosity"], "porosity", title if title is not None else "porosity of the internal assembly")
 
 
 def error_vs_runtime(csv_path: str, error: str = "position_error_over_mean_radius", title: Optional[str] = None):
@@ -183,16 +188,12 @@ def r_u_profiles(result: Result, times: Iterable[float], title: Optional[str] = 
 
 def settlement(results: Iterable[Tuple[str, Result]], title: Optional[str] = None):
     """Settlement of the free surface (its height at t = 0 less now, mm) of several runs."""
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for label, r in results:
-        h = r.series["surface_height"]
-        ax.plot(r.time, (h[0] - h) * 1e3, label=label, lw=1.0)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("settlement (mm)")
-    ax.legend()
-    ax.set_title(title if title is not None else "surface settlement")
-    fig.tight_layout()
-    return fig
+    return _per_run(
+        results,
+        lambda r: (r.series["surface_height"][0] - r.series["surface_height"]) * 1e3,
+        "settlement (mm)",
+        title if title is not None else "surface settlement",
+    )
 
 
 def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = None, title: Optional[str] = None):

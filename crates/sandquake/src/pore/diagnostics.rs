@@ -23,23 +23,9 @@ impl PoreStage {
     /// Area-weighted mean excess pressure of the pores whose centroid lies in each of the six
     /// blocks of `region` (N/m); 0 for a block without pores.
     pub fn block_pressure(&self, p: &Particles, region: &Region) -> [f64; 6] {
-        let c = self.centroids(p);
-        let mut num = [0.0; 6];
-        let mut den = [0.0; 6];
-        for b in 0..6 {
-            let blk = region.block(b);
-            for k in 0..self.topo.n_pores {
-                if c[k].x >= blk.x0 && c[k].x < blk.x1 && c[k].y >= blk.z0 && c[k].y < blk.z1 {
-                    num[b] += self.area[k] * self.pressure[k];
-                    den[b] += self.area[k];
-                }
-            }
-        }
-        let mut out = [0.0; 6];
-        for b in 0..6 {
-            out[b] = if den[b] > 0.0 { num[b] / den[b] } else { 0.0 };
-        }
-        out
+        let blocks: [Region; 6] = std::array::from_fn(|b| region.block(b));
+        let u = self.region_pressure(p, &blocks);
+        std::array::from_fn(|b| u[b])
     }
 
     /// Area-weighted mean excess pressure of the pores whose centroid lies in each of
