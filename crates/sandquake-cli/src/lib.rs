@@ -54,6 +54,9 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
         (Some(w), None) => format!("saturated, static water only (buoyant weight, rho_w = {} kg/m^3)", w.density),
         (None, _) => "dry".into(),
     });
+    if let Some(p) = sim.pores() {
+        let _ = writeln!(o, "  drainage     {}", drainage(&sim, p));
+    }
     let _ = writeln!(o, "  walls        {:?}", f.frame.walls);
     let _ = writeln!(o, "  motion       {}", info.motion);
     let _ = writeln!(o, "               peak ground displacement {:.3e} m, baseline correction peak {:.3e} m/s^2", info.motion_peak_displacement, info.motion_correction_peak);
@@ -89,6 +92,29 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
         let _ = writeln!(o, "  warning      {w}");
     }
     Ok(o)
+}
+
+/// Pores above which `check` leaves out the seepage solve (a CG on the whole network).
+const SEEPAGE_CHECK_PORES: usize = 200_000;
+
+/// `check`'s drainage line: the network's vertical Darcy coefficient and storage at the start
+/// (`PoreStage::steady_seepage`), and how long the ground takes to drain through its surface.
+fn drainage(sim: &Simulation, pores: &sandquake::pore::PoreStage) -> String {
+    if pores.area().len() > SEEPAGE_CHECK_PORES {
+        return format!("not computed: {} pores, above the {SEEPAGE_CHECK_PORES} `check` solves for", pores.area().len());
+    }
+    let p = &sim.world().particles;
+    let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
+    match pores.steady_seepage(p, &region, 1.0) {
+        Ok(s) => {
+            let h = region.z1 - region.z0;
+            format!(
+                "vertical Darcy coefficient {:.3e} m^3/(N s) (steady seepage, grains still; R^2 {:.3} of the linear profile), storage {:.3e} m/N; rigid-skeleton consolidation coefficient {:.3e} m^2/s: drained through the surface alone, Terzaghi's T = 1 at {:.3e} s (depth {:.3e} m)",
+                s.darcy_coefficient, s.linearity, s.storage, s.diffusivity, h * h / s.diffusivity, h
+            )
+        }
+        Err(e) => format!("not computed: {e}"),
+    }
 }
 
 /// What `sandquake bench` times.

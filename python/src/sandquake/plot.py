@@ -230,6 +230,19 @@ def seed_curve(cycle_ratio: np.ndarray, alpha: float = 0.7) -> np.ndarray:
     return 0.5 + np.arcsin(2.0 * x ** (1.0 / alpha) - 1.0) / np.pi
 
 
+def cycles_to_liquefaction(result: Result, layer: int, frequency: float, start: float = 0.0, level: float = 0.95):
+    """N_L, the number of cycles of a shaking at `frequency` (Hz, from `start`, s) until the
+    running mean of `layer`'s r_u over one period first reaches `level` (NaN if it never does),
+    and that running mean with its times (centred on each window): (N_L, times, mean)."""
+    t = result.time
+    w = max(int(round(1.0 / frequency / (t[1] - t[0]))), 1)
+    mean = np.convolve(result.series["layer_r_u"][:, layer], np.ones(w) / w, mode="valid")
+    tm = t[w - 1:] - 0.5 / frequency
+    reached = np.nonzero((mean >= level) & (tm > start))[0]
+    n_l = (tm[reached[0]] - start) * frequency if len(reached) else float("nan")
+    return n_l, tm, mean
+
+
 def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], title: Optional[str] = None):
     """r_u of a layer against the number of cycles N over N_L, those to r_u = 0.95, beside Seed
     et al. (1975)'s curve. Each run is (label, result, layer, frequency Hz, shaking start s); r_u
@@ -238,17 +251,10 @@ def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], titl
     x = np.linspace(0.0, 1.0, 201)
     ax.plot(x, seed_curve(x), color="k", lw=1.5, label="Seed et al. (1975), alpha = 0.7")
     for label, r, layer, frequency, start in runs:
-        t = r.time
-        w = max(int(round(1.0 / frequency / (t[1] - t[0]))), 1)
-        mean = np.convolve(r.series["layer_r_u"][:, layer], np.ones(w) / w, mode="valid")
-        tm = t[w - 1:] - 0.5 / frequency
-        reached = np.nonzero(mean >= 0.95)[0]
-        if len(reached) == 0:
-            continue
-        n_l = (tm[reached[0]] - start) * frequency
-        if n_l <= 0:
-            continue  # reached before the shaking started: no cycles to count
-        keep = (tm >= start) & (tm <= tm[reached[0]])
+        n_l, tm, mean = cycles_to_liquefaction(r, layer, frequency, start)
+        if not np.isfinite(n_l):
+            continue  # never reached, or only before the shaking started: no cycles to count
+        keep = (tm >= start) & (tm <= start + n_l / frequency)
         ax.plot((tm[keep] - start) * frequency / n_l, mean[keep], lw=1.0, label=f"{label} (N_L = {n_l:.1f})")
     ax.set_xlabel("N / N_L")
     ax.set_ylabel("r_u")
@@ -256,5 +262,26 @@ def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], titl
     ax.set_ylim(0, 1.05)
     ax.legend(fontsize=7)
     ax.set_title(title if title is not None else "pore-pressure generation")
+    fig.tight_layout()
+    return fig
+
+
+def resistance_curve(rows: Iterable[Tuple[float, float]], shaken_cycles: float, title: Optional[str] = None):
+    """Cycles to liquefaction N_L against the shaking's amplitude (a liquefaction-resistance
+    curve): `rows` of (amplitude in m/s^2, N_L or NaN when r_u never reached 0.95 within
+    `shaken_cycles`); those are drawn as arrows at `shaken_cycles`, pointing right."""
+    rows = sorted(rows)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    a = np.array([r[0] for r in rows]) / 9.81
+    n = np.array([r[1] for r in rows])
+    ok = np.isfinite(n)
+    ax.plot(n[ok], a[ok], "o-", color="C0", label="liquefied (r_u = 0.95)")
+    if (~ok).any():
+        ax.plot(np.full((~ok).sum(), shaken_cycles), a[~ok], ">", color="C3", ms=9, label=f"not liquefied in {shaken_cycles:g} cycles")
+    ax.set_xscale("log")
+    ax.set_xlabel("cycles to liquefaction N_L")
+    ax.set_ylabel("amplitude (g)")
+    ax.legend(fontsize=8)
+    ax.set_title(title if title is not None else "liquefaction resistance")
     fig.tight_layout()
     return fig

@@ -32,6 +32,7 @@ pub mod diagnostics;
 pub mod faces;
 mod implicit;
 pub mod network;
+pub mod seepage;
 mod darcy;
 mod limits;
 mod remap;

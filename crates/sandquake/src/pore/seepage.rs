@@ -1,0 +1,201 @@
+//! Steady vertical seepage through the pore network, the grains where they are: what the
+//! network's Darcy links add up to at the scale of the ground (a permeameter).
+//!
+//! The pores on the floor (those with a corner on a bottom frame particle) are held at an
+//! excess pressure `head`, the outside above the free surface at zero; the frame's walls and
+//! floor carry no flow (whatever k3 is), so the water rises straight through the ground. The
+//! steady pressures solve sum over the links of C (U_a - U_b) = 0 in every free pore, with the
+//! link conductances the flow uses, C = K A_ab / E_w (Eqs. 8-10, at the current W and A).
+//!
+//! Darcy's law at the ground's scale is then q = -k dU/dz: `darcy_coefficient` k is the flux
+//! per unit width (m/s) over the mean pressure gradient (N/m per m), fitted over the middle
+//! three fifths of the depth, away from the held floor pores and the surface (m^3/(N s)).
+//! With the pores' storage S (the water a unit area of ground takes per unit of excess
+//! pressure, sum of dW/dU = W^2 / (E_w A) over the ground's area, 1/(N/m)), a skeleton that
+//! does not deform lets the excess pressure diffuse as dU/dt = (k / S) d^2U/dz^2: `diffusivity`
+//! is Terzaghi's coefficient of consolidation for a rigid skeleton (m^2/s).
+
+use super::network::OUTSIDE;
+use super::{coupling_area, darcy_transfer, PoreStage};
+use crate::diagnostics::Region;
+use crate::error::{Error, Result};
+use crate::particles::Particles;
+
+/// Steady vertical seepage through the network (see the module doc).
+#[derive(Debug, Clone)]
+pub struct Seepage {
+    /// Flux per unit width over minus the mean excess-pressure gradient, m^3/(N s) (m/s per
+    /// N/m^2).
+    pub darcy_coefficient: f64,
+    /// Water entering through the held floor pores and leaving through the surface, m^2/s.
+    pub inflow: f64,
+    pub outflow: f64,
+    /// Mean excess-pressure gradient in the middle three fifths of the depth, N/m^2 (negative:
+    /// falling upwards).
+    pub gradient: f64,
+    /// Coefficient of determination of the straight line fitted there (1: Darcy's linear
+    /// profile exactly).
+    pub linearity: f64,
+    /// Water a unit area of ground takes per unit excess pressure, 1/(N/m).
+    pub storage: f64,
+    /// darcy_coefficient / storage: the coefficient of consolidation of a rigid skeleton, m^2/s.
+    pub diffusivity: f64,
+    /// Pores held at `head` (on the floor).
+    pub held: usize,
+    /// The steady excess pressure of every pore, N/m.
+    pub pressure: Vec<f64>,
+    /// CG iterations of the solve.
+    pub iterations: usize,
+}
+
+impl PoreStage {
+    /// Steady seepage with the floor pores at excess pressure `head` (N/m) and the outside at
+    /// zero, on the current positions; `region` is the ground (walls' inner faces, floor to
+    /// free surface). Refused when no pore touches the floor or no water reaches the surface.
+    pub fn steady_seepage(&self, p: &Particles, region: &Region, head: f64) -> Result<Seepage> {
+        let n = self.topo.n_pores;
+        let s = &self.settings;
+        let mut held = vec![false; n];
+        let floor = p.ground();
+        for t in &self.triangles {
+            if t.v.iter().any(|&v| floor.contains(&(v as usize))) {
+                held[t.pore as usize] = true;
+            }
+        }
+        let n_held = held.iter().filter(|&&h| h).count();
+        if n_held == 0 {
+            return Err(Error::InvalidArgument("seepage: no pore touches the floor (a scene without bottom frame particles has none to hold)".into()));
+        }
+        // grain links only: the frame's walls and floor carry no flow in a permeameter
+        let f = &self.faces;
+        let mut links: Vec<(u32, u32, f64)> = Vec::new();
+        for k in 0..f.len() {
+            if f.frame[k] {
+                continue;
+            }
+            let perm = f.grain_permeability(k, s.contact_gap, s.permeability_open, s.permeability_contact);
+            let [l, r] = f.sides[k];
+            let (a, b) = if l == OUTSIDE { (r, l) } else { (l, r) };
+            if perm > 0.0 {
+                links.push((a, b, darcy_transfer(1.0, perm, coupling_area(&self.water, &self.area, a, b), 1.0) / s.bulk_modulus));
+            }
+        }
+        if !links.iter().any(|l| l.1 == OUTSIDE) {
+            return Err(Error::InvalidArgument("seepage: no permeable link reaches the outside (no free surface, or k1 = k2 = 0: sealed)".into()));
+        }
+        // L_ff U_f = rhs, the held pores' and the outside's pressures moved to the right
+        let mut diag = vec![0.0; n];
+        let mut rhs = vec![0.0; n];
+        for &(a, b, c) in &links {
+            let (ha, hb) = (held[a as usize], b != OUTSIDE && held[b as usize]);
+            if !ha {
+                diag[a as usize] += c;
+                if hb {
+                    rhs[a as usize] += c * head;
+                }
+            }
+            if b != OUTSIDE && !hb {
+                diag[b as usize] += c;
+                if ha {
+                    rhs[b as usize] += c * head;
+                }
+            }
+        }
+        let apply = |x: &[f64], y: &mut [f64]| {
+            for k in 0..n {
+                y[k] = diag[k] * x[k];
+            }
+            for &(a, b, c) in &links {
+                if b == OUTSIDE || held[a as usize] || held[b as usize] {
+                    continue;
+                }
+                let (a, b) = (a as usize, b as usize);
+                y[a] -= c * x[b];
+                y[b] -= c * x[a];
+            }
+        };
+        // Jacobi-preconditioned CG from zero; pores without a link keep zero
+        let inv: Vec<f64> = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
+        let mut x = vec![0.0; n];
+        let mut r = rhs.clone();
+        let mut z: Vec<f64> = r.iter().zip(&inv).map(|(r, i)| r * i).collect();
+        let mut d = z.clone();
+        let mut q = vec![0.0; n];
+        let norm_b = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+        let mut iterations = 0;
+        while iterations < 20 * n + 100 {
+            if r.iter().map(|v| v * v).sum::<f64>().sqrt() <= 1e-13 * norm_b {
+                break;
+            }
+            iterations += 1;
+            apply(&d, &mut q);
+            let alpha = rz / d.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>();
+            for k in 0..n {
+                x[k] += alpha * d[k];
+                r[k] -= alpha * q[k];
+                z[k] = r[k] * inv[k];
+            }
+            let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for k in 0..n {
+                d[k] = z[k] + beta * d[k];
+            }
+        }
+        for k in 0..n {
+            if held[k] {
+                x[k] = head;
+            }
+        }
+        let u = |b: u32| if b == OUTSIDE { 0.0 } else { x[b as usize] };
+        let (mut inflow, mut outflow) = (0.0, 0.0);
+        for &(a, b, c) in &links {
+            let (ha, hb) = (held[a as usize], b != OUTSIDE && held[b as usize]);
+            if ha != hb {
+                inflow += c * if ha { u(a) - u(b) } else { u(b) - u(a) };
+            }
+            if b == OUTSIDE {
+                outflow += c * u(a);
+            }
+        }
+        // the mean gradient in the middle three fifths of the depth: an area-weighted straight
+        // line through the pores whose centroid lies there
+        let centroid = self.centroids(p);
+        let (z0, z1) = (region.z0 + 0.2 * (region.z1 - region.z0), region.z0 + 0.8 * (region.z1 - region.z0));
+        let (mut sw, mut sz, mut su, mut szz, mut szu, mut suu) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..n {
+            let c = centroid[k];
+            if c.y < z0 || c.y >= z1 || c.x < region.x0 || c.x >= region.x1 {
+                continue;
+            }
+            let w = self.area[k];
+            sw += w;
+            sz += w * c.y;
+            su += w * x[k];
+            szz += w * c.y * c.y;
+            szu += w * c.y * x[k];
+            suu += w * x[k] * x[k];
+        }
+        let (mz, mu) = (sz / sw, su / sw);
+        let (vz, vu, czu) = (szz / sw - mz * mz, suu / sw - mu * mu, szu / sw - mz * mu);
+        let gradient = czu / vz;
+        let linearity = czu * czu / (vz * vu);
+        let width = region.x1 - region.x0;
+        let darcy_coefficient = 0.5 * (inflow + outflow) / width / -gradient;
+        let ew = s.bulk_modulus;
+        let storage = (0..n).map(|k| self.water[k] * self.water[k] / (ew * self.area[k])).sum::<f64>() / region.area();
+        Ok(Seepage {
+            darcy_coefficient,
+            inflow,
+            outflow,
+            gradient,
+            linearity,
+            storage,
+            diffusivity: darcy_coefficient / storage,
+            held: n_held,
+            pressure: x,
+            iterations,
+        })
+    }
+}
