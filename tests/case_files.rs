@@ -205,3 +205,12 @@ fn a_start_shorter_than_the_saturated_relaxation_is_refused_before_any_work() {
     expect_key(variant_of("case1.toml", "[motion]", "[start]\nunbalanced_force = 2.0\n\n[motion]"), "start.unbalanced_force", "got 2");
     expect_key(variant_of("case1.toml", "[motion]", "[start]\nbound = 1e-3\n\n[motion]"), "start.bound", "unknown field");
 }
+
+#[test]
+fn a_block_grid_outside_one_to_a_hundred_is_refused_naming_its_key() {
+    let grid = |g: &str| variant("snapshot_interval = 0.01    # s between snapshots", &format!("snapshot_interval = 0.01\nblocks = {g}"));
+    expect_key(grid("{ rows = 0, columns = 2 }"), "output.blocks.rows", "[1, 100]");
+    expect_key(grid("{ rows = 3, columns = 101 }"), "output.blocks.columns", "[1, 100]");
+    expect_key(grid("{ rows = 3, colums = 2 }"), "output.blocks.colums", "unknown field");
+    assert!(grid("{ rows = 4, columns = 3 }").is_ok());
+}

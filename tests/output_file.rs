@@ -129,3 +129,26 @@ fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
     let f = hdf5::File::open(&dry).unwrap();
     assert!(f.dataset("series/total_water").is_err() && f.dataset("snapshots/000000/pore_area").is_err());
 }
+
+#[test]
+fn a_configured_block_grid_writes_one_column_per_block_and_the_blocks_tile_the_ground() {
+    let (dir, out) = tmp("blocks.h5");
+    let text = std::fs::read_to_string(paper("case1.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper("packing.toml").display()));
+    let case = dir.path().join("blocks.toml");
+    std::fs::write(&case, text.replace("[output]\n", "[output]\nblocks = { rows = 4, columns = 3 } # twelve blocks\n")).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.005), quiet: true, threads: 1, ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let g = f.group("series").unwrap();
+    assert_eq!((g.attr("block_rows").unwrap().read_scalar::<u64>().unwrap(), g.attr("block_columns").unwrap().read_scalar::<u64>().unwrap()), (4, 3));
+    let porosity: Vec<f64> = f.dataset("series/porosity").unwrap().read_raw().unwrap();
+    let blocks = f.dataset("series/block_porosity").unwrap();
+    assert_eq!(blocks.shape(), vec![porosity.len(), 12]);
+    assert_eq!(f.dataset("series/block_excess_pore_pressure").unwrap().shape(), vec![porosity.len(), 12]);
+    // twelve blocks of equal area tile the region: their mean porosity is the whole region's
+    let b: Vec<f64> = blocks.read_raw().unwrap();
+    for (t, n) in porosity.iter().enumerate() {
+        let mean = b[12 * t..12 * (t + 1)].iter().sum::<f64>() / 12.0;
+        assert!((mean - n).abs() < 1e-12, "sample {t}: blocks {mean} against the region {n}");
+    }
+}

@@ -253,7 +253,7 @@ fn saturated_column_dissipates_monotonically_top_first() {
     let region = sandquake::diagnostics::region(&world.particles, &geometry, 0.0);
     let still = world.particles.clone();
     let rows = |stage: &PoreStage| {
-        let b = stage.block_pressure(&still, &region);
+        let b = stage.block_pressure(&still, &region, Default::default());
         [(b[0] + b[1]) / 2.0, (b[2] + b[3]) / 2.0, (b[4] + b[5]) / 2.0] // bottom, middle, top
     };
     let mut last = rows(&stage);
@@ -341,7 +341,7 @@ fn drain(solver: sandquake::pore::PoreSolver, k1: f64, dt: f64, steps: usize) ->
     }
     let geometry = FrameGeometry::of(&world.particles);
     let region = sandquake::diagnostics::region(&world.particles, &geometry, 0.0);
-    let b = stage.block_pressure(&world.particles, &region);
+    let b = stage.block_pressure(&world.particles, &region, Default::default());
     let balance = (total0 - stage.total_water() - stage.outflow()).abs() / total0;
     Ok(([(b[0] + b[1]) / 2.0, (b[2] + b[3]) / 2.0, (b[4] + b[5]) / 2.0], balance, stage.pressure().iter().fold(0.0f64, |m, u| m.max(u.abs()))))
 }

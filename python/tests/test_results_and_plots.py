@@ -76,3 +76,57 @@ def test_seed_curve_and_the_generation_plot():
     line = fig.axes[0].lines[1]
     assert "N_L = 9.5" in line.get_label(), line.get_label()
     assert abs(line.get_xdata()[-1] - 1.0) < 1e-9 and line.get_ydata()[-1] >= 0.95
+
+
+def test_cycles_to_liquefaction_and_the_resistance_curve():
+    t = np.linspace(0.0, 2.0, 2001)
+    # layer 0 never liquefies; layer 1's r_u = t reaches 0.95 (one-period mean) at 9.5 cycles
+    r_u = np.stack([0.5 * np.clip(t, 0.0, 1.0), np.clip(t, 0.0, 1.0)], axis=1)
+    r = results.Result(path="synthetic", attrs={}, series={"time": t, "layer_r_u": r_u}, layers={"depth": np.array([2.0, 1.0])})
+    n_l, _, mean = plot.cycles_to_liquefaction(r, 1, 10.0)
+    assert abs(n_l - 9.5) < 1e-9 and mean.max() <= 1.0
+    assert np.isnan(plot.cycles_to_liquefaction(r, 0, 10.0)[0])
+    # with the shaking starting at 0.5 s the same crossing is 4.5 cycles in
+    assert abs(plot.cycles_to_liquefaction(r, 1, 10.0, start=0.5)[0] - 4.5) < 1e-9
+    fig = plot.resistance_curve([(3.0, 9.5), (4.5, 4.0), (1.5, float("nan"))], shaken_cycles=20)
+    liquefied, not_liquefied = fig.axes[0].lines[:2]
+    np.testing.assert_allclose(liquefied.get_xdata(), [9.5, 4.0])
+    np.testing.assert_allclose(not_liquefied.get_xdata(), [20.0])
+    np.testing.assert_allclose(not_liquefied.get_ydata(), [1.5 / 9.81])
+
+
+def test_verification_figures_from_their_csvs(tmp_path):
+    seep = tmp_path / "seepage.csv"
+    h = np.linspace(0.001, 0.06, 300)
+    seep.write_text("# heights; Darcy coefficient 1e-8 m^3/(N s), R^2 1\nheight,pressure,area\n" + "\n".join(f"{z},{1 - z / 0.06},1e-7" for z in h) + "\n")
+    fig = plot.seepage_profile([("line", str(seep))])
+    binned = fig.axes[0].lines[1]
+    # the binned means of an exact straight line lie on it
+    np.testing.assert_allclose(binned.get_xdata(), 1 - binned.get_ydata() / 60.0, atol=0.01)
+    assert "1.00e-08" in binned.get_label()
+    cons = tmp_path / "consolidation.csv"
+    cons.write_text("# T\ntime_factor,depth_fraction,network,terzaghi\n0.2,0.5,0.6,0.6\n0.2,0.9,0.75,0.75\n")
+    fig = plot.consolidation(str(cons))
+    series = fig.axes[0].lines[0]
+    # Terzaghi's series at T = 0.2 on the sealed floor: 4/pi e^(-pi^2/20) - 4/(3 pi) e^(-9 pi^2/20)
+    # + ... = 0.7722
+    assert abs(series.get_xdata()[-1] - 0.7722) < 5e-4
+    und = tmp_path / "undrained.csv"
+    und.write_text("# u\ntime,sealed,dry,pore_area_strain\n0,0.2,0.2,0\n0.1,0.2,0.199,1e-6\n")
+    fig = plot.undrained_porosity(str(und))
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [0.0, -0.001], atol=1e-15)
+    plot.plt.close("all")
+
+
+def test_block_pressures_lay_out_any_block_grid():
+    t = np.linspace(0.0, 0.1, 101)
+    u = np.arange(12)[None, :] * np.ones((101, 1))
+    r = results.Result(path="synthetic", attrs={}, series={"time": t, "block_excess_pore_pressure": u}, blocks=(4, 3))
+    fig = plot.block_pressures(r)
+    assert len(fig.axes) == 12
+    # block 1 (index 0) sits bottom left, block 12 top right
+    titled = {ax.get_title(): ax for ax in fig.axes}
+    bottom_left, top_right = fig.axes[9], fig.axes[2]
+    assert bottom_left.get_title() == "block 1" and top_right.get_title() == "block 12", sorted(titled)
+    assert bottom_left.lines[0].get_ydata()[0] == 0.0 and top_right.lines[0].get_ydata()[0] == 11.0
+    plot.plt.close("all")

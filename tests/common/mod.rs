@@ -51,6 +51,7 @@ pub fn spec(normal: NormalLaw, tangential: TangentialLaw, damping: DampingLaw, g
         allow_unstable: false,
         start: None,
         source: String::new(),
+        blocks: Default::default(),
         integrator: IntegratorName::VelocityVerlet,
     }
 }

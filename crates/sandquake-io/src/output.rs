@@ -92,12 +92,13 @@ fn append_columns<const N: usize>(g: &hdf5::Group, names: &[&str; N], columns: [
     Ok(())
 }
 
-/// Grows the named (T, 6) block series to `rows.end` and writes `blocks` into `rows`.
-fn append_blocks(g: &hdf5::Group, name: &str, blocks: impl Iterator<Item = [f64; 6]>, rows: std::ops::Range<usize>) -> hdf5::Result<()> {
-    let flat: Vec<f64> = blocks.flat_map(|b| b.into_iter()).collect();
+/// Grows the named (T, B) block series to `rows.end` and writes `blocks` (B values each) into
+/// `rows`.
+fn append_blocks<'a>(g: &hdf5::Group, name: &str, n: usize, blocks: impl Iterator<Item = &'a [f64]>, rows: std::ops::Range<usize>) -> hdf5::Result<()> {
+    let flat: Vec<f64> = blocks.flat_map(|b| b.iter().copied()).collect();
     let ds = g.dataset(name)?;
-    ds.resize((rows.end, 6))?;
-    let arr = Array2::from_shape_vec((rows.len(), 6), flat).map_err(|e| hdf5::Error::from(e.to_string()))?;
+    ds.resize((rows.end, n))?;
+    let arr = Array2::from_shape_vec((rows.len(), n), flat).map_err(|e| hdf5::Error::from(e.to_string()))?;
     ds.write_slice(&arr, (rows, ..))
 }
 
@@ -125,12 +126,15 @@ impl OutputWriter {
             for name in SCALAR_SERIES {
                 g.new_dataset::<f64>().shape((0..,)).chunk((BLOCK,)).create(name)?;
             }
-            g.new_dataset::<f64>().shape((0.., 6)).chunk((BLOCK, 6)).create("block_porosity")?;
+            let blocks = info.blocks;
+            u64_attr(&g, "block_rows", blocks.rows as u64)?;
+            u64_attr(&g, "block_columns", blocks.columns as u64)?;
+            g.new_dataset::<f64>().shape((0.., blocks.len())).chunk((BLOCK, blocks.len())).create("block_porosity")?;
             if sim.pores().is_some() {
                 for name in PORE_SERIES {
                     g.new_dataset::<f64>().shape((0..,)).chunk((BLOCK,)).create(name)?;
                 }
-                g.new_dataset::<f64>().shape((0.., 6)).chunk((BLOCK, 6)).create("block_excess_pore_pressure")?;
+                g.new_dataset::<f64>().shape((0.., blocks.len())).chunk((BLOCK, blocks.len())).create("block_excess_pore_pressure")?;
             }
             file.create_group("snapshots")?;
             file.flush()
@@ -207,16 +211,17 @@ impl OutputWriter {
                 buf.iter().map(|s| s.surface_height).collect(),
             ];
             append_columns(&g, &SCALAR_SERIES, columns, a..b)?;
-            append_blocks(&g, "block_porosity", buf.iter().map(|s| s.block_porosity), a..b)?;
+            let n_blocks = buf[0].block_porosity.len();
+            append_blocks(&g, "block_porosity", n_blocks, buf.iter().map(|s| &s.block_porosity[..]), a..b)?;
             if buf[0].pore.is_some() {
-                let pore: Vec<_> = buf.iter().map(|s| s.pore.unwrap_or_default()).collect();
+                let pore: Vec<_> = buf.iter().map(|s| s.pore.clone().unwrap_or_default()).collect();
                 let columns: [Vec<f64>; 3] = [
                     pore.iter().map(|s| s.total_water).collect(),
                     pore.iter().map(|s| s.outflow).collect(),
                     pore.iter().map(|s| s.max_excess_pore_pressure).collect(),
                 ];
                 append_columns(&g, &PORE_SERIES, columns, a..b)?;
-                append_blocks(&g, "block_excess_pore_pressure", pore.iter().map(|s| s.block_excess_pore_pressure), a..b)?;
+                append_blocks(&g, "block_excess_pore_pressure", n_blocks, pore.iter().map(|s| &s.block_excess_pore_pressure[..]), a..b)?;
             }
             if self.layers > 0 {
                 let n = self.layers;

@@ -57,7 +57,7 @@ pub struct Row {
 
 struct Trace {
     positions_at_horizon: Vec<Vec2>,
-    pressure: Vec<[f64; 6]>,
+    pressure: Vec<Vec<f64>>,
     porosity: Vec<f64>,
     steps: u64,
     wall: f64,
@@ -120,7 +120,7 @@ fn run_variant(case: &Case, start: &Start<'_>, v: &Variant, horizon: f64, sample
         if sim.steps() % per_sample == 0 {
             let s = sim.sample();
             trace.porosity.push(s.porosity);
-            trace.pressure.push(s.pore.map(|p| p.block_excess_pore_pressure).unwrap_or([0.0; 6]));
+            trace.pressure.push(s.pore.map_or_else(|| vec![0.0; s.block_porosity.len()], |p| p.block_excess_pore_pressure));
         }
     }
     trace.wall = t0.elapsed().as_secs_f64();
@@ -158,7 +158,7 @@ fn grain_scale(p: &PackingState) -> (f64, usize) {
 fn errors(t: &Trace, r: &Trace, n_grains: usize, mean_r: f64) -> (f64, f64, f64) {
     let pos = rms((0..n_grains).map(|i| (t.positions_at_horizon[i] - r.positions_at_horizon[i]).norm() / mean_r));
     let n = t.pressure.len().min(r.pressure.len());
-    let pre = rms((0..n).flat_map(|k| (0..6).map(move |b| (k, b))).map(|(k, b)| t.pressure[k][b] - r.pressure[k][b]));
+    let pre = rms((0..n).flat_map(|k| t.pressure[k].iter().zip(&r.pressure[k]).map(|(a, b)| a - b)));
     let por = rms((0..n).map(|k| t.porosity[k] - r.porosity[k]));
     (pos, pre, por)
 }

@@ -285,6 +285,7 @@ pub fn spec(shaking: bool) -> SceneSpec {
         allow_unstable: false,
         start: None,
         source: String::new(),
+        blocks: Default::default(),
         integrator: IntegratorName::VelocityVerlet,
     }
 }

@@ -8,16 +8,18 @@
 //! two columns by three rows of that region, numbered 1-2 at the bottom (left, right), 3-4 in the
 //! middle, 5-6 at the surface.
 
+use crate::case::BlockGrid;
 use crate::geometry::disk_rectangle_area;
 use crate::particles::Particles;
 use crate::scene::FrameGeometry;
 use crate::step::ContactView;
 
 /// The pore-water part of a sample.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PoreSample {
-    /// Area-weighted mean excess pressure of the pores whose centroid is in blocks 1..6, N/m.
-    pub block_excess_pore_pressure: [f64; 6],
+    /// Area-weighted mean excess pressure of the pores whose centroid is in each block (the
+    /// scene's block grid, row by row from the bottom left), N/m.
+    pub block_excess_pore_pressure: Vec<f64>,
     /// Water in the pores, m^2.
     pub total_water: f64,
     /// Water that has left to the outside since the start, m^2.
@@ -27,7 +29,7 @@ pub struct PoreSample {
 }
 
 /// One sample of the time series.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct SeriesSample {
     /// s.
     pub time: f64,
@@ -35,8 +37,8 @@ pub struct SeriesSample {
     pub input_acceleration: f64,
     /// Porosity of the internal assembly (void area / region area).
     pub porosity: f64,
-    /// Porosity of blocks 1..6.
-    pub block_porosity: [f64; 6],
+    /// Porosity of each block (the scene's block grid, row by row from the bottom left).
+    pub block_porosity: Vec<f64>,
     /// Kinetic energy of grains and wall particles, J.
     pub kinetic_energy: f64,
     /// Mean number of force-carrying contacts (normal force not zero) per grain; a grain-frame
@@ -60,17 +62,21 @@ pub struct Region {
 }
 
 impl Region {
-    /// Block `b` (0-based: 0-1 bottom, 2-3 middle, 4-5 top; even = left).
-    pub fn block(&self, b: usize) -> Region {
-        let (col, row) = (b % 2, b / 2);
-        let xm = 0.5 * (self.x0 + self.x1);
-        let h = (self.z1 - self.z0) / 3.0;
-        Region {
-            x0: if col == 0 { self.x0 } else { xm },
-            x1: if col == 0 { xm } else { self.x1 },
-            z0: self.z0 + row as f64 * h,
-            z1: self.z0 + (row + 1) as f64 * h,
-        }
+    /// The blocks of `grid`, row by row from the bottom, left to right in a row (the paper's
+    /// 3 x 2: 0-1 bottom, 2-3 middle, 4-5 top; even = left).
+    pub fn blocks(&self, grid: BlockGrid) -> Vec<Region> {
+        // column edges interpolate between the walls (the paper's middle is (x0 + x1) / 2);
+        // row edges step up from the floor by a row's height
+        let n = grid.columns as f64;
+        let x = |k: usize| ((n - k as f64) * self.x0 + k as f64 * self.x1) / n;
+        let h = (self.z1 - self.z0) / grid.rows as f64;
+        let z = |k: usize| self.z0 + k as f64 * h;
+        (0..grid.len())
+            .map(|b| {
+                let (row, col) = (b / grid.columns, b % grid.columns);
+                Region { x0: x(col), x1: x(col + 1), z0: z(row), z1: z(row + 1) }
+            })
+            .collect()
     }
     pub fn area(&self) -> f64 {
         (self.x1 - self.x0).max(0.0) * (self.z1 - self.z0).max(0.0)
@@ -110,16 +116,14 @@ pub fn region(p: &Particles, g: &FrameGeometry, shift: f64) -> Region {
     Region { x0, x1, z0: g.floor, z1: surface_height(p, x0, x1) }
 }
 
-/// Porosity of the region and of its six blocks.
-pub fn porosity(p: &Particles, region: &Region) -> (f64, [f64; 6]) {
+/// Porosity of the region and of its blocks in `grid`.
+pub fn porosity(p: &Particles, region: &Region, grid: BlockGrid) -> (f64, Vec<f64>) {
     let mut solid = 0.0;
     for i in p.free() {
         let (c, r) = (p.position[i], p.radius[i]);
         solid += disk_rectangle_area(c.x, c.y, r, region.x0, region.x1, region.z0, region.z1);
     }
-    let blocks: [Region; 6] = std::array::from_fn(|b| region.block(b));
-    let block = region_porosity(p, &blocks);
-    (1.0 - solid / region.area(), std::array::from_fn(|b| block[b]))
+    (1.0 - solid / region.area(), region_porosity(p, &region.blocks(grid)))
 }
 
 /// Porosity of each of `regions`: the grains' areas clipped exactly to it, over its area.

@@ -148,6 +148,7 @@ pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
         allow_unstable: false,
         start: None,
         source: String::new(),
+        blocks: Default::default(),
         integrator: IntegratorName::VelocityVerlet,
     }
 }

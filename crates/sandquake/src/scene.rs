@@ -47,6 +47,8 @@ pub struct SceneSpec {
     pub start: Option<StartSection>,
     /// The case file the spec was read from, for error messages ("" for a scene from arrays).
     pub source: String,
+    /// The blocks the series' block porosity and pressure are taken over.
+    pub blocks: crate::case::BlockGrid,
 }
 
 impl SceneSpec {
@@ -77,6 +79,7 @@ impl SceneSpec {
             allow_unstable: f.simulation.allow_unstable,
             start: f.start.clone(),
             source: name.to_string(),
+            blocks: f.output.blocks,
         })
     }
 
@@ -176,6 +179,8 @@ pub struct SceneInfo {
     pub relaxed_for: f64,
     /// The unbalanced force at t = 0 ([`crate::Simulation::unbalanced_force`]).
     pub start_unbalanced_force: f64,
+    /// The blocks the series' block porosity and pressure are taken over.
+    pub blocks: crate::case::BlockGrid,
 }
 
 /// A scene ready to step: its particles, the stages whose build the time step depends on
@@ -296,6 +301,7 @@ impl Scene {
             warnings,
             relaxed_for: 0.0,
             start_unbalanced_force: f64::NAN,
+            blocks: spec.blocks,
         };
         Ok(Scene { particles, spec, info, contacts, pores })
     }

@@ -408,7 +408,7 @@ impl Simulation {
     pub fn sample(&self) -> SeriesSample {
         let p = &self.world.particles;
         let region = diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
-        let (porosity, block_porosity) = diagnostics::porosity(p, &region);
+        let (porosity, block_porosity) = diagnostics::porosity(p, &region, self.info.blocks);
         let (coordination_number, mean_normal_force) = diagnostics::contact_statistics(&self.contacts(), p.free().len());
         SeriesSample {
             time: self.world.time,
@@ -420,7 +420,7 @@ impl Simulation {
             mean_normal_force,
             surface_height: region.z1,
             pore: self.pores().map(|pores| diagnostics::PoreSample {
-                block_excess_pore_pressure: pores.block_pressure(p, &region),
+                block_excess_pore_pressure: pores.block_pressure(p, &region, self.info.blocks),
                 total_water: pores.total_water(),
                 outflow: pores.outflow(),
                 max_excess_pore_pressure: pores.pressure().iter().cloned().fold(f64::NEG_INFINITY, f64::max),

@@ -64,14 +64,16 @@ def particles(source, ax=None, arrows: bool = True, forces: bool = True, arrow_s
 
 
 def block_pressures(result: Result, title: Optional[str] = None, ylim=None):
-    """Excess pore pressure histories of blocks 1-6 (two columns, three rows: 5-6 on top)."""
+    """Excess pore pressure histories of the blocks, laid out as they sit in the ground (the
+    paper's six: two columns, three rows, 5-6 on top)."""
     if not result.saturated:
         raise ValueError(f"{result.path}: a dry run has no pore pressures")
     t = result.time
     u = result.series["block_excess_pore_pressure"]
-    fig, axes = plt.subplots(3, 2, figsize=(8, 7), sharex=True, sharey=True)
-    for b in range(6):
-        row, col = 2 - b // 2, b % 2
+    rows, cols = result.blocks
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.3 * rows + 0.1), sharex=True, sharey=True, squeeze=False)
+    for b in range(rows * cols):
+        row, col = rows - 1 - b // cols, b % cols
         ax = axes[row, col]
         ax.plot(t, u[:, b], lw=0.6, color="tab:blue")
         w = max(int(round(0.02 / (t[1] - t[0]))), 1)
@@ -85,7 +87,7 @@ def block_pressures(result: Result, title: Optional[str] = None, ylim=None):
         ax.set_xlabel("t (s)")
     for ax in axes[:, 0]:
         ax.set_ylabel("U (N/m)")
-    axes[0, 1].legend(fontsize=7, loc="upper right")
+    axes[0, -1].legend(fontsize=7, loc="upper right")
     fig.suptitle(title if title is not None else "excess pore pressure")
     fig.tight_layout()
     return fig
@@ -283,5 +285,79 @@ def resistance_curve(rows: Iterable[Tuple[float, float]], shaken_cycles: float, 
     ax.set_ylabel("amplitude (g)")
     ax.legend(fontsize=8)
     ax.set_title(title if title is not None else "liquefaction resistance")
+    fig.tight_layout()
+    return fig
+
+
+def _verification_csv(path: str):
+    """A CSV of tests/verification.rs: its comment line (units, measured values) and its
+    columns by name."""
+    import csv
+
+    with open(path) as f:
+        comment = f.readline().lstrip("# ").strip()
+        rows = list(csv.DictReader(f))
+    return comment, {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def seepage_profile(paths: Iterable[Tuple[str, str]], title: Optional[str] = None):
+    """Steady seepage through grounds (tests/verification.rs writes target/verification/
+    seepage_<case>.csv): each pore's steady excess pressure against its height, with the
+    area-weighted mean over horizontal bins, for each (label, csv path)."""
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for i, (label, path) in enumerate(paths):
+        comment, c = _verification_csv(path)
+        h, u, a = c["height"], c["pressure"], c["area"]
+        ax.plot(u, h * 1e3, ".", ms=1.5, color=f"C{i}", alpha=0.3)
+        edges = np.linspace(0.0, h.max(), 16)
+        k = np.clip(np.digitize(h, edges) - 1, 0, len(edges) - 2)
+        mean = np.array([np.average(u[k == b], weights=a[k == b]) if (k == b).any() else np.nan for b in range(len(edges) - 1)])
+        coeff = comment.split("Darcy coefficient ")[1].split(" ")[0]
+        ax.plot(mean, 0.5 * (edges[1:] + edges[:-1]) * 1e3, "o-", color=f"C{i}", label=f"{label}: k = {float(coeff):.2e} m^3/(N s)")
+    ax.set_xlabel("steady excess pressure (N/m), floor held at 1")
+    ax.set_ylabel("height above the floor (mm)")
+    ax.legend(fontsize=8)
+    ax.set_title(title if title is not None else "steady seepage: Darcy's straight line")
+    fig.tight_layout()
+    return fig
+
+
+def consolidation(path: str, title: Optional[str] = None):
+    """A rigid ground draining through its surface against Terzaghi's series (tests/
+    verification.rs writes target/verification/consolidation_<case>.csv): the network's excess
+    pressure by depth (points, row means) and the series (lines, continuous), at each time
+    factor T = c t / H^2."""
+    comment, c = _verification_csv(path)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    z = np.linspace(0.0, 1.0, 201)
+    for i, tv in enumerate(np.unique(c["time_factor"])):
+        sel = c["time_factor"] == tv
+        m = np.pi * (2 * np.arange(400) + 1) / 2.0
+        series = (2.0 / m[None, :] * np.sin(m[None, :] * z[:, None]) * np.exp(-(m ** 2)[None, :] * tv)).sum(axis=1)
+        ax.plot(series, z, color=f"C{i}", lw=1.0)
+        ax.plot(c["network"][sel], c["depth_fraction"][sel], "o", color=f"C{i}", label=f"T = {tv:.2f}")
+    ax.invert_yaxis()
+    ax.set_xlabel("U / U0")
+    ax.set_ylabel("depth below the surface / H")
+    ax.legend(fontsize=8, title="network (points), Terzaghi (lines)", title_fontsize=7)
+    ax.set_title(title if title is not None else "consolidation of a rigid ground")
+    fig.tight_layout()
+    return fig
+
+
+def undrained_porosity(path: str, title: Optional[str] = None):
+    """A sealed ground against the same ground dry under the same shaking (tests/
+    verification.rs writes target/verification/undrained_cyclic.csv): the interior porosity's
+    change of each, and the sealed pores' area strain."""
+    comment, c = _verification_csv(path)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot(c["time"], c["dry"] - c["dry"][0], "o-", label="dry: porosity change")
+    ax.plot(c["time"], c["sealed"] - c["sealed"][0], "s-", label="sealed: porosity change")
+    ax.plot(c["time"], c["pore_area_strain"], "^-", label="sealed: pore-area strain")
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("change from t = 0")
+    ax.legend(fontsize=8)
+    ax.set_title(title if title is not None else "undrained cyclic shaking")
     fig.tight_layout()
     return fig

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import h5py
 import numpy as np
@@ -35,6 +35,9 @@ class Result:
     #: The layers of the effective-stress series (`/layers`: z_bottom, z_top, depth,
     #: initial_sigma_v, surface_height), None for a run written without them.
     layers: Optional[Dict[str, object]] = None
+    #: Rows and columns of the block grid of `block_porosity` and `block_excess_pore_pressure`
+    #: (block b is row b // columns from the bottom, column b % columns from the left).
+    blocks: Tuple[int, int] = (3, 2)
 
     @property
     def time(self) -> np.ndarray:
@@ -58,6 +61,8 @@ def open_result(path: str, snapshots: bool = True) -> Result:
     with h5py.File(path, "r") as f:
         attrs = {k: _attr(v) for k, v in f.attrs.items()}
         series = {k: f["series"][k][()] for k in f["series"]}
+        s_attrs = f["series"].attrs
+        blocks = (int(s_attrs.get("block_rows", 3)), int(s_attrs.get("block_columns", 2)))
         layers = None
         if "layers" in f:
             layers = {k: f["layers"][k][()] for k in f["layers"]}
@@ -84,4 +89,4 @@ def open_result(path: str, snapshots: bool = True) -> Result:
                         pores=pores,
                     )
                 )
-    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps, layers=layers)
+    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps, layers=layers, blocks=blocks)

@@ -611,9 +611,38 @@ pub struct OutputSection {
     /// stress, r_u, porosity and coordination by depth (`/series/layer_*`); 0 for none.
     #[serde(default = "default_layers")]
     pub layers: usize,
+    /// The grid of blocks the internal region is cut into for `/series/block_porosity` and
+    /// `/series/block_excess_pore_pressure`: rows (bottom up) by columns (left to right);
+    /// block b (0-based) is row b / columns, column b % columns. The paper's 3 x 2 by default.
+    #[serde(default)]
+    pub blocks: BlockGrid,
 }
 fn default_layers() -> usize {
     5
+}
+
+/// Rows by columns of blocks over the internal region (see `OutputSection::blocks`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockGrid {
+    /// Rows of equal height, floor to free surface.
+    pub rows: usize,
+    /// Columns of equal width, wall to wall.
+    pub columns: usize,
+}
+impl Default for BlockGrid {
+    /// The paper's six blocks: three rows of two (1-2 at the bottom, 5-6 on top).
+    fn default() -> Self {
+        Self { rows: 3, columns: 2 }
+    }
+}
+impl BlockGrid {
+    pub fn len(&self) -> usize {
+        self.rows * self.columns
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 fn default_series_interval() -> f64 {
     1.0e-4
@@ -623,6 +652,6 @@ fn default_snapshot_interval() -> f64 {
 }
 impl Default for OutputSection {
     fn default() -> Self {
-        Self { series_interval: default_series_interval(), snapshot_interval: default_snapshot_interval(), layers: default_layers() }
+        Self { series_interval: default_series_interval(), snapshot_interval: default_snapshot_interval(), layers: default_layers(), blocks: BlockGrid::default() }
     }
 }

@@ -121,6 +121,12 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     }
     c.positive("output.series_interval", f.output.series_interval, "s")?;
     c.positive("output.snapshot_interval", f.output.snapshot_interval, "s")?;
+    let b = f.output.blocks;
+    for (key, n) in [("output.blocks.rows", b.rows), ("output.blocks.columns", b.columns)] {
+        if !(1..=100).contains(&n) {
+            return Err(c.err(key, format!("must be a number of blocks in [1, 100], got {n}")));
+        }
+    }
     if f.output.layers > 1000 {
         return Err(c.err("output.layers", format!("must be a number of layers in [0, 1000], got {}", f.output.layers)));
     }

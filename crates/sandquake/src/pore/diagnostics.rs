@@ -20,12 +20,10 @@ impl PoreStage {
         sum.iter().zip(&w).map(|(s, w)| s / *w).collect()
     }
 
-    /// Area-weighted mean excess pressure of the pores whose centroid lies in each of the six
-    /// blocks of `region` (N/m); 0 for a block without pores.
-    pub fn block_pressure(&self, p: &Particles, region: &Region) -> [f64; 6] {
-        let blocks: [Region; 6] = std::array::from_fn(|b| region.block(b));
-        let u = self.region_pressure(p, &blocks);
-        std::array::from_fn(|b| u[b])
+    /// Area-weighted mean excess pressure of the pores whose centroid lies in each block of
+    /// `region` cut by `grid` (N/m); 0 for a block without pores.
+    pub fn block_pressure(&self, p: &Particles, region: &Region, grid: crate::case::BlockGrid) -> Vec<f64> {
+        self.region_pressure(p, &region.blocks(grid))
     }
 
     /// Area-weighted mean excess pressure of the pores whose centroid lies in each of
