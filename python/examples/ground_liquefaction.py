@@ -13,6 +13,7 @@ then; the r_u at the end of shaking and at the end; and the settlement. It draws
 - `<case>_profiles.png`: r_u and sigma'_v / sigma'_v0 against depth at five times;
 - `<case>_pore_pressure.png`: the pores coloured by excess pressure at the start, at the largest
   r_u and at the end;
+- `<case>_force_chains.png`: the same with the normal-force chains over them, on one width scale;
 - `ground_settlement.png`: the settlement of every case;
 - `ground_generation.png`: r_u of the layer that liquefies against N / N_L, beside Seed et al.
   (1975), for every case that reaches r_u = 0.95.
@@ -102,6 +103,14 @@ def main() -> None:
                 plot.pore_pressure_field(s, ax=fig.add_subplot(1, 3, i + 1), vmax=vmax)
             fig.tight_layout()
             fig.savefig(out / f"{name}_pore_pressure.png", dpi=110)
+            # the force chains over the pressures, one width scale for the three (the largest
+            # contact force at the start: 3 points)
+            scale = float(np.abs(snaps[0].normal_force).max())
+            fig = plot.plt.figure(figsize=(16, 4.2))
+            for i, (s, when) in enumerate(zip(snaps, ["before shaking", "at the largest r_u", "at the end"])):
+                plot.pore_pressure_field(s, ax=fig.add_subplot(1, 3, i + 1), vmax=vmax, force_scale=scale, title=f"{when}: t = {s.time:.2f} s")
+            fig.tight_layout()
+            fig.savefig(out / f"{name}_force_chains.png", dpi=110)
         if info["r_u_max"] >= 0.95:
             generation.append((name, r, info["layer"], a.frequency, 0.0))
     plot.settlement(loaded).savefig(out / "ground_settlement.png", dpi=110)

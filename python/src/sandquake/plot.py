@@ -6,9 +6,13 @@
 - `layer_r_u`: the pore-pressure ratio r_u of each layer over time, and as a depth-time map;
 - `r_u_profiles`: r_u and the effective stress against depth at chosen times;
 - `settlement`: the surface settlement of one or more runs;
-- `pore_pressure_field`: a snapshot's pores coloured by excess pressure, with the grains;
+- `pore_pressure_field`: a snapshot's pores coloured by excess pressure, with the grains (and
+  the force chains);
 - `generation_curve`: r_u of a layer against the number of cycles over those to liquefaction,
-  beside Seed et al. (1975)'s curve.
+  beside Seed et al. (1975)'s curve (`cycles_to_liquefaction` counts them);
+- `resistance_curve`: cycles to liquefaction against the shaking's amplitude;
+- `seepage_profile`, `consolidation`, `undrained_porosity`: the pore-water verification figures,
+  from the CSVs `tests/verification.rs` writes.
 
 Every function draws into a new figure (or the given axes) and returns the figure; it never
 opens a window (the Agg backend works without a display).
@@ -38,9 +42,23 @@ def _state(source) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.n
     return source.positions, source.velocities, source.radii, source.kinds, c["i"], c["j"], c["normal_force"], source.time
 
 
-def particles(source, ax=None, arrows: bool = True, forces: bool = True, arrow_scale: Optional[float] = None, title: Optional[str] = None):
+def _force_chains(ax, pos_mm: np.ndarray, ci: np.ndarray, cj: np.ndarray, fn: np.ndarray, force_scale: Optional[float], color=None) -> None:
+    """Normal-force chains: a line between the centres of each contact, 3 points wide at
+    `force_scale` (N; the largest force when None), red in compression, blue in tension (or all
+    `color`)."""
+    if not len(fn):
+        return
+    scale = force_scale if force_scale is not None else max(np.abs(fn).max(), 1e-300)
+    segs = np.stack([pos_mm[ci], pos_mm[cj]], axis=1)
+    colors = color if color is not None else np.where(fn >= 0, "tab:red", "tab:blue")
+    ax.add_collection(LineCollection(segs, linewidths=np.minimum(3.0 * np.abs(fn) / scale, 6.0), colors=colors))
+
+
+def particles(source, ax=None, arrows: bool = True, forces: bool = True, arrow_scale: Optional[float] = None, title: Optional[str] = None, force_scale: Optional[float] = None):
     """Particles of a snapshot (or a live Simulation): grains grey, frame dark; velocity
-    arrows (grains); normal-force chains as lines between centres, width proportional to force."""
+    arrows (grains); normal-force chains as lines between centres, width proportional to force
+    (3 points at `force_scale` N, the largest force when None: give one scale to compare
+    snapshots)."""
     pos, vel, rad, kind, ci, cj, fn, t = _state(source)
     fig = ax.figure if ax is not None else plt.figure(figsize=(6, 6))
     ax = ax if ax is not None else fig.add_subplot(111)
@@ -48,10 +66,8 @@ def particles(source, ax=None, arrows: bool = True, forces: bool = True, arrow_s
     circles = [Circle((x, z), r * 1e3) for (x, z), r in zip(pos_mm, rad)]
     colors = np.where(kind == 0, "0.8", "0.35")
     ax.add_collection(PatchCollection(circles, facecolors=colors, edgecolors="0.5", linewidths=0.3))
-    if forces and len(fn):
-        segs = np.stack([pos_mm[ci], pos_mm[cj]], axis=1)
-        w = 3.0 * np.abs(fn) / max(np.abs(fn).max(), 1e-300)
-        ax.add_collection(LineCollection(segs, linewidths=w, colors=np.where(fn >= 0, "tab:red", "tab:blue")))
+    if forces:
+        _force_chains(ax, pos_mm, ci, cj, fn, force_scale)
     if arrows:
         g = kind == 0
         ax.quiver(pos_mm[g, 0], pos_mm[g, 1], vel[g, 0], vel[g, 1], color="tab:green", scale=arrow_scale, width=0.003)
@@ -198,9 +214,11 @@ def settlement(results: Iterable[Tuple[str, Result]], title: Optional[str] = Non
     )
 
 
-def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = None, title: Optional[str] = None):
+def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = None, title: Optional[str] = None, force_scale: Optional[float] = None):
     """A snapshot's pores as polygons coloured by excess pressure (N/m), the grains outlined. (A
-    pore of several boundary loops, a rare merged shape, is drawn as one polygon through them.)"""
+    pore of several boundary loops, a rare merged shape, is drawn as one polygon through them.)
+    With `force_scale` (N) the normal-force chains are drawn over them in black, 3 points wide at
+    that force (give one scale to compare snapshots)."""
     from matplotlib.collections import PolyCollection
 
     if snapshot.pores is None:
@@ -217,6 +235,8 @@ def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = Non
     ax.add_collection(pc)
     circles = [Circle((x, z), r * 1e3) for (x, z), r in zip(pos_mm, snapshot.radius)]
     ax.add_collection(PatchCollection(circles, facecolors="none", edgecolors="0.3", linewidths=0.2))
+    if force_scale is not None:
+        _force_chains(ax, pos_mm, snapshot.contact_i, snapshot.contact_j, snapshot.normal_force, force_scale, color="k")
     fig.colorbar(pc, ax=ax, label="excess pore pressure (N/m)")
     ax.set_aspect("equal")
     ax.autoscale_view()
