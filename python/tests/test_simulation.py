@@ -15,7 +15,8 @@ def test_arrays_have_shapes_dtypes_and_units(paper):
     assert grains.sum() == 192 and np.all(np.diff(s.kinds) >= 0)
     # metres: radii 0.8-1.25 mm, the box 32 mm wide
     assert 0.8e-3 <= s.radii[grains].min() and s.radii[grains].max() <= 1.25e-3
-    assert 0.0 <= s.positions[:, 0].min() and s.positions[:, 0].max() <= 0.0321
+    # (the laminar walls rest against their springs after the start's relaxation: within 1 um)
+    assert -1e-6 <= s.positions[:, 0].min() and s.positions[:, 0].max() <= 0.0321 + 1e-6
     assert s.dt == 1e-6 and s.time == 0.0 and s.duration == pytest.approx(0.2)
     c = s.contacts()
     assert set(c) == {"i", "j", "normal_force", "tangential_force"}
