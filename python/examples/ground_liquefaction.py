@@ -65,6 +65,18 @@ def summarise(name: str, r: results.Result, frequency: float, shaking: float) ->
         )
     h = s["surface_height"]
     print(f"  settlement: {(h[0] - h[k_end_shake]) * 1e3:.3f} mm at the end of shaking, {(h[0] - h[-1]) * 1e3:.3f} mm at the end; porosity {s['porosity'][-1]:.4f} at the end")
+    if r.snapshots:
+        # coordination of the whole ground counting every touching contact, and only those that
+        # carry at least a tenth (a hundredth) of the start's mean contact force
+        f0 = r.snapshots[0].normal_force
+        f0 = f0[f0 > 0].mean()
+        line = []
+        for snap in r.snapshots:
+            grains = (snap.kind == 0).sum()
+            ends = lambda m: ((snap.kind[snap.contact_i[m]] == 0).sum() + (snap.kind[snap.contact_j[m]] == 0).sum()) / grains  # noqa: E731
+            fn = snap.normal_force
+            line.append(f"{snap.time:.1f} s: {ends(fn > 0):.2f} / {ends(fn > 0.1 * f0):.2f} / {ends(fn > 0.01 * f0):.2f}")
+        print("  coordination, all touching / carrying >= 0.1 / >= 0.01 of the start's mean force: " + "; ".join(line))
     print(f"  wall time {r.attrs.get('wall_time_s', float('nan')):.0f} s, {r.attrs.get('threads')} threads")
     return {"r_u_max": best[0], "layer": best[1], "k": best[2]}
 
