@@ -42,3 +42,20 @@ def test_drainage_scan_high_pass_removes_a_constant_and_blanks_the_ends():
     # a sine with exactly one period per window has zero running mean: the high pass keeps it
     inner = ~np.isnan(y)
     assert np.allclose(y[inner], (x - 3.0)[inner], atol=2e-2)
+
+
+def test_resistance_curve_variant_changes_the_amplitude_and_durations_of_their_sections_only(tmp_path):
+    rc = load("resistance_curve")
+    case = ROOT / "cases" / "ground" / "small_loose_sine.toml"
+    path = rc.variant(case, 4.5, 20, tmp_path)
+    text = path.read_text()
+    import tomllib
+
+    parsed = tomllib.loads(text)
+    assert parsed["motion"]["amplitude"] == 4.5
+    # 20 cycles at 10 Hz: 2 s of shaking, and the run ends with it
+    assert parsed["motion"]["duration"] == 2.0 and parsed["simulation"]["duration"] == 2.0
+    assert parsed["packing"]["file"] == str((ROOT / "cases" / "ground" / "packing_small_loose.toml").resolve())
+    # everything else as in the case, comments included
+    assert parsed["water"] == tomllib.loads(case.read_text())["water"]
+    assert "frequency = 10.0            # Hz" in text
