@@ -201,9 +201,11 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
 fn a_start_shorter_than_the_saturated_relaxation_is_refused_before_any_work() {
     // case 1 relaxes 0.02 s under buoyant weight before its pores close; a [start] that may
     // relax only 0.01 s could never end
-    expect_key(variant_of("case1.toml", "[motion]", "[start]\nmax_time = 0.01\n\n[motion]"), "start.max_time", "water.initial_relaxation");
-    expect_key(variant_of("case1.toml", "[motion]", "[start]\nunbalanced_force = 2.0\n\n[motion]"), "start.unbalanced_force", "got 2");
-    expect_key(variant_of("case1.toml", "[motion]", "[start]\nbound = 1e-3\n\n[motion]"), "start.bound", "unknown field");
+    let start = "max_time = 1.0              # s of relaxation at most";
+    expect_key(variant_of("case1.toml", start, "max_time = 0.01"), "start.max_time", "water.initial_relaxation");
+    expect_key(variant_of("case1.toml", start, "max_time = 1.0\nunbalanced_force_ = 2.0"), "start.unbalanced_force_", "unknown field");
+    expect_key(variant_of("case1.toml", "unbalanced_force = 1.0e-3", "unbalanced_force = 2.0"), "start.unbalanced_force", "got 2");
+    expect_key(variant_of("case1.toml", start, "max_time = 1.0\nbound = 1e-3"), "start.bound", "unknown field");
 }
 
 #[test]
@@ -213,4 +215,61 @@ fn a_block_grid_outside_one_to_a_hundred_is_refused_naming_its_key() {
     expect_key(grid("{ rows = 3, columns = 101 }"), "output.blocks.columns", "[1, 100]");
     expect_key(grid("{ rows = 3, colums = 2 }"), "output.blocks.colums", "unknown field");
     assert!(grid("{ rows = 4, columns = 3 }").is_ok());
+}
+
+#[test]
+fn an_unwritable_output_is_refused_before_the_packing_is_settled() {
+    // a packing of its own (no cache yet) and a case on it, in a fresh directory
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let base = cases_dir().join("paper");
+    let packing = std::fs::read_to_string(base.join("packing.toml")).unwrap();
+    std::fs::write(dir.join("packing.toml"), packing).unwrap();
+    std::fs::copy(base.join("case2.toml"), dir.join("case2.toml")).unwrap();
+    for (out, want) in [(dir.join("missing/out.h5"), "does not exist"), (dir.to_path_buf(), "is a directory")] {
+        let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
+        let err = sandquake_run::run(&dir.join("case2.toml"), &opts, Default::default()).unwrap_err();
+        match &err {
+            sandquake::Error::Io { path, message } => {
+                assert_eq!(path, &out.display().to_string());
+                assert!(message.contains(want), "{message}");
+            }
+            other => panic!("expected an I/O error naming the output, got {other:?}"),
+        }
+    }
+    // nothing was settled: no cache beside the packing
+    assert!(!dir.join(".sandquake-cache").exists(), "the packing was settled before the output was checked");
+}
+
+#[test]
+fn check_reads_a_packing_file_as_a_packing_file() {
+    let text = sandquake_cli::check(&cases_dir().join("stress/packing_dense.toml")).unwrap();
+    assert!(text.starts_with("packing file ") && text.contains(": ok"), "{text}");
+    assert!(text.contains("192 (dense)") && text.contains("17 bottom particles"), "{text}");
+    // and a bad one is refused naming its key
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.toml");
+    let good = std::fs::read_to_string(cases_dir().join("stress/packing_dense.toml")).unwrap();
+    std::fs::write(&bad, good.replace("particles = 192", "particles = 192\ncolour = 3")).unwrap();
+    match sandquake_cli::check(&bad) {
+        Err(sandquake::Error::Case { key, .. }) => assert_eq!(key, "packing.colour"),
+        other => panic!("expected a case error, got {other:?}"),
+    }
+}
+
+#[test]
+fn the_output_size_estimate_is_near_the_written_file_and_a_disk_too_small_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("case1.h5");
+    let case = Case::from_path(&cases_dir().join("paper/case1.toml")).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
+    sandquake_run::run(&cases_dir().join("paper/case1.toml"), &opts, Default::default()).unwrap();
+    let written = std::fs::metadata(&out).unwrap().len() as f64;
+    let estimate = sandquake_io::preflight::estimated_output_bytes(&case, 0.02) as f64;
+    eprintln!("case 1, 0.02 s: estimated {estimate:.0} B, written {written:.0} B");
+    // an estimate for a disk check, from the case alone: within a factor of 1.5 either way
+    assert!(estimate / written > 1.0 / 1.5 && estimate / written < 1.5, "{estimate} against {written}");
+    let err = sandquake_io::preflight::check_output_space(&out, u64::MAX / 4).unwrap_err();
+    assert!(err.to_string().contains("free some space") && err.to_string().contains("output.snapshot_interval"), "{err}");
+    assert!(sandquake_io::preflight::check_output_space(&out, 1000).is_ok());
 }

@@ -3,7 +3,7 @@
 
 use sandquake::case::Case;
 use sandquake::{bench_scene, Error, Simulation};
-use sandquake_io::load_or_settle;
+use sandquake_io::{load_or_settle, preflight};
 pub use sandquake_run::{convergence, run, settle_progress, RunOptions, RunReport};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -19,8 +19,12 @@ pub fn exit_code(e: &Error) -> u8 {
     }
 }
 
-/// Validates a case; returns the scene summary and its time-step limits.
+/// Validates a case (or a packing file); returns the scene summary and its time-step limits.
 pub fn check(path: &Path) -> sandquake::Result<String> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
+    if is_packing_file(&text) {
+        return check_packing(path, &text);
+    }
     let mut o = String::new();
     let case = Case::from_path(path)?;
     let (packing, built) = load_or_settle(&case, 1, settle_progress(false))?;
@@ -88,9 +92,52 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
         info.dt / info.binding.dt_max
     );
     let _ = writeln!(o, "  steps        {}", (f.simulation.duration / info.dt).round() as u64);
+    let bytes = preflight::estimated_output_bytes(&case, f.simulation.duration);
+    let out_dir = std::env::current_dir().unwrap_or_default();
+    let _ = writeln!(
+        o,
+        "  output       about {} for the whole run ({} series samples, {} snapshots){}",
+        preflight::human_bytes(bytes),
+        (f.simulation.duration / f.output.series_interval).floor() as u64 + 1,
+        (f.simulation.duration / f.output.snapshot_interval).floor() as u64 + 2,
+        match preflight::free_bytes(&out_dir) {
+            Some(free) => format!("; {} free here ({})", preflight::human_bytes(free), out_dir.display()),
+            None => String::new(),
+        }
+    );
     for w in &info.warnings {
         let _ = writeln!(o, "  warning      {w}");
     }
+    Ok(o)
+}
+
+/// Whether `text` is a packing file (a `[settle]` table and no `[simulation]`) rather than a
+/// case.
+fn is_packing_file(text: &str) -> bool {
+    text.parse::<toml::Table>().is_ok_and(|t| t.contains_key("settle") && !t.contains_key("simulation"))
+}
+
+/// `check` on a packing file: its schema and values, what it makes, and whether it is settled.
+fn check_packing(path: &Path, text: &str) -> sandquake::Result<String> {
+    let name = path.display().to_string();
+    let p = sandquake::case::parse_packing_file(text, &name)?;
+    let mut o = String::new();
+    let _ = writeln!(o, "packing file {name}: ok");
+    let _ = writeln!(
+        o,
+        "  grains       {} ({}), radii log-normal around {:e} m (sd of ln r {}), clipped to [{:e}, {:e}] m, seed {}",
+        p.packing.particles, p.packing.name, p.packing.radius_median, p.packing.radius_log_sd, p.packing.radius_min, p.packing.radius_max, p.packing.seed
+    );
+    let _ = writeln!(o, "  frame        {} bottom particles, {} per wall, radius {:e} m, wall spacing {:e} m", p.frame.bottom_particles, p.frame.wall_particles, p.frame.radius, p.frame.wall_spacing);
+    let s = &p.settle;
+    let _ = writeln!(
+        o,
+        "  settle       dropped under {} m/s^2 at dt {:e} s (k_n {:e}, k_t {:e} N/m, friction {}), until the rms speed is below {:e} m/s, from {} s to at most {} s",
+        s.gravity, s.dt, s.normal_stiffness, s.tangential_stiffness, s.friction, s.rms_speed_threshold, s.min_time, s.max_time
+    );
+    let cache = sandquake_io::packing_cache::packing_cache_path(path, &p);
+    let _ = writeln!(o, "  settled      {}", if cache.exists() { format!("cached: {}", cache.display()) } else { format!("not yet: the first case run or checked on it settles it into {}", cache.display()) });
+    let _ = writeln!(o, "  (a packing file is the start cases name in `packing.file`; `sandquake check` a case to see its scene)");
     Ok(o)
 }
 

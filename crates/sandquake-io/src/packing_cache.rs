@@ -61,8 +61,13 @@ pub fn read_packing(path: &Path) -> Result<(PackingState, String)> {
 
 /// Where the settled state of a case's packing is cached.
 pub fn cache_path(case: &Case) -> PathBuf {
-    let dir = case.packing_path.parent().map(Path::to_path_buf).unwrap_or_default().join(".sandquake-cache");
-    dir.join(format!("{}-{}.h5", case.packing.packing.name, packing::cache_key(&case.packing)))
+    packing_cache_path(&case.packing_path, &case.packing)
+}
+
+/// Where the settled state of the packing file at `packing_path` is cached.
+pub fn packing_cache_path(packing_path: &Path, packing: &sandquake::case::PackingFile) -> PathBuf {
+    let dir = packing_path.parent().map(Path::to_path_buf).unwrap_or_default().join(".sandquake-cache");
+    dir.join(format!("{}-{}.h5", packing.packing.name, packing::cache_key(packing)))
 }
 
 /// The settled packing of a case: from the cache when its key matches, otherwise dropped and

@@ -12,7 +12,7 @@ use sandquake::layers::LayerGrid;
 use sandquake::scene::SceneSpec;
 use sandquake::simulation::Start;
 use sandquake::{Error, Simulation};
-use sandquake_io::{load_or_settle, OutputWriter, RunStatus};
+use sandquake_io::{load_or_settle, preflight, OutputWriter, RunStatus};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -59,14 +59,13 @@ pub fn settle_progress(quiet: bool) -> impl FnMut(f64, f64) {
 
 /// The case, its settled packing (loaded or settled and cached) and its simulation at t = 0.
 pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Simulation)> {
-    let (case, packing, _, sim) = prepare_start(path, threads, quiet)?;
+    let (case, packing, _, sim) = prepare_start(Case::from_path(path)?, threads, quiet)?;
     Ok((case, packing, sim))
 }
 
 /// [`prepare`], with the start the simulation was built from (the packing relaxed and its
 /// contact histories, when the case relaxes before t = 0).
-fn prepare_start(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Start<'static>, Simulation)> {
-    let case = Case::from_path(path)?;
+fn prepare_start(case: Case, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Start<'static>, Simulation)> {
     if !quiet {
         eprintln!("packing {} ({})", case.packing.packing.name, case.packing_path.display());
     }
@@ -95,12 +94,17 @@ fn report_start(sim: &Simulation) {
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
 pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
     let RunOptions { output, until, threads, quiet, summary, timings, estimate_error } = opts.clone();
-    // Everything is validated before the output file is touched, so a bad case loses nothing.
-    let (case, _, start, mut sim) = prepare_start(path, threads, quiet)?;
+    // Everything is validated before the output file is touched, so a bad case loses nothing;
+    // the output path and the disk's space before the packing is settled.
+    let case = Case::from_path(path)?;
     let duration = until.unwrap_or(case.file.simulation.duration);
     if !(duration > 0.0) {
         return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {duration}")));
     }
+    let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
+    preflight::check_output_path(&out)?;
+    preflight::check_output_space(&out, preflight::estimated_output_bytes(&case, duration))?;
+    let (case, _, start, mut sim) = prepare_start(case, threads, quiet)?;
     for w in &sim.info().warnings {
         eprintln!("warning: {w}");
     }
@@ -109,7 +113,6 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     }
     // the error estimate starts from the run's own start (the saturated relaxation done once)
     let start = estimate_error.map(|_| start);
-    let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     let dt = sim.dt();
     let total = (duration / dt).round() as u64;
     let every = |interval: f64| ((interval / dt).round() as u64).max(1);

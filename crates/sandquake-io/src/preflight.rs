@@ -1,0 +1,101 @@
+//! What a run checks before any work: that its output can be written where it goes, and that the
+//! disk there can hold what it will write.
+
+use sandquake::case::Case;
+use sandquake::Error;
+use std::path::Path;
+
+/// Refuses an output path that cannot be written: a missing directory, a directory in the
+/// way, a directory without write permission. Nothing is written to the path itself (an
+/// existing file there is kept until the run starts writing); a probe file is created and
+/// removed beside it.
+pub fn check_output_path(out: &Path) -> sandquake::Result<()> {
+    let io = |message: String| Error::Io { path: out.display().to_string(), message };
+    if out.is_dir() {
+        return Err(io("is a directory: give -o the path of the HDF5 file to write".into()));
+    }
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(io(format!("the output directory {} does not exist: create it first, or give -o a path in an existing directory", dir.display())));
+    }
+    let probe = dir.join(format!(".sandquake-write-check-{}", std::process::id()));
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(io(format!("cannot write in {}: {e}", dir.display()))),
+    }
+}
+
+/// The size the run's output file will reach, bytes: an estimate from the case alone (before
+/// the packing is settled): the series' rows and columns, and per snapshot the particles, about
+/// two contacts a particle and, saturated, 1.6 pores a grain (the paper's packing and the
+/// grounds have 1.5-1.6), at 8 bytes a number, with 5 % for HDF5's own structure.
+pub fn estimated_output_bytes(case: &Case, duration: f64) -> u64 {
+    let out = &case.file.output;
+    let rows = (duration / out.series_interval).floor() + 2.0;
+    let snapshots = (duration / out.snapshot_interval).floor() + 2.0;
+    let blocks = out.blocks.len() as f64;
+    let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
+    let layers = out.layers as f64 * if saturated { 7.0 } else { 5.0 };
+    let columns = 7.0 + blocks + if saturated { 3.0 + blocks } else { 0.0 } + layers;
+    let pk = &case.packing;
+    let grains = pk.packing.particles as f64;
+    let n = grains + (pk.frame.bottom_particles + 2 * pk.frame.wall_particles) as f64;
+    let (contacts, pores) = (2.0 * n, if saturated { 1.6 * grains } else { 0.0 });
+    // positions and velocities (2 each), angular velocity, radius; kind (1 byte); contacts: two
+    // u32 ends and two forces; pores: area, water, pressure, centroid (2), a polygon of about
+    // six u32 corners and its offset
+    let per_snapshot = n * 6.0 * 8.0 + n + contacts * (2.0 * 4.0 + 2.0 * 8.0) + pores * (5.0 * 8.0 + 7.0 * 4.0);
+    (1.05 * (rows * columns * 8.0 + snapshots * per_snapshot)) as u64
+}
+
+/// Free space for an unprivileged writer on the file system holding `dir`, bytes (None where
+/// it cannot be asked).
+pub fn free_bytes(dir: &Path) -> Option<u64> {
+    #[cfg(unix)]
+    {
+        let s = nix::sys::statvfs::statvfs(dir).ok()?;
+        Some(s.blocks_available() as u64 * s.fragment_size() as u64)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        None
+    }
+}
+
+/// Refuses a run whose output would not fit on the disk it goes to (with 10 % to spare).
+pub fn check_output_space(out: &Path, bytes: u64) -> sandquake::Result<()> {
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match free_bytes(dir) {
+        Some(free) if (bytes as f64) * 1.1 > free as f64 => Err(Error::Io {
+            path: out.display().to_string(),
+            message: format!(
+                "the output needs about {} and {} has {} free: free some space, write elsewhere (-o), or write less (output.series_interval, output.snapshot_interval, --until)",
+                human_bytes(bytes),
+                dir.display(),
+                human_bytes(free)
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Bytes for a person: "12.3 MB".
+pub fn human_bytes(b: u64) -> String {
+    let b = b as f64;
+    match b {
+        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        b if b >= 1e6 => format!("{:.1} MB", b / 1e6),
+        b if b >= 1e3 => format!("{:.1} kB", b / 1e3),
+        b => format!("{b:.0} B"),
+    }
+}
