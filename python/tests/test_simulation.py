@@ -157,3 +157,32 @@ def test_ctrl_c_stops_a_run_cleanly_between_chunks(paper):
     assert 1000 <= steps <= 1500
     s.step(100)  # the simulation is intact and goes on
     assert s.steps == steps + 100
+
+
+def test_array_properties_are_read_only_so_no_write_is_lost(paper):
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    for name in ["positions", "velocities", "angular_velocities", "radii", "kinds", "forces", "fixed"]:
+        a = getattr(s, name)
+        assert not a.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = a[1]
+    for key, a in s.contacts().items():
+        assert not a.flags.writeable, key
+    # a write goes through a setter; a copy is the user's to change
+    v = s.velocities.copy()
+    v[0] = [0.01, 0.0]
+    s.set_velocities(v)
+    assert s.velocities[0, 0] == 0.01
+
+
+def test_argument_errors_are_value_errors_and_no_builtin_is_shadowed(paper):
+    assert issubclass(sandquake.ArgumentError, ValueError) and issubclass(sandquake.ArgumentError, sandquake.SandquakeError)
+    s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
+    with pytest.raises(ValueError, match=r"\(N, 2\)"):
+        s.set_velocities(np.zeros((3, 3)))
+    # the interrupt error has its own name: Python's InterruptedError (an OSError) is not shadowed
+    assert issubclass(sandquake.RunInterrupted, sandquake.SandquakeError)
+    assert "InterruptedError" not in sandquake.__all__ and not hasattr(sandquake, "InterruptedError")
+    namespace: dict = {}
+    exec("from sandquake import *", namespace)
+    assert "InterruptedError" not in namespace

@@ -4,7 +4,9 @@
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::PyException;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyType;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sandquake::case::{parse_case_file, Case};
@@ -18,8 +20,43 @@ create_exception!(_native, CaseError, SandquakeError, "A case file or setting is
 create_exception!(_native, UnstableError, SandquakeError, "A setting would make the explicit scheme unstable.");
 create_exception!(_native, BlowUpError, SandquakeError, "The run blew up; the message names step, time, particle and quantity.");
 create_exception!(_native, InputError, SandquakeError, "An input file could not be read.");
-create_exception!(_native, ArgumentError, SandquakeError, "Arguments that do not fit (lengths, indices, values).");
-create_exception!(_native, InterruptedError, SandquakeError, "The run was interrupted.");
+create_exception!(_native, RunInterrupted, SandquakeError, "The run was interrupted (Ctrl-C); what it wrote is kept.");
+
+/// `ArgumentError(SandquakeError, ValueError)`: arguments that do not fit (lengths, indices,
+/// values). A ValueError too, as numpy's own argument errors are; made once per interpreter
+/// (pyo3's exception macro takes one base).
+static ARGUMENT_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn argument_error_type(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    ARGUMENT_ERROR
+        .get_or_try_init(py, || {
+            let bases = (py.get_type::<SandquakeError>(), py.get_type::<PyValueError>());
+            let namespace = PyDict::new(py);
+            namespace.set_item("__doc__", "Arguments that do not fit (lengths, indices, values); a ValueError too.")?;
+            namespace.set_item("__module__", "sandquake._native")?;
+            let made = py.import("builtins")?.getattr("type")?.call1(("ArgumentError", bases, namespace))?;
+            Ok::<Py<PyType>, PyErr>(made.cast_into::<PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
+
+/// An [`argument_error_type`] error with `msg`.
+fn argument_error(msg: impl Into<String>) -> PyErr {
+    let msg = msg.into();
+    Python::attach(|py| match argument_error_type(py) {
+        Ok(t) => PyErr::from_type(t.clone(), msg),
+        Err(e) => e,
+    })
+}
+
+/// A numpy array made read-only: a property's array is a copy of the state, so a write into
+/// it would be lost; numpy refuses it instead (the setters change the state).
+fn frozen<'py, T>(a: Bound<'py, T>) -> Bound<'py, T> {
+    if let Ok(flags) = a.as_any().getattr("flags") {
+        let _ = flags.setattr("writeable", false);
+    }
+    a
+}
 
 fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
@@ -28,20 +65,20 @@ fn to_py(e: Error) -> PyErr {
         Error::Unstable(_) => UnstableError::new_err(msg),
         Error::BlowUp { .. } => BlowUpError::new_err(msg),
         Error::Io { .. } => InputError::new_err(msg),
-        Error::InvalidArgument(_) => ArgumentError::new_err(msg),
-        Error::Interrupted { .. } => InterruptedError::new_err(msg),
+        Error::InvalidArgument(_) => argument_error(msg),
+        Error::Interrupted { .. } => RunInterrupted::new_err(msg),
     }
 }
 
 fn vec2_array<'py>(py: Python<'py>, v: &[Vec2]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y]).collect();
-    PyArray1::from_vec(py, flat).reshape([v.len(), 2]).expect("reshape to (n, 2)")
+    frozen(PyArray1::from_vec(py, flat).reshape([v.len(), 2]).expect("reshape to (n, 2)"))
 }
 
 fn read_vec2(a: &PyReadonlyArray2<f64>, what: &str) -> PyResult<Vec<Vec2>> {
     let shape = a.shape();
     if shape.len() != 2 || shape[1] != 2 {
-        return Err(ArgumentError::new_err(format!("{what} must have shape (N, 2), got {shape:?}")));
+        return Err(argument_error(format!("{what} must have shape (N, 2), got {shape:?}")));
     }
     let v = a.as_array();
     Ok((0..shape[0]).map(|i| Vec2::new(v[[i, 0]], v[[i, 1]])).collect())
@@ -101,10 +138,10 @@ impl Simulation {
         let role: Vec<Role> = kinds
             .as_array()
             .iter()
-            .map(|&k| Role::from_code(k).ok_or_else(|| ArgumentError::new_err(format!("kind {k}: allowed are 0 (grain), 1 (wall), 2 (bottom)"))))
+            .map(|&k| Role::from_code(k).ok_or_else(|| argument_error(format!("kind {k}: allowed are 0 (grain), 1 (wall), 2 (bottom)"))))
             .collect::<PyResult<_>>()?;
         if radius.len() != position.len() || role.len() != position.len() {
-            return Err(ArgumentError::new_err(format!(
+            return Err(argument_error(format!(
                 "positions ({}), radii ({}) and kinds ({}) must have the same length",
                 position.len(),
                 radius.len(),
@@ -205,18 +242,18 @@ impl Simulation {
     /// Angular velocities, (N,) rad/s.
     #[getter]
     fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.world().particles.angular_velocity)
+        frozen(PyArray1::from_slice(py, &self.inner.world().particles.angular_velocity))
     }
     /// Radii, (N,) m.
     #[getter]
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.world().particles.radius)
+        frozen(PyArray1::from_slice(py, &self.inner.world().particles.radius))
     }
     /// Kinds, (N,) uint8: 0 grain, 1 laminar wall, 2 moves with the ground.
     #[getter]
     fn kinds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         let k: Vec<u8> = self.inner.world().particles.kind.iter().map(|k| k.code()).collect();
-        PyArray1::from_vec(py, k)
+        frozen(PyArray1::from_vec(py, k))
     }
     /// Forces of the last step, (N, 2) N.
     #[getter]
@@ -227,17 +264,17 @@ impl Simulation {
     #[getter]
     fn fixed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
         let p = &self.inner.world().particles;
-        PyArray1::from_vec(py, (0..p.len()).map(|i| p.is_fixed(i)).collect())
+        frozen(PyArray1::from_vec(py, (0..p.len()).map(|i| p.is_fixed(i)).collect()))
     }
     /// Force-carrying contacts: dict of i, j (uint32), normal_force, tangential_force (N).
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self.inner.contacts();
         let k: Vec<usize> = (0..c.pairs.len()).filter(|&k| c.normal_force[k] != 0.0).collect();
         let d = PyDict::new(py);
-        d.set_item("i", PyArray1::from_vec(py, k.iter().map(|&k| c.pairs[k][0]).collect()))?;
-        d.set_item("j", PyArray1::from_vec(py, k.iter().map(|&k| c.pairs[k][1]).collect()))?;
-        d.set_item("normal_force", PyArray1::from_vec(py, k.iter().map(|&k| c.normal_force[k]).collect()))?;
-        d.set_item("tangential_force", PyArray1::from_vec(py, k.iter().map(|&k| c.tangential_force[k]).collect()))?;
+        d.set_item("i", frozen(PyArray1::from_vec(py, k.iter().map(|&k| c.pairs[k][0]).collect())))?;
+        d.set_item("j", frozen(PyArray1::from_vec(py, k.iter().map(|&k| c.pairs[k][1]).collect())))?;
+        d.set_item("normal_force", frozen(PyArray1::from_vec(py, k.iter().map(|&k| c.normal_force[k]).collect())))?;
+        d.set_item("tangential_force", frozen(PyArray1::from_vec(py, k.iter().map(|&k| c.tangential_force[k]).collect())))?;
         Ok(d)
     }
     /// The pores (saturated scenes with pore pressure), or None: dict of area (m^2), water
@@ -245,13 +282,13 @@ impl Simulation {
     fn pores<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(p) = self.inner.pores() else { return Ok(None) };
         let d = PyDict::new(py);
-        d.set_item("area", PyArray1::from_slice(py, p.area()))?;
-        d.set_item("water", PyArray1::from_slice(py, p.water()))?;
-        d.set_item("pressure", PyArray1::from_slice(py, p.pressure()))?;
+        d.set_item("area", frozen(PyArray1::from_slice(py, p.area())))?;
+        d.set_item("water", frozen(PyArray1::from_slice(py, p.water())))?;
+        d.set_item("pressure", frozen(PyArray1::from_slice(py, p.pressure())))?;
         d.set_item("centroid", vec2_array(py, &p.centroids(&self.inner.world().particles)))?;
         let (v, o) = p.polygons();
-        d.set_item("polygon_vertices", PyArray1::from_vec(py, v))?;
-        d.set_item("polygon_offsets", PyArray1::from_vec(py, o))?;
+        d.set_item("polygon_vertices", frozen(PyArray1::from_vec(py, v)))?;
+        d.set_item("polygon_offsets", frozen(PyArray1::from_vec(py, o)))?;
         Ok(Some(d))
     }
     /// One sample of the time series as a dict (the same quantities as the HDF5 series).
@@ -261,13 +298,13 @@ impl Simulation {
         d.set_item("time", s.time)?;
         d.set_item("input_acceleration", s.input_acceleration)?;
         d.set_item("porosity", s.porosity)?;
-        d.set_item("block_porosity", PyArray1::from_slice(py, &s.block_porosity))?;
+        d.set_item("block_porosity", frozen(PyArray1::from_slice(py, &s.block_porosity)))?;
         d.set_item("kinetic_energy", s.kinetic_energy)?;
         d.set_item("coordination_number", s.coordination_number)?;
         d.set_item("mean_normal_force", s.mean_normal_force)?;
         d.set_item("surface_height", s.surface_height)?;
         if let Some(p) = s.pore {
-            d.set_item("block_excess_pore_pressure", PyArray1::from_slice(py, &p.block_excess_pore_pressure))?;
+            d.set_item("block_excess_pore_pressure", frozen(PyArray1::from_slice(py, &p.block_excess_pore_pressure)))?;
             d.set_item("total_water", p.total_water)?;
             d.set_item("water_outflow", p.outflow)?;
             d.set_item("max_excess_pore_pressure", p.max_excess_pore_pressure)?;
@@ -331,7 +368,7 @@ impl Simulation {
     #[pyo3(signature = (amplitude, frequency, duration, start = None, taper = 0.0))]
     fn set_sine_motion(&mut self, amplitude: f64, frequency: f64, duration: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
         if !(frequency > 0.0 && duration > 0.0 && amplitude.is_finite() && taper >= 0.0 && 2.0 * taper <= duration) {
-            return Err(ArgumentError::new_err("need frequency > 0 Hz, duration > 0 s, finite amplitude, 0 <= taper <= duration/2"));
+            return Err(argument_error("need frequency > 0 Hz, duration > 0 s, finite amplitude, 0 <= taper <= duration/2"));
         }
         let start = start.unwrap_or(self.inner.time());
         self.inner.set_ground_motion(sandquake::ground_motion::GroundMotion::sine(amplitude, frequency, start, duration, taper));
@@ -362,8 +399,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UnstableError", py.get_type::<UnstableError>())?;
     m.add("BlowUpError", py.get_type::<BlowUpError>())?;
     m.add("InputError", py.get_type::<InputError>())?;
-    m.add("ArgumentError", py.get_type::<ArgumentError>())?;
-    m.add("InterruptedError", py.get_type::<InterruptedError>())?;
+    m.add("ArgumentError", argument_error_type(py)?)?;
+    m.add("RunInterrupted", py.get_type::<RunInterrupted>())?;
     m.add("__version__", sandquake::VERSION)?;
     Ok(())
 }

@@ -9,7 +9,7 @@ from ._native import (
     BlowUpError,
     CaseError,
     InputError,
-    InterruptedError,
+    RunInterrupted,
     SandquakeError,
     UnstableError,
     __version__,
@@ -32,6 +32,6 @@ __all__ = [
     "BlowUpError",
     "InputError",
     "ArgumentError",
-    "InterruptedError",
+    "RunInterrupted",
     "__version__",
 ]
