@@ -130,3 +130,26 @@ def test_block_pressures_lay_out_any_block_grid():
     assert bottom_left.get_title() == "block 1" and top_right.get_title() == "block 12", sorted(titled)
     assert bottom_left.lines[0].get_ydata()[0] == 0.0 and top_right.lines[0].get_ydata()[0] == 11.0
     plot.plt.close("all")
+
+
+def test_open_result_is_lazy_keeps_every_attribute_and_closes_as_a_context_manager(paper, tmp_path):
+    out = tmp_path / "case2.h5"
+    sandquake.run_case(str(paper / "case2.toml"), str(out), until=0.02)
+    import h5py
+
+    with h5py.File(out, "r") as f:
+        file_attrs = set(f.attrs)
+        snap_attrs = dict(f["snapshots/000001"].attrs)
+        position = f["snapshots/000001/position"][()]
+    with results.open_result(str(out)) as r:
+        assert set(r.attrs) == file_attrs
+        # nothing read yet: the snapshots hold their groups, the series their datasets
+        s = r.snapshots[1]
+        assert s._arrays == {} and r.series._read == {}
+        assert s.step == snap_attrs["step"] and s.ground_displacement == snap_attrs["ground_displacement"]
+        np.testing.assert_array_equal(s.position, position)
+        assert set(s._arrays) == {"position"}
+        porosity = r.series["porosity"]
+    assert not r.file.id.valid, "the with block closed the file"
+    # what was read stays usable
+    assert porosity.shape == (201,) and s.position.shape == position.shape

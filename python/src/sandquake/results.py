@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
@@ -9,24 +10,81 @@ import h5py
 import numpy as np
 
 
-@dataclass
 class Snapshot:
-    time: float
-    position: np.ndarray  # (N, 2) m
-    velocity: np.ndarray  # (N, 2) m/s
-    angular_velocity: np.ndarray  # (N,) rad/s
-    radius: np.ndarray  # (N,) m
-    kind: np.ndarray  # (N,) uint8
-    contact_i: np.ndarray
-    contact_j: np.ndarray
-    normal_force: np.ndarray  # (C,) N
-    tangential_force: np.ndarray  # (C,) N
-    pores: Optional[Dict[str, np.ndarray]] = None  # area, water, pressure, centroid, polygon_*
+    """One snapshot of a run. Read from a file, its arrays are read on first access (and then
+    kept); made by hand, they are the ones given.
+
+    Arrays: position, velocity (N, 2) m, m/s; angular_velocity (N,) rad/s; radius (N,) m; kind
+    (N,) uint8; contact_i, contact_j, normal_force, tangential_force (C,) (N); pores: None for a
+    dry run, else a dict of area, water, pressure, centroid, polygon_vertices,
+    polygon_offsets. `attrs` holds every attribute of the snapshot (time s, step,
+    ground_displacement m)."""
+
+    FIELDS = ("position", "velocity", "angular_velocity", "radius", "kind", "contact_i", "contact_j", "normal_force", "tangential_force")
+
+    def __init__(self, time: float, pores: Optional[Dict[str, np.ndarray]] = None, *, group=None, attrs: Optional[Dict[str, object]] = None, **arrays: np.ndarray):
+        unknown = set(arrays) - set(Snapshot.FIELDS)
+        if unknown:
+            raise TypeError(f"unknown snapshot arrays {sorted(unknown)}: allowed are {Snapshot.FIELDS}")
+        self.time = float(time)
+        self.attrs: Dict[str, object] = dict(attrs or {"time": self.time})
+        self._group = group
+        self._arrays: Dict[str, np.ndarray] = dict(arrays)
+        self._pores = pores
+
+    def __getattr__(self, name: str):
+        if name in Snapshot.FIELDS:
+            arrays = self.__dict__["_arrays"]
+            if name not in arrays:
+                group = self.__dict__["_group"]
+                if group is None:
+                    raise AttributeError(f"this snapshot was made without `{name}`")
+                arrays[name] = group[name][()]
+            return arrays[name]
+        raise AttributeError(name)
+
+    @property
+    def pores(self) -> Optional[Dict[str, np.ndarray]]:
+        if self._pores is None and self._group is not None and "pore_area" in self._group:
+            self._pores = {k[len("pore_"):]: self._group[k][()] for k in self._group if k.startswith("pore_")}
+        return self._pores
+
+    @property
+    def step(self) -> Optional[int]:
+        return self.attrs.get("step")
+
+    @property
+    def ground_displacement(self) -> Optional[float]:
+        return self.attrs.get("ground_displacement")
+
+    def __repr__(self) -> str:
+        return f"Snapshot(t = {self.time} s, step {self.step})"
+
+
+class _Series(Mapping):
+    """The datasets of `/series`, each read on first access and then kept."""
+
+    def __init__(self, group):
+        self._group = group
+        self._read: Dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._read:
+            self._read[name] = self._group[name][()]
+        return self._read[name]
+
+    def __iter__(self):
+        return iter(self._group)
+
+    def __len__(self) -> int:
+        return len(self._group)
 
 
 @dataclass
 class Result:
-    """Everything in one output file."""
+    """Everything in one output file: its attributes, and its series, snapshots and layers read
+    from the file when first used. A context manager (`with open_result(p) as r:`) closes the
+    file at the end; what was read stays usable."""
 
     path: str
     attrs: Dict[str, object]
@@ -38,6 +96,8 @@ class Result:
     #: Rows and columns of the block grid of `block_porosity` and `block_excess_pore_pressure`
     #: (block b is row b // columns from the bottom, column b % columns from the left).
     blocks: Tuple[int, int] = (3, 2)
+    #: The open file (None for a Result made by hand).
+    file: Optional[h5py.File] = None
 
     @property
     def time(self) -> np.ndarray:
@@ -46,6 +106,17 @@ class Result:
     @property
     def saturated(self) -> bool:
         return "block_excess_pore_pressure" in self.series
+
+    def close(self) -> None:
+        """Closes the file (arrays already read stay usable)."""
+        if self.file is not None:
+            self.file.close()
+
+    def __enter__(self) -> "Result":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def _attr(v):
@@ -57,10 +128,12 @@ def _attr(v):
 
 
 def open_result(path: str, snapshots: bool = True) -> Result:
-    """Reads `path`; with snapshots=False only attributes and series."""
-    with h5py.File(path, "r") as f:
+    """Opens `path` (read-only): every attribute of the file, its series and layers; with
+    snapshots=False no snapshot list. Arrays are read when first used."""
+    f = h5py.File(path, "r")
+    try:
         attrs = {k: _attr(v) for k, v in f.attrs.items()}
-        series = {k: f["series"][k][()] for k in f["series"]}
+        series = _Series(f["series"])
         s_attrs = f["series"].attrs
         blocks = (int(s_attrs.get("block_rows", 3)), int(s_attrs.get("block_columns", 2)))
         layers = None
@@ -71,22 +144,9 @@ def open_result(path: str, snapshots: bool = True) -> Result:
         if snapshots:
             for name in sorted(f["snapshots"]):
                 g = f["snapshots"][name]
-                pores = None
-                if "pore_area" in g:
-                    pores = {k[len("pore_"):]: g[k][()] for k in g if k.startswith("pore_")}
-                snaps.append(
-                    Snapshot(
-                        time=float(g.attrs["time"]),
-                        position=g["position"][()],
-                        velocity=g["velocity"][()],
-                        angular_velocity=g["angular_velocity"][()],
-                        radius=g["radius"][()],
-                        kind=g["kind"][()],
-                        contact_i=g["contact_i"][()],
-                        contact_j=g["contact_j"][()],
-                        normal_force=g["normal_force"][()],
-                        tangential_force=g["tangential_force"][()],
-                        pores=pores,
-                    )
-                )
-    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps, layers=layers, blocks=blocks)
+                a = {k: _attr(v) for k, v in g.attrs.items()}
+                snaps.append(Snapshot(float(a["time"]), group=g, attrs=a))
+    except Exception:
+        f.close()
+        raise
+    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps, layers=layers, blocks=blocks, file=f)
