@@ -110,7 +110,7 @@ def main() -> None:
             t_best = r.time[info["k"]]
             snaps = [r.snapshots[0], min(r.snapshots, key=lambda s: abs(s.time - t_best)), r.snapshots[-1]]
             vmax = max(np.abs(s.pores["pressure"]).max() for s in snaps)
-            fig = plot.plt.figure(figsize=(16, 4.2))
+            fig = plot.Figure(figsize=(16, 4.2))
             for i, s in enumerate(snaps):
                 plot.pore_pressure_field(s, ax=fig.add_subplot(1, 3, i + 1), vmax=vmax)
             fig.tight_layout()
@@ -118,7 +118,7 @@ def main() -> None:
             # the force chains over the pressures, one width scale for the three (the largest
             # contact force at the start: 3 points)
             scale = float(np.abs(snaps[0].normal_force).max())
-            fig = plot.plt.figure(figsize=(16, 4.2))
+            fig = plot.Figure(figsize=(16, 4.2))
             for i, (s, when) in enumerate(zip(snaps, ["before shaking", "at the largest r_u", "at the end"])):
                 plot.pore_pressure_field(s, ax=fig.add_subplot(1, 3, i + 1), vmax=vmax, force_scale=scale, title=f"{when}: t = {s.time:.2f} s")
             fig.tight_layout()
@@ -128,7 +128,6 @@ def main() -> None:
     plot.settlement(loaded).savefig(out / "ground_settlement.png", dpi=110)
     if generation:
         plot.generation_curve(generation).savefig(out / "ground_generation.png", dpi=110)
-    plot.plt.close("all")
 
 
 if __name__ == "__main__":

@@ -99,7 +99,6 @@ def main() -> None:
     plot.resistance_curve(rows, a.cycles, title=f"{name}: cycles to r_u = 0.95").savefig(out / f"{name}_resistance.png", dpi=110)
     if generation:
         plot.generation_curve(generation, title=f"{name}: pore-pressure generation by amplitude").savefig(out / f"{name}_resistance_generation.png", dpi=110)
-    plot.plt.close("all")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,6 @@ def main() -> None:
     plot.seepage_profile([("loose", str(data / "seepage_small_loose_sine.csv")), ("dense", str(data / "seepage_small_dense_sine.csv"))]).savefig(out / "verification_seepage.png", dpi=110)
     plot.consolidation(str(data / "consolidation_small_loose_sine.csv"), title="small loose ground, grains still").savefig(out / "verification_consolidation.png", dpi=110)
     plot.undrained_porosity(str(data / "undrained_cyclic.csv"), title="small loose ground, 3 m/s^2 at 10 Hz").savefig(out / "verification_undrained.png", dpi=110)
-    plot.plt.close("all")
 
 
 if __name__ == "__main__":

@@ -115,7 +115,6 @@ def test_verification_figures_from_their_csvs(tmp_path):
     und.write_text("# u\ntime,sealed,dry,pore_area_strain\n0,0.2,0.2,0\n0.1,0.2,0.199,1e-6\n")
     fig = plot.undrained_porosity(str(und))
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [0.0, -0.001], atol=1e-15)
-    plot.plt.close("all")
 
 
 def test_block_pressures_lay_out_any_block_grid():
@@ -129,7 +128,6 @@ def test_block_pressures_lay_out_any_block_grid():
     bottom_left, top_right = fig.axes[9], fig.axes[2]
     assert bottom_left.get_title() == "block 1" and top_right.get_title() == "block 12", sorted(titled)
     assert bottom_left.lines[0].get_ydata()[0] == 0.0 and top_right.lines[0].get_ydata()[0] == 11.0
-    plot.plt.close("all")
 
 
 def test_open_result_is_lazy_keeps_every_attribute_and_closes_as_a_context_manager(paper, tmp_path):
@@ -153,3 +151,24 @@ def test_open_result_is_lazy_keeps_every_attribute_and_closes_as_a_context_manag
     assert not r.file.id.valid, "the with block closed the file"
     # what was read stays usable
     assert porosity.shape == (201,) and s.position.shape == position.shape
+
+
+def test_plot_leaves_matplotlibs_global_state_alone():
+    import subprocess
+    import sys
+
+    code = """
+import matplotlib
+matplotlib.use("svg")
+import matplotlib.pyplot as plt
+import numpy as np
+from sandquake import plot, results
+assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
+t = np.linspace(0.0, 1.0, 11)
+r = results.Result(path="synthetic", attrs={}, series={"time": t, "porosity": 0.2 + 0 * t})
+fig = plot.porosity([("a", r)])
+assert plt.get_fignums() == [], plt.get_fignums()
+assert type(fig).__name__ == "Figure"
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

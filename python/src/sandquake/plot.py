@@ -14,8 +14,9 @@
 - `seepage_profile`, `consolidation`, `undrained_porosity`: the pore-water verification figures,
   from the CSVs `tests/verification.rs` writes.
 
-Every function draws into a new figure (or the given axes) and returns the figure; it never
-opens a window (the Agg backend works without a display).
+Every function draws into a new `matplotlib.figure.Figure` (or the given axes) and returns it:
+no pyplot, so importing this module switches no backend, opens no window and registers no
+figure; a figure is freed when it is dropped. `fig.savefig(...)` writes it.
 """
 
 from __future__ import annotations
@@ -23,14 +24,19 @@ from __future__ import annotations
 from typing import Iterable, Optional, Tuple, Union
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.collections import LineCollection, PatchCollection
+from matplotlib.patches import Circle
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
+from .results import Result, Snapshot
 
-from .results import Result, Snapshot  # noqa: E402
+
+def _subplots(*grid, figsize, **kw):
+    """A new matplotlib Figure (no pyplot: no global state, no backend switched; it is freed
+    when dropped) and its axes, as `pyplot.subplots` gives them."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*grid, **kw)
 
 
 def _state(source) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
@@ -60,7 +66,7 @@ def particles(source, ax=None, arrows: bool = True, forces: bool = True, arrow_s
     (3 points at `force_scale` N, the largest force when None: give one scale to compare
     snapshots)."""
     pos, vel, rad, kind, ci, cj, fn, t = _state(source)
-    fig = ax.figure if ax is not None else plt.figure(figsize=(6, 6))
+    fig = ax.figure if ax is not None else Figure(figsize=(6, 6))
     ax = ax if ax is not None else fig.add_subplot(111)
     pos_mm = pos * 1e3
     circles = [Circle((x, z), r * 1e3) for (x, z), r in zip(pos_mm, rad)]
@@ -87,7 +93,7 @@ def block_pressures(result: Result, title: Optional[str] = None, ylim=None):
     t = result.time
     u = result.series["block_excess_pore_pressure"]
     rows, cols = result.blocks
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.3 * rows + 0.1), sharex=True, sharey=True, squeeze=False)
+    fig, axes = _subplots(rows, cols, figsize=(4 * cols, 2.3 * rows + 0.1), sharex=True, sharey=True, squeeze=False)
     for b in range(rows * cols):
         row, col = rows - 1 - b // cols, b % cols
         ax = axes[row, col]
@@ -111,7 +117,7 @@ def block_pressures(result: Result, title: Optional[str] = None, ylim=None):
 
 def _per_run(results: Iterable[Tuple[str, Result]], value, ylabel: str, title: str):
     """One line per run (label, result) of `value(result)` against time."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = _subplots(figsize=(7, 4))
     for label, r in results:
         ax.plot(r.time, value(r), label=label, lw=1.0)
     ax.set_xlabel("t (s)")
@@ -139,7 +145,7 @@ def error_vs_runtime(csv_path: str, error: str = "position_error_over_mean_radiu
             continue  # the reference has no error; a refused or blown-up variant has none either
         key = r["knob"] if r["knob"] != "dt" else r["variant"].split(" ")[0]
         groups.setdefault(key, []).append((float(r["wall_time_s"]), float(r[error]), r["variant"]))
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _subplots(figsize=(6, 4.5))
     for key, pts in groups.items():
         pts.sort()
         xs, ys = [p[0] for p in pts], [max(p[1], 1e-300) for p in pts]
@@ -163,8 +169,8 @@ def layer_r_u(result: Result, title: Optional[str] = None):
     (left, a line per layer coloured by depth) and as a depth-time map (right)."""
     lay = _layers(result)
     t, r_u, depth = result.time, result.series["layer_r_u"], np.asarray(lay["depth"])
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    cmap = plt.get_cmap("viridis")
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
+    cmap = matplotlib.colormaps["viridis"]
     for l in range(r_u.shape[1]):
         a.plot(t, r_u[:, l], lw=0.8, color=cmap(l / max(r_u.shape[1] - 1, 1)), label=f"{depth[l] * 1e3:.0f} mm")
     a.axhline(1.0, color="0.4", lw=0.6, ls="--")
@@ -187,7 +193,7 @@ def r_u_profiles(result: Result, times: Iterable[float], title: Optional[str] = 
     """r_u (left) and sigma'_v / sigma'_v0 (right) against depth, at each of `times` (s)."""
     lay = _layers(result)
     t, depth = result.time, np.asarray(lay["depth"]) * 1e3
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    fig, (a, b) = _subplots(1, 2, figsize=(9, 4.5), sharey=True)
     for when in times:
         k = int(np.argmin(np.abs(t - when)))
         a.plot(result.series["layer_r_u"][k], depth, marker="o", label=f"t = {t[k]:.2f} s")
@@ -223,7 +229,7 @@ def pore_pressure_field(snapshot: Snapshot, ax=None, vmax: Optional[float] = Non
 
     if snapshot.pores is None:
         raise ValueError("the snapshot has no pores (a dry run)")
-    fig = ax.figure if ax is not None else plt.figure(figsize=(10, 4))
+    fig = ax.figure if ax is not None else Figure(figsize=(10, 4))
     ax = ax if ax is not None else fig.add_subplot(111)
     pos_mm = snapshot.position * 1e3
     verts, offsets = snapshot.pores["polygon_vertices"], snapshot.pores["polygon_offsets"]
@@ -269,7 +275,7 @@ def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], titl
     """r_u of a layer against the number of cycles N over N_L, those to r_u = 0.95, beside Seed
     et al. (1975)'s curve. Each run is (label, result, layer, frequency Hz, shaking start s); r_u
     is taken as its running mean over one period, so the cycle's own swing does not count."""
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _subplots(figsize=(6, 4.5))
     x = np.linspace(0.0, 1.0, 201)
     ax.plot(x, seed_curve(x), color="k", lw=1.5, label="Seed et al. (1975), alpha = 0.7")
     for label, r, layer, frequency, start in runs:
@@ -293,7 +299,7 @@ def resistance_curve(rows: Iterable[Tuple[float, float]], shaken_cycles: float, 
     curve): `rows` of (amplitude in m/s^2, N_L or NaN when r_u never reached 0.95 within
     `shaken_cycles`); those are drawn as arrows at `shaken_cycles`, pointing right."""
     rows = sorted(rows)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _subplots(figsize=(6, 4.5))
     a = np.array([r[0] for r in rows]) / 9.81
     n = np.array([r[1] for r in rows])
     ok = np.isfinite(n)
@@ -324,7 +330,7 @@ def seepage_profile(paths: Iterable[Tuple[str, str]], title: Optional[str] = Non
     """Steady seepage through grounds (tests/verification.rs writes target/verification/
     seepage_<case>.csv): each pore's steady excess pressure against its height, with the
     area-weighted mean over horizontal bins, for each (label, csv path)."""
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _subplots(figsize=(6, 4.5))
     for i, (label, path) in enumerate(paths):
         comment, c = _verification_csv(path)
         h, u, a = c["height"], c["pressure"], c["area"]
@@ -348,7 +354,7 @@ def consolidation(path: str, title: Optional[str] = None):
     pressure by depth (points, row means) and the series (lines, continuous), at each time
     factor T = c t / H^2."""
     comment, c = _verification_csv(path)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _subplots(figsize=(6, 4.5))
     z = np.linspace(0.0, 1.0, 201)
     for i, tv in enumerate(np.unique(c["time_factor"])):
         sel = c["time_factor"] == tv
@@ -370,7 +376,7 @@ def undrained_porosity(path: str, title: Optional[str] = None):
     verification.rs writes target/verification/undrained_cyclic.csv): the interior porosity's
     change of each, and the sealed pores' area strain."""
     comment, c = _verification_csv(path)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _subplots(figsize=(6, 4.5))
     ax.plot(c["time"], c["dry"] - c["dry"][0], "o-", label="dry: porosity change")
     ax.plot(c["time"], c["sealed"] - c["sealed"][0], "s-", label="sealed: porosity change")
     ax.plot(c["time"], c["pore_area_strain"], "^-", label="sealed: pore-area strain")
