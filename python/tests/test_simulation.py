@@ -186,3 +186,20 @@ def test_argument_errors_are_value_errors_and_no_builtin_is_shadowed(paper):
     namespace: dict = {}
     exec("from sandquake import *", namespace)
     assert "InterruptedError" not in namespace
+
+
+def test_the_command_line_comes_with_the_package(paper):
+    import os
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "sandquake", "check", str(paper / "case2.toml")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "case2.toml: ok" in done.stdout and "time-step limits" in done.stdout
+    bad = subprocess.run([sys.executable, "-m", "sandquake", "check", str(paper / "missing.toml")], capture_output=True, text=True)
+    assert bad.returncode == 2 and "missing.toml" in bad.stderr
+    # pip installed the console script beside the interpreter
+    script = os.path.join(os.path.dirname(sys.executable), "sandquake")
+    assert os.path.exists(script), script
+    version = subprocess.run([script, "--version"], capture_output=True, text=True)
+    assert version.returncode == 0 and version.stdout.startswith("sandquake "), version

@@ -1,6 +1,8 @@
 //! The commands of the `sandquake` binary (`check`, `bench`; `run` and `convergence` are
 //! [`sandquake_run`]'s), as a library so tests can call them directly.
 
+pub mod command;
+
 use sandquake::case::Case;
 use sandquake::{bench_scene, Error, Simulation};
 use sandquake_io::{load_or_settle, preflight};

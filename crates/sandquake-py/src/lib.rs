@@ -388,11 +388,19 @@ fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, thread
     py.detach(|| sandquake_run::run(Path::new(path), &opts, Default::default())).map(|_| ()).map_err(to_py)
 }
 
+/// The `sandquake` command (`args` as on the command line, the program's name first); returns
+/// its exit code. The package's console script and `python -m sandquake` call it.
+#[pyfunction]
+fn cli(py: Python<'_>, args: Vec<String>) -> u8 {
+    py.detach(|| sandquake_cli::command::main_with_args(args))
+}
+
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulation>()?;
     m.add_function(wrap_pyfunction!(run_case, m)?)?;
+    m.add_function(wrap_pyfunction!(cli, m)?)?;
     let py = m.py();
     m.add("SandquakeError", py.get_type::<SandquakeError>())?;
     m.add("CaseError", py.get_type::<CaseError>())?;

@@ -1,0 +1,195 @@
+//! The `sandquake` command line: run TOML case files and write HDF5, check cases, benchmark the
+//! step.
+
+use clap::{Parser, Subcommand};
+use crate::{bench, check, exit_code, run, BenchOptions, RunOptions};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+
+#[derive(Parser)]
+#[command(name = "sandquake", version, about = "2D DEM of saturated sand under seismic shaking")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file and write its HDF5 output.
+    Run {
+        case: PathBuf,
+        /// Output file (default: the case name with .h5, in the current directory).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Stop at this simulated time, s (default: the case's duration).
+        #[arg(long)]
+        until: Option<f64>,
+        /// Worker threads (0: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// No progress bar.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Print the wall time of each stage of the step at the end.
+        #[arg(long)]
+        timings: bool,
+        /// After the run, estimate its time-discretisation error: the first --estimate-window
+        /// s again at dt and at dt/2 from the same start, compared (positions, block pressures,
+        /// porosity); printed and written as HDF5 root attributes error_estimate_*.
+        #[arg(long)]
+        estimate_error: bool,
+        /// Window of the error estimate, s (clipped to the run's length).
+        #[arg(long, default_value_t = 0.002)]
+        estimate_window: f64,
+    },
+    /// Validate a case and print its scene summary and time-step limits.
+    Check { case: PathBuf },
+    /// Error against run time of each accuracy knob (time step, integrator, pore solver, rebuild
+    /// interval) against the finest second-order run; prints a table, writes a CSV.
+    Convergence {
+        case: PathBuf,
+        /// Time steps, s (each must divide --sample-interval).
+        #[arg(long, value_delimiter = ',', default_value = "1e-6,5e-7,2.5e-7,1.25e-7")]
+        dt: Vec<f64>,
+        /// Integrators: velocity_verlet, symplectic_euler, velocity_verlet_predicted.
+        #[arg(long, value_delimiter = ',', default_value = "velocity_verlet,symplectic_euler,velocity_verlet_predicted")]
+        integrators: Vec<String>,
+        /// Integrator of the reference run at the finest time step (default: the predicted
+        /// velocity Verlet, second order with dashpots).
+        #[arg(long, default_value = "velocity_verlet_predicted")]
+        reference_integrator: String,
+        /// Pore solvers (saturated cases): explicit, implicit.
+        #[arg(long, value_delimiter = ',', default_value = "explicit,implicit")]
+        pore_solvers: Vec<String>,
+        /// Pore rebuild intervals (steps, saturated cases).
+        #[arg(long, value_delimiter = ',', default_value = "250,1000,4000")]
+        rebuild_intervals: Vec<u64>,
+        /// Darcy-flow update intervals (steps, saturated cases with the explicit solver).
+        #[arg(long, value_delimiter = ',', default_value = "10,100")]
+        flow_intervals: Vec<u64>,
+        /// Horizon of the position error, s.
+        #[arg(long, default_value_t = 0.002)]
+        horizon: f64,
+        /// Simulated time of each run, s (default: the case's duration).
+        #[arg(long)]
+        until: Option<f64>,
+        /// Interval of the compared histories, s.
+        #[arg(long, default_value_t = 1e-4)]
+        sample_interval: f64,
+        /// CSV output.
+        #[arg(short, long, default_value = "convergence.csv")]
+        output: PathBuf,
+    },
+    /// Time the step on a generated shaking scene of N grains (dry, or --saturated): speed,
+    /// set-up time, memory per particle, per-stage times (--timings).
+    Bench {
+        #[arg(long, default_value_t = 20000)]
+        particles: usize,
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Untimed settling steps before the timed ones.
+        #[arg(long, default_value_t = 10000)]
+        settle_steps: u64,
+        /// Shake it saturated, with the paper's undrained pore water.
+        #[arg(long)]
+        saturated: bool,
+        /// Saturated: steps between Darcy-flow updates of the water.
+        #[arg(long, default_value_t = 1)]
+        flow_interval: u64,
+        /// Saturated: solve the pore flow implicitly (backward Euler, conjugate gradients).
+        #[arg(long)]
+        implicit: bool,
+        /// Time each stage of the step.
+        #[arg(long)]
+        timings: bool,
+        /// Print the result as one JSON object instead of a line.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(serde::Deserialize)]
+struct IntegratorOnly {
+    integrator: sandquake::case::IntegratorName,
+}
+
+#[derive(serde::Deserialize)]
+struct SolverOnly {
+    pore_solver: sandquake::case::PoreSolverName,
+}
+
+/// The interrupt flag of `run`: set by SIGINT, SIGTERM or SIGHUP (one handler per process,
+/// installed on the first run), cleared at the start of each run.
+fn stop_flag() -> Arc<AtomicBool> {
+    static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    let stop = STOP.get_or_init(|| {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+        stop
+    });
+    stop.store(false, Ordering::SeqCst);
+    stop.clone()
+}
+
+/// The `sandquake` command on `args` (the first is the program's name); returns its exit code.
+/// The binary's `main` and the Python package's console script both call it.
+pub fn main_with_args<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return e.exit_code() as u8;
+        }
+    };
+    let result = match cli.command {
+        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window } => {
+            run(&case, &RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop_flag()).map(|_| ())
+        }
+        Command::Check { case } => check(&case).map(|text| print!("{text}")),
+        Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, output } => {
+            let parse = |what: &str, v: &str| -> sandquake::Result<String> {
+                Ok(format!("{what} = \"{v}\""))
+            };
+            let result = (|| -> sandquake::Result<()> {
+                let integrators = integrators
+                    .iter()
+                    .map(|s| parse("integrator", s).and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--integrators").map(|x| x.integrator)))
+                    .collect::<sandquake::Result<Vec<_>>>()?;
+                let reference_integrator = parse("integrator", &reference_integrator)
+                    .and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--reference-integrator").map(|x| x.integrator))?;
+                let pore_solvers = pore_solvers
+                    .iter()
+                    .map(|s| parse("pore_solver", s).and_then(|t| sandquake::case::parse_toml::<SolverOnly>(&t, "--pore-solvers").map(|x| x.pore_solver)))
+                    .collect::<sandquake::Result<Vec<_>>>()?;
+                let knobs = crate::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, reference_integrator };
+                let (rows, table) = crate::convergence::convergence(&case, &knobs)?;
+                print!("{table}");
+                std::fs::write(&output, crate::convergence::to_csv(&rows))
+                    .map_err(|e| sandquake::Error::Io { path: output.display().to_string(), message: e.to_string() })?;
+                eprintln!("wrote {}", output.display());
+                Ok(())
+            })();
+            result
+        }
+        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, json } => {
+            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings })
+                .map(|r| println!("{}", if json { r.json() } else { r.line() }))
+        }
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            exit_code(&e)
+        }
+    }
+}
+
