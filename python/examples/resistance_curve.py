@@ -8,10 +8,12 @@ amplitude of a sine shaking.
 For each amplitude (m/s^2) it writes a variant of the case that shakes at that amplitude for
 `--cycles` cycles of the case's frequency and then stops (no rest: only the cycles count), runs
 it with the `sandquake` binary into DIR/amplitude_<a>.h5 (unless that file is there already),
-and finds N_L: the cycles until the one-period running mean of some layer's r_u first reaches
-0.95 (`plot.cycles_to_liquefaction`). It prints the table and draws
-`<case>_resistance.png` (N_L against amplitude) and `<case>_resistance_generation.png` (each
-run's r_u against N / N_L beside Seed et al. 1975).
+and finds, for each of `--levels` (0.95 and 0.8 by default), the cycles until the one-period
+running mean of some layer's r_u first reaches it (`plot.cycles_to_liquefaction`; N_L at 0.95),
+and the plateau (the largest such mean). It prints the table and draws
+`<case>_resistance.png` (cycles against amplitude, a line per level) and
+`<case>_resistance_generation.png` (each run's r_u against N / N_L beside Seed et al. 1975, for
+the runs that reach the first level).
 
 On this 2-core machine one 2,000-grain run of 20 cycles at 10 Hz takes about 15 minutes on one
 thread.
@@ -72,6 +74,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "docs" / "figures"))
     ap.add_argument("--sandquake", default=str(ROOT / "target" / "release" / "sandquake"))
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--levels", nargs="+", type=float, default=[0.95, 0.8], help="r_u levels to count cycles to (0.95: liquefaction; the others show where a plateau below it lies)")
     a = ap.parse_args()
     case = pathlib.Path(a.case).resolve()
     runs, out = pathlib.Path(a.runs), pathlib.Path(a.out)
@@ -79,24 +82,31 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     motion = tomllib.loads(case.read_text())["motion"]
     frequency, start = motion["frequency"], motion.get("start", 0.0)
-    rows, generation = [], []
+    rows = {level: [] for level in a.levels}
+    generation = []
+    print(f"levels of the one-period mean r_u: {a.levels}; plateau: the largest one-period mean of any layer")
     for amplitude in a.amplitudes:
         h5 = runs / f"amplitude_{amplitude:g}.h5"
         if not h5.exists():
             toml = variant(case, amplitude, a.cycles, runs)
             print(f"running {toml.name} -> {h5}", flush=True)
             subprocess.run([a.sandquake, "run", str(toml), "-o", str(h5), "--threads", str(a.threads)], check=True)
-        r = results.open_result(str(h5))
-        found = [(plot.cycles_to_liquefaction(r, l, frequency, start)[0], l) for l in range(r.series["layer_r_u"].shape[1])]
-        n_l, layer = min(found, key=lambda x: x[0] if np.isfinite(x[0]) else np.inf)
-        peak = max(plot.cycles_to_liquefaction(r, l, frequency, start)[2].max() for l in range(len(found)))
-        rows.append((amplitude, n_l))
-        depth = r.layers["depth"][layer] * 1e3
-        print(f"  {amplitude:5.2f} m/s^2 ({amplitude / 9.81:.3f} g): N_L = {n_l:5.1f} (layer {layer}, {depth:.0f} mm deep); largest one-period r_u {peak:.3f}; wall {r.attrs.get('wall_time_s', float('nan')):.0f} s")
-        if np.isfinite(n_l):
-            generation.append((f"{amplitude:g} m/s^2", r, layer, frequency, start))
+        r = results.open_result(str(h5), snapshots=False)
+        layers = range(r.series["layer_r_u"].shape[1])
+        plateau = max(plot.cycles_to_liquefaction(r, l, frequency, start)[2].max() for l in layers)
+        line = [f"  {amplitude:5.2f} m/s^2 ({amplitude / 9.81:.3f} g): plateau r_u {plateau:.3f}"]
+        for level in a.levels:
+            found = [(plot.cycles_to_liquefaction(r, l, frequency, start, level)[0], l) for l in layers]
+            n, layer = min(found, key=lambda x: x[0] if np.isfinite(x[0]) else np.inf)
+            rows[level].append((amplitude, n))
+            line.append(f"N to {level:g}: {n:5.1f}" + (f" (layer {layer}, {r.layers['depth'][layer] * 1e3:.0f} mm deep)" if np.isfinite(n) else ""))
+            if level == a.levels[0] and np.isfinite(n):
+                generation.append((f"{amplitude:g} m/s^2", r, layer, frequency, start))
+        line.append(f"wall {r.attrs.get('wall_time_s', float('nan')):.0f} s")
+        print("; ".join(line))
     name = case.stem
-    plot.resistance_curve(rows, a.cycles, title=f"{name}: cycles to r_u = 0.95").savefig(out / f"{name}_resistance.png", dpi=110)
+    curves = {f"r_u = {level:g}": rows[level] for level in a.levels}
+    plot.resistance_curve(curves, a.cycles, title=f"{name}: cycles to a one-period mean r_u").savefig(out / f"{name}_resistance.png", dpi=110)
     if generation:
         plot.generation_curve(generation, title=f"{name}: pore-pressure generation by amplitude").savefig(out / f"{name}_resistance_generation.png", dpi=110)
 

@@ -88,11 +88,12 @@ def test_cycles_to_liquefaction_and_the_resistance_curve():
     assert np.isnan(plot.cycles_to_liquefaction(r, 0, 10.0)[0])
     # with the shaking starting at 0.5 s the same crossing is 4.5 cycles in
     assert abs(plot.cycles_to_liquefaction(r, 1, 10.0, start=0.5)[0] - 4.5) < 1e-9
-    fig = plot.resistance_curve([(3.0, 9.5), (4.5, 4.0), (1.5, float("nan"))], shaken_cycles=20)
-    liquefied, not_liquefied = fig.axes[0].lines[:2]
+    fig = plot.resistance_curve({"r_u = 0.95": [(3.0, 9.5), (4.5, 4.0), (1.5, float("nan"))], "r_u = 0.8": [(1.5, 12.0), (3.0, 3.0)]}, shaken_cycles=20)
+    liquefied, not_liquefied, second = fig.axes[0].lines[:3]
     np.testing.assert_allclose(liquefied.get_xdata(), [9.5, 4.0])
     np.testing.assert_allclose(not_liquefied.get_xdata(), [20.0])
     np.testing.assert_allclose(not_liquefied.get_ydata(), [1.5 / 9.81])
+    np.testing.assert_allclose(second.get_xdata(), [12.0, 3.0])
 
 
 def test_verification_figures_from_their_csvs(tmp_path):

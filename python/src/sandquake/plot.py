@@ -294,20 +294,22 @@ def generation_curve(runs: Iterable[Tuple[str, Result, int, float, float]], titl
     return fig
 
 
-def resistance_curve(rows: Iterable[Tuple[float, float]], shaken_cycles: float, title: Optional[str] = None):
-    """Cycles to liquefaction N_L against the shaking's amplitude (a liquefaction-resistance
-    curve): `rows` of (amplitude in m/s^2, N_L or NaN when r_u never reached 0.95 within
+def resistance_curve(curves, shaken_cycles: float, title: Optional[str] = None):
+    """Cycles to liquefaction against the shaking's amplitude (a liquefaction-resistance
+    curve), one line per criterion: `curves` maps a label (say "r_u = 0.95") to rows of
+    (amplitude in m/s^2, cycles N or NaN when the criterion was not met within
     `shaken_cycles`); those are drawn as arrows at `shaken_cycles`, pointing right."""
-    rows = sorted(rows)
     fig, ax = _subplots(figsize=(6, 4.5))
-    a = np.array([r[0] for r in rows]) / 9.81
-    n = np.array([r[1] for r in rows])
-    ok = np.isfinite(n)
-    ax.plot(n[ok], a[ok], "o-", color="C0", label="liquefied (r_u = 0.95)")
-    if (~ok).any():
-        ax.plot(np.full((~ok).sum(), shaken_cycles), a[~ok], ">", color="C3", ms=9, label=f"not liquefied in {shaken_cycles:g} cycles")
+    for i, (label, rows) in enumerate(curves.items()):
+        rows = sorted(rows)
+        a = np.array([r[0] for r in rows]) / 9.81
+        n = np.array([r[1] for r in rows], dtype=float)
+        ok = np.isfinite(n)
+        ax.plot(n[ok], a[ok], "o-", color=f"C{i}", label=f"{label}: reached")
+        if (~ok).any():
+            ax.plot(np.full((~ok).sum(), shaken_cycles), a[~ok], ">", color=f"C{i}", ms=9, alpha=0.6, label=f"{label}: not in {shaken_cycles:g} cycles")
     ax.set_xscale("log")
-    ax.set_xlabel("cycles to liquefaction N_L")
+    ax.set_xlabel("cycles N")
     ax.set_ylabel("amplitude (g)")
     ax.legend(fontsize=8)
     ax.set_title(title if title is not None else "liquefaction resistance")
