@@ -203,3 +203,14 @@ def test_the_command_line_comes_with_the_package(paper):
     assert os.path.exists(script), script
     version = subprocess.run([script, "--version"], capture_output=True, text=True)
     assert version.returncode == 0 and version.stdout.startswith("sandquake "), version
+
+
+def test_a_simulation_steps_from_a_thread_pool(paper):
+    from concurrent.futures import ThreadPoolExecutor
+
+    sims = [sandquake.Simulation.from_case(str(paper / "case2.toml")) for _ in range(2)]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        list(pool.map(lambda s: s.step(200), sims))
+    # made in this thread, stepped in others, read back here: the same state either way
+    assert all(s.steps == 200 for s in sims)
+    np.testing.assert_array_equal(sims[0].positions, sims[1].positions)

@@ -85,7 +85,7 @@ fn read_vec2(a: &PyReadonlyArray2<f64>, what: &str) -> PyResult<Vec<Vec2>> {
 }
 
 /// A running scene.
-#[pyclass(module = "sandquake._native", unsendable)]
+#[pyclass(module = "sandquake._native")]
 struct Simulation {
     inner: sandquake::Simulation,
     /// The case's duration, s (default horizon of `run`).

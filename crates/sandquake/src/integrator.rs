@@ -22,7 +22,7 @@ use crate::step::{Kept, World};
 use crate::Vec2;
 
 /// The time integrator of a step.
-pub trait Integrator: Send {
+pub trait Integrator: Send + Sync {
     /// Opens the step: the kick with the last step's forces and the drift. Leaves in
     /// `particles.velocity` the velocities the force stages see (see [`crate::step`]).
     fn open(&mut self, world: &mut World);

@@ -239,7 +239,7 @@ pub trait Ledger {
 
 /// A stage that adds forces to the world: its part of the step, given the integrator's kept
 /// velocities (see the module doc).
-pub trait ForceStage: Ledger + Send {
+pub trait ForceStage: Ledger + Send + Sync {
     fn add_forces(&mut self, world: &mut World, kept: &Kept) -> Result<()>;
 }
 
