@@ -214,3 +214,23 @@ def test_a_simulation_steps_from_a_thread_pool(paper):
     # made in this thread, stepped in others, read back here: the same state either way
     assert all(s.steps == 200 for s in sims)
     np.testing.assert_array_equal(sims[0].positions, sims[1].positions)
+
+
+def test_run_case_stops_on_ctrl_c_and_leaves_an_interrupted_file(paper, tmp_path):
+    import signal
+    import threading
+
+    import h5py
+
+    out = tmp_path / "case2.h5"
+    # SIGINT half a second in, from a timer thread (Python runs the handler in the main thread)
+    timer = threading.Timer(0.5, lambda: signal.raise_signal(signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sandquake.run_case(str(paper / "case2.toml"), str(out), until=20.0)
+    finally:
+        timer.cancel()
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] in ("interrupted", b"interrupted")
+        assert 1 < len(f["series/time"]) and f["series/time"][-1] < 20.0

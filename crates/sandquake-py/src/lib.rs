@@ -4,7 +4,7 @@
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyType;
 use pyo3::prelude::*;
@@ -380,12 +380,34 @@ impl Simulation {
     }
 }
 
-/// Runs a case file exactly as `sandquake run` does, writing HDF5 to `output`.
+/// Runs a case file exactly as `sandquake run` does, writing HDF5 to `output`. Ctrl-C stops it
+/// between two output intervals, the file closed and marked interrupted, and raises
+/// KeyboardInterrupt.
 #[pyfunction]
 #[pyo3(signature = (path, output, until = None, threads = 1))]
 fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, threads: usize) -> PyResult<()> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
     let opts = sandquake_run::RunOptions { output: Some(output.into()), until, threads, quiet: true, summary: false, timings: false, estimate_error: None };
-    py.detach(|| sandquake_run::run(Path::new(path), &opts, Default::default())).map(|_| ()).map_err(to_py)
+    let stop = Arc::new(AtomicBool::new(false));
+    let (path, flag) = (path.to_string(), stop.clone());
+    // the run on its own thread; this one, holding the GIL between naps, sees Python's signals
+    let run = std::thread::spawn(move || sandquake_run::run(Path::new(&path), &opts, flag));
+    let mut interrupt = None;
+    while !run.is_finished() {
+        py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
+        if interrupt.is_none() {
+            if let Err(e) = py.check_signals() {
+                stop.store(true, Ordering::SeqCst);
+                interrupt = Some(e);
+            }
+        }
+    }
+    let result = run.join().map_err(|_| PyRuntimeError::new_err("the run's thread panicked"))?;
+    match (interrupt, result) {
+        (Some(e), _) => Err(e),
+        (None, r) => r.map(|_| ()).map_err(to_py),
+    }
 }
 
 /// The `sandquake` command (`args` as on the command line, the program's name first); returns
