@@ -234,3 +234,19 @@ def test_run_case_stops_on_ctrl_c_and_leaves_an_interrupted_file(paper, tmp_path
     with h5py.File(out, "r") as f:
         assert f.attrs["status"] in ("interrupted", b"interrupted")
         assert 1 < len(f["series/time"]) and f["series/time"][-1] < 20.0
+
+
+def test_a_recorded_motion_set_from_arrays_plays_as_the_same_sine(paper):
+    a, b = (sandquake.Simulation.from_case(str(paper / "case2.toml")) for _ in range(2))
+    a.set_sine_motion(5.0, 50.0, 0.02)
+    # the sine's own samples (256 a period) as a record: the same motion
+    t = np.arange(257) * (0.02 / 256)
+    b.set_record_motion(t, 5.0 * np.sin(2 * np.pi * 50.0 * t))
+    for _ in range(10):
+        a.step(100)
+        b.step(100)
+        assert abs(a.sample()["input_acceleration"] - b.sample()["input_acceleration"]) < 1e-9 * 5.0
+    with pytest.raises(sandquake.ArgumentError, match="increase strictly"):
+        b.set_record_motion(np.array([0.0, 0.0, 1.0]), np.zeros(3))
+    with pytest.raises(ValueError, match="as many times as accelerations"):
+        b.set_record_motion(np.array([0.0, 1.0]), np.zeros(3))

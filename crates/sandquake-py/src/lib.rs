@@ -374,6 +374,17 @@ impl Simulation {
         self.inner.set_ground_motion(sandquake::ground_motion::GroundMotion::sine(amplitude, frequency, start, duration, taper));
         Ok(())
     }
+    /// Replaces the ground motion by a record: `time` (s, strictly increasing) and
+    /// `acceleration` (m/s^2) arrays, resampled at the record's finest spacing, played from
+    /// `start` (s; now by default) with a cosine taper of `taper` s at both ends, its baseline
+    /// corrected; the ground goes on from where it stands (as set_sine_motion).
+    #[pyo3(signature = (time, acceleration, start = None, taper = 0.0))]
+    fn set_record_motion(&mut self, time: PyReadonlyArray1<f64>, acceleration: PyReadonlyArray1<f64>, start: Option<f64>, taper: f64) -> PyResult<()> {
+        let start = start.unwrap_or(self.inner.time());
+        let motion = sandquake::ground_motion::GroundMotion::from_record(time.as_slice()?, acceleration.as_slice()?, start, taper).map_err(to_py)?;
+        self.inner.set_ground_motion(motion);
+        Ok(())
+    }
     fn __repr__(&self) -> String {
         let i = self.inner.info();
         format!("Simulation({} grains, {} wall, {} ground; t = {:.6} s, dt = {:e} s; stages {})", i.n_free, i.n_wall, i.n_ground, self.inner.time(), self.inner.dt(), i.stages.join(" -> "))

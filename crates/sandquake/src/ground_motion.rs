@@ -108,6 +108,26 @@ impl GroundMotion {
         Self { start, h, acceleration: a, velocity, displacement, correction_peak, input_peak, description, offset: 0.0 }
     }
 
+    /// A recorded motion given as samples: `time` (s, strictly increasing) and `acceleration`
+    /// (m/s^2), resampled at its finest spacing, played from `start` (s) with a cosine taper of
+    /// `taper` s at both ends and the baseline corrected, as a case's record is.
+    pub fn from_record(time: &[f64], acceleration: &[f64], start: f64, taper: f64) -> Result<Self> {
+        let bad = |m: String| Error::InvalidArgument(m);
+        if time.len() != acceleration.len() || time.len() < 2 {
+            return Err(bad(format!("a record needs at least two samples and as many times as accelerations, got {} and {}", time.len(), acceleration.len())));
+        }
+        if let Some(k) = (0..time.len()).find(|&k| !(time[k].is_finite() && acceleration[k].is_finite())) {
+            return Err(bad(format!("sample {k} of the record is not finite")));
+        }
+        let (t0, t1) = (time[0], time[time.len() - 1]);
+        if !(start.is_finite() && taper >= 0.0 && 2.0 * taper <= t1 - t0) {
+            return Err(bad(format!("need a finite start (s) and 0 <= taper <= half the record's {} s, got start {start}, taper {taper}", t1 - t0)));
+        }
+        let (h, samples) = resample(time, acceleration, 1.0, t0, t1).ok_or_else(|| bad("the record's times must increase strictly".into()))?;
+        let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        Ok(Self::from_samples(start, h, samples, taper, format!("record of {} samples, {} s, peak {peak:.4} m/s^2, from {start} s", time.len(), t1 - t0)))
+    }
+
     /// Builds the motion a case section describes; relative paths resolve against `base_dir`.
     pub fn from_case(m: &MotionSection, base_dir: &Path, case_name: &str) -> Result<Self> {
         match m {
@@ -129,15 +149,8 @@ impl GroundMotion {
                         format!("window [{}, {rec_end}] s is outside the record [{}, {}] s", m.record_start, t[0], t[t.len() - 1]),
                     ));
                 }
-                // Resample the window onto a uniform grid at the record's finest spacing.
-                let h_rec = t.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
-                if !(h_rec > 0.0) {
-                    return Err(Error::case(case_name, "motion.file", "time column must increase strictly".to_string()));
-                }
-                let n = ((rec_end - m.record_start) / h_rec).round() as usize;
-                let h_rec = (rec_end - m.record_start) / n as f64;
-                let mut samples: Vec<f64> =
-                    (0..=n).map(|k| unit * interpolate(&t, &a, m.record_start + k as f64 * h_rec)).collect();
+                let (h_rec, mut samples) = resample(&t, &a, unit, m.record_start, rec_end)
+                    .ok_or_else(|| Error::case(case_name, "motion.file", "time column must increase strictly".to_string()))?;
                 let peak = samples.iter().fold(0.0f64, |s, v| s.max(v.abs()));
                 if let Some(p) = m.peak {
                     if peak == 0.0 {
@@ -216,6 +229,18 @@ fn interpolate(t: &[f64], a: &[f64], x: f64) -> f64 {
 
 /// Reads two named columns of a CSV file (lines starting with '#' are comments; the first other
 /// line is the header).
+/// The window [t0, t1] of samples (t, a) resampled onto a uniform grid at their finest spacing
+/// and multiplied by `unit`: (spacing, samples); None when t does not increase strictly.
+fn resample(t: &[f64], a: &[f64], unit: f64, t0: f64, t1: f64) -> Option<(f64, Vec<f64>)> {
+    let h = t.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+    if !(h > 0.0) {
+        return None;
+    }
+    let n = (((t1 - t0) / h).round() as usize).max(1);
+    let h = (t1 - t0) / n as f64;
+    Some((h, (0..=n).map(|k| unit * interpolate(t, a, t0 + k as f64 * h)).collect()))
+}
+
 pub fn read_csv_columns(path: &Path, time_col: &str, value_col: &str) -> Result<(Vec<f64>, Vec<f64>)> {
     let io = |message: String| Error::Io { path: path.display().to_string(), message };
     let text = std::fs::read_to_string(path).map_err(|e| io(format!("cannot read: {e}")))?;
