@@ -42,9 +42,22 @@ enum Command {
         /// Window of the error estimate, s (clipped to the run's length).
         #[arg(long, default_value_t = 0.002)]
         estimate_window: f64,
+        /// After the run, also write its snapshots as ParaView files into this directory (as
+        /// `sandquake export`).
+        #[arg(long)]
+        vtk: Option<PathBuf>,
     },
-    /// Validate a case and print its scene summary and time-step limits.
+    /// Validate a case (or a packing file) and print its scene summary and time-step limits.
     Check { case: PathBuf },
+    /// Write an output file's snapshots as ParaView files: particles, contacts and pores as VTK
+    /// unstructured grids per snapshot, and a PVD time series of each (docs/paraview.md).
+    Export {
+        /// The HDF5 output file of a run.
+        output: PathBuf,
+        /// The directory to write into (created if missing).
+        #[arg(long)]
+        vtk: PathBuf,
+    },
     /// Error against run time of each accuracy knob (time step, integrator, pore solver, rebuild
     /// interval) against the finest second-order run; prints a table, writes a CSV.
     Convergence {
@@ -135,6 +148,14 @@ fn stop_flag() -> Arc<AtomicBool> {
     stop.clone()
 }
 
+/// `sandquake export`: the ParaView files of an output file.
+fn export_vtk(h5: &std::path::Path, dir: &std::path::Path) -> sandquake::Result<()> {
+    for pvd in sandquake_io::vtk::export(h5, dir)? {
+        eprintln!("wrote {}", pvd.display());
+    }
+    Ok(())
+}
+
 /// The `sandquake` command on `args` (the first is the program's name); returns its exit code.
 /// The binary's `main` and the Python package's console script both call it.
 pub fn main_with_args<I, T>(args: I) -> u8
@@ -150,9 +171,14 @@ where
         }
     };
     let result = match cli.command {
-        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window } => {
-            run(&case, &RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop_flag()).map(|_| ())
+        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window, vtk } => {
+            let report = run(&case, &RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop_flag());
+            match (report, vtk) {
+                (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
+                (r, _) => r.map(|_| ()),
+            }
         }
+        Command::Export { output, vtk } => export_vtk(&output, &vtk),
         Command::Check { case } => check(&case).map(|text| print!("{text}")),
         Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, output } => {
             let parse = |what: &str, v: &str| -> sandquake::Result<String> {

@@ -4,6 +4,7 @@
 pub mod output;
 pub mod packing_cache;
 pub mod preflight;
+pub mod vtk;
 
 pub use output::{OutputWriter, RunStatus};
 pub use packing_cache::{load_or_settle, read_packing, write_packing};
