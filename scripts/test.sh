@@ -5,5 +5,5 @@ cd "$(dirname "$0")/.."
 cargo test --release --workspace
 python3 -m venv .venv
 .venv/bin/pip install -q --upgrade pip
-.venv/bin/pip install -q ./python pytest meshio
+.venv/bin/pip install -q ./python pytest meshio "dask[distributed]" pandas
 .venv/bin/python -m pytest -q python/tests

@@ -18,12 +18,14 @@ from ._native import (
 from ._native import Simulation as _NativeSimulation
 from . import results
 from ._arrays import from_arrays
+from .sweep import sweep
 
 Simulation = _NativeSimulation
 
 __all__ = [
     "Simulation",
     "from_arrays",
+    "sweep",
     "run_case",
     "results",
     "SandquakeError",
