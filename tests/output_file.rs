@@ -73,6 +73,11 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
         .unwrap()
         .replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper("packing.toml").display()))
         .replace("dt = 1.0e-6 ", "dt = 6.0e-6\nallow_unstable = true ");
+    // without the equilibrium start, whose relaxation at this step would blow up before the
+    // run (and its file) begins
+    let start = text.find("[start]").unwrap();
+    let end = start + text[start..].find("[motion]").unwrap();
+    let text = format!("{}{}", &text[..start], &text[end..]);
     std::fs::write(&case, text).unwrap();
     let out = dir.join("unstable.h5");
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };

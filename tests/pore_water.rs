@@ -284,8 +284,11 @@ fn buoyancy_reduces_contact_forces_by_the_density_ratio() {
     let mut wet = SceneSpec::from_case(&wet_case).unwrap();
     wet.motion = sandquake::ground_motion::GroundMotion::still();
     // no relaxation under static water: the pores close on the dry state and the water must
-    // drain in for the grains to unload
+    // drain in for the grains to unload; both from the packing as settled (no equilibrium
+    // start, which would relax each under its own weight first)
     wet.water.as_mut().unwrap().initial_relaxation = 0.0;
+    dry.start = None;
+    wet.start = None;
     let mean_force = |spec: SceneSpec| {
         let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
         sim.step(100_000).unwrap();

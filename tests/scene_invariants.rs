@@ -138,6 +138,9 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;
         spec.dt = Some(dt);
+        // the warning is the scene's, at its build: no equilibrium start (near its limit the
+        // predicted integrator does not relax to 1e-3 within the case's 1 s)
+        spec.start = None;
         let sim = Simulation::prepared(&packing, spec, 1).unwrap();
         sim.info().warnings.iter().any(|w| w.contains("predicted integrator's limit"))
     };
