@@ -250,3 +250,17 @@ def test_a_recorded_motion_set_from_arrays_plays_as_the_same_sine(paper):
         b.set_record_motion(np.array([0.0, 0.0, 1.0]), np.zeros(3))
     with pytest.raises(ValueError, match="as many times as accelerations"):
         b.set_record_motion(np.array([0.0, 1.0]), np.zeros(3))
+
+
+def test_kinds_come_back_in_the_code_table_they_went_in():
+    # three grains between two rigid walls of two disks each, above a bottom row of five
+    r = 1e-3
+    grains = [[3 * r, 2.2 * r], [4.05 * r, 4.0 * r], [6.0 * r, 2.3 * r]]
+    walls = [[0.0, 2.2 * r], [0.0, 4.4 * r], [8 * r, 2.2 * r], [8 * r, 4.4 * r]]
+    bottom = [[2 * r * k, 0.0] for k in range(5)]
+    pos = np.array(grains + walls + bottom)
+    kinds = np.array([0] * 3 + [1] * 4 + [2] * 5, dtype=np.uint8)
+    for walls_model in ["rigid", "laminar"]:
+        s = sandquake.from_arrays(pos, np.full(len(pos), r), kinds, frame={"walls": walls_model})
+        # a rigid wall moves with the ground, but it is a wall: 1 in, 1 out
+        np.testing.assert_array_equal(s.kinds, kinds, err_msg=walls_model)

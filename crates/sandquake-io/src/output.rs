@@ -256,7 +256,7 @@ impl OutputWriter {
             g.new_dataset_builder().with_data(&vel).create("velocity")?;
             g.new_dataset_builder().with_data(&Array1::from(p.angular_velocity.clone())).create("angular_velocity")?;
             g.new_dataset_builder().with_data(&Array1::from(p.radius.clone())).create("radius")?;
-            let kinds: Vec<u8> = p.kind.iter().map(|k| k.code()).collect();
+            let kinds: Vec<u8> = sim.info().roles.iter().map(|&r| r as u8).collect();
             g.new_dataset_builder().with_data(&Array1::from(kinds)).create("kind")?;
             let ci: Vec<u32> = active.iter().map(|&k| contacts.pairs[k][0]).collect();
             let cj: Vec<u32> = active.iter().map(|&k| contacts.pairs[k][1]).collect();

@@ -249,10 +249,11 @@ impl Simulation {
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         frozen(PyArray1::from_slice(py, &self.inner.world().particles.radius))
     }
-    /// Kinds, (N,) uint8: 0 grain, 1 laminar wall, 2 moves with the ground.
+    /// Kinds, (N,) uint8: 0 grain, 1 wall particle (laminar or rigid), 2 bottom row: the codes
+    /// `from_arrays` takes.
     #[getter]
     fn kinds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
-        let k: Vec<u8> = self.inner.world().particles.kind.iter().map(|k| k.code()).collect();
+        let k: Vec<u8> = self.inner.info().roles.iter().map(|&r| r as u8).collect();
         frozen(PyArray1::from_vec(py, k))
     }
     /// Forces of the last step, (N, 2) N.

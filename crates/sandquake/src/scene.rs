@@ -181,6 +181,10 @@ pub struct SceneInfo {
     pub start_unbalanced_force: f64,
     /// The blocks the series' block porosity and pressure are taken over.
     pub blocks: crate::case::BlockGrid,
+    /// Each particle's role in the packing (grain, wall, bottom row), in particle order: the
+    /// code table particles are given and reported in (a rigid wall particle moves with the
+    /// ground, but is a wall).
+    pub roles: Vec<Role>,
 }
 
 /// A scene ready to step: its particles, the stages whose build the time step depends on
@@ -302,6 +306,7 @@ impl Scene {
             relaxed_for: 0.0,
             start_unbalanced_force: f64::NAN,
             blocks: spec.blocks,
+            roles: state.role.clone(),
         };
         Ok(Scene { particles, spec, info, contacts, pores })
     }

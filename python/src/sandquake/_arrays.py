@@ -41,8 +41,9 @@ def to_toml(sections: Mapping[str, Mapping[str, Any]]) -> str:
 def from_arrays(positions, radii, kinds, *, threads: int = 1, base_dir: str = ".", **sections: Mapping[str, Any]) -> Simulation:
     """A simulation of particles given as arrays.
 
-    positions: (N, 2) m; radii: (N,) m; kinds: (N,) 0 grain, 1 laminar wall particle,
-    2 moves with the ground (bottom row, rigid walls), sorted in that order.
+    positions: (N, 2) m; radii: (N,) m; kinds: (N,) 0 grain, 1 wall particle (laminar or, with
+    frame={"walls": "rigid"}, moving with the ground), 2 bottom row, sorted in that order; the
+    simulation's `kinds` gives them back in the same codes.
     Keyword sections are the case file's tables, with dots written as in TOML through a dict
     or as double underscores: ``contact__normal={"model": "hysteretic", ...}``,
     ``water={...}``, ``motion={"type": "sine", ...}``. Missing sections take ``DEFAULTS``.
