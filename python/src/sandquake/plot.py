@@ -39,6 +39,16 @@ def _subplots(*grid, figsize, **kw):
     return fig, fig.subplots(*grid, **kw)
 
 
+def _finish(fig, ax, xlabel: str, ylabel: str, title: str, legend_size: int = 8):
+    """Labels, legend and title of a one-axes figure, laid out; returns the figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=legend_size)
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
 def _state(source) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
     """(position, velocity, radius, kind, contact_i, contact_j, normal_force, time)."""
     if isinstance(source, Snapshot):
@@ -309,12 +319,7 @@ def resistance_curve(curves, shaken_cycles: float, title: Optional[str] = None):
         if (~ok).any():
             ax.plot(np.full((~ok).sum(), shaken_cycles), a[~ok], ">", color=f"C{i}", ms=9, alpha=0.6, label=f"{label}: not in {shaken_cycles:g} cycles")
     ax.set_xscale("log")
-    ax.set_xlabel("cycles N")
-    ax.set_ylabel("amplitude (g)")
-    ax.legend(fontsize=8)
-    ax.set_title(title if title is not None else "liquefaction resistance")
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "cycles N", "amplitude (g)", title if title is not None else "liquefaction resistance")
 
 
 def _verification_csv(path: str):
@@ -342,12 +347,7 @@ def seepage_profile(paths: Iterable[Tuple[str, str]], title: Optional[str] = Non
         mean = np.array([np.average(u[k == b], weights=a[k == b]) if (k == b).any() else np.nan for b in range(len(edges) - 1)])
         coeff = comment.split("Darcy coefficient ")[1].split(" ")[0]
         ax.plot(mean, 0.5 * (edges[1:] + edges[:-1]) * 1e3, "o-", color=f"C{i}", label=f"{label}: k = {float(coeff):.2e} m^3/(N s)")
-    ax.set_xlabel("steady excess pressure (N/m), floor held at 1")
-    ax.set_ylabel("height above the floor (mm)")
-    ax.legend(fontsize=8)
-    ax.set_title(title if title is not None else "steady seepage: Darcy's straight line")
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "steady excess pressure (N/m), floor held at 1", "height above the floor (mm)", title if title is not None else "steady seepage: Darcy's straight line")
 
 
 def consolidation(path: str, title: Optional[str] = None):
@@ -383,9 +383,4 @@ def undrained_porosity(path: str, title: Optional[str] = None):
     ax.plot(c["time"], c["sealed"] - c["sealed"][0], "s-", label="sealed: porosity change")
     ax.plot(c["time"], c["pore_area_strain"], "^-", label="sealed: pore-area strain")
     ax.axhline(0.0, color="0.5", lw=0.6)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("change from t = 0")
-    ax.legend(fontsize=8)
-    ax.set_title(title if title is not None else "undrained cyclic shaking")
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "t (s)", "change from t = 0", title if title is not None else "undrained cyclic shaking")
