@@ -56,8 +56,8 @@ fn steady_seepage_through_a_ground_obeys_darcys_law_and_the_time_stepped_flow_re
         let r = ground_region(&sim);
         let pores = sim.pores().unwrap();
         let p = &sim.world().particles;
-        let s1 = pores.steady_seepage(p, &r, 1.0).unwrap();
-        let s2 = pores.steady_seepage(p, &r, 2.0).unwrap();
+        let s1 = sim.seepage(1.0).unwrap();
+        let s2 = sim.seepage(2.0).unwrap();
         eprintln!(
             "{name}: Darcy coefficient {:.4e} m^3/(N s), gradient {:.4e} N/m^2 (R^2 {:.5}), inflow {:.4e} outflow {:.4e} m^2/s, storage {:.4e} m/N, diffusivity {:.4e} m^2/s, {} held pores, {} CG iterations",
             s1.darcy_coefficient, s1.gradient, s1.linearity, s1.inflow, s1.outflow, s1.storage, s1.diffusivity, s1.held, s1.iterations
@@ -70,6 +70,7 @@ fn steady_seepage_through_a_ground_obeys_darcys_law_and_the_time_stepped_flow_re
         assert!((s2.inflow / s1.inflow - 2.0).abs() < 1e-9, "{name}: flux not linear in the head");
         assert!(s1.linearity > 0.98, "{name}: R^2 {}", s1.linearity);
         assert!(s1.gradient < 0.0 && s1.darcy_coefficient > 0.0);
+        assert!(sim.seepage(0.0).is_err() && sim.seepage(f64::NAN).is_err(), "a head of zero has no gradient to divide by");
         let centroid = pores.centroids(p);
         let rows: Vec<String> = (0..centroid.len()).map(|k| format!("{:e},{:e},{:e}", centroid[k].y - r.z0, s1.pressure[k], pores.area()[k])).collect();
         write_csv(
@@ -141,7 +142,7 @@ fn a_rigid_ground_drains_through_its_surface_as_terzaghis_consolidation() {
     let sim = ground("ground/small_loose_sine");
     let r = ground_region(&sim);
     let pores = sim.pores().unwrap();
-    let seep = pores.steady_seepage(&sim.world().particles, &r, 1.0).unwrap();
+    let seep = sim.seepage(1.0).unwrap();
     let h = r.z1 - r.z0;
     let c = seep.diffusivity;
     let (mut world, mut stage) = still_network(&sim, explicit_step(pores));

@@ -250,6 +250,9 @@ def test_a_recorded_motion_set_from_arrays_plays_as_the_same_sine(paper):
         b.set_record_motion(np.array([0.0, 0.0, 1.0]), np.zeros(3))
     with pytest.raises(ValueError, match="as many times as accelerations"):
         b.set_record_motion(np.array([0.0, 1.0]), np.zeros(3))
+    # two nearly equal times would ask for 1e11 samples: refused, not allocated
+    with pytest.raises(sandquake.ArgumentError, match="1e7 samples"):
+        b.set_record_motion(np.array([0.0, 1e-9, 100.0]), np.zeros(3))
 
 
 def test_kinds_come_back_in_the_code_table_they_went_in():

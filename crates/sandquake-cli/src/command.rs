@@ -135,13 +135,19 @@ struct SolverOnly {
 }
 
 /// The interrupt flag of `run`: set by SIGINT, SIGTERM or SIGHUP (one handler per process,
-/// installed on the first run), cleared at the start of each run.
+/// installed on the first run), cleared at the start of each run. The run looks at it between
+/// output intervals; a second signal before it has (during the settling, say) ends the process
+/// at once, with exit code 130.
 fn stop_flag() -> Arc<AtomicBool> {
     static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
     let stop = STOP.get_or_init(|| {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
         stop
     });
     stop.store(false, Ordering::SeqCst);

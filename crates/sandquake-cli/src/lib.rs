@@ -154,7 +154,7 @@ fn drainage(sim: &Simulation, pores: &sandquake::pore::PoreStage) -> String {
     }
     let p = &sim.world().particles;
     let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
-    match pores.steady_seepage(p, &region, 1.0) {
+    match sim.seepage(1.0) {
         Ok(s) => {
             let h = region.z1 - region.z0;
             format!(

@@ -21,7 +21,9 @@ pub fn check_output_path(out: &Path) -> sandquake::Result<()> {
     if !dir.is_dir() {
         return Err(io(format!("the output directory {} does not exist: create it first, or give -o a path in an existing directory", dir.display())));
     }
-    let probe = dir.join(format!(".sandquake-write-check-{}", std::process::id()));
+    // a probe name of its own per call: runs in threads of one process may check one directory
+    static PROBES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let probe = dir.join(format!(".sandquake-write-check-{}-{}", std::process::id(), PROBES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)));
     match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);

@@ -3,8 +3,8 @@
 //! snapshots' times, so ParaView opens the run as time series.
 //!
 //! - `particles_NNNNNN.vtu`: a vertex per particle at its centre, with `radius` (m), `velocity`
-//!   (m/s, 3 components, z = 0), `angular_velocity` (rad/s), `kind` (0 grain, 1 laminar wall,
-//!   2 moves with the ground) and `id` (its index in the output file);
+//!   (m/s, 3 components, z = 0), `angular_velocity` (rad/s), `kind` (0 grain, 1 wall particle,
+//!   laminar or rigid, 2 bottom row) and `id` (its index in the output file);
 //! - `contacts_NNNNNN.vtu`: a line per force-carrying contact between the two centres, with
 //!   `normal_force` and `tangential_force` (N) and `normal` (the unit vector from i to j);
 //! - `pores_NNNNNN.vtu` (saturated runs): a polygon per pore through its corner particles'

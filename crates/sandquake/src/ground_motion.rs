@@ -123,7 +123,7 @@ impl GroundMotion {
         if !(start.is_finite() && taper >= 0.0 && 2.0 * taper <= t1 - t0) {
             return Err(bad(format!("need a finite start (s) and 0 <= taper <= half the record's {} s, got start {start}, taper {taper}", t1 - t0)));
         }
-        let (h, samples) = resample(time, acceleration, 1.0, t0, t1).ok_or_else(|| bad("the record's times must increase strictly".into()))?;
+        let (h, samples) = resample(time, acceleration, 1.0, t0, t1).ok_or_else(|| bad("the record's times must increase strictly, and its finest spacing give at most 1e7 samples".into()))?;
         let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         Ok(Self::from_samples(start, h, samples, taper, format!("record of {} samples, {} s, peak {peak:.4} m/s^2, from {start} s", time.len(), t1 - t0)))
     }
@@ -150,7 +150,7 @@ impl GroundMotion {
                     ));
                 }
                 let (h_rec, mut samples) = resample(&t, &a, unit, m.record_start, rec_end)
-                    .ok_or_else(|| Error::case(case_name, "motion.file", "time column must increase strictly".to_string()))?;
+                    .ok_or_else(|| Error::case(case_name, "motion.file", "time column must increase strictly, and its finest spacing give at most 1e7 samples over the window".to_string()))?;
                 let peak = samples.iter().fold(0.0f64, |s, v| s.max(v.abs()));
                 if let Some(p) = m.peak {
                     if peak == 0.0 {
@@ -227,20 +227,26 @@ fn interpolate(t: &[f64], a: &[f64], x: f64) -> f64 {
     a[k - 1] + w * (a[k] - a[k - 1])
 }
 
-/// Reads two named columns of a CSV file (lines starting with '#' are comments; the first other
-/// line is the header).
 /// The window [t0, t1] of samples (t, a) resampled onto a uniform grid at their finest spacing
-/// and multiplied by `unit`: (spacing, samples); None when t does not increase strictly.
+/// and multiplied by `unit`: (spacing, samples); None when t does not increase strictly or the
+/// grid would exceed ten million samples.
 fn resample(t: &[f64], a: &[f64], unit: f64, t0: f64, t1: f64) -> Option<(f64, Vec<f64>)> {
     let h = t.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
     if !(h > 0.0) {
         return None;
     }
-    let n = (((t1 - t0) / h).round() as usize).max(1);
+    // at most ten million samples (a record with two nearly equal times would ask for more)
+    let n = ((t1 - t0) / h).round();
+    if !(n <= 1.0e7) {
+        return None;
+    }
+    let n = (n as usize).max(1);
     let h = (t1 - t0) / n as f64;
     Some((h, (0..=n).map(|k| unit * interpolate(t, a, t0 + k as f64 * h)).collect()))
 }
 
+/// Reads two named columns of a CSV file (lines starting with '#' are comments; the first other
+/// line is the header).
 pub fn read_csv_columns(path: &Path, time_col: &str, value_col: &str) -> Result<(Vec<f64>, Vec<f64>)> {
     let io = |message: String| Error::Io { path: path.display().to_string(), message };
     let text = std::fs::read_to_string(path).map_err(|e| io(format!("cannot read: {e}")))?;

@@ -404,6 +404,18 @@ impl Simulation {
         }
     }
 
+    /// Steady vertical seepage through the pore network as the grains stand
+    /// ([`crate::pore::PoreStage::steady_seepage`]): the bottom row's pores held at `head` N/m,
+    /// the surface open, over the ground (walls' inner faces, floor to free surface). Refused
+    /// in a scene without pore pressure.
+    pub fn seepage(&self, head: f64) -> Result<crate::pore::seepage::Seepage> {
+        let pores = self.pores().ok_or_else(|| crate::Error::InvalidArgument("seepage: the scene has no pore network (a dry scene, or water without pore pressure)".into()))?;
+        let p = &self.world.particles;
+        let region = diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
+        let floor: Vec<bool> = self.info.roles.iter().map(|&r| r == crate::packing::Role::Bottom).collect();
+        pores.steady_seepage(p, &floor, &region, head)
+    }
+
     /// One time-series sample of the current state.
     pub fn sample(&self) -> SeriesSample {
         let p = &self.world.particles;

@@ -49,6 +49,11 @@ def sweep_main(argv) -> int:
 
 
 def main() -> None:
+    import signal
+
+    # the command is Rust's: Ctrl-C ends it as in the binary (`run` closes its file first),
+    # not a Python handler that would wait for the command to return
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     if len(sys.argv) > 1 and sys.argv[1] == "sweep":
         sys.exit(sweep_main(sys.argv[2:]))
     sys.exit(cli(["sandquake", *sys.argv[1:]]))

@@ -19,7 +19,6 @@ import json
 import pathlib
 import re
 import time
-import tomllib
 from typing import Any, Dict, Mapping, Optional, Sequence
 
 import numpy as np
@@ -56,10 +55,29 @@ def with_setting(text: str, key: str, value: Any) -> str:
     return text[: head.end()] + new + text[end:]
 
 
-def _run_variant(case_text: str, base_dir: str, output: str, until: Optional[float], settings: Dict[str, Any]) -> Dict[str, Any]:
-    """One variant, on a worker: writes its case beside its output, runs it, and summarises."""
-    import sandquake
+def _toml():
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib
+    return tomllib
+
+
+def _summarise(row: Dict[str, Any], out: pathlib.Path) -> None:
+    """The output file's status and summary figures into `row`."""
     from sandquake import results
+
+    with results.open_result(str(out), snapshots=False) as r:
+        s = r.series
+        row["status"] = r.attrs.get("status", "")
+        row["largest_r_u"] = float(np.nanmax(s["layer_r_u"])) if "layer_r_u" in s else float("nan")
+        row["porosity_change"] = float(s["porosity"][-1] - s["porosity"][0])
+
+
+def _run_variant(case_text: str, base_dir: str, output: str, until: Optional[float], settings: Dict[str, Any]) -> Dict[str, Any]:
+    """One variant, on a worker: writes its case beside its output, runs it, and summarises.
+    A blown-up or interrupted run keeps its file and its summary, with the error."""
+    import sandquake
 
     row: Dict[str, Any] = dict(settings)
     out = pathlib.Path(output)
@@ -67,20 +85,20 @@ def _run_variant(case_text: str, base_dir: str, output: str, until: Optional[flo
     text = case_text
     t0 = time.perf_counter()
     try:
-        # the packing path stays the case's own: made absolute
-        packing = tomllib.loads(text).get("packing", {}).get("file")
-        if packing is not None:
-            text = with_setting(text, "packing.file", str((pathlib.Path(base_dir) / packing).resolve()))
+        # the files the case names stay its own: their paths made absolute
+        parsed = _toml().loads(text)
+        for key, rel in [("packing.file", parsed.get("packing", {}).get("file")), ("motion.file", parsed.get("motion", {}).get("file"))]:
+            if rel is not None:
+                text = with_setting(text, key, str((pathlib.Path(base_dir) / rel).resolve()))
         for key, value in settings.items():
             text = with_setting(text, key, value)
         case.write_text(text)
-        sandquake.run_case(str(case), str(out), until=until)
-        with results.open_result(str(out), snapshots=False) as r:
-            s = r.series
-            row["status"] = r.attrs.get("status", "")
-            row["largest_r_u"] = float(np.nanmax(s["layer_r_u"])) if "layer_r_u" in s else float("nan")
-            row["porosity_change"] = float(s["porosity"][-1] - s["porosity"][0])
+        try:
+            sandquake.run_case(str(case), str(out), until=until)
             row["error"] = ""
+        except (sandquake.BlowUpError, sandquake.RunInterrupted) as e:
+            row["error"] = f"{type(e).__name__}: {e}"
+        _summarise(row, out)
     except Exception as e:  # a failed variant is a row, not the end of the sweep
         row["status"] = "failed"
         row["largest_r_u"] = float("nan")

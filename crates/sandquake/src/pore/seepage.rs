@@ -49,16 +49,20 @@ pub struct Seepage {
 }
 
 impl PoreStage {
-    /// Steady seepage with the floor pores at excess pressure `head` (N/m) and the outside at
-    /// zero, on the current positions; `region` is the ground (walls' inner faces, floor to
-    /// free surface). Refused when no pore touches the floor or no water reaches the surface.
-    pub fn steady_seepage(&self, p: &Particles, region: &Region, head: f64) -> Result<Seepage> {
+    /// Steady seepage with the floor pores (those with a corner on a particle `floor` marks:
+    /// the bottom row) at excess pressure `head` (N/m, not zero) and the outside at zero, on
+    /// the current positions; `region` is the ground (walls' inner faces, floor to free
+    /// surface). Refused when no pore touches the floor, no water reaches the surface, no pore
+    /// lies in the middle of the depth, or the solve does not converge.
+    pub fn steady_seepage(&self, p: &Particles, floor: &[bool], region: &Region, head: f64) -> Result<Seepage> {
         let n = self.topo.n_pores;
         let s = &self.settings;
+        if !(head.is_finite() && head != 0.0) || floor.len() != p.len() {
+            return Err(Error::InvalidArgument(format!("seepage: need a finite, non-zero head (got {head} N/m) and a floor mark per particle ({} for {})", floor.len(), p.len())));
+        }
         let mut held = vec![false; n];
-        let floor = p.ground();
         for t in &self.triangles {
-            if t.v.iter().any(|&v| floor.contains(&(v as usize))) {
+            if t.v.iter().any(|&v| floor[v as usize]) {
                 held[t.pore as usize] = true;
             }
         }
@@ -124,9 +128,13 @@ impl PoreStage {
         let norm_b = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
         let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
         let mut iterations = 0;
-        while iterations < 20 * n + 100 {
+        let cap = 20 * n + 100;
+        loop {
             if r.iter().map(|v| v * v).sum::<f64>().sqrt() <= 1e-13 * norm_b {
                 break;
+            }
+            if iterations == cap {
+                return Err(Error::InvalidArgument(format!("seepage: the steady solve did not converge in {cap} iterations")));
             }
             iterations += 1;
             apply(&d, &mut q);
@@ -177,8 +185,14 @@ impl PoreStage {
             szu += w * c.y * x[k];
             suu += w * x[k] * x[k];
         }
+        if !(sw > 0.0) {
+            return Err(Error::InvalidArgument("seepage: no pore in the middle three fifths of the depth to measure the gradient on".into()));
+        }
         let (mz, mu) = (sz / sw, su / sw);
         let (vz, vu, czu) = (szz / sw - mz * mz, suu / sw - mu * mu, szu / sw - mz * mu);
+        if !(vz > 0.0 && vu > 0.0) {
+            return Err(Error::InvalidArgument("seepage: the middle of the depth has no spread of heights or pressures to fit a gradient to".into()));
+        }
         let gradient = czu / vz;
         let linearity = czu * czu / (vz * vu);
         let width = region.x1 - region.x0;
