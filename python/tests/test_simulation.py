@@ -267,3 +267,19 @@ def test_kinds_come_back_in_the_code_table_they_went_in():
         s = sandquake.from_arrays(pos, np.full(len(pos), r), kinds, frame={"walls": walls_model})
         # a rigid wall moves with the ground, but it is a wall: 1 in, 1 out
         np.testing.assert_array_equal(s.kinds, kinds, err_msg=walls_model)
+
+
+def test_a_recorded_motion_from_a_csv_file_plays_as_its_arrays(paper, tmp_path):
+    t = np.arange(257) * (0.02 / 256)
+    g = 0.5 * np.sin(2 * np.pi * 50.0 * t)  # in g
+    csv = tmp_path / "record.csv"
+    csv.write_text("# a test record\ntime_s,accel_g\n" + "\n".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(t, g)) + "\n")
+    a, b = (sandquake.Simulation.from_case(str(paper / "case2.toml")) for _ in range(2))
+    a.set_record_motion(t, 9.81 * g)
+    b.set_record_motion_csv(str(csv), "time_s", "accel_g", scale=9.81)
+    for _ in range(5):
+        a.step(100)
+        b.step(100)
+        assert a.sample()["input_acceleration"] == b.sample()["input_acceleration"]
+    with pytest.raises(sandquake.InputError):
+        b.set_record_motion_csv(str(tmp_path / "missing.csv"), "time_s", "accel_g")

@@ -386,6 +386,21 @@ impl Simulation {
         self.inner.set_ground_motion(motion);
         Ok(())
     }
+    /// `set_record_motion` from two named columns of a CSV file (lines starting with '#' are
+    /// comments; the first other line names the columns): `time_column` in s, and
+    /// `acceleration_column` times `scale` in m/s^2 (9.81 for a record in g, 0.01 in gal).
+    #[pyo3(signature = (path, time_column, acceleration_column, scale = 1.0, start = None, taper = 0.0))]
+    fn set_record_motion_csv(&mut self, path: &str, time_column: &str, acceleration_column: &str, scale: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
+        if !(scale.is_finite() && scale != 0.0) {
+            return Err(argument_error(format!("scale must be a finite, non-zero factor to m/s^2, got {scale}")));
+        }
+        let (t, a) = sandquake::ground_motion::read_csv_columns(Path::new(path), time_column, acceleration_column).map_err(to_py)?;
+        let a: Vec<f64> = a.iter().map(|v| v * scale).collect();
+        let start = start.unwrap_or(self.inner.time());
+        let motion = sandquake::ground_motion::GroundMotion::from_record(&t, &a, start, taper).map_err(to_py)?;
+        self.inner.set_ground_motion(motion);
+        Ok(())
+    }
     fn __repr__(&self) -> String {
         let i = self.inner.info();
         format!("Simulation({} grains, {} wall, {} ground; t = {:.6} s, dt = {:e} s; stages {})", i.n_free, i.n_wall, i.n_ground, self.inner.time(), self.inner.dt(), i.stages.join(" -> "))
