@@ -273,3 +273,24 @@ fn the_output_size_estimate_is_near_the_written_file_and_a_disk_too_small_is_ref
     assert!(err.to_string().contains("free some space") && err.to_string().contains("output.snapshot_interval"), "{err}");
     assert!(sandquake_io::preflight::check_output_space(&out, 1000).is_ok());
 }
+
+
+#[test]
+fn a_missing_motion_record_is_refused_before_the_packing_is_settled() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let base = cases_dir().join("paper");
+    std::fs::write(dir.join("packing.toml"), std::fs::read_to_string(base.join("packing.toml")).unwrap()).unwrap();
+    let case = std::fs::read_to_string(base.join("case6.toml")).unwrap();
+    let file = case.lines().find(|l| l.starts_with("file = ") && l.contains(".csv")).unwrap().to_string();
+    std::fs::write(dir.join("case6.toml"), case.replace(&file, "file = \"missing.csv\"")).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(dir.join("out.h5")), quiet: true, threads: 1, ..Default::default() };
+    for err in [sandquake_run::run(&dir.join("case6.toml"), &opts, Default::default()).unwrap_err(), sandquake_cli::check(&dir.join("case6.toml")).unwrap_err()] {
+        match &err {
+            Error::Case { key, message, .. } => assert!(key == "motion.file" && message.contains("missing.csv"), "{key}: {message}"),
+            other => panic!("expected a case error naming motion.file, got {other:?}"),
+        }
+    }
+    assert!(!dir.join(".sandquake-cache").exists(), "the packing was settled before the motion was read");
+    assert!(!dir.join("out.h5").exists());
+}

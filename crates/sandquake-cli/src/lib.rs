@@ -29,6 +29,8 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     }
     let mut o = String::new();
     let case = Case::from_path(path)?;
+    // the scene's inputs (a motion record) are checked before the packing is settled
+    sandquake::scene::SceneSpec::from_case(&case)?;
     let (packing, built) = load_or_settle(&case, 1, settle_progress(false))?;
     let sim = Simulation::from_case(&case, &packing, 1)?;
     let info = sim.info();

@@ -69,11 +69,12 @@ fn prepare_start(case: Case, threads: usize, quiet: bool) -> sandquake::Result<(
     if !quiet {
         eprintln!("packing {} ({})", case.packing.packing.name, case.packing_path.display());
     }
+    // the scene's inputs (a motion record) are read and checked before the packing is settled
+    let spec = SceneSpec::from_case(&case)?;
     let (packing, built) = load_or_settle(&case, threads, settle_progress(quiet))?;
     if built && !quiet {
         eprintln!("  settled and cached");
     }
-    let spec = SceneSpec::from_case(&case)?;
     let start = sandquake::simulation::start_state(&packing, &spec, threads)?.into_owned();
     let sim = Simulation::from_start(&start, spec, threads)?;
     if !quiet {
