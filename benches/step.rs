@@ -26,7 +26,7 @@ fn settled(n: usize, settle_steps: u64) -> PackingState {
     let packing = bench_scene::deposit(n, 12345);
     let mut settle = Simulation::new(&packing, bench_scene::spec(false), 1).expect("settle scene");
     settle.step(settle_steps).expect("settling");
-    settle.packing_state(&packing.role)
+    settle.packing_state()
 }
 
 fn full_step(c: &mut Criterion) {

@@ -284,8 +284,7 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     let packing = bench_scene::deposit(o.particles, 12345);
     let mut settle = Simulation::new(&packing, bench_scene::spec(false), o.threads)?;
     settle.step(o.settle_steps)?;
-    let roles = packing.role.clone();
-    let settled = settle.packing_state(&roles);
+    let settled = settle.packing_state();
     drop(settle);
     drop(packing);
     // the peak from here on: Linux resets the process's high-water mark on "5" to clear_refs

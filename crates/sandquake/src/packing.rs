@@ -174,7 +174,7 @@ pub fn settle(spec: &PackingFile, threads: usize, mut progress: impl FnMut(f64, 
             ));
         }
     }
-    let state = sim.packing_state(&init.role);
+    let state = sim.packing_state();
     let f = &spec.frame;
     let inner_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius;
     let top = f.wall_particles as f64 * f.wall_spacing;

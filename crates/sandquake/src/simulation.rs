@@ -84,12 +84,12 @@ pub fn start_state<'a>(state: &'a PackingState, spec: &SceneSpec, threads: usize
                 sim.step(chunk)?;
             }
             let carried = Carried { rest_position: sim.world.particles.rest_position.clone(), wall_velocity: sim.world.particles.velocity.clone(), contacts: sim.step.contacts.history() };
-            Ok(Start { packing: Cow::Owned(sim.packing_state(&state.role)), carried: Some(carried), relaxed_for: sim.time() })
+            Ok(Start { packing: Cow::Owned(sim.packing_state()), carried: Some(carried), relaxed_for: sim.time() })
         }
         None if min_time > 0.0 => {
             let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
             sim.step((min_time / sim.dt()).round() as u64)?;
-            Ok(Start { packing: Cow::Owned(sim.packing_state(&state.role)), carried: None, relaxed_for: sim.time() })
+            Ok(Start { packing: Cow::Owned(sim.packing_state()), carried: None, relaxed_for: sim.time() })
         }
         None => Ok(Start { packing: Cow::Borrowed(state), carried: None, relaxed_for: 0.0 }),
     }
@@ -392,15 +392,16 @@ impl Simulation {
         self.residual_of(&e) / scale.max(f64::MIN_POSITIVE)
     }
 
-    /// The current state as a packing (for saving a settled state).
-    pub fn packing_state(&self, roles: &[Role]) -> PackingState {
+    /// The current state as a packing (for saving a settled state), with the roles the scene
+    /// was built with.
+    pub fn packing_state(&self) -> PackingState {
         let p = &self.world.particles;
         PackingState {
             position: p.position.clone(),
             velocity: p.velocity.clone(),
             angular_velocity: p.angular_velocity.clone(),
             radius: p.radius.clone(),
-            role: roles.to_vec(),
+            role: self.info.roles.clone(),
         }
     }
 
@@ -412,7 +413,7 @@ impl Simulation {
         let pores = self.pores().ok_or_else(|| crate::Error::InvalidArgument("seepage: the scene has no pore network (a dry scene, or water without pore pressure)".into()))?;
         let p = &self.world.particles;
         let region = diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
-        let floor: Vec<bool> = self.info.roles.iter().map(|&r| r == crate::packing::Role::Bottom).collect();
+        let floor: Vec<bool> = self.info.roles.iter().map(|&r| r == Role::Bottom).collect();
         pores.steady_seepage(p, &floor, &region, head)
     }
 
