@@ -2,7 +2,7 @@
 //! conjugate gradients.
 
 use super::network::OUTSIDE;
-use super::{coupling_area, darcy_transfer, PoreStage};
+use super::PoreStage;
 
 #[derive(Debug, Default, Clone)]
 pub(super) struct ImplicitScratch {
@@ -22,6 +22,48 @@ pub(super) struct ImplicitScratch {
     solves: u64,
     iterations: u64,
     unconverged: u64,
+}
+
+/// Jacobi-preconditioned conjugate gradients for a symmetric positive-definite M (`apply`: y =
+/// M v; `diag`: its diagonal, positive), from x = 0: `v` is [x, r, z, p, q], r holding the right
+/// side on entry (x zero), x the solution and r its residual on exit. Stops when |r| <= `tolerance`
+/// |b| or after `max_iterations`; returns the iterations and whether it met the tolerance, or
+/// None when the right side is zero (x = 0 solves it; nothing was iterated).
+pub(super) fn pcg(apply: impl Fn(&[f64], &mut [f64]), diag: &[f64], v: [&mut Vec<f64>; 5], tolerance: f64, max_iterations: usize) -> Option<(usize, bool)> {
+    let [x, r, z, p, q] = v;
+    let n = diag.len();
+    let norm_b = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut iterations = 0;
+    if !(norm_b > 0.0) {
+        return None;
+    }
+    for k in 0..n {
+        z[k] = r[k] / diag[k];
+    }
+    p.copy_from_slice(z);
+    let mut rz: f64 = r.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
+    while iterations < max_iterations {
+        iterations += 1;
+        apply(p, q);
+        let alpha = rz / p.iter().zip(q.iter()).map(|(a, b)| a * b).sum::<f64>();
+        for k in 0..n {
+            x[k] += alpha * p[k];
+            r[k] -= alpha * q[k];
+        }
+        if r.iter().map(|v| v * v).sum::<f64>().sqrt() <= tolerance * norm_b {
+            return Some((iterations, true));
+        }
+        for k in 0..n {
+            z[k] = r[k] / diag[k];
+        }
+        let rz_new: f64 = r.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for k in 0..n {
+            p[k] = z[k] + beta * p[k];
+        }
+    }
+    Some((iterations, false))
 }
 
 impl PoreStage {
@@ -53,11 +95,9 @@ impl PoreStage {
         sc.b.clear();
         sc.c.clear();
         for (a, b, k) in self.links() {
-            let akl = coupling_area(&self.water, &self.area, a, b);
             sc.a.push(a);
             sc.b.push(b);
-            // the link's conductance, K A_ab / E_w
-            sc.c.push(darcy_transfer(1.0, k, akl, 1.0) / ew);
+            sc.c.push(self.conductance(a, b, k));
         }
         // 1/s with s = dU/dW = E_w A / W^2
         sc.inv_s.clear();
@@ -88,40 +128,13 @@ impl PoreStage {
             }
         }
         // PCG from x = 0 (r = b)
-        let norm_b = sc.r.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let mut iterations = 0;
-        if norm_b > 0.0 {
-            for k in 0..n {
-                sc.z[k] = sc.r[k] / sc.diag[k];
-            }
-            sc.p.copy_from_slice(&sc.z);
-            let mut rz: f64 = sc.r.iter().zip(&sc.z).map(|(a, b)| a * b).sum();
-            while iterations < max_iterations {
-                iterations += 1;
-                let mut q = std::mem::take(&mut sc.q);
-                Self::apply(&sc, dt, &sc.p, &mut q);
-                sc.q = q;
-                let alpha = rz / sc.p.iter().zip(&sc.q).map(|(a, b)| a * b).sum::<f64>();
-                for k in 0..n {
-                    sc.x[k] += alpha * sc.p[k];
-                    sc.r[k] -= alpha * sc.q[k];
-                }
-                if sc.r.iter().map(|v| v * v).sum::<f64>().sqrt() <= tolerance * norm_b {
-                    break;
-                }
-                for k in 0..n {
-                    sc.z[k] = sc.r[k] / sc.diag[k];
-                }
-                let rz_new: f64 = sc.r.iter().zip(&sc.z).map(|(a, b)| a * b).sum();
-                let beta = rz_new / rz;
-                rz = rz_new;
-                for k in 0..n {
-                    sc.p[k] = sc.z[k] + beta * sc.p[k];
-                }
-            }
-            if iterations >= max_iterations {
-                sc.unconverged += 1;
-            }
+        let (mut x, mut r, mut z, mut p, mut q, diag) = (std::mem::take(&mut sc.x), std::mem::take(&mut sc.r), std::mem::take(&mut sc.z), std::mem::take(&mut sc.p), std::mem::take(&mut sc.q), std::mem::take(&mut sc.diag));
+        let solved = pcg(|v, y| Self::apply(&sc, dt, v, y), &diag, [&mut x, &mut r, &mut z, &mut p, &mut q], tolerance, max_iterations);
+        (sc.x, sc.r, sc.z, sc.p, sc.q, sc.diag) = (x, r, z, p, q, diag);
+        // (a solve that meets the tolerance on its last allowed iteration counts as capped)
+        let iterations = solved.map_or(0, |(i, _)| i);
+        if solved.is_some() && iterations >= max_iterations {
+            sc.unconverged += 1;
         }
         sc.solves += 1;
         sc.iterations += iterations as u64;

@@ -480,14 +480,26 @@ impl PoreStage {
     /// The Darcy links: (pore, other pore or [`OUTSIDE`], permeability) of every face that
     /// carries flow (frame faces only when k3 > 0), on the current gaps.
     fn links(&self) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
+        self.links_of(true)
+    }
+
+    /// [`Self::links`], the frame's faces left out when `frame` is false.
+    fn links_of(&self, frame: bool) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
         let s = &self.settings;
         let f = &self.faces;
-        (0..f.len()).filter_map(move |k| {
+        (0..f.len()).filter(move |&k| frame || !f.frame[k]).filter_map(move |k| {
             let perm = if f.frame[k] { s.permeability_frame } else { f.grain_permeability(k, s.contact_gap, s.permeability_open, s.permeability_contact) };
             let [l, r] = f.sides[k];
             let (a, b) = if l == OUTSIDE { (r, l) } else { (l, r) };
             (perm > 0.0).then_some((a, b, perm))
         })
+    }
+
+    /// The conductance of a link of permeability `k` (1/s) between pore `a` and `b` (or the
+    /// [`OUTSIDE`]): K A_ab / E_w, the water it carries per second per unit pressure difference
+    /// (Eqs. 8-10 at the current W and A).
+    fn conductance(&self, a: u32, b: u32, k: f64) -> f64 {
+        darcy_transfer(1.0, k, coupling_area(&self.water, &self.area, a, b), 1.0) / self.settings.bulk_modulus
     }
 
 

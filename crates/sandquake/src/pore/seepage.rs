@@ -16,7 +16,8 @@
 //! is Terzaghi's coefficient of consolidation for a rigid skeleton (m^2/s).
 
 use super::network::OUTSIDE;
-use super::{coupling_area, darcy_transfer, PoreStage};
+use super::implicit::pcg;
+use super::PoreStage;
 use crate::diagnostics::Region;
 use crate::error::{Error, Result};
 use crate::particles::Particles;
@@ -71,19 +72,7 @@ impl PoreStage {
             return Err(Error::InvalidArgument("seepage: no pore touches the floor (a scene without bottom frame particles has none to hold)".into()));
         }
         // grain links only: the frame's walls and floor carry no flow in a permeameter
-        let f = &self.faces;
-        let mut links: Vec<(u32, u32, f64)> = Vec::new();
-        for k in 0..f.len() {
-            if f.frame[k] {
-                continue;
-            }
-            let perm = f.grain_permeability(k, s.contact_gap, s.permeability_open, s.permeability_contact);
-            let [l, r] = f.sides[k];
-            let (a, b) = if l == OUTSIDE { (r, l) } else { (l, r) };
-            if perm > 0.0 {
-                links.push((a, b, darcy_transfer(1.0, perm, coupling_area(&self.water, &self.area, a, b), 1.0) / s.bulk_modulus));
-            }
-        }
+        let links: Vec<(u32, u32, f64)> = self.links_of(false).map(|(a, b, k)| (a, b, self.conductance(a, b, k))).collect();
         if !links.iter().any(|l| l.1 == OUTSIDE) {
             return Err(Error::InvalidArgument("seepage: no permeable link reaches the outside (no free surface, or k1 = k2 = 0: sealed)".into()));
         }
@@ -105,6 +94,8 @@ impl PoreStage {
                 }
             }
         }
+        // a pore without a link gets diagonal 1 (its right side is 0: it keeps zero)
+        let diag: Vec<f64> = diag.iter().map(|&d| if d > 0.0 { d } else { 1.0 }).collect();
         let apply = |x: &[f64], y: &mut [f64]| {
             for k in 0..n {
                 y[k] = diag[k] * x[k];
@@ -118,39 +109,14 @@ impl PoreStage {
                 y[b] -= c * x[a];
             }
         };
-        // Jacobi-preconditioned CG from zero; pores without a link keep zero
-        let inv: Vec<f64> = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-        let mut x = vec![0.0; n];
-        let mut r = rhs.clone();
-        let mut z: Vec<f64> = r.iter().zip(&inv).map(|(r, i)| r * i).collect();
-        let mut d = z.clone();
-        let mut q = vec![0.0; n];
-        let norm_b = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
-        let mut iterations = 0;
+        // Jacobi-preconditioned CG from zero
+        let (mut x, mut r, mut z, mut d, mut q) = (vec![0.0; n], rhs, vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let cap = 20 * n + 100;
-        loop {
-            if r.iter().map(|v| v * v).sum::<f64>().sqrt() <= 1e-13 * norm_b {
-                break;
-            }
-            if iterations == cap {
-                return Err(Error::InvalidArgument(format!("seepage: the steady solve did not converge in {cap} iterations")));
-            }
-            iterations += 1;
-            apply(&d, &mut q);
-            let alpha = rz / d.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>();
-            for k in 0..n {
-                x[k] += alpha * d[k];
-                r[k] -= alpha * q[k];
-                z[k] = r[k] * inv[k];
-            }
-            let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for k in 0..n {
-                d[k] = z[k] + beta * d[k];
-            }
-        }
+        let iterations = match pcg(apply, &diag, [&mut x, &mut r, &mut z, &mut d, &mut q], 1e-13, cap) {
+            Some((_, false)) => return Err(Error::InvalidArgument(format!("seepage: the steady solve did not converge in {cap} iterations"))),
+            Some((i, true)) => i,
+            None => 0,
+        };
         for k in 0..n {
             if held[k] {
                 x[k] = head;
