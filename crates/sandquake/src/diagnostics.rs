@@ -118,12 +118,12 @@ pub fn region(p: &Particles, g: &FrameGeometry, shift: f64) -> Region {
 
 /// Porosity of the region and of its blocks in `grid`.
 pub fn porosity(p: &Particles, region: &Region, grid: BlockGrid) -> (f64, Vec<f64>) {
-    let mut solid = 0.0;
-    for i in p.free() {
-        let (c, r) = (p.position[i], p.radius[i]);
-        solid += disk_rectangle_area(c.x, c.y, r, region.x0, region.x1, region.z0, region.z1);
-    }
-    (1.0 - solid / region.area(), region_porosity(p, &region.blocks(grid)))
+    // the region and its blocks in one pass over the grains
+    let mut regions = vec![*region];
+    regions.extend(region.blocks(grid));
+    let mut n = region_porosity(p, &regions);
+    let whole = n.remove(0);
+    (whole, n)
 }
 
 /// Porosity of each of `regions`: the grains' areas clipped exactly to it, over its area.
