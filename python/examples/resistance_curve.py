@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import re
 import subprocess
 import sys
 import tomllib
@@ -31,6 +30,7 @@ import tomllib
 import numpy as np
 
 from sandquake import plot, results
+from sandquake.sweep import with_setting
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -46,20 +46,11 @@ def variant(case: pathlib.Path, amplitude: float, cycles: float, out: pathlib.Pa
     shaking = cycles / m["frequency"]
     start = m.get("start", 0.0)
 
-    def set_key(section: str, key: str, value: str, text: str) -> str:
-        head = text.index(f"[{section}]")
-        nxt = text.find("\n[", head + 1)
-        body = text[head: nxt if nxt >= 0 else len(text)]
-        new, n = re.subn(rf"(?m)^{key}\s*=\s*[^#\n]*?(\s*#|$)", rf"{key} = {value}\1", body, count=1)
-        if n != 1:
-            sys.exit(f"{case}: no `{key}` in [{section}]")
-        return text[:head] + new + text[head + len(body):]
-
-    text = set_key("motion", "amplitude", repr(amplitude), text)
-    text = set_key("motion", "duration", repr(shaking), text)
-    text = set_key("simulation", "duration", repr(start + shaking), text)
+    text = with_setting(text, "motion.amplitude", float(amplitude))
+    text = with_setting(text, "motion.duration", float(shaking))
+    text = with_setting(text, "simulation.duration", float(start + shaking))
     packing = (case.parent / parsed["packing"]["file"]).resolve()
-    text = set_key("packing", "file", f'"{packing}"', text)
+    text = with_setting(text, "packing.file", str(packing))
     path = out / f"amplitude_{amplitude:g}.toml"
     path.write_text(f"# {case.name} at {amplitude:g} m/s^2 for {cycles:g} cycles (written by resistance_curve.py)\n" + text)
     return path
