@@ -14,7 +14,7 @@ use std::time::Instant;
 /// Exit code for an error.
 pub fn exit_code(e: &Error) -> u8 {
     match e {
-        Error::Case { .. } | Error::Io { .. } | Error::InvalidArgument(_) => 2,
+        Error::Case { .. } | Error::Io { .. } | Error::InvalidArgument(_) | Error::Checkpoint(_) => 2,
         Error::Unstable(_) => 3,
         Error::BlowUp { .. } => 4,
         Error::Interrupted { .. } => 130,

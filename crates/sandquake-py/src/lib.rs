@@ -21,6 +21,7 @@ create_exception!(_native, UnstableError, SandquakeError, "A setting would make 
 create_exception!(_native, BlowUpError, SandquakeError, "The run blew up; the message names step, time, particle and quantity.");
 create_exception!(_native, InputError, SandquakeError, "An input file could not be read.");
 create_exception!(_native, RunInterrupted, SandquakeError, "The run was interrupted (Ctrl-C); what it wrote is kept.");
+create_exception!(_native, CheckpointError, SandquakeError, "A checkpoint cannot be resumed: the file has none, or it is torn, damaged or of another build.");
 
 /// `ArgumentError(SandquakeError, ValueError)`: arguments that do not fit (lengths, indices,
 /// values). A ValueError too, as numpy's own argument errors are; made once per interpreter
@@ -67,6 +68,7 @@ fn to_py(e: Error) -> PyErr {
         Error::Io { .. } => InputError::new_err(msg),
         Error::InvalidArgument(_) => argument_error(msg),
         Error::Interrupted { .. } => RunInterrupted::new_err(msg),
+        Error::Checkpoint(_) => CheckpointError::new_err(msg),
     }
 }
 

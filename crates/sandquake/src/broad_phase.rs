@@ -14,14 +14,19 @@ use parry2d_f64::math::Vector as PVec;
 use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 
 /// The Verlet-list broad phase stage.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct VerletBroadPhase {
     /// Skin, m.
     skin: f64,
     /// Positions at the last build, in the ground frame.
     reference: Vec<Vec2>,
     built: bool,
+    // scratch of a rebuild, cleared before use: not part of a checkpoint
+    #[serde(skip)]
     workspace: BvhWorkspace,
+    #[serde(skip)]
     aabbs: Vec<Aabb>,
+    #[serde(skip)]
     keys: Vec<u64>,
 }
 

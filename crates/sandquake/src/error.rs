@@ -36,6 +36,10 @@ pub enum Error {
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
 
+    /// A checkpoint that cannot be resumed: not one, torn, or of another build.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+
     /// The run was interrupted from outside (Ctrl-C) between two steps.
     #[error("interrupted at step {step} (t = {time:.6} s)")]
     Interrupted { step: u64, time: f64 },

@@ -6,6 +6,7 @@ use crate::step::{Kept, Ledger, World, ForceStage};
 
 /// Weight of the free grains: m g, or the buoyant weight (rho - rho_w)/rho m g in a saturated
 /// scene (the paper's treatment of static water pressure).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Gravity {
     /// Downward force on each free grain, N.
     weight: Vec<f64>,
@@ -53,6 +54,7 @@ impl Ledger for Gravity {
 /// Its work is booked as input, W = sum over steps of 1/2 (a_n + a_{n+1}) (X_{n+1} - X_n) with
 /// X = sum (rho_w/rho) m_i x_i (the trapezoidal rule on the path; the force is uniform in space,
 /// so one scalar moment carries it).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct WaterAcceleration {
     /// Displaced water mass of each free grain, kg.
     water_mass: Vec<f64>,
@@ -109,7 +111,7 @@ impl Ledger for WaterAcceleration {
 /// power -v_ground sum F_x over the ground particles (the forces of this step on them, from
 /// contacts, wall anchors and pore water), integrated by the trapezoidal rule. It adds no force.
 /// It starts at zero power: the ground starts at rest.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct GroundWork {
     power: f64,
     work: f64,

@@ -8,7 +8,7 @@ use crate::particles::{Kind, Particles};
 use crate::step::{ForceStage, Kept, Ledger, World};
 
 /// One side wall: the bottom-row particle it stands on and its particles from bottom to top.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallChain {
     pub anchor: usize,
     pub members: Vec<usize>,
@@ -52,6 +52,7 @@ pub fn wall_chains(p: &Particles) -> Vec<WallChain> {
 }
 
 /// The shear springs of the laminar walls.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct WallShear {
     chains: Vec<WallChain>,
     /// k_w, N/m.

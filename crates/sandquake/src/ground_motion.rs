@@ -14,7 +14,7 @@ use crate::step::GroundState;
 use std::path::Path;
 
 /// Piecewise-linear ground acceleration with exact velocity and displacement.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct GroundMotion {
     /// Start of the shaking, s.
     start: f64,

@@ -33,6 +33,10 @@ pub trait Integrator: Send + Sync {
     /// The velocities kept apart from the particles' while the forces run (empty but for the
     /// predicted integrator).
     fn kept(&self) -> &Kept;
+    /// The integrator's whole state, for a checkpoint ([`crate::checkpoint`]).
+    fn save_state(&self) -> Result<Vec<u8>>;
+    /// Takes the state [`Self::save_state`] wrote; refuses another integrator's.
+    fn restore_state(&mut self, state: &[u8]) -> Result<()>;
 }
 
 /// The integrator a scene asks for, compiled for whether it rotates.
@@ -56,6 +60,7 @@ impl Kept {
 }
 
 /// Velocity Verlet; with `PREDICT` the force stages see predicted full-step velocities.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct VelocityVerlet<const ROTATES: bool, const PREDICT: bool> {
     guard: Guard,
     /// The half-step velocities (`PREDICT` only).
@@ -63,6 +68,7 @@ pub struct VelocityVerlet<const ROTATES: bool, const PREDICT: bool> {
 }
 
 /// Symplectic Euler: a whole kick with the last forces, then the drift.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct SymplecticEuler<const ROTATES: bool> {
     guard: Guard,
     /// Always empty (the force stages see the velocities the kicks move between).
@@ -127,6 +133,15 @@ impl<const ROTATES: bool, const PREDICT: bool> Integrator for VelocityVerlet<ROT
     fn kept(&self) -> &Kept {
         &self.kept
     }
+
+    fn save_state(&self) -> Result<Vec<u8>> {
+        crate::checkpoint::stage_state(std::any::type_name::<Self>(), self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<()> {
+        *self = crate::checkpoint::stage_from(std::any::type_name::<Self>(), state, "integrator")?;
+        Ok(())
+    }
 }
 
 impl<const ROTATES: bool> Integrator for SymplecticEuler<ROTATES> {
@@ -146,6 +161,15 @@ impl<const ROTATES: bool> Integrator for SymplecticEuler<ROTATES> {
 
     fn kept(&self) -> &Kept {
         &self.kept
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>> {
+        crate::checkpoint::stage_state(std::any::type_name::<Self>(), self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<()> {
+        *self = crate::checkpoint::stage_from(std::any::type_name::<Self>(), state, "integrator")?;
+        Ok(())
     }
 }
 
@@ -235,6 +259,7 @@ fn restore_ground_velocity(p: &mut Particles, ground_velocity: f64) {
 
 /// The guard at a step's end: no particle may cross more than `max_step_fraction` of its
 /// radius in one step, and nothing may be non-finite.
+#[derive(serde::Serialize, serde::Deserialize)]
 struct Guard {
     /// (max_step_displacement * r / dt)^2 per particle: the largest allowed squared speed.
     speed_limit2: Vec<f64>,

@@ -20,7 +20,7 @@ use crate::diagnostics::{region, region_porosity, Region};
 use crate::Simulation;
 
 /// The layers of a run, cut at its start, and their effective stress then.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct LayerGrid {
     /// Layer k spans heights `bounds[k]..bounds[k + 1]`, m (bottom up).
     pub bounds: Vec<f64>,

@@ -37,6 +37,7 @@
 pub mod bench_scene;
 pub mod broad_phase;
 pub mod case;
+pub mod checkpoint;
 pub mod contact;
 pub mod diagnostics;
 pub mod error;

@@ -16,7 +16,7 @@ pub const PACKING_ALGORITHM_VERSION: u32 = 1;
 
 /// What a particle is in the packing; the case decides how it moves (a wall particle is
 /// laminar or rigid).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Role {
     Free = 0,

@@ -8,7 +8,7 @@ use crate::Vec2;
 use std::ops::Range;
 
 /// What moves a particle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Kind {
     /// A grain: moves in x and z and rotates under contact forces and gravity.
@@ -53,7 +53,7 @@ impl MassModel {
 }
 
 /// Structure-of-arrays particle state. All vectors have the same length.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     /// Centre position, m.
     pub position: Vec<Vec2>,

@@ -29,7 +29,7 @@ pub struct Carried {
 }
 
 /// Everything that defines a scene besides its particles.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SceneSpec {
     pub material: MaterialSection,
     pub contact: ContactSection,
@@ -124,7 +124,7 @@ impl SceneSpec {
 }
 
 /// The internal region of the frame at rest (ground displacement zero), m.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrameGeometry {
     /// Inner face of the left wall.
     pub inner_left: f64,
@@ -158,15 +158,18 @@ impl FrameGeometry {
 }
 
 /// What `check` reports and the simulation keeps about its scene.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SceneInfo {
     /// Time step used, s.
     pub dt: f64,
     pub limits: Vec<StabilityLimit>,
     pub binding: StabilityLimit,
+    /// From the contact stage's build (not kept in a checkpoint: the stage is built again).
+    #[serde(skip)]
     pub law: LawSummary,
     pub geometry: FrameGeometry,
-    /// Stage names in step order.
+    /// Stage names in step order (from the step itself: not kept in a checkpoint).
+    #[serde(skip)]
     pub stages: Vec<&'static str>,
     pub n_free: usize,
     pub n_wall: usize,

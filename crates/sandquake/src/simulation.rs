@@ -2,6 +2,8 @@
 //! a saturated scene starts from ([`start_state`]).
 
 use crate::case::Case;
+use crate::checkpoint::{Blob, Saved, SavedRef};
+use crate::ground_motion::GroundMotion;
 use crate::diagnostics::{self, SeriesSample};
 use crate::error::{Error, Result};
 use crate::packing::{PackingState, Role};
@@ -16,6 +18,9 @@ pub struct Simulation {
     world: World,
     step: Step,
     info: SceneInfo,
+    /// The spec the scene was built from, without its ground motion (the step's shaking stage
+    /// has the motion in force): what a checkpoint rebuilds the stages of.
+    spec: SceneSpec,
     pool: Option<rayon::ThreadPool>,
     /// Wall time spent in each stage, when timing is on.
     timed: Option<Timed>,
@@ -106,6 +111,18 @@ fn relaxation_spec(spec: &SceneSpec) -> SceneSpec {
     s
 }
 
+/// A pool of `threads` threads; none (rayon's global pool) for 0.
+fn thread_pool(threads: usize) -> Result<Option<rayon::ThreadPool>> {
+    if threads == 0 {
+        return Ok(None);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map(Some)
+        .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))
+}
+
 /// Energies of the scene, J (per metre of depth: the scene is 2D).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Energy {
@@ -139,18 +156,10 @@ impl Simulation {
     /// same particles (see [`start_state`]).
     pub fn with_carried(state: &PackingState, carried: Option<&Carried>, spec: SceneSpec, threads: usize) -> Result<Self> {
         let accelerating_water = spec.accelerating_water_fraction();
+        let kept_spec = SceneSpec { motion: GroundMotion::still(), ..spec.clone() };
         let (step, world, info) = Scene::build(state, carried, spec)?.into_step();
-        let pool = if threads == 0 {
-            None
-        } else {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))?,
-            )
-        };
-        let mut sim = Self { world, step, info, pool, timed: None, initial_energy: 0.0, energy_scale: 0.0, accelerating_water };
+        let pool = thread_pool(threads)?;
+        let mut sim = Self { world, step, info, spec: kept_spec, pool, timed: None, initial_energy: 0.0, energy_scale: 0.0, accelerating_water };
         sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
         if let Some(c) = carried {
             sim.step.contacts.set_history(&c.contacts)?;
@@ -167,6 +176,53 @@ impl Simulation {
         sim.initial_energy = sim.energy().total();
         sim.energy_scale = diagnostics::kinetic_energy(&sim.world.particles) + sim.step.contacts.potential_energy(&sim.world);
         Ok(sim)
+    }
+
+    /// The whole state, sealed ([`crate::checkpoint`]): [`Self::restore`] makes from it a
+    /// simulation that goes on bit for bit as this one does.
+    pub fn checkpoint(&self) -> Result<Vec<u8>> {
+        let s = &self.step;
+        let saved = SavedRef {
+            version: crate::VERSION,
+            spec: &self.spec,
+            info: &self.info,
+            world: &self.world,
+            shaking: &s.shaking,
+            integrator: Blob(s.integrator.save_state()?),
+            broad_phase: &s.broad_phase,
+            gravity: &s.gravity,
+            shaken_water: &s.shaken_water,
+            contacts: Blob(s.contacts.save_state()?),
+            pores: &s.pores,
+            walls: &s.walls,
+            initial_energy: self.initial_energy,
+            energy_scale: self.energy_scale,
+            accelerating_water: self.accelerating_water,
+        };
+        Ok(crate::checkpoint::seal(crate::checkpoint::to_cbor(&saved)?))
+    }
+
+    /// The simulation a [`Self::checkpoint`] was taken of, on `threads` threads (0: rayon's
+    /// global pool; the results do not depend on it). Refuses bytes that are not a whole
+    /// checkpoint of this build. Timing is off.
+    pub fn restore(bytes: &[u8], threads: usize) -> Result<Self> {
+        let saved: Saved = crate::checkpoint::from_cbor(crate::checkpoint::unseal(bytes)?, "the checkpoint")?;
+        let Saved { version, spec, mut info, mut world, shaking, integrator, broad_phase, gravity, shaken_water, contacts, pores, walls, initial_energy, energy_scale, accelerating_water } = saved;
+        if version != crate::VERSION {
+            return Err(Error::Checkpoint(format!("written by sandquake {version}, this is {}: resume it with the version that wrote it", crate::VERSION)));
+        }
+        // the stages behind trait objects: built for the spec's law and integrator, then given
+        // their saved state
+        let (mut contact_stage, law) = crate::contact::build_contact_stage(&spec.contact, spec.guard.max_overlap);
+        contact_stage.restore_state(&contacts.0)?;
+        let mut integrator_stage = crate::integrator::build(spec.integrator, law.rotates, &world.particles, world.dt, spec.guard.max_step_displacement);
+        integrator_stage.restore_state(&integrator.0)?;
+        let mut step = Step { shaking, integrator: integrator_stage, broad_phase, gravity, shaken_water, contacts: contact_stage, pores, walls };
+        info.law = law;
+        info.stages = step.stage_names(&mut world);
+        let pool = thread_pool(threads)?;
+        world.threads = pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
+        Ok(Self { world, step, info, spec, pool, timed: None, initial_energy, energy_scale, accelerating_water })
     }
 
     /// The scene of a packing after its preparation phase ([`start_state`]).

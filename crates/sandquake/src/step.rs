@@ -27,7 +27,7 @@ use crate::broad_phase::VerletBroadPhase;
 use std::time::{Duration, Instant};
 
 /// The ground (shaking table) state at the current time.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GroundState {
     /// Horizontal displacement, m.
     pub displacement: f64,
@@ -38,7 +38,7 @@ pub struct GroundState {
 }
 
 /// Candidate pairs from the broad phase, sorted by (i, j) with i < j.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct NeighborList {
     pub pairs: Vec<[u32; 2]>,
     /// Incremented at every rebuild, so stages holding per-pair state know to remap it.
@@ -46,7 +46,7 @@ pub struct NeighborList {
 }
 
 /// Per-step quantities the guard and the diagnostics read.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct Monitor {
     /// Largest overlap / smaller radius over all contacts in the last step.
     pub max_overlap_ratio: f64,
@@ -57,7 +57,7 @@ pub struct Monitor {
 }
 
 /// Everything the stages share.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct World {
     pub particles: Particles,
     /// Force on each particle, N (accumulated by the force stages each step).
@@ -74,7 +74,8 @@ pub struct World {
     pub step: u64,
     pub monitor: Monitor,
     /// Worker threads available to the stages (1 selects the sequential paths; the result is
-    /// bit-identical either way).
+    /// bit-identical either way). Not part of the state a checkpoint keeps.
+    #[serde(skip)]
     pub threads: usize,
 }
 
@@ -167,7 +168,7 @@ pub fn ground_frame_positions(p: &Particles, displacement: f64, out: &mut Vec<Ve
 /// The half-step velocities the predicted velocity-Verlet integrator keeps between its two
 /// kicks while the force stages see predicted full-step velocities; empty for the other
 /// integrators, whose force stages see the velocities the kicks move between.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Kept {
     /// m/s, per particle.
     pub linear: Vec<Vec2>,
@@ -255,10 +256,15 @@ pub trait ContactForces: ForceStage {
     fn set_history(&mut self, history: &crate::contact::ContactHistory) -> Result<()>;
     /// [`ForceStage::add_forces`] on the parts of the world the contacts use.
     fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()>;
+    /// The stage's whole state, for a checkpoint ([`crate::checkpoint`]).
+    fn save_state(&self) -> Result<Vec<u8>>;
+    /// Takes the state [`Self::save_state`] wrote; refuses another law's.
+    fn restore_state(&mut self, state: &[u8]) -> Result<()>;
 }
 
 /// The ground motion of a shaking scene: it sets the ground state at the head of the step, and
 /// its work on the scene is booked at the step's end.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Shaking {
     pub motion: GroundMotion,
     pub work: GroundWork,

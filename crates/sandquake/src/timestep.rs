@@ -26,7 +26,7 @@
 use crate::case::IntegratorName;
 
 /// One stability limit.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StabilityLimit {
     /// What spring this is.
     pub name: String,

@@ -1,7 +1,7 @@
 //! Contact damping sub-models.
 
 /// Viscous damping of a contact.
-pub trait DampingModel: Copy + Send + Sync + 'static {
+pub trait DampingModel: Copy + Send + Sync + 'static + serde::Serialize + serde::de::DeserializeOwned {
     const NAME: &'static str;
     /// Whether it exerts any force at all.
     const DAMPS: bool;
@@ -14,7 +14,7 @@ pub trait DampingModel: Copy + Send + Sync + 'static {
 }
 
 /// No damping.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Undamped;
 
 impl DampingModel for Undamped {
@@ -34,7 +34,7 @@ impl DampingModel for Undamped {
 }
 
 /// Linear dashpots in parallel with the springs.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Dashpot {
     /// eta_n, N s/m.
     pub normal: f64,

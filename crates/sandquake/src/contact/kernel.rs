@@ -21,7 +21,7 @@ pub(super) struct Inputs<'a> {
 }
 
 /// Force of one pair: on j it is `force`, on i `-force`; torques on i and j.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub(super) struct PairForce {
     pub(super) force: Vec2,
     pub(super) torque_i: f64,
@@ -34,7 +34,7 @@ pub(super) struct PairForce {
 /// slipping), N, along the normal and the tangent, and its power at the velocities it was
 /// evaluated with, W: what the next evaluation needs to book its work at the full-step
 /// velocity (see [`pair_kernel`]).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub(super) struct DissipativeState {
     pub(super) normal: f64,
     pub(super) tangential: f64,
@@ -43,7 +43,7 @@ pub(super) struct DissipativeState {
 
 /// The history a candidate pair carries from one evaluation to the next (and across
 /// neighbour-list rebuilds, while the pair stays listed).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub(super) struct PairHistory<NS: Copy + Default, TS: Copy + Default> {
     /// The normal model's (the hysteretic spring's plastic overlap; `()` for a linear one).
     pub(super) normal: NS,

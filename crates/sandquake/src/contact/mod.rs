@@ -21,7 +21,7 @@ use tangential::{CoulombSpring, Frictionless, StickSpring, TangentialModel};
 
 /// A sub-model's per-pair history written as one number, so that a scene's contact histories
 /// can be carried to another scene of the same law ([`ContactHistory`]).
-pub trait HistoryValue: Copy + Default {
+pub trait HistoryValue: Copy + Default + serde::Serialize + serde::de::DeserializeOwned {
     fn encode(self) -> f64;
     fn decode(value: f64) -> Self;
 }
@@ -81,7 +81,7 @@ pub struct ContactHistory {
 }
 
 /// A contact law: normal, tangential and damping sub-models.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw<N, T, D> {
     pub normal: N,
     pub tangential: T,
@@ -90,6 +90,8 @@ pub struct ContactLaw<N, T, D> {
 
 /// The contact stage: owns the per-pair history (tangential spring, plastic overlap), keeps it
 /// across neighbour-list rebuilds, and adds the contact forces to the world.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     law: ContactLaw<N, T, D>,
     generation: u64,
@@ -260,6 +262,15 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for Cont
         Ok(())
     }
 
+    fn save_state(&self) -> Result<Vec<u8>> {
+        crate::checkpoint::stage_state(&Self::law_name(), self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<()> {
+        *self = crate::checkpoint::stage_from(&Self::law_name(), state, "contact stage")?;
+        Ok(())
+    }
+
     fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
         // which kernel: decided once per step, not per pair
         if kept.is_kept() {
@@ -369,7 +380,7 @@ const TILE: usize = 1024;
 /// The pairs grouped by fixed tiles of [`TILE`] particles: a tile owns the pairs whose first
 /// particle it holds (a contiguous range, as pairs are sorted). A pair whose second particle
 /// lies in a later tile is a cross pair: its force reaches two tiles.
-#[derive(Default)]
+#[derive(Default, serde::Serialize, serde::Deserialize)]
 struct Tiles {
     /// Tile u's pairs are `pair_start[u]..pair_start[u + 1]`.
     pair_start: Vec<usize>,
@@ -534,7 +545,7 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
 }
 
 /// Summary of the chosen law, for `check` and the time-step estimate.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct LawSummary {
     /// Stiffest normal branch, N/m.
     pub normal_stiffness: f64,

@@ -2,7 +2,7 @@
 
 /// A normal force law. `State` is the per-contact history it needs (`()` for none, so an elastic
 /// scene stores no plastic state).
-pub trait NormalModel: Copy + Send + Sync + 'static {
+pub trait NormalModel: Copy + Send + Sync + 'static + serde::Serialize + serde::de::DeserializeOwned {
     type State: super::HistoryValue + Send + Sync + 'static;
     /// Name used in reports.
     const NAME: &'static str;
@@ -31,7 +31,7 @@ pub trait NormalModel: Copy + Send + Sync + 'static {
 }
 
 /// Linear spring, F = k delta.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct LinearSpring {
     /// Stiffness, N/m.
     pub stiffness: f64,
@@ -56,7 +56,7 @@ impl NormalModel for LinearSpring {
 /// k1 delta while the overlap grows past its largest value so far; unloading and reloading along
 /// k2 (delta - delta_p), with the plastic overlap delta_p = delta_max (1 - k1/k2). Without a
 /// dashpot, a head-on collision has restitution sqrt(k1/k2).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct WaltonBraun {
     /// Loading stiffness k1, N/m.
     pub loading: f64,
@@ -99,7 +99,7 @@ impl NormalModel for WaltonBraun {
 /// With a [`super::tangential::StickSpring`] this is the paper's "complete elasticity" of
 /// cases 4 and 5 read as an elastic solid (dense sand that does not rearrange). A pair that
 /// drifts apart by more than the Verlet skin leaves the list and the bond is gone.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct BondedLinear {
     /// Stiffness in compression and tension, N/m.
     pub stiffness: f64,

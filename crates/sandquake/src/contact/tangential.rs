@@ -1,7 +1,7 @@
 //! Tangential contact sub-models.
 
 /// A tangential force law with its per-contact history.
-pub trait TangentialModel: Copy + Send + Sync + 'static {
+pub trait TangentialModel: Copy + Send + Sync + 'static + serde::Serialize + serde::de::DeserializeOwned {
     type State: super::HistoryValue + Send + Sync + 'static;
     const NAME: &'static str;
     /// Whether this law produces torque; without it the scene integrates no rotation.
@@ -54,7 +54,7 @@ pub trait TangentialModel: Copy + Send + Sync + 'static {
 }
 
 /// No tangential force at all.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Frictionless;
 
 impl TangentialModel for Frictionless {
@@ -89,7 +89,7 @@ impl TangentialModel for Frictionless {
 /// each end, a first-order term for every switch between sticking and slipping (and for a contact
 /// that opens while its spring holds force). Each is booked at the switch; whether the last
 /// evaluation slipped is read from the forces it left ([`TangentialModel::slipped`]).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct CoulombSpring {
     /// N/m.
     pub stiffness: f64,
@@ -147,7 +147,7 @@ impl TangentialModel for CoulombSpring {
 }
 
 /// Incremental spring that never slips: the paper's "complete elasticity".
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct StickSpring {
     /// N/m.
     pub stiffness: f64,

@@ -27,7 +27,7 @@ use crate::particles::Particles;
 use crate::Vec2;
 
 /// The faces of a pore network, structure of arrays, in edge order.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Faces {
     /// The two particles, i < j.
     pub ends: Vec<[u32; 2]>,
@@ -210,7 +210,7 @@ impl Faces {
 }
 
 /// A face's pressure force, to be added later (see [`Faces::face_push`]).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct FacePush {
     /// (U_L - U_R) J(w), N/m.
     pub push: Vec2,

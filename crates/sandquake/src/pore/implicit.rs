@@ -4,20 +4,32 @@
 use super::network::OUTSIDE;
 use super::PoreStage;
 
-#[derive(Debug, Default, Clone)]
+/// All but the statistics is scratch, written afresh by every solve (CG starts from zero), so a
+/// checkpoint keeps only the statistics.
+#[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
 pub(super) struct ImplicitScratch {
     /// Per link (all kinds, in order): ends (b = OUTSIDE for the outside) and conductance
     /// C = K A_ab / E_w, m^2 s / (N/m) ... per unit pressure.
+    #[serde(skip)]
     a: Vec<u32>,
+    #[serde(skip)]
     b: Vec<u32>,
+    #[serde(skip)]
     c: Vec<f64>,
     /// CG vectors.
+    #[serde(skip)]
     x: Vec<f64>,
+    #[serde(skip)]
     r: Vec<f64>,
+    #[serde(skip)]
     z: Vec<f64>,
+    #[serde(skip)]
     p: Vec<f64>,
+    #[serde(skip)]
     q: Vec<f64>,
+    #[serde(skip)]
     diag: Vec<f64>,
+    #[serde(skip)]
     inv_s: Vec<f64>,
     solves: u64,
     iterations: u64,

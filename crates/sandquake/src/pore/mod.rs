@@ -48,7 +48,7 @@ use implicit::ImplicitScratch;
 use network::{Topology, OUTSIDE};
 
 /// Settings of the pore-water model.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PoreSettings {
     /// E_w, N/m.
     pub bulk_modulus: f64,
@@ -89,7 +89,7 @@ impl PoreSettings {
 }
 
 /// The time integration of the pore flow.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum PoreSolver {
     /// Forward Euler on the fluxes: cheap, stable below the explicit flow limit.
     Explicit,
@@ -109,7 +109,7 @@ pub enum PoreSolver {
 const PARALLEL_FACES: usize = 8192;
 
 /// A pore triangle: its corners and its pore.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 struct PoreTriangle {
     /// Corner particles, counter-clockwise.
     v: [u32; 3],
@@ -117,6 +117,7 @@ struct PoreTriangle {
 }
 
 /// The pore-water stage.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct PoreStage {
     settings: PoreSettings,
     topo: Topology,
@@ -133,9 +134,11 @@ pub struct PoreStage {
     water: Vec<f64>,
     pressure: Vec<f64>,
     /// Per internal face: its area contribution this step, m^2 (scratch of the parallel path).
+    #[serde(skip)]
     contribution: Vec<f64>,
     /// Per internal face: its pressure force and Darcy transfer this step (scratch of the
     /// parallel path).
+    #[serde(skip)]
     face_push: Vec<(FacePush, f64)>,
     /// Water change of the current step, m^2 (scratch).
     dwater: Vec<f64>,

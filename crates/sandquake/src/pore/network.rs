@@ -17,7 +17,7 @@ pub const OUTSIDE: u32 = u32::MAX;
 const NONE: u32 = u32::MAX;
 
 /// The pore network for a fixed triangulation.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Topology {
     /// All triangles (counter-clockwise) and their pore (or [`OUTSIDE`]).
     pub triangles: Vec<[u32; 3]>,
