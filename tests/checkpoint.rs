@@ -121,7 +121,9 @@ fn a_restored_large_scene_goes_on_bit_for_bit_through_the_parallel_paths() {
         assert!(after.0 > before.0 && (after.1 > before.1 || reference.pores().is_none()), "{name}: rebuilds (neighbour list, pores) {before:?} at the checkpoint, {after:?} at the end");
         let mut first = Simulation::new(&packing, spec.clone(), 2).unwrap();
         first.step(at).unwrap();
-        let mut resumed = Simulation::restore(&first.checkpoint().unwrap(), 2).unwrap();
+        let bytes = first.checkpoint().unwrap();
+        eprintln!("{name}: checkpoint of {} particles: {} bytes, {:.0} a particle", packing.position.len(), bytes.len(), bytes.len() as f64 / packing.position.len() as f64);
+        let mut resumed = Simulation::restore(&bytes, 2).unwrap();
         drop(first);
         assert_eq!(go_on(&mut resumed, total), expected, "{name}: the series after the checkpoint differ");
         assert!(resumed.checkpoint().unwrap() == reference.checkpoint().unwrap(), "{name}: the final states differ");

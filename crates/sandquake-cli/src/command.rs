@@ -46,6 +46,31 @@ enum Command {
         /// `sandquake export`).
         #[arg(long)]
         vtk: Option<PathBuf>,
+        /// Write a checkpoint into the output every this much simulated time, s, and at the
+        /// end (an interrupted run writes one in any case); `sandquake resume` goes on from it.
+        #[arg(long)]
+        checkpoint_interval: Option<f64>,
+    },
+    /// Go on with an interrupted (or finished) run from the latest checkpoint in its output
+    /// file, in the same file: the same numbers as a run never stopped (docs/restart.md).
+    Resume {
+        /// The HDF5 output file of the run.
+        output: PathBuf,
+        /// Go on to this simulated time, s (default: where the run was to end).
+        #[arg(long)]
+        until: Option<f64>,
+        /// Worker threads (0: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// No progress bar.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Print the wall time of each stage of the step at the end.
+        #[arg(long)]
+        timings: bool,
+        /// A new checkpoint interval, s (default: the run's own).
+        #[arg(long)]
+        checkpoint_interval: Option<f64>,
     },
     /// Validate a case (or a packing file) and print its scene summary and time-step limits.
     Check { case: PathBuf },
@@ -134,7 +159,7 @@ struct SolverOnly {
     pore_solver: sandquake::case::PoreSolverName,
 }
 
-/// The interrupt flag of `run`: set by SIGINT, SIGTERM or SIGHUP (one handler per process,
+/// The interrupt flag of `run` and `resume`: set by SIGINT, SIGTERM or SIGHUP (one handler per process,
 /// installed on the first run), cleared at the start of each run. The run looks at it between
 /// output intervals; a second signal before it has (during the settling, say) ends the process
 /// at once, with exit code 130.
@@ -177,12 +202,15 @@ where
         }
     };
     let result = match cli.command {
-        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window, vtk } => {
-            let report = run(&case, &RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window) }, stop_flag());
-            match (report, vtk) {
+        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window, vtk, checkpoint_interval } => {
+            let opts = RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window), checkpoint_interval };
+            match (run(&case, &opts, stop_flag()), vtk) {
                 (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
                 (r, _) => r.map(|_| ()),
             }
+        }
+        Command::Resume { output, until, threads, quiet, timings, checkpoint_interval } => {
+            crate::resume(&output, &crate::ResumeOptions { until, threads, quiet, summary: true, timings, checkpoint_interval }, stop_flag()).map(|_| ())
         }
         Command::Export { output, vtk } => export_vtk(&output, &vtk),
         Command::Check { case } => check(&case).map(|text| print!("{text}")),

@@ -6,7 +6,7 @@ pub mod command;
 use sandquake::case::Case;
 use sandquake::{bench_scene, Error, Simulation};
 use sandquake_io::{load_or_settle, preflight};
-pub use sandquake_run::{convergence, run, settle_progress, RunOptions, RunReport};
+pub use sandquake_run::{convergence, resume, run, settle_progress, ResumeOptions, RunOptions, RunReport};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -97,6 +97,7 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     );
     let _ = writeln!(o, "  steps        {}", (f.simulation.duration / info.dt).round() as u64);
     let bytes = preflight::estimated_output_bytes(&case, f.simulation.duration);
+    let _ = writeln!(o, "  checkpoints  up to {} more (two of the whole state: written when interrupted, and with --checkpoint-interval)", preflight::human_bytes(preflight::estimated_checkpoint_bytes(&case)));
     let out_dir = std::env::current_dir().unwrap_or_default();
     let _ = writeln!(
         o,

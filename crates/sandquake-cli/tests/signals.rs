@@ -1,7 +1,9 @@
 //! A batch system's SIGTERM (and a closed terminal's SIGHUP) stops `sandquake run` as Ctrl-C
-//! does: between two output intervals, with the file closed, readable and marked interrupted.
+//! does: between two output intervals, with the file closed, readable and marked interrupted;
+//! and the run killed by SIGTERM resumes (`sandquake resume`) to the numbers of the run made at
+//! once.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -35,3 +37,85 @@ fn sigterm_and_sighup_close_the_output_as_sigint_does() {
         assert!(t.len() > 1 && *t.last().unwrap() < 20.0, "SIG{signal}: {} samples", t.len());
     }
 }
+
+fn case(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper").join(name)
+}
+
+/// Every dataset under `group` (recursively), by path.
+fn datasets(g: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
+    for name in g.member_names().unwrap() {
+        let path = format!("{prefix}/{name}");
+        if let Ok(sub) = g.group(&name) {
+            datasets(&sub, &path, out);
+        } else {
+            out.push(path);
+        }
+    }
+}
+
+/// The series and snapshots of the two files are the same, bit for bit (integers compared
+/// through f64, exact for the u8 and u32 datasets); so are the snapshots' attributes.
+fn assert_same_output(a: &Path, b: &Path) {
+    let (fa, fb) = (hdf5::File::open(a).unwrap(), hdf5::File::open(b).unwrap());
+    for top in ["series", "snapshots"] {
+        let (mut na, mut nb) = (Vec::new(), Vec::new());
+        datasets(&fa.group(top).unwrap(), top, &mut na);
+        datasets(&fb.group(top).unwrap(), top, &mut nb);
+        assert_eq!(na, nb, "{top}: the files hold different datasets");
+        for name in &na {
+            let x: Vec<f64> = fa.dataset(name).unwrap().read_raw().unwrap();
+            let y: Vec<f64> = fb.dataset(name).unwrap().read_raw().unwrap();
+            assert_eq!(x.len(), y.len(), "{name}: {} against {} values", x.len(), y.len());
+            if let Some(k) = x.iter().zip(&y).position(|(u, v)| u.to_bits() != v.to_bits()) {
+                panic!("{name}: value {k} differs: {} against {}", x[k], y[k]);
+            }
+        }
+    }
+    let snaps = fa.group("snapshots").unwrap();
+    for name in snaps.member_names().unwrap() {
+        for attr in ["time", "step", "ground_displacement"] {
+            let x: f64 = snaps.group(&name).unwrap().attr(attr).unwrap().read_scalar().unwrap();
+            let y: f64 = fb.group("snapshots").unwrap().group(&name).unwrap().attr(attr).unwrap().read_scalar().unwrap();
+            assert_eq!(x.to_bits(), y.to_bits(), "snapshot {name}: {attr}");
+        }
+    }
+}
+
+fn status(path: &Path) -> String {
+    let f = hdf5::File::open(path).unwrap();
+    f.attr("status").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str().to_string()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_run_killed_by_sigterm_resumes_to_the_numbers_of_the_run_made_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let (killed, whole) = (dir.path().join("killed.h5"), dir.path().join("whole.h5"));
+    let sandquake = env!("CARGO_BIN_EXE_sandquake");
+    let c = case("case1.toml");
+    // 20 s of simulated time: far longer than the test waits
+    let mut child = Command::new(sandquake)
+        .args(["run", c.to_str().unwrap(), "-o", killed.to_str().unwrap(), "--until", "20", "--quiet", "--checkpoint-interval", "0.005"])
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !(killed.exists() && std::fs::metadata(&killed).map(|m| m.len() > 200_000).unwrap_or(false)) {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no output after 2 minutes");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert_eq!(status(&killed), "interrupted");
+    let stopped: f64 = hdf5::File::open(&killed).unwrap().attr("time").unwrap().read_scalar().unwrap();
+    assert!(stopped > 0.0 && stopped < 20.0, "stopped at {stopped} s");
+    // both go to 20 ms past where the run stopped
+    let until = format!("{:.4}", stopped + 0.02);
+    let ok = Command::new(sandquake).args(["resume", killed.to_str().unwrap(), "--until", &until, "--quiet", "--threads", "2"]).status().unwrap();
+    assert!(ok.success(), "resume: {ok:?}");
+    let ok = Command::new(sandquake).args(["run", c.to_str().unwrap(), "-o", whole.to_str().unwrap(), "--until", &until, "--quiet"]).status().unwrap();
+    assert!(ok.success());
+    assert_eq!(status(&killed), "complete");
+    assert_same_output(&whole, &killed);
+}
+

@@ -1,6 +1,7 @@
 //! HDF5 I/O for sandquake: the run output file (schema in `docs/output.md`) and the cache of
 //! settled packings. Kept out of the core crate so the core builds without HDF5.
 
+pub mod checkpoint;
 pub mod output;
 pub mod packing_cache;
 pub mod preflight;

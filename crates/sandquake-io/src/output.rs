@@ -143,6 +143,59 @@ impl OutputWriter {
         Ok(Self { path: path.to_path_buf(), file, buffer: Vec::new(), layer_buffer: Vec::new(), layers: 0, written: 0, snapshots: 0 })
     }
 
+    /// Opens the output of a run to go on from its checkpoint: the series are cut back to their
+    /// first `rows` rows and the snapshots to the first `snapshots` (what the run had written
+    /// when the checkpoint was taken), the status is `running` again; `layers` is the number of
+    /// layers its series have (0: none).
+    pub fn reopen(path: &Path, rows: usize, snapshots: usize, layers: usize) -> Result<Self> {
+        let e = |err| io_err(path, err);
+        let file = hdf5::File::open_rw(path).map_err(e)?;
+        (|| -> hdf5::Result<()> {
+            let g = file.group("series")?;
+            for name in g.member_names()? {
+                let ds = g.dataset(&name)?;
+                let mut shape = ds.shape();
+                if shape.first().is_some_and(|&n| n < rows) {
+                    return Err(hdf5::Error::from(format!("series `{name}` has {} rows, its checkpoint {rows}: the file was changed after the checkpoint", shape[0])));
+                }
+                if let Some(n) = shape.first_mut() {
+                    *n = rows;
+                }
+                ds.resize(shape)?;
+            }
+            let snaps = file.group("snapshots")?;
+            for name in snaps.member_names()? {
+                if name.parse::<usize>().is_ok_and(|k| k >= snapshots) {
+                    snaps.unlink(&name)?;
+                }
+            }
+            string_attr(&file, "status", RunStatus::Running.label())?;
+            if file.attr("error").is_ok() {
+                file.delete_attr("error")?;
+            }
+            file.flush()
+        })()
+        .map_err(e)?;
+        Ok(Self { path: path.to_path_buf(), file, buffer: Vec::new(), layer_buffer: Vec::new(), layers, written: rows, snapshots })
+    }
+
+    /// Series rows pushed so far (written or buffered).
+    pub fn rows(&self) -> usize {
+        self.written + self.buffer.len()
+    }
+
+    /// Snapshots written so far.
+    pub fn snapshots(&self) -> usize {
+        self.snapshots
+    }
+
+    /// Writes the buffered series, then a checkpoint ([`crate::checkpoint::write`]): the
+    /// simulation's sealed state and the run's sealed plan.
+    pub fn write_checkpoint(&mut self, state: &[u8], run: &[u8], step: u64, time: f64) -> Result<()> {
+        self.flush_series()?;
+        crate::checkpoint::write(&self.file, &self.path, state, run, step, time)
+    }
+
     /// Writes the layers' grid (`/layers`) and creates their series (`/series/layer_*`, one row
     /// per series sample, one column per layer, bottom up); from now on every sample is pushed
     /// with its layer sample ([`Self::push_sample_with_layers`]). Before the first sample.

@@ -56,6 +56,20 @@ pub fn estimated_output_bytes(case: &Case, duration: f64) -> u64 {
     (1.05 * (rows * columns * 8.0 + snapshots * per_snapshot)) as u64
 }
 
+/// The size of the checkpoints a run of `case` may write into its output, bytes: two slots
+/// (`docs/restart.md`) of the whole state, at 550 bytes a particle dry and 1,000 with pore
+/// water (measured: 511 and 946 on the 4,210-particle scenes of tests/checkpoint.rs, shaken by
+/// a sine), with 10 % to spare. A long accelerogram adds its grid (24 bytes a sample), not
+/// counted here.
+pub fn estimated_checkpoint_bytes(case: &Case) -> u64 {
+    const PER_PARTICLE: f64 = 550.0;
+    const PER_PARTICLE_SATURATED: f64 = 1000.0;
+    let pk = &case.packing;
+    let n = (pk.packing.particles + pk.frame.bottom_particles + 2 * pk.frame.wall_particles) as f64;
+    let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
+    (2.0 * 1.1 * n * if saturated { PER_PARTICLE_SATURATED } else { PER_PARTICLE }) as u64
+}
+
 /// Free space for an unprivileged writer on the file system holding `dir`, bytes (None where
 /// it cannot be asked).
 pub fn free_bytes(dir: &Path) -> Option<u64> {

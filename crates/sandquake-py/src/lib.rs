@@ -403,25 +403,49 @@ impl Simulation {
         self.inner.set_ground_motion(motion);
         Ok(())
     }
+    /// Saves the whole state to `path` (an HDF5 file holding one checkpoint, written beside it
+    /// and moved into place): `Simulation.load(path)` goes on from it bit for bit.
+    fn save(&self, py: Python<'_>, path: &str) -> PyResult<()> {
+        py.detach(|| {
+            let bytes = self.inner.checkpoint()?;
+            sandquake_io::checkpoint::save_file(Path::new(path), &bytes, self.inner.steps(), self.inner.time(), Some(self.duration))
+        })
+        .map_err(to_py)
+    }
+
+    /// The simulation a `save` wrote to `path`, or the one of a run's output at its latest
+    /// checkpoint; on `threads` threads (the results do not depend on it).
+    #[staticmethod]
+    #[pyo3(signature = (path, threads = 1))]
+    fn load(py: Python<'_>, path: &str, threads: usize) -> PyResult<Self> {
+        py.detach(|| {
+            let stored = sandquake_io::checkpoint::read_file(Path::new(path))?;
+            let inner = sandquake::Simulation::restore(&stored.state, threads)?;
+            let duration = match stored.duration {
+                Some(d) => d,
+                None => sandquake_run::planned_end(&stored.run, inner.dt())?,
+            };
+            Ok(Self { inner, duration })
+        })
+        .map_err(to_py)
+    }
+
     fn __repr__(&self) -> String {
         let i = self.inner.info();
         format!("Simulation({} grains, {} wall, {} ground; t = {:.6} s, dt = {:e} s; stages {})", i.n_free, i.n_wall, i.n_ground, self.inner.time(), self.inner.dt(), i.stages.join(" -> "))
     }
 }
 
-/// Runs a case file exactly as `sandquake run` does, writing HDF5 to `output`. Ctrl-C stops it
-/// between two output intervals, the file closed and marked interrupted, and raises
-/// KeyboardInterrupt.
-#[pyfunction]
-#[pyo3(signature = (path, output, until = None, threads = 1))]
-fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, threads: usize) -> PyResult<()> {
+/// Runs `work` (a run or a resume) on its own thread, with a stop flag that Ctrl-C sets: this
+/// thread, holding the GIL between naps, sees Python's signals; the run stops between two
+/// output intervals, with a checkpoint written and the file marked interrupted, and the
+/// KeyboardInterrupt is raised.
+fn interruptible(py: Python<'_>, work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static) -> PyResult<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let opts = sandquake_run::RunOptions { output: Some(output.into()), until, threads, quiet: true, summary: false, timings: false, estimate_error: None };
     let stop = Arc::new(AtomicBool::new(false));
-    let (path, flag) = (path.to_string(), stop.clone());
-    // the run on its own thread; this one, holding the GIL between naps, sees Python's signals
-    let run = std::thread::spawn(move || sandquake_run::run(Path::new(&path), &opts, flag));
+    let flag = stop.clone();
+    let run = std::thread::spawn(move || work(flag));
     let mut interrupt = None;
     while !run.is_finished() {
         py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
@@ -439,6 +463,28 @@ fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, thread
     }
 }
 
+/// Runs a case file exactly as `sandquake run` does, writing HDF5 to `output` (with a
+/// checkpoint every `checkpoint_interval` s of simulated time and at the end, when given).
+/// Ctrl-C stops it between two output intervals, with a checkpoint written and the file marked
+/// interrupted, and raises KeyboardInterrupt; `resume_run` goes on.
+#[pyfunction]
+#[pyo3(signature = (path, output, until = None, threads = 1, checkpoint_interval = None))]
+fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>) -> PyResult<()> {
+    let opts = sandquake_run::RunOptions { output: Some(output.into()), until, threads, quiet: true, summary: false, timings: false, estimate_error: None, checkpoint_interval };
+    let path = path.to_string();
+    interruptible(py, move |stop| sandquake_run::run(Path::new(&path), &opts, stop))
+}
+
+/// Goes on with the run whose output is `output` from its latest checkpoint, in the same file,
+/// exactly as `sandquake resume` does (to `until` s, default where the run was to end).
+#[pyfunction]
+#[pyo3(signature = (output, until = None, threads = 1, checkpoint_interval = None))]
+fn resume_run(py: Python<'_>, output: &str, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>) -> PyResult<()> {
+    let opts = sandquake_run::ResumeOptions { until, threads, quiet: true, summary: false, timings: false, checkpoint_interval };
+    let output = output.to_string();
+    interruptible(py, move |stop| sandquake_run::resume(Path::new(&output), &opts, stop))
+}
+
 /// The `sandquake` command (`args` as on the command line, the program's name first); returns
 /// its exit code. The package's console script and `python -m sandquake` call it.
 #[pyfunction]
@@ -451,6 +497,7 @@ fn cli(py: Python<'_>, args: Vec<String>) -> u8 {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulation>()?;
     m.add_function(wrap_pyfunction!(run_case, m)?)?;
+    m.add_function(wrap_pyfunction!(resume_run, m)?)?;
     m.add_function(wrap_pyfunction!(cli, m)?)?;
     let py = m.py();
     m.add("SandquakeError", py.get_type::<SandquakeError>())?;
@@ -460,6 +507,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", py.get_type::<InputError>())?;
     m.add("ArgumentError", argument_error_type(py)?)?;
     m.add("RunInterrupted", py.get_type::<RunInterrupted>())?;
+    m.add("CheckpointError", py.get_type::<CheckpointError>())?;
     m.add("__version__", sandquake::VERSION)?;
     Ok(())
 }

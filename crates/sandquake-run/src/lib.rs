@@ -36,6 +36,9 @@ pub struct RunOptions {
     /// After the run, estimate its time-discretisation error by a shadow run at dt/2 over
     /// this early window, s (clipped to the run's length).
     pub estimate_error: Option<f64>,
+    /// Write a checkpoint every this much simulated time, s, and at the end (an interrupted
+    /// run writes one whatever this is): `resume` goes on from the latest.
+    pub checkpoint_interval: Option<f64>,
 }
 
 /// What a finished `run` reports.
@@ -92,9 +95,45 @@ fn report_start(sim: &Simulation) {
     eprintln!("  unbalanced force at t = 0: {:.3e} (mean net force on a grain / mean contact force)", info.start_unbalanced_force);
 }
 
+/// What a run's loop needs to go on from a checkpoint, kept with it: its plan (steps, intervals,
+/// layers) and where its output stood.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct RunPlan {
+    /// The step the run ends at.
+    total: u64,
+    /// Steps between series samples, snapshots and checkpoints (none: only when interrupted).
+    series_every: u64,
+    snapshot_every: u64,
+    checkpoint_every: Option<u64>,
+    /// The layers' grid, fixed at t = 0 (`output.layers`).
+    layers: Option<LayerGrid>,
+    /// Series rows and snapshots the output holds at the checkpoint.
+    rows: usize,
+    snapshots: usize,
+    /// Wall time spent before the checkpoint, s (a resumed run's wall time goes on from it).
+    wall_before: f64,
+}
+
+impl RunPlan {
+    /// Steps of `interval` s at `dt` (at least one).
+    fn every(interval: f64, dt: f64) -> u64 {
+        ((interval / dt).round() as u64).max(1)
+    }
+}
+
+/// Refuses a checkpoint interval that is not a positive time.
+fn checked_interval(interval: Option<f64>) -> sandquake::Result<Option<f64>> {
+    match interval {
+        Some(t) if !(t > 0.0 && t.is_finite()) => Err(Error::InvalidArgument(format!("--checkpoint-interval must be a positive time in s, got {t}"))),
+        t => Ok(t),
+    }
+}
+
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
+/// An interrupted run writes a checkpoint first, and with `checkpoint_interval` one is written
+/// every so often and at the end: [`resume`] goes on from the latest.
 pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
-    let RunOptions { output, until, threads, quiet, summary, timings, estimate_error } = opts.clone();
+    let RunOptions { output, until, threads, quiet, summary, timings, estimate_error, checkpoint_interval } = opts.clone();
     // Everything is validated before the output file is touched, so a bad case loses nothing;
     // the output path and the disk's space before the packing is settled.
     let case = Case::from_path(path)?;
@@ -102,9 +141,10 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     if !(duration > 0.0) {
         return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {duration}")));
     }
+    let checkpoint_interval = checked_interval(checkpoint_interval)?;
     let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     preflight::check_output_path(&out)?;
-    preflight::check_output_space(&out, preflight::estimated_output_bytes(&case, duration))?;
+    preflight::check_output_space(&out, preflight::estimated_output_bytes(&case, duration) + preflight::estimated_checkpoint_bytes(&case))?;
     let (case, _, start, mut sim) = prepare_start(case, threads, quiet)?;
     for w in &sim.info().warnings {
         eprintln!("warning: {w}");
@@ -115,56 +155,23 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     // the error estimate starts from the run's own start (the saturated relaxation done once)
     let start = estimate_error.map(|_| start);
     let dt = sim.dt();
-    let total = (duration / dt).round() as u64;
-    let every = |interval: f64| ((interval / dt).round() as u64).max(1);
-    let (series_every, snap_every) = (every(case.file.output.series_interval), every(case.file.output.snapshot_interval));
-
+    let mut plan = RunPlan {
+        total: (duration / dt).round() as u64,
+        series_every: RunPlan::every(case.file.output.series_interval, dt),
+        snapshot_every: RunPlan::every(case.file.output.snapshot_interval, dt),
+        checkpoint_every: checkpoint_interval.map(|t| RunPlan::every(t, dt)),
+        layers: (case.file.output.layers > 0).then(|| LayerGrid::at_start(&sim, case.file.output.layers)),
+        rows: 0,
+        snapshots: 0,
+        wall_before: 0.0,
+    };
     let mut writer = OutputWriter::create(&out, &case.text, &sim)?;
-    let layers = (case.file.output.layers > 0).then(|| LayerGrid::at_start(&sim, case.file.output.layers));
-    if let Some(grid) = &layers {
+    if let Some(grid) = &plan.layers {
         writer.add_layers(grid, sim.pores().is_some())?;
     }
-    let push = |writer: &mut OutputWriter, sim: &Simulation| match &layers {
-        Some(grid) => writer.push_sample_with_layers(sim.sample(), grid.sample(sim)),
-        None => writer.push_sample(sim.sample()),
-    };
-    push(&mut writer, &sim)?;
+    push_sample(&mut writer, &sim, &plan)?;
     writer.write_snapshot(&sim)?;
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  t = {msg}  {per_sec}  ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let n = sim.world().particles.len() as f64;
-    let started = Instant::now();
-    let mut status = RunStatus::Complete;
-    let mut error = None;
-    while sim.steps() < total {
-        if stop.load(Ordering::SeqCst) {
-            status = RunStatus::Interrupted;
-            break;
-        }
-        let s = sim.steps();
-        let next = ((s / series_every + 1) * series_every).min((s / snap_every + 1) * snap_every).min(total);
-        if let Err(e) = sim.step(next - s) {
-            status = RunStatus::BlownUp(e.to_string());
-            error = Some(e);
-            break;
-        }
-        let s = sim.steps();
-        if s % series_every == 0 || s == total {
-            push(&mut writer, &sim)?;
-        }
-        if s % snap_every == 0 && s != total {
-            writer.write_snapshot(&sim)?;
-        }
-        bar.set_position(s);
-        bar.set_message(format!("{:.4} s", sim.time()));
-    }
-    writer.write_snapshot(&sim)?;
-    let wall = started.elapsed().as_secs_f64();
-    writer.finish(&sim, &status, wall)?;
-    bar.finish_and_clear();
+    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, quiet)?;
     // The error estimate runs after the output is complete, so an interrupt or a failure in it
     // loses nothing of the run; a blown-up run gets none.
     let estimate = match (estimate_error, &status, &start) {
@@ -181,14 +188,166 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         },
         _ => None,
     };
+    end_run(&sim, status, error, wall, &out, summary, estimate.as_ref())
+}
+
+/// Options of `sandquake resume`.
+#[derive(Debug, Clone, Default)]
+pub struct ResumeOptions {
+    /// Go on to this simulated time, s (default: where the run was to end).
+    pub until: Option<f64>,
+    /// Worker threads (0: all cores); the results do not depend on it.
+    pub threads: usize,
+    pub quiet: bool,
+    pub summary: bool,
+    pub timings: bool,
+    /// A new checkpoint interval, s (default: the run's own).
+    pub checkpoint_interval: Option<f64>,
+}
+
+/// Goes on with the run whose output is `out` from its latest checkpoint, in the same file: its
+/// series and snapshots are cut back to where the checkpoint was taken, and the run goes on to
+/// its end (or `until`) as if never stopped: the same numbers, bit for bit.
+pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
+    let ResumeOptions { until, threads, quiet, summary, timings, checkpoint_interval } = opts.clone();
+    let checkpoint_interval = checked_interval(checkpoint_interval)?;
+    let stored = sandquake_io::checkpoint::read_file(out)?;
+    if stored.run.is_empty() {
+        return Err(Error::Checkpoint(format!(
+            "{}: a simulation saved alone (Simulation.save), not a run's output: load it in Python with Simulation.load",
+            out.display()
+        )));
+    }
+    let mut plan: RunPlan = sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(&stored.run)?, "the run's plan")?;
+    let mut sim = Simulation::restore(&stored.state, threads)?;
+    let dt = sim.dt();
+    if let Some(t) = until {
+        if !(t > 0.0 && t.is_finite()) {
+            return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {t}")));
+        }
+        plan.total = (t / dt).round() as u64;
+    }
+    if plan.total <= sim.steps() {
+        return Err(Error::InvalidArgument(format!(
+            "{}: the checkpoint is at t = {:.6} s, and the run ends at {:.6} s: nothing to do; give --until a later time to go on",
+            out.display(),
+            sim.time(),
+            plan.total as f64 * dt
+        )));
+    }
+    if let Some(t) = checkpoint_interval {
+        plan.checkpoint_every = Some(RunPlan::every(t, dt));
+    }
+    if !quiet {
+        eprintln!("resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s", out.display(), sim.time(), sim.steps(), plan.total as f64 * dt);
+    }
+    if timings {
+        sim.enable_timings();
+    }
+    let mut writer = OutputWriter::reopen(out, plan.rows, plan.snapshots, plan.layers.as_ref().map_or(0, |g| g.len()))?;
+    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, quiet)?;
+    end_run(&sim, status, error, wall, out, summary, None)
+}
+
+/// Where the run a checkpoint's sealed plan (`run`) belongs to ends, s, at time step `dt`.
+pub fn planned_end(run: &[u8], dt: f64) -> sandquake::Result<f64> {
+    let plan: RunPlan = sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(run)?, "the run's plan")?;
+    Ok(plan.total as f64 * dt)
+}
+
+fn push_sample(writer: &mut OutputWriter, sim: &Simulation, plan: &RunPlan) -> sandquake::Result<()> {
+    match &plan.layers {
+        Some(grid) => writer.push_sample_with_layers(sim.sample(), grid.sample(sim)),
+        None => writer.push_sample(sim.sample()),
+    }
+}
+
+/// Writes a checkpoint of `sim` and of the plan, with the output's first `rows` rows and
+/// `snapshots` snapshots as the part of the output it goes with.
+fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, rows: usize, snapshots: usize, wall: f64) -> sandquake::Result<()> {
+    plan.rows = rows;
+    plan.snapshots = snapshots;
+    plan.wall_before = wall;
+    let run = sandquake::checkpoint::seal(sandquake::checkpoint::to_cbor(plan)?);
+    writer.flush_series()?;
+    writer.write_checkpoint(&sim.checkpoint()?, &run, sim.steps(), sim.time())
+}
+
+/// Steps `sim` to the plan's end, writing series, snapshots and checkpoints on their intervals;
+/// checks the stop flag between intervals (an interrupted run writes a checkpoint and stops).
+/// Ends with the last snapshot and the end-of-run attributes written; returns the status, the
+/// error (a blow-up) and the run's wall time, s (with the time before its checkpoint).
+fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, stop: &AtomicBool, quiet: bool) -> sandquake::Result<(RunStatus, Option<Error>, f64)> {
+    let total = plan.total;
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  t = {msg}  {per_sec}  ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_position(sim.steps());
+    let started = Instant::now();
+    let wall_before = plan.wall_before;
+    let wall = |t: &Instant| wall_before + t.elapsed().as_secs_f64();
+    let (series_every, snap_every) = (plan.series_every, plan.snapshot_every);
+    let boundary = |s: u64, every: u64| (s / every + 1) * every;
+    let mut status = RunStatus::Complete;
+    let mut error = None;
+    while sim.steps() < total {
+        if stop.load(Ordering::SeqCst) {
+            status = RunStatus::Interrupted;
+            // the state between two intervals, with what the output has of it so far
+            write_checkpoint(sim, writer, plan, writer.rows(), writer.snapshots(), wall(&started))?;
+            break;
+        }
+        let s = sim.steps();
+        let mut next = boundary(s, series_every).min(boundary(s, snap_every)).min(total);
+        if let Some(c) = plan.checkpoint_every {
+            next = next.min(boundary(s, c));
+        }
+        if let Err(e) = sim.step(next - s) {
+            status = RunStatus::BlownUp(e.to_string());
+            error = Some(e);
+            break;
+        }
+        let s = sim.steps();
+        if s % series_every == 0 || s == total {
+            push_sample(writer, sim, plan)?;
+        }
+        if s % snap_every == 0 && s != total {
+            writer.write_snapshot(sim)?;
+        }
+        if plan.checkpoint_every.is_some_and(|c| s % c == 0) && s != total {
+            write_checkpoint(sim, writer, plan, writer.rows(), writer.snapshots(), wall(&started))?;
+        }
+        bar.set_position(s);
+        bar.set_message(format!("{:.4} s", sim.time()));
+    }
+    writer.write_snapshot(sim)?;
+    if status == RunStatus::Complete && plan.checkpoint_every.is_some() {
+        // a complete run can be taken further (`resume --until`): its checkpoint goes with the
+        // output a longer run would have at this step, without the last row and snapshot a run
+        // writes at its end when they are off their intervals
+        let rows = writer.rows() - usize::from(total % series_every != 0);
+        let snapshots = writer.snapshots() - usize::from(total % snap_every != 0);
+        write_checkpoint(sim, writer, plan, rows, snapshots, wall(&started))?;
+    }
+    let wall = wall(&started);
+    writer.finish(sim, &status, wall)?;
+    bar.finish_and_clear();
+    Ok((status, error, wall))
+}
+
+/// The end of `run` and `resume`: the summary, and the outcome as a report or an error.
+fn end_run(sim: &Simulation, status: RunStatus, error: Option<Error>, wall: f64, out: &Path, summary: bool, estimate: Option<&convergence::ErrorEstimate>) -> sandquake::Result<RunReport> {
     let steps = sim.steps();
+    let n = sim.world().particles.len() as f64;
     if summary {
-        print_summary(&sim, &status, wall, &out, estimate.as_ref());
+        print_summary(sim, &status, wall, out, estimate);
     }
     match (status, error) {
         (_, Some(e)) => Err(e),
         (RunStatus::Interrupted, _) => Err(Error::Interrupted { step: steps, time: sim.time() }),
-        _ => Ok(RunReport { output: out, steps, wall_time_s: wall, particle_steps_per_s: n * steps as f64 / wall.max(1e-9) }),
+        _ => Ok(RunReport { output: out.to_path_buf(), steps, wall_time_s: wall, particle_steps_per_s: n * steps as f64 / wall.max(1e-9) }),
     }
 }
 

@@ -107,7 +107,9 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     tiles: Tiles,
     /// Per tile: the largest overlap ratio and the dissipated energy of its pairs, J.
     tile_sums: Vec<(f64, f64)>,
-    /// The arrays of the previous neighbour list, kept to reuse their memory at the next remap.
+    /// The arrays of the previous neighbour list, kept to reuse their memory at the next remap
+    /// (cleared before use: not part of a checkpoint).
+    #[serde(skip)]
     spare: (Vec<PairHistory<N::State, T::State>>, Vec<f64>, Vec<f64>),
     /// Overlap guard: largest allowed overlap / smaller radius.
     max_overlap_ratio: f64,

@@ -1,0 +1,94 @@
+//! A run stopped and resumed writes the same output file as the run made at once: every series
+//! and every snapshot, bit for bit (tests/checkpoint.rs has the state itself).
+//! - a run taken further by `resume --until` from the checkpoint at its end (dry and
+//!   saturated, resumed on another thread count);
+//! A run killed by SIGTERM mid-run and resumed by the binary: tests/signals.rs (a process of
+//! its own: a child spawned beside these tests would inherit their open HDF5 files' locks).
+
+use sandquake_cli::{resume, run, ResumeOptions, RunOptions};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+fn case(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper").join(name)
+}
+
+/// Every dataset under `group` (recursively), by path.
+fn datasets(g: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
+    for name in g.member_names().unwrap() {
+        let path = format!("{prefix}/{name}");
+        if let Ok(sub) = g.group(&name) {
+            datasets(&sub, &path, out);
+        } else {
+            out.push(path);
+        }
+    }
+}
+
+/// The series and snapshots of the two files are the same, bit for bit (integers compared
+/// through f64, exact for the u8 and u32 datasets); so are the snapshots' attributes.
+fn assert_same_output(a: &Path, b: &Path) {
+    let (fa, fb) = (hdf5::File::open(a).unwrap(), hdf5::File::open(b).unwrap());
+    for top in ["series", "snapshots"] {
+        let (mut na, mut nb) = (Vec::new(), Vec::new());
+        datasets(&fa.group(top).unwrap(), top, &mut na);
+        datasets(&fb.group(top).unwrap(), top, &mut nb);
+        assert_eq!(na, nb, "{top}: the files hold different datasets");
+        for name in &na {
+            let x: Vec<f64> = fa.dataset(name).unwrap().read_raw().unwrap();
+            let y: Vec<f64> = fb.dataset(name).unwrap().read_raw().unwrap();
+            assert_eq!(x.len(), y.len(), "{name}: {} against {} values", x.len(), y.len());
+            if let Some(k) = x.iter().zip(&y).position(|(u, v)| u.to_bits() != v.to_bits()) {
+                panic!("{name}: value {k} differs: {} against {}", x[k], y[k]);
+            }
+        }
+    }
+    let snaps = fa.group("snapshots").unwrap();
+    for name in snaps.member_names().unwrap() {
+        for attr in ["time", "step", "ground_displacement"] {
+            let x: f64 = snaps.group(&name).unwrap().attr(attr).unwrap().read_scalar().unwrap();
+            let y: f64 = fb.group("snapshots").unwrap().group(&name).unwrap().attr(attr).unwrap().read_scalar().unwrap();
+            assert_eq!(x.to_bits(), y.to_bits(), "snapshot {name}: {attr}");
+        }
+    }
+}
+
+fn status(path: &Path) -> String {
+    let f = hdf5::File::open(path).unwrap();
+    f.attr("status").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str().to_string()
+}
+
+fn opts(out: &Path, until: f64, checkpoint_interval: Option<f64>) -> RunOptions {
+    RunOptions { output: Some(out.to_path_buf()), until: Some(until), threads: 1, quiet: true, checkpoint_interval, ..Default::default() }
+}
+
+#[test]
+fn a_run_taken_further_by_resume_writes_the_file_of_the_run_made_at_once() {
+    let stop = Arc::new(AtomicBool::new(false));
+    // case 2 dry, case 1 saturated; the first run ends off the series and snapshot intervals
+    // (0.1 ms, 10 ms), so its last row and snapshot are ones the longer run does not have
+    for name in ["case2.toml", "case1.toml"] {
+        let dir = tempfile::tempdir().unwrap();
+        let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
+        run(&case(name), &opts(&whole, 0.05, None), stop.clone()).unwrap();
+        run(&case(name), &opts(&part, 0.03055, Some(0.01)), stop.clone()).unwrap();
+        let report = resume(&part, &ResumeOptions { until: Some(0.05), threads: 2, quiet: true, ..Default::default() }, stop.clone()).unwrap();
+        assert_eq!(report.steps, 50_000);
+        assert_eq!(status(&part), "complete");
+        assert_same_output(&whole, &part);
+        // it is complete: going on asks for a later time
+        let e = resume(&part, &ResumeOptions { quiet: true, ..Default::default() }, stop.clone()).unwrap_err().to_string();
+        assert!(e.contains("nothing to do") && e.contains("--until"), "{e}");
+    }
+}
+
+#[test]
+fn a_file_without_a_checkpoint_is_refused_by_resume_with_what_to_do() {
+    let stop = Arc::new(AtomicBool::new(false));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.h5");
+    run(&case("case2.toml"), &opts(&out, 0.002, None), stop.clone()).unwrap();
+    let e = resume(&out, &ResumeOptions { until: Some(0.004), quiet: true, ..Default::default() }, stop).unwrap_err().to_string();
+    assert!(e.contains("no checkpoint") && e.contains("--checkpoint-interval"), "{e}");
+}

@@ -1,0 +1,141 @@
+//! Checkpoints in an HDF5 file (`/checkpoint`): two slots, written in turn, so a checkpoint torn
+//! by a crash mid-write is never the only one. Each slot holds the simulation's sealed state
+//! ([`sandquake::Simulation::checkpoint`]) as `state_K` and the run driver's sealed plan as
+//! `run_K` (u8 datasets), with attributes `step`, `time` (s), `bytes` and `complete` (1 once
+//! both are written and flushed). The latest complete slot whose check sums match is the one
+//! read.
+
+use crate::{io_err, scalar_attr};
+use sandquake::checkpoint::unseal;
+use sandquake::{Error, Result};
+use std::path::Path;
+
+const GROUP: &str = "checkpoint";
+/// Chunk of the slots' datasets, bytes.
+const CHUNK: usize = 1 << 18;
+
+/// One stored checkpoint: the simulation's sealed state and the run's sealed plan (empty for a
+/// checkpoint saved alone, [`save_file`]).
+#[derive(Debug, Clone)]
+pub struct Stored {
+    pub state: Vec<u8>,
+    pub run: Vec<u8>,
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// The horizon of a simulation saved alone, s (its `run()`'s default end).
+    pub duration: Option<f64>,
+}
+
+fn slot_meta(g: &hdf5::Group, k: usize) -> Option<(u64, bool)> {
+    let ds = g.dataset(&format!("state_{k}")).ok()?;
+    let step = ds.attr("step").ok()?.read_scalar::<u64>().ok()?;
+    let complete = ds.attr("complete").ok()?.read_scalar::<u8>().ok()? == 1;
+    Some((step, complete))
+}
+
+fn write_bytes(g: &hdf5::Group, name: &str, bytes: &[u8]) -> hdf5::Result<hdf5::Dataset> {
+    let ds = match g.dataset(name) {
+        Ok(ds) => ds,
+        Err(_) => g.new_dataset::<u8>().shape((0..,)).chunk((CHUNK,)).create(name)?,
+    };
+    ds.resize((bytes.len(),))?;
+    if !bytes.is_empty() {
+        ds.write_raw(bytes)?;
+    }
+    Ok(ds)
+}
+
+/// Writes a checkpoint into `file`, into the slot not holding the latest complete one: the slot
+/// is marked incomplete and flushed, written, then marked complete and flushed.
+pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64, time: f64) -> Result<()> {
+    (|| -> hdf5::Result<()> {
+        let g = match file.group(GROUP) {
+            Ok(g) => g,
+            Err(_) => file.create_group(GROUP)?,
+        };
+        let latest = (0..2).filter_map(|k| slot_meta(&g, k).filter(|m| m.1).map(|m| (m.0, k))).max();
+        let k = match latest {
+            Some((_, k)) => 1 - k,
+            None => 0,
+        };
+        if let Ok(ds) = g.dataset(&format!("state_{k}")) {
+            scalar_attr(&ds, "complete", &0u8)?;
+            file.flush()?;
+        }
+        let ds = write_bytes(&g, &format!("state_{k}"), state)?;
+        write_bytes(&g, &format!("run_{k}"), run)?;
+        scalar_attr(&ds, "step", &step)?;
+        scalar_attr(&ds, "time", &time)?;
+        scalar_attr(&ds, "bytes", &(state.len() as u64))?;
+        file.flush()?;
+        scalar_attr(&ds, "complete", &1u8)?;
+        file.flush()
+    })()
+    .map_err(|e| io_err(path, e))
+}
+
+/// The latest complete checkpoint in `file` whose check sums match; None when it has none.
+/// A slot that is torn or damaged is passed over for the other (`skipped` gets why).
+pub fn read_latest(file: &hdf5::File, skipped: &mut Vec<String>) -> Option<Stored> {
+    let g = file.group(GROUP).ok()?;
+    let mut slots: Vec<(u64, usize)> = (0..2).filter_map(|k| slot_meta(&g, k).filter(|m| m.1).map(|m| (m.0, k))).collect();
+    slots.sort_by(|a, b| b.cmp(a));
+    for (step, k) in slots {
+        let read = || -> std::result::Result<Stored, String> {
+            let ds = g.dataset(&format!("state_{k}")).map_err(|e| e.to_string())?;
+            let state: Vec<u8> = ds.read_raw().map_err(|e| e.to_string())?;
+            let run: Vec<u8> = g.dataset(&format!("run_{k}")).and_then(|d| d.read_raw()).map_err(|e| e.to_string())?;
+            unseal(&state).map_err(|e| e.to_string())?;
+            if !run.is_empty() {
+                unseal(&run).map_err(|e| e.to_string())?;
+            }
+            let time = ds.attr("time").and_then(|a| a.read_scalar::<f64>()).map_err(|e| e.to_string())?;
+            let duration = g.attr("duration").and_then(|a| a.read_scalar::<f64>()).ok();
+            Ok(Stored { state, run, step, time, duration })
+        };
+        match read() {
+            Ok(s) => return Some(s),
+            Err(e) => skipped.push(format!("slot {k} (step {step}): {e}")),
+        }
+    }
+    None
+}
+
+/// The latest checkpoint of the file at `path` (a run's output or a [`save_file`]), refused
+/// with what to do when it has none.
+pub fn read_file(path: &Path) -> Result<Stored> {
+    let file = hdf5::File::open(path).map_err(|e| io_err(path, e))?;
+    let mut skipped = Vec::new();
+    read_latest(&file, &mut skipped).ok_or_else(|| {
+        Error::Checkpoint(if skipped.is_empty() {
+            format!("{}: no checkpoint in the file (a run writes one when interrupted, and with --checkpoint-interval every so often)", path.display())
+        } else {
+            format!("{}: no whole checkpoint: {}", path.display(), skipped.join("; "))
+        })
+    })
+}
+
+/// Saves `state` alone as an HDF5 file at `path` (`/checkpoint`, one slot; `duration`, s, the
+/// horizon of the simulation's `run()`, as the group's attribute), written beside it and
+/// renamed over it, so `path` is always a whole checkpoint or what it was before.
+pub fn save_file(path: &Path, state: &[u8], step: u64, time: f64, duration: Option<f64>) -> Result<()> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint");
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let file = hdf5::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    let result = crate::string_attr(&file, "sandquake_version", sandquake::VERSION)
+        .map_err(|e| io_err(&tmp, e))
+        .and_then(|_| write(&file, &tmp, state, &[], step, time))
+        .and_then(|_| match duration {
+            Some(d) => file.group(GROUP).and_then(|g| scalar_attr(&g, "duration", &d)).and_then(|_| file.flush()).map_err(|e| io_err(&tmp, e)),
+            None => Ok(()),
+        });
+    drop(file);
+    match result {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot move the saved checkpoint into place: {e}") }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
