@@ -143,6 +143,9 @@ enum Command {
         /// Time each stage of the step.
         #[arg(long)]
         timings: bool,
+        /// After the timed steps, time a checkpoint: taken, written, read back, restored.
+        #[arg(long)]
+        checkpoint: bool,
         /// Print the result as one JSON object instead of a line.
         #[arg(long)]
         json: bool,
@@ -239,8 +242,8 @@ where
             })();
             result
         }
-        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, json } => {
-            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings })
+        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint, json } => {
+            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint })
                 .map(|r| println!("{}", if json { r.json() } else { r.line() }))
         }
     };

@@ -188,6 +188,22 @@ pub struct BenchOptions {
     pub implicit: bool,
     /// Time each stage of the step (two clock reads per stage and step).
     pub timings: bool,
+    /// After the timed steps, time a checkpoint of the state: taken, written to an HDF5 file
+    /// in the temporary directory, read back and restored.
+    pub checkpoint: bool,
+}
+
+/// What a bench's checkpoint cost (`BenchOptions::checkpoint`).
+#[derive(Debug, Clone, Copy)]
+pub struct CheckpointTiming {
+    /// Size of the sealed state, bytes.
+    pub bytes: usize,
+    /// Wall times, s: taking the state (CBOR), writing it into the HDF5 file, reading it back,
+    /// restoring the simulation from it.
+    pub take_s: f64,
+    pub write_s: f64,
+    pub read_s: f64,
+    pub restore_s: f64,
 }
 
 /// What a bench measured.
@@ -219,6 +235,7 @@ pub struct BenchReport {
     pub bytes_per_particle: f64,
     /// Per stage of the step: name and wall time, s (with `timings`).
     pub stages: Vec<(&'static str, f64)>,
+    pub checkpoint: Option<CheckpointTiming>,
 }
 
 impl BenchReport {
@@ -243,14 +260,33 @@ impl BenchReport {
         for (name, t) in &self.stages {
             let _ = write!(l, " stage_{name}_s={t:.4}");
         }
+        if let Some(c) = &self.checkpoint {
+            let _ = write!(
+                l,
+                " checkpoint_MB={:.1} checkpoint_bytes_per_particle={:.0} checkpoint_take_s={:.3} checkpoint_write_s={:.3} checkpoint_read_s={:.3} checkpoint_restore_s={:.3}",
+                c.bytes as f64 / 1e6,
+                c.bytes as f64 / self.total_particles as f64,
+                c.take_s,
+                c.write_s,
+                c.read_s,
+                c.restore_s
+            );
+        }
         l
     }
 
     /// The same as one JSON object.
     pub fn json(&self) -> String {
         let stages: Vec<String> = self.stages.iter().map(|(n, t)| format!("\"{n}\": {t}")).collect();
+        let checkpoint = match &self.checkpoint {
+            Some(c) => format!(
+                ", \"checkpoint\": {{\"bytes\": {}, \"take_s\": {}, \"write_s\": {}, \"read_s\": {}, \"restore_s\": {}}}",
+                c.bytes, c.take_s, c.write_s, c.read_s, c.restore_s
+            ),
+            None => String::new(),
+        };
         format!(
-            "{{\"particles\": {}, \"total_particles\": {}, \"scene\": \"{}\", \"threads\": {}, \"steps\": {}, \"wall_s\": {}, \"particle_steps_per_s\": {}, \"steps_per_s\": {}, \"contacts_per_grain\": {}, \"neighbor_rebuilds\": {}, \"pore_rebuilds\": {}, \"setup_s\": {}, \"peak_rss_bytes\": {}, \"bytes_per_particle\": {}, \"stage_wall_s\": {{{}}}}}",
+            "{{\"particles\": {}, \"total_particles\": {}, \"scene\": \"{}\", \"threads\": {}, \"steps\": {}, \"wall_s\": {}, \"particle_steps_per_s\": {}, \"steps_per_s\": {}, \"contacts_per_grain\": {}, \"neighbor_rebuilds\": {}, \"pore_rebuilds\": {}, \"setup_s\": {}, \"peak_rss_bytes\": {}, \"bytes_per_particle\": {}, \"stage_wall_s\": {{{}}}{}}}",
             self.particles,
             self.total_particles,
             if self.saturated { "saturated" } else { "dry" },
@@ -265,7 +301,8 @@ impl BenchReport {
             self.setup_s,
             self.peak_rss_bytes,
             self.bytes_per_particle,
-            stages.join(", ")
+            stages.join(", "),
+            checkpoint
         )
     }
 }
@@ -311,6 +348,7 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     let (z, _) = sandquake::diagnostics::contact_statistics(&sim.contacts(), o.particles);
     let total = sim.world().particles.len();
     let peak = proc_status_bytes("VmHWM:");
+    let checkpoint = if o.checkpoint { Some(time_checkpoint(&sim, o.threads)?) } else { None };
     Ok(BenchReport {
         particles: o.particles,
         total_particles: total,
@@ -327,5 +365,30 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
         peak_rss_bytes: peak,
         bytes_per_particle: peak.saturating_sub(rss_before) as f64 / total as f64,
         stages: sim.timings().unwrap_or_default().into_iter().map(|(n, d)| (n, d.as_secs_f64())).collect(),
+        checkpoint,
     })
+}
+
+/// Times a checkpoint of `sim`: taken, written to an HDF5 file in the temporary directory,
+/// read back and restored (on `threads` threads); checks that the restored state is the same.
+fn time_checkpoint(sim: &Simulation, threads: usize) -> sandquake::Result<CheckpointTiming> {
+    let path = std::env::temp_dir().join(format!("sandquake-bench-checkpoint-{}.h5", std::process::id()));
+    let t = Instant::now();
+    let state = sim.checkpoint()?;
+    let take_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    sandquake_io::checkpoint::save_file(&path, &state, sim.steps(), sim.time(), None)?;
+    let write_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let stored = sandquake_io::checkpoint::read_file(&path);
+    let read_s = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_file(&path);
+    let stored = stored?;
+    let t = Instant::now();
+    let restored = Simulation::restore(&stored.state, threads)?;
+    let restore_s = t.elapsed().as_secs_f64();
+    if restored.steps() != sim.steps() || restored.world().particles.position != sim.world().particles.position {
+        return Err(Error::Checkpoint("the restored bench state differs from the saved one".into()));
+    }
+    Ok(CheckpointTiming { bytes: state.len(), take_s, write_s, read_s, restore_s })
 }

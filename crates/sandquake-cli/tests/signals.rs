@@ -104,6 +104,11 @@ fn a_run_killed_by_sigterm_resumes_to_the_numbers_of_the_run_made_at_once() {
         assert!(t0.elapsed() < Duration::from_secs(120), "no output after 2 minutes");
         std::thread::sleep(Duration::from_millis(50));
     }
+    // while the run writes it, the file is not resumed
+    let busy = Command::new(sandquake).args(["resume", killed.to_str().unwrap(), "--quiet"]).output().unwrap();
+    let message = String::from_utf8_lossy(&busy.stderr);
+    assert_eq!(busy.status.code(), Some(2), "{message}");
+    assert!(message.contains("open for writing in another process"), "{message}");
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     assert_eq!(child.wait().unwrap().code(), Some(130));
     assert_eq!(status(&killed), "interrupted");

@@ -105,7 +105,16 @@ pub fn read_latest(file: &hdf5::File, skipped: &mut Vec<String>) -> Option<Store
 /// The latest checkpoint of the file at `path` (a run's output or a [`save_file`]), refused
 /// with what to do when it has none.
 pub fn read_file(path: &Path) -> Result<Stored> {
-    let file = hdf5::File::open(path).map_err(|e| io_err(path, e))?;
+    let file = hdf5::File::open(path).map_err(|e| {
+        if e.to_string().contains("unable to lock file") {
+            Error::Io {
+                path: path.display().to_string(),
+                message: "the file is open for writing in another process (a run still writing it?): wait for it to end, or stop it (Ctrl-C, SIGTERM: it writes a checkpoint), then resume".into(),
+            }
+        } else {
+            io_err(path, e)
+        }
+    })?;
     let mut skipped = Vec::new();
     read_latest(&file, &mut skipped).ok_or_else(|| {
         Error::Checkpoint(if skipped.is_empty() {

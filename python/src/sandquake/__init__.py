@@ -8,11 +8,13 @@ from ._native import (
     ArgumentError,
     BlowUpError,
     CaseError,
+    CheckpointError,
     InputError,
     RunInterrupted,
     SandquakeError,
     UnstableError,
     __version__,
+    resume_run,
     run_case,
 )
 from ._native import Simulation as _NativeSimulation
@@ -27,6 +29,7 @@ __all__ = [
     "from_arrays",
     "sweep",
     "run_case",
+    "resume_run",
     "results",
     "SandquakeError",
     "CaseError",
@@ -35,5 +38,6 @@ __all__ = [
     "InputError",
     "ArgumentError",
     "RunInterrupted",
+    "CheckpointError",
     "__version__",
 ]
