@@ -92,3 +92,27 @@ fn a_file_without_a_checkpoint_is_refused_by_resume_with_what_to_do() {
     let e = resume(&out, &ResumeOptions { until: Some(0.004), quiet: true, ..Default::default() }, stop).unwrap_err().to_string();
     assert!(e.contains("no checkpoint") && e.contains("--checkpoint-interval"), "{e}");
 }
+
+#[test]
+fn a_run_the_guard_stopped_resumes_from_its_last_checkpoint_to_the_same_stop() {
+    // case 2 with a tight overlap guard (3e-4 of a radius: its contacts reach 6e-4 once shaken)
+    // and the shaking from 4 ms: it runs quietly, writes checkpoints, and is stopped mid-run
+    let text = std::fs::read_to_string(case("case2.toml")).unwrap();
+    let packing = case("packing.toml");
+    let text = text
+        .replace("file = \"packing.toml\"", &format!("file = {:?}", packing.to_str().unwrap()))
+        .replace("max_overlap = 0.1 ", "max_overlap = 3.0e-4 ")
+        .replace("taper = 0.01 ", "start = 0.004\ntaper = 0.01 ");
+    assert!(text.contains("max_overlap = 3.0e-4") && text.contains("start = 0.004"), "the case file changed: mend the replacements");
+    let dir = tempfile::tempdir().unwrap();
+    let (c, out) = (dir.path().join("guarded.toml"), dir.path().join("out.h5"));
+    std::fs::write(&c, text).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let first = run(&c, &opts(&out, 0.05, Some(0.001)), stop.clone()).unwrap_err();
+    let sandquake::Error::BlowUp { step, .. } = first else { panic!("not stopped by the guard: {first}") };
+    assert!(step > 4000, "stopped at step {step}, before the checkpoints");
+    assert_eq!(status(&out), "blown_up");
+    let again = resume(&out, &ResumeOptions { quiet: true, threads: 2, ..Default::default() }, stop).unwrap_err();
+    assert_eq!(again, first, "the resumed run stops where the run did, with the same diagnosis");
+    assert_eq!(status(&out), "blown_up");
+}
