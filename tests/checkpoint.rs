@@ -129,3 +129,16 @@ fn a_restored_large_scene_goes_on_bit_for_bit_through_the_parallel_paths() {
         assert!(resumed.checkpoint().unwrap() == reference.checkpoint().unwrap(), "{name}: the final states differ");
     }
 }
+
+#[test]
+fn a_checkpoint_of_another_build_is_refused_by_name() {
+    let sim = Simulation::new(&bench_scene::deposit(300, 7), bench_scene::spec(true), 1).unwrap();
+    let bytes = sim.checkpoint().unwrap();
+    // the head names the source hash: change one of its digits and seal it again
+    let at = bytes.windows(16).position(|w| w == sandquake::SOURCE_HASH.as_bytes()).expect("the head names the source");
+    let mut other = bytes[..bytes.len() - 8].to_vec();
+    other[at] = if other[at] == b'0' { b'1' } else { b'0' };
+    let other = sandquake::checkpoint::finish(other);
+    let e = Simulation::restore(&other, 1).err().expect("another build's checkpoint is refused").to_string();
+    assert!(e.contains("resumes with the build that wrote it") && e.contains(sandquake::SOURCE_HASH), "{e}");
+}

@@ -165,7 +165,8 @@ struct SolverOnly {
 /// The interrupt flag of `run` and `resume`: set by SIGINT, SIGTERM or SIGHUP (one handler per process,
 /// installed on the first run), cleared at the start of each run. The run looks at it between
 /// output intervals; a second signal before it has (during the settling, say) ends the process
-/// at once, with exit code 130.
+/// with exit code 130, at once or, while the output is being written, as soon as that write
+/// is done.
 fn stop_flag() -> Arc<AtomicBool> {
     static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
     let stop = STOP.get_or_init(|| {
@@ -173,7 +174,8 @@ fn stop_flag() -> Arc<AtomicBool> {
         let flag = stop.clone();
         let _ = ctrlc::set_handler(move || {
             if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
+                // never in the middle of an HDF5 write: the file would be torn
+                sandquake_io::exit_after_writes(130);
             }
         });
         stop

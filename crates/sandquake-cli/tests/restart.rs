@@ -116,3 +116,47 @@ fn a_run_the_guard_stopped_resumes_from_its_last_checkpoint_to_the_same_stop() {
     assert_eq!(again, first, "the resumed run stops where the run did, with the same diagnosis");
     assert_eq!(status(&out), "blown_up");
 }
+
+#[test]
+fn a_resumed_run_that_finished_goes_further_from_its_end_not_from_its_old_checkpoint() {
+    // stopped before its first step (its only checkpoint at t = 0), resumed to its end, then
+    // taken further: the second resume starts at the end, and the file is the longer run's
+    let stop = Arc::new(AtomicBool::new(true));
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
+    let e = run(&case("case2.toml"), &opts(&part, 0.004, None), stop).unwrap_err();
+    assert!(matches!(e, sandquake::Error::Interrupted { step: 0, .. }), "{e}");
+    let go = Arc::new(AtomicBool::new(false));
+    resume(&part, &ResumeOptions { quiet: true, ..Default::default() }, go.clone()).unwrap();
+    let report = resume(&part, &ResumeOptions { until: Some(0.006), quiet: true, ..Default::default() }, go.clone()).unwrap();
+    assert_eq!(report.steps, 6000);
+    run(&case("case2.toml"), &opts(&whole, 0.006, None), go).unwrap();
+    assert_same_output(&whole, &part);
+}
+
+#[test]
+fn a_torn_latest_checkpoint_is_passed_over_for_the_one_before() {
+    let stop = Arc::new(AtomicBool::new(false));
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
+    run(&case("case2.toml"), &opts(&whole, 0.005, None), stop.clone()).unwrap();
+    run(&case("case2.toml"), &opts(&part, 0.003, Some(0.001)), stop.clone()).unwrap();
+    {
+        // the latest slot (the end, step 3000) damaged in its middle, as a torn write leaves it
+        let f = hdf5::File::open_rw(&part).unwrap();
+        let g = f.group("checkpoint").unwrap();
+        let latest = (0..2).max_by_key(|k| g.dataset(&format!("state_{k}")).unwrap().attr("step").unwrap().read_scalar::<u64>().unwrap()).unwrap();
+        let ds = g.dataset(&format!("state_{latest}")).unwrap();
+        assert_eq!(ds.attr("step").unwrap().read_scalar::<u64>().unwrap(), 3000);
+        let mut bytes: Vec<u8> = ds.read_raw().unwrap();
+        let mid = bytes.len() / 2;
+        bytes[mid] ^= 0xff;
+        ds.write_raw(&bytes).unwrap();
+    }
+    let report = resume(&part, &ResumeOptions { until: Some(0.005), quiet: true, ..Default::default() }, stop).unwrap();
+    assert_eq!(report.steps, 5000);
+    assert_same_output(&whole, &part);
+    // and the file's checkpoint is the end's again, whole
+    let stored = sandquake_io::checkpoint::read_file(&part).unwrap();
+    assert_eq!((stored.step, stored.skipped.len()), (5000, 0));
+}

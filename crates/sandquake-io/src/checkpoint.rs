@@ -25,6 +25,8 @@ pub struct Stored {
     pub time: f64,
     /// The horizon of a simulation saved alone, s (its `run()`'s default end).
     pub duration: Option<f64>,
+    /// Why later slots were passed over (torn, damaged): empty when this is the latest.
+    pub skipped: Vec<String>,
 }
 
 fn slot_meta(g: &hdf5::Group, k: usize) -> Option<(u64, bool)> {
@@ -46,9 +48,18 @@ fn write_bytes(g: &hdf5::Group, name: &str, bytes: &[u8]) -> hdf5::Result<hdf5::
     Ok(ds)
 }
 
+/// Flushes `file` and asks the system to put what was written on the disk (an HDF5 flush
+/// alone leaves it in the page cache, in any order).
+fn flush_to_disk(file: &hdf5::File, path: &Path) -> hdf5::Result<()> {
+    file.flush()?;
+    std::fs::File::open(path).and_then(|f| f.sync_data()).map_err(|e| hdf5::Error::from(format!("cannot sync {}: {e}", path.display())))
+}
+
 /// Writes a checkpoint into `file`, into the slot not holding the latest complete one: the slot
-/// is marked incomplete and flushed, written, then marked complete and flushed.
+/// is marked incomplete and put on the disk, written and put on the disk, then marked complete
+/// and put on the disk.
 pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64, time: f64) -> Result<()> {
+    let _writing = crate::Writing::start();
     (|| -> hdf5::Result<()> {
         let g = match file.group(GROUP) {
             Ok(g) => g,
@@ -61,16 +72,35 @@ pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64
         };
         if let Ok(ds) = g.dataset(&format!("state_{k}")) {
             scalar_attr(&ds, "complete", &0u8)?;
-            file.flush()?;
+            flush_to_disk(file, path)?;
         }
         let ds = write_bytes(&g, &format!("state_{k}"), state)?;
         write_bytes(&g, &format!("run_{k}"), run)?;
         scalar_attr(&ds, "step", &step)?;
         scalar_attr(&ds, "time", &time)?;
         scalar_attr(&ds, "bytes", &(state.len() as u64))?;
-        file.flush()?;
+        flush_to_disk(file, path)?;
         scalar_attr(&ds, "complete", &1u8)?;
-        file.flush()
+        flush_to_disk(file, path)
+    })()
+    .map_err(|e| io_err(path, e))
+}
+
+/// Marks every complete slot of a checkpoint later than `step` incomplete: the one a run
+/// resumes from is then the latest, and the next checkpoint goes into the other slot, never
+/// over it (a later slot was passed over as torn or damaged, and the output has been cut back
+/// to `step` anyway).
+pub fn drop_newer(file: &hdf5::File, path: &Path, step: u64) -> Result<()> {
+    let _writing = crate::Writing::start();
+    (|| -> hdf5::Result<()> {
+        let Ok(g) = file.group(GROUP) else { return Ok(()) };
+        for k in 0..2 {
+            if slot_meta(&g, k).is_some_and(|(s, complete)| complete && s > step) {
+                let ds = g.dataset(&format!("state_{k}"))?;
+                scalar_attr(&ds, "complete", &0u8)?;
+            }
+        }
+        flush_to_disk(file, path)
     })()
     .map_err(|e| io_err(path, e))
 }
@@ -92,10 +122,13 @@ pub fn read_latest(file: &hdf5::File, skipped: &mut Vec<String>) -> Option<Store
             }
             let time = ds.attr("time").and_then(|a| a.read_scalar::<f64>()).map_err(|e| e.to_string())?;
             let duration = g.attr("duration").and_then(|a| a.read_scalar::<f64>()).ok();
-            Ok(Stored { state, run, step, time, duration })
+            Ok(Stored { state, run, step, time, duration, skipped: Vec::new() })
         };
         match read() {
-            Ok(s) => return Some(s),
+            Ok(mut s) => {
+                s.skipped = skipped.clone();
+                return Some(s);
+            }
             Err(e) => skipped.push(format!("slot {k} (step {step}): {e}")),
         }
     }

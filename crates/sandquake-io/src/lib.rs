@@ -10,6 +10,42 @@ pub mod vtk;
 pub use output::{OutputWriter, RunStatus};
 pub use packing_cache::{load_or_settle, read_packing, write_packing};
 
+/// HDF5 writes in progress in this process, and the exit code asked for while one was
+/// ([`exit_after_writes`]; 0: none).
+static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static EXIT_AFTER: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+
+/// Held while an output or checkpoint write is in progress (see [`exit_after_writes`]).
+pub(crate) struct Writing;
+
+impl Writing {
+    pub(crate) fn start() -> Self {
+        WRITES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        Writing
+    }
+}
+
+impl Drop for Writing {
+    fn drop(&mut self) {
+        if WRITES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) == 1 {
+            let code = EXIT_AFTER.load(std::sync::atomic::Ordering::SeqCst);
+            if code != 0 {
+                std::process::exit(code);
+            }
+        }
+    }
+}
+
+/// Ends the process with `code` now, or, when an HDF5 write is in progress, as soon as it is
+/// done: what the command line's second interrupt does, so that it never leaves a file torn
+/// mid-write.
+pub fn exit_after_writes(code: i32) {
+    EXIT_AFTER.store(code, std::sync::atomic::Ordering::SeqCst);
+    if WRITES.load(std::sync::atomic::Ordering::SeqCst) == 0 {
+        std::process::exit(code);
+    }
+}
+
 /// Writes (or overwrites) a scalar attribute.
 pub(crate) fn scalar_attr<T: hdf5::H5Type>(loc: &hdf5::Location, name: &str, value: &T) -> hdf5::Result<()> {
     match loc.attr(name) {

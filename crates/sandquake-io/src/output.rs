@@ -105,6 +105,7 @@ fn append_blocks<'a>(g: &hdf5::Group, name: &str, n: usize, blocks: impl Iterato
 impl OutputWriter {
     /// Creates (truncates) the output file and writes the run's metadata.
     pub fn create(path: &Path, case_toml: &str, sim: &Simulation) -> Result<Self> {
+        let _writing = crate::Writing::start();
         let e = |err| io_err(path, err);
         let file = hdf5::File::create(path).map_err(e)?;
         (|| -> hdf5::Result<()> {
@@ -145,11 +146,21 @@ impl OutputWriter {
 
     /// Opens the output of a run to go on from its checkpoint: the series are cut back to their
     /// first `rows` rows and the snapshots to the first `snapshots` (what the run had written
-    /// when the checkpoint was taken), the status is `running` again; `layers` is the number of
-    /// layers its series have (0: none).
-    pub fn reopen(path: &Path, rows: usize, snapshots: usize, layers: usize) -> Result<Self> {
+    /// when the checkpoint was taken), the status is `running` again and `threads` the resumed
+    /// run's; `layers` is the number of layers its series have (0: none).
+    pub fn reopen(path: &Path, rows: usize, snapshots: usize, layers: usize, threads: usize) -> Result<Self> {
+        let _writing = crate::Writing::start();
         let e = |err| io_err(path, err);
-        let file = hdf5::File::open_rw(path).map_err(e)?;
+        let file = hdf5::File::open_rw(path).map_err(|err| {
+            if err.to_string().contains("unable to lock file") {
+                sandquake::Error::Io {
+                    path: path.display().to_string(),
+                    message: "the file is open in another process (a run still writing it, or a reader: h5py, ParaView, a notebook's open_result): close it or let the run end, then resume".into(),
+                }
+            } else {
+                e(err)
+            }
+        })?;
         (|| -> hdf5::Result<()> {
             let g = file.group("series")?;
             for name in g.member_names()? {
@@ -170,6 +181,7 @@ impl OutputWriter {
                 }
             }
             string_attr(&file, "status", RunStatus::Running.label())?;
+            u64_attr(&file, "threads", threads as u64)?;
             if file.attr("error").is_ok() {
                 file.delete_attr("error")?;
             }
@@ -184,6 +196,18 @@ impl OutputWriter {
         self.written + self.buffer.len()
     }
 
+    /// Whether the file holds a checkpoint slot (complete or not).
+    pub fn has_checkpoint(&self) -> bool {
+        self.file.group("checkpoint").is_ok()
+    }
+
+    /// Marks the checkpoints newer than `step` as not to be resumed (see
+    /// [`crate::checkpoint::drop_newer`]).
+    pub fn drop_checkpoints_after(&mut self, step: u64) -> Result<()> {
+        let _writing = crate::Writing::start();
+        crate::checkpoint::drop_newer(&self.file, &self.path, step)
+    }
+
     /// Snapshots written so far.
     pub fn snapshots(&self) -> usize {
         self.snapshots
@@ -192,6 +216,7 @@ impl OutputWriter {
     /// Writes the buffered series, then a checkpoint ([`crate::checkpoint::write`]): the
     /// simulation's sealed state and the run's sealed plan.
     pub fn write_checkpoint(&mut self, state: &[u8], run: &[u8], step: u64, time: f64) -> Result<()> {
+        let _writing = crate::Writing::start();
         self.flush_series()?;
         crate::checkpoint::write(&self.file, &self.path, state, run, step, time)
     }
@@ -200,6 +225,7 @@ impl OutputWriter {
     /// per series sample, one column per layer, bottom up); from now on every sample is pushed
     /// with its layer sample ([`Self::push_sample_with_layers`]). Before the first sample.
     pub fn add_layers(&mut self, grid: &LayerGrid, saturated: bool) -> Result<()> {
+        let _writing = crate::Writing::start();
         let n = grid.len();
         if self.written + self.buffer.len() > 0 || n == 0 {
             return Err(sandquake::Error::InvalidArgument("layers are added before the first sample, and at least one".into()));
@@ -239,6 +265,7 @@ impl OutputWriter {
 
     /// Writes the buffered samples and flushes the file.
     pub fn flush_series(&mut self) -> Result<()> {
+        let _writing = crate::Writing::start();
         if self.buffer.is_empty() {
             return Ok(());
         }
@@ -292,6 +319,7 @@ impl OutputWriter {
 
     /// Writes a snapshot of particles and force-carrying contacts.
     pub fn write_snapshot(&mut self, sim: &Simulation) -> Result<()> {
+        let _writing = crate::Writing::start();
         let w = sim.world();
         let p = &w.particles;
         let n = p.len();
@@ -342,6 +370,7 @@ impl OutputWriter {
     /// (mean radii), the block-pressure difference (N/m and relative, saturated scenes), the
     /// porosity difference and the estimate's wall time (s).
     pub fn write_error_estimate(&mut self, window: f64, position: f64, pressure: Option<(f64, f64)>, porosity: f64, wall_time_s: f64) -> Result<()> {
+        let _writing = crate::Writing::start();
         (|| -> hdf5::Result<()> {
             f64_attr(&self.file, "error_estimate_window_s", window)?;
             f64_attr(&self.file, "error_estimate_position", position)?;
@@ -358,6 +387,7 @@ impl OutputWriter {
 
     /// Writes the end-of-run attributes (also after a blow-up or an interruption).
     pub fn finish(&mut self, sim: &Simulation, status: &RunStatus, wall_time_s: f64) -> Result<()> {
+        let _writing = crate::Writing::start();
         self.flush_series()?;
         let w = sim.world();
         (|| -> hdf5::Result<()> {

@@ -129,6 +129,15 @@ fn checked_interval(interval: Option<f64>) -> sandquake::Result<Option<f64>> {
     }
 }
 
+/// Refuses a checkpoint interval shorter than the time step `dt` (s): one every step is almost
+/// surely a slip of the unit.
+fn checkpoint_steps(interval: Option<f64>, dt: f64) -> sandquake::Result<Option<u64>> {
+    match interval {
+        Some(t) if t < dt => Err(Error::InvalidArgument(format!("--checkpoint-interval = {t} s is shorter than the time step dt = {dt:e} s: give an interval of simulated time, s"))),
+        t => Ok(t.map(|t| RunPlan::every(t, dt))),
+    }
+}
+
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
 /// An interrupted run writes a checkpoint first, and with `checkpoint_interval` one is written
 /// every so often and at the end: [`resume`] goes on from the latest.
@@ -155,11 +164,15 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     // the error estimate starts from the run's own start (the saturated relaxation done once)
     let start = estimate_error.map(|_| start);
     let dt = sim.dt();
+    let total = (duration / dt).round() as u64;
+    if total == 0 {
+        return Err(Error::InvalidArgument(format!("--until = {duration} s is less than one time step (dt = {dt:e} s)")));
+    }
     let mut plan = RunPlan {
-        total: (duration / dt).round() as u64,
+        total,
         series_every: RunPlan::every(case.file.output.series_interval, dt),
         snapshot_every: RunPlan::every(case.file.output.snapshot_interval, dt),
-        checkpoint_every: checkpoint_interval.map(|t| RunPlan::every(t, dt)),
+        checkpoint_every: checkpoint_steps(checkpoint_interval, dt)?,
         layers: (case.file.output.layers > 0).then(|| LayerGrid::at_start(&sim, case.file.output.layers)),
         rows: 0,
         snapshots: 0,
@@ -211,7 +224,15 @@ pub struct ResumeOptions {
 pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
     let ResumeOptions { until, threads, quiet, summary, timings, checkpoint_interval } = opts.clone();
     let checkpoint_interval = checked_interval(checkpoint_interval)?;
+    if let Some(t) = until {
+        if !(t > 0.0 && t.is_finite()) {
+            return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {t}")));
+        }
+    }
     let stored = sandquake_io::checkpoint::read_file(out)?;
+    for why in &stored.skipped {
+        eprintln!("warning: {}: a later checkpoint is passed over: {why}", out.display());
+    }
     if stored.run.is_empty() {
         return Err(Error::Checkpoint(format!(
             "{}: a simulation saved alone (Simulation.save), not a run's output: load it in Python with Simulation.load",
@@ -222,9 +243,6 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
     let mut sim = Simulation::restore(&stored.state, threads)?;
     let dt = sim.dt();
     if let Some(t) = until {
-        if !(t > 0.0 && t.is_finite()) {
-            return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {t}")));
-        }
         plan.total = (t / dt).round() as u64;
     }
     if plan.total <= sim.steps() {
@@ -235,16 +253,22 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
             plan.total as f64 * dt
         )));
     }
-    if let Some(t) = checkpoint_interval {
-        plan.checkpoint_every = Some(RunPlan::every(t, dt));
+    if checkpoint_interval.is_some() {
+        plan.checkpoint_every = checkpoint_steps(checkpoint_interval, dt)?;
     }
+    // the rest of the output, from what the file has per step so far, and two checkpoints
+    let size = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0) as f64;
+    let rest = size * (plan.total - sim.steps()) as f64 / sim.steps().max(1) as f64 + 2.0 * stored.state.len() as f64;
+    preflight::check_output_space(out, rest as u64)?;
     if !quiet {
         eprintln!("resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s", out.display(), sim.time(), sim.steps(), plan.total as f64 * dt);
     }
     if timings {
         sim.enable_timings();
     }
-    let mut writer = OutputWriter::reopen(out, plan.rows, plan.snapshots, plan.layers.as_ref().map_or(0, |g| g.len()))?;
+    let mut writer = OutputWriter::reopen(out, plan.rows, plan.snapshots, plan.layers.as_ref().map_or(0, |g| g.len()), sim.threads())?;
+    // a later slot (passed over) must not stay the one the next checkpoint keeps
+    writer.drop_checkpoints_after(stored.step)?;
     let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, quiet)?;
     end_run(&sim, status, error, wall, out, summary, None)
 }
@@ -323,12 +347,14 @@ fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, st
         bar.set_message(format!("{:.4} s", sim.time()));
     }
     writer.write_snapshot(sim)?;
-    if status == RunStatus::Complete && plan.checkpoint_every.is_some() {
-        // a complete run can be taken further (`resume --until`): its checkpoint goes with the
-        // output a longer run would have at this step, without the last row and snapshot a run
-        // writes at its end when they are off their intervals
-        let rows = writer.rows() - usize::from(total % series_every != 0);
-        let snapshots = writer.snapshots() - usize::from(total % snap_every != 0);
+    // A complete run can be taken further (`resume --until`): its checkpoint goes with the
+    // output a longer run would have at this step, without the last row and snapshot a run
+    // writes at its end when they are off their intervals. Written when asked for, and always
+    // when the file already has one (a resumed run), so that no older state stays behind in a
+    // finished file.
+    if status == RunStatus::Complete && (plan.checkpoint_every.is_some() || writer.has_checkpoint()) {
+        let rows = writer.rows().saturating_sub(usize::from(total % series_every != 0));
+        let snapshots = writer.snapshots().saturating_sub(usize::from(total % snap_every != 0));
         write_checkpoint(sim, writer, plan, rows, snapshots, wall(&started))?;
     }
     let wall = wall(&started);

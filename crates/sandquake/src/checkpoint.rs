@@ -13,9 +13,10 @@
 //! BVH workspace, the parallel paths' per-face buffers, the implicit solver's vectors: its CG
 //! starts from zero), and the thread count, which no result depends on.
 //!
-//! The bytes are [`MAGIC`], then the state as CBOR (RFC 8949: self-describing, readable with any
-//! CBOR library, e.g. Python's `cbor2`), then an 8-byte check sum of both: a checkpoint torn by a
-//! crash mid-write is refused, never resumed.
+//! The bytes are [`MAGIC`], then four CBOR items (RFC 8949: self-describing, readable with any
+//! CBOR library, e.g. Python's `cbor2`): who wrote it (version and source hash), the state, the
+//! contact stage, the integrator; then an 8-byte check sum of all before it: a checkpoint torn
+//! by a crash mid-write is refused, never resumed.
 
 use crate::error::{Error, Result};
 use crate::forces::{Gravity, WaterAcceleration};
@@ -28,52 +29,59 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 /// The first bytes of every checkpoint: "sandquake checkpoint", and the layout's number (bumped
-/// whenever a stage's state changes shape, so an older checkpoint is refused by name instead of
+/// whenever the sequence of items changes, so an older checkpoint is refused by name instead of
 /// misread).
-pub const MAGIC: &[u8; 8] = b"SQCKPT01";
+pub const MAGIC: &[u8; 8] = b"SQCKPT02";
 
-/// The state of a stage behind a trait object (the contact law's, the integrator's), CBOR in
-/// CBOR: a byte string inside the checkpoint.
-#[derive(Debug, Clone, Default)]
-pub struct Blob(pub Vec<u8>);
+/// The first item of a checkpoint: who wrote it. Read before anything else, so a checkpoint of
+/// another build is refused by name, not by a field that does not fit.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct Head {
+    pub version: String,
+    /// [`crate::SOURCE_HASH`] of the build that wrote it.
+    pub source: String,
+}
 
-impl Serialize for Blob {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_bytes(&self.0)
+impl Head {
+    pub(crate) fn this_build() -> Self {
+        Self { version: crate::VERSION.into(), source: crate::SOURCE_HASH.into() }
+    }
+
+    /// Refuses a checkpoint written by another build.
+    pub(crate) fn check(&self) -> Result<()> {
+        if self.version != crate::VERSION || self.source != crate::SOURCE_HASH {
+            return Err(Error::Checkpoint(format!(
+                "written by sandquake {} (source {}), this is {} (source {}): a checkpoint resumes with the build that wrote it",
+                self.version,
+                self.source,
+                crate::VERSION,
+                crate::SOURCE_HASH
+            )));
+        }
+        Ok(())
     }
 }
 
-impl<'de> Deserialize<'de> for Blob {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = Blob;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a byte string")
-            }
-            fn visit_bytes<E: serde::de::Error>(self, v: &[u8]) -> std::result::Result<Blob, E> {
-                Ok(Blob(v.to_vec()))
-            }
-            fn visit_byte_buf<E: serde::de::Error>(self, v: Vec<u8>) -> std::result::Result<Blob, E> {
-                Ok(Blob(v))
-            }
-        }
-        d.deserialize_byte_buf(V)
-    }
+/// Appends `value` to `out` as one CBOR item.
+pub fn write_cbor<T: Serialize + ?Sized>(out: &mut Vec<u8>, value: &T) -> Result<()> {
+    ciborium::ser::into_writer(value, out).map_err(|e| Error::Checkpoint(format!("cannot encode the state: {e}")))
+}
+
+/// Reads one CBOR item from the front of `input` (advancing it); `what` names it in the error.
+pub fn read_cbor<T: DeserializeOwned>(input: &mut &[u8], what: &str) -> Result<T> {
+    ciborium::de::from_reader(input).map_err(|e| Error::Checkpoint(format!("{what} cannot be read ({e}): the checkpoint is damaged")))
 }
 
 /// `value` as CBOR.
 pub fn to_cbor<T: Serialize>(value: &T) -> Result<Vec<u8>> {
     let mut out = Vec::new();
-    ciborium::ser::into_writer(value, &mut out).map_err(|e| Error::Checkpoint(format!("cannot encode the state: {e}")))?;
+    write_cbor(&mut out, value)?;
     Ok(out)
 }
 
 /// A `T` from the CBOR `bytes`; `what` names it in the error.
-pub fn from_cbor<T: DeserializeOwned>(bytes: &[u8], what: &str) -> Result<T> {
-    ciborium::de::from_reader(bytes).map_err(|e| {
-        Error::Checkpoint(format!("{what} does not fit this build of sandquake ({e}): a checkpoint resumes with the build that wrote it"))
-    })
+pub fn from_cbor<T: DeserializeOwned>(mut bytes: &[u8], what: &str) -> Result<T> {
+    read_cbor(&mut bytes, what)
 }
 
 /// A 64-bit check sum of `bytes` (FNV-1a over 8-byte words, then the tail): detects a torn or
@@ -92,20 +100,29 @@ pub fn checksum(bytes: &[u8]) -> u64 {
     h ^ bytes.len() as u64
 }
 
-/// [`MAGIC`], the CBOR of `state`, and the check sum of both.
-pub fn seal(cbor: Vec<u8>) -> Vec<u8> {
-    let mut out = Vec::with_capacity(cbor.len() + 16);
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&cbor);
+/// A buffer that starts a sealed blob: [`MAGIC`], then the items [`write_cbor`] appends.
+pub fn begin() -> Vec<u8> {
+    MAGIC.to_vec()
+}
+
+/// Ends a blob [`begin`] started: appends the check sum of everything before it.
+pub fn finish(mut out: Vec<u8>) -> Vec<u8> {
     let sum = checksum(&out);
     out.extend_from_slice(&sum.to_le_bytes());
     out
 }
 
-/// The CBOR inside a sealed checkpoint, refused when it is not one, is of another layout, or
-/// its check sum does not match.
+/// [`MAGIC`], the CBOR `cbor`, and the check sum of both.
+pub fn seal(cbor: Vec<u8>) -> Vec<u8> {
+    let mut out = begin();
+    out.extend_from_slice(&cbor);
+    finish(out)
+}
+
+/// The items inside a sealed blob, refused when it is not one, is of another layout, or its
+/// check sum does not match.
 pub fn unseal(bytes: &[u8]) -> Result<&[u8]> {
-    if bytes.len() < 16 || &bytes[..6] != &MAGIC[..6] {
+    if bytes.len() < 16 || bytes[..6] != MAGIC[..6] {
         return Err(Error::Checkpoint("not a sandquake checkpoint (it does not start with SQCKPT)".into()));
     }
     if &bytes[..8] != MAGIC {
@@ -122,19 +139,18 @@ pub fn unseal(bytes: &[u8]) -> Result<&[u8]> {
     Ok(&body[8..])
 }
 
-/// What a checkpoint holds, borrowed from a running simulation (written) ...
+/// What a checkpoint holds besides the stages behind trait objects (which follow it as items of
+/// their own: the contact stage's, then the integrator's), borrowed from a running simulation
+/// (written) ...
 #[derive(Serialize)]
 pub(crate) struct SavedRef<'a> {
-    pub version: &'a str,
     pub spec: &'a SceneSpec,
     pub info: &'a SceneInfo,
     pub world: &'a World,
     pub shaking: &'a Option<Shaking>,
-    pub integrator: Blob,
     pub broad_phase: &'a VerletBroadPhase,
     pub gravity: &'a Option<Gravity>,
     pub shaken_water: &'a Option<WaterAcceleration>,
-    pub contacts: Blob,
     pub pores: &'a Option<PoreStage>,
     pub walls: &'a Option<WallShear>,
     pub initial_energy: f64,
@@ -145,16 +161,13 @@ pub(crate) struct SavedRef<'a> {
 /// ... and owned (read back): the same fields.
 #[derive(Deserialize)]
 pub(crate) struct Saved {
-    pub version: String,
     pub spec: SceneSpec,
     pub info: SceneInfo,
     pub world: World,
     pub shaking: Option<Shaking>,
-    pub integrator: Blob,
     pub broad_phase: VerletBroadPhase,
     pub gravity: Option<Gravity>,
     pub shaken_water: Option<WaterAcceleration>,
-    pub contacts: Blob,
     pub pores: Option<PoreStage>,
     pub walls: Option<WallShear>,
     pub initial_energy: f64,
@@ -162,15 +175,15 @@ pub(crate) struct Saved {
     pub accelerating_water: Option<f64>,
 }
 
-/// A stage's state behind a trait object, with the name of its concrete type: a state goes
-/// back only into a stage of the same type (the same contact law, the same integrator).
-pub(crate) fn stage_state<T: Serialize>(name: &str, stage: &T) -> Result<Vec<u8>> {
-    to_cbor(&(name, stage))
+/// Appends a stage behind a trait object, with the name of its concrete type: a state goes back
+/// only into a stage of the same type (the same contact law, the same integrator).
+pub(crate) fn write_stage<T: Serialize>(out: &mut Vec<u8>, name: &str, stage: &T) -> Result<()> {
+    write_cbor(out, &(name, stage))
 }
 
-/// The stage [`stage_state`] wrote, refused unless it is of the type named `name`.
-pub(crate) fn stage_from<T: DeserializeOwned>(name: &str, bytes: &[u8], what: &str) -> Result<T> {
-    let (saved, stage): (String, T) = from_cbor(bytes, what)?;
+/// Reads the stage [`write_stage`] wrote, refused unless it is of the type named `name`.
+pub(crate) fn read_stage<T: DeserializeOwned>(input: &mut &[u8], name: &str, what: &str) -> Result<T> {
+    let (saved, stage): (String, T) = read_cbor(input, what)?;
     if saved != name {
         return Err(Error::Checkpoint(format!("the checkpoint's {what} is a {saved}, the scene's a {name}")));
     }

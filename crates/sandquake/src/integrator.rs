@@ -33,10 +33,11 @@ pub trait Integrator: Send + Sync {
     /// The velocities kept apart from the particles' while the forces run (empty but for the
     /// predicted integrator).
     fn kept(&self) -> &Kept;
-    /// The integrator's whole state, for a checkpoint ([`crate::checkpoint`]).
-    fn save_state(&self) -> Result<Vec<u8>>;
-    /// Takes the state [`Self::save_state`] wrote; refuses another integrator's.
-    fn restore_state(&mut self, state: &[u8]) -> Result<()>;
+    /// Appends the integrator's whole state to a checkpoint ([`crate::checkpoint`]).
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()>;
+    /// Takes the state [`Self::save_state`] wrote from the front of `input`; refuses another
+    /// integrator's.
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()>;
 }
 
 /// The integrator a scene asks for, compiled for whether it rotates.
@@ -134,12 +135,12 @@ impl<const ROTATES: bool, const PREDICT: bool> Integrator for VelocityVerlet<ROT
         &self.kept
     }
 
-    fn save_state(&self) -> Result<Vec<u8>> {
-        crate::checkpoint::stage_state(std::any::type_name::<Self>(), self)
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()> {
+        crate::checkpoint::write_stage(out, std::any::type_name::<Self>(), self)
     }
 
-    fn restore_state(&mut self, state: &[u8]) -> Result<()> {
-        *self = crate::checkpoint::stage_from(std::any::type_name::<Self>(), state, "integrator")?;
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()> {
+        *self = crate::checkpoint::read_stage(input, std::any::type_name::<Self>(), "integrator")?;
         Ok(())
     }
 }
@@ -163,12 +164,12 @@ impl<const ROTATES: bool> Integrator for SymplecticEuler<ROTATES> {
         &self.kept
     }
 
-    fn save_state(&self) -> Result<Vec<u8>> {
-        crate::checkpoint::stage_state(std::any::type_name::<Self>(), self)
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()> {
+        crate::checkpoint::write_stage(out, std::any::type_name::<Self>(), self)
     }
 
-    fn restore_state(&mut self, state: &[u8]) -> Result<()> {
-        *self = crate::checkpoint::stage_from(std::any::type_name::<Self>(), state, "integrator")?;
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()> {
+        *self = crate::checkpoint::read_stage(input, std::any::type_name::<Self>(), "integrator")?;
         Ok(())
     }
 }

@@ -63,5 +63,9 @@ pub use simulation::Simulation;
 /// Version string written into every output file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
+/// A hash of the core's source (made by its build script): checkpoints resume only with the
+/// source that wrote them.
+pub const SOURCE_HASH: &str = env!("SANDQUAKE_SOURCE_HASH");
+
 /// 2D vector type used for all particle state (x horizontal, z vertical, up positive).
 pub type Vec2 = nalgebra::Vector2<f64>;

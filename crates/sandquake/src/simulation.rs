@@ -2,7 +2,7 @@
 //! a saturated scene starts from ([`start_state`]).
 
 use crate::case::Case;
-use crate::checkpoint::{Blob, Saved, SavedRef};
+use crate::checkpoint::{Saved, SavedRef};
 use crate::ground_motion::GroundMotion;
 use crate::diagnostics::{self, SeriesSample};
 use crate::error::{Error, Result};
@@ -181,42 +181,48 @@ impl Simulation {
     /// The whole state, sealed ([`crate::checkpoint`]): [`Self::restore`] makes from it a
     /// simulation that goes on bit for bit as this one does.
     pub fn checkpoint(&self) -> Result<Vec<u8>> {
+        use crate::checkpoint::{begin, finish, write_cbor, Head};
         let s = &self.step;
         let saved = SavedRef {
-            version: crate::VERSION,
             spec: &self.spec,
             info: &self.info,
             world: &self.world,
             shaking: &s.shaking,
-            integrator: Blob(s.integrator.save_state()?),
             broad_phase: &s.broad_phase,
             gravity: &s.gravity,
             shaken_water: &s.shaken_water,
-            contacts: Blob(s.contacts.save_state()?),
             pores: &s.pores,
             walls: &s.walls,
             initial_energy: self.initial_energy,
             energy_scale: self.energy_scale,
             accelerating_water: self.accelerating_water,
         };
-        Ok(crate::checkpoint::seal(crate::checkpoint::to_cbor(&saved)?))
+        let mut out = begin();
+        write_cbor(&mut out, &Head::this_build())?;
+        write_cbor(&mut out, &saved)?;
+        s.contacts.save_state(&mut out)?;
+        s.integrator.save_state(&mut out)?;
+        Ok(finish(out))
     }
 
     /// The simulation a [`Self::checkpoint`] was taken of, on `threads` threads (0: rayon's
     /// global pool; the results do not depend on it). Refuses bytes that are not a whole
     /// checkpoint of this build. Timing is off.
     pub fn restore(bytes: &[u8], threads: usize) -> Result<Self> {
-        let saved: Saved = crate::checkpoint::from_cbor(crate::checkpoint::unseal(bytes)?, "the checkpoint")?;
-        let Saved { version, spec, mut info, mut world, shaking, integrator, broad_phase, gravity, shaken_water, contacts, pores, walls, initial_energy, energy_scale, accelerating_water } = saved;
-        if version != crate::VERSION {
-            return Err(Error::Checkpoint(format!("written by sandquake {version}, this is {}: resume it with the version that wrote it", crate::VERSION)));
-        }
+        use crate::checkpoint::{read_cbor, unseal, Head};
+        let mut input = unseal(bytes)?;
+        read_cbor::<Head>(&mut input, "the checkpoint's head")?.check()?;
+        let saved: Saved = read_cbor(&mut input, "the checkpoint's state")?;
+        let Saved { spec, mut info, mut world, shaking, broad_phase, gravity, shaken_water, pores, walls, initial_energy, energy_scale, accelerating_water } = saved;
         // the stages behind trait objects: built for the spec's law and integrator, then given
         // their saved state
         let (mut contact_stage, law) = crate::contact::build_contact_stage(&spec.contact, spec.guard.max_overlap);
-        contact_stage.restore_state(&contacts.0)?;
+        contact_stage.restore_state(&mut input)?;
         let mut integrator_stage = crate::integrator::build(spec.integrator, law.rotates, &world.particles, world.dt, spec.guard.max_step_displacement);
-        integrator_stage.restore_state(&integrator.0)?;
+        integrator_stage.restore_state(&mut input)?;
+        if !input.is_empty() {
+            return Err(Error::Checkpoint(format!("{} bytes after the last item: the checkpoint is damaged", input.len())));
+        }
         let mut step = Step { shaking, integrator: integrator_stage, broad_phase, gravity, shaken_water, contacts: contact_stage, pores, walls };
         info.law = law;
         info.stages = step.stage_names(&mut world);

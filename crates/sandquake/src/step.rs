@@ -256,10 +256,11 @@ pub trait ContactForces: ForceStage {
     fn set_history(&mut self, history: &crate::contact::ContactHistory) -> Result<()>;
     /// [`ForceStage::add_forces`] on the parts of the world the contacts use.
     fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()>;
-    /// The stage's whole state, for a checkpoint ([`crate::checkpoint`]).
-    fn save_state(&self) -> Result<Vec<u8>>;
-    /// Takes the state [`Self::save_state`] wrote; refuses another law's.
-    fn restore_state(&mut self, state: &[u8]) -> Result<()>;
+    /// Appends the stage's whole state to a checkpoint ([`crate::checkpoint`]).
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()>;
+    /// Takes the state [`Self::save_state`] wrote from the front of `input`; refuses another
+    /// law's.
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()>;
 }
 
 /// The ground motion of a shaking scene: it sets the ground state at the head of the step, and

@@ -264,12 +264,12 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for Cont
         Ok(())
     }
 
-    fn save_state(&self) -> Result<Vec<u8>> {
-        crate::checkpoint::stage_state(&Self::law_name(), self)
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()> {
+        crate::checkpoint::write_stage(out, &Self::law_name(), self)
     }
 
-    fn restore_state(&mut self, state: &[u8]) -> Result<()> {
-        *self = crate::checkpoint::stage_from(&Self::law_name(), state, "contact stage")?;
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()> {
+        *self = crate::checkpoint::read_stage(input, &Self::law_name(), "contact stage")?;
         Ok(())
     }
 
