@@ -234,6 +234,13 @@ def test_run_case_stops_on_ctrl_c_and_leaves_an_interrupted_file(paper, tmp_path
     with h5py.File(out, "r") as f:
         assert f.attrs["status"] in ("interrupted", b"interrupted")
         assert 1 < len(f["series/time"]) and f["series/time"][-1] < 20.0
+        stopped = float(f.attrs["time"])
+    # the stop wrote a checkpoint: the run goes on from it
+    assert sandquake.Simulation.load(str(out)).time == stopped
+    sandquake.resume_run(str(out), until=stopped + 0.002)
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] in ("complete", b"complete")
+        assert f["series/time"][-1] == pytest.approx(stopped + 0.002)
 
 
 def test_a_recorded_motion_set_from_arrays_plays_as_the_same_sine(paper):
