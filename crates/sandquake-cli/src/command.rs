@@ -25,15 +25,8 @@ enum Command {
         /// Stop at this simulated time, s (default: the case's duration).
         #[arg(long)]
         until: Option<f64>,
-        /// Worker threads (0: all cores). Results do not depend on it.
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// No progress bar.
-        #[arg(short, long)]
-        quiet: bool,
-        /// Print the wall time of each stage of the step at the end.
-        #[arg(long)]
-        timings: bool,
+        #[command(flatten)]
+        stepping: Stepping,
         /// After the run, estimate its time-discretisation error: the first --estimate-window
         /// s again at dt and at dt/2 from the same start, compared (positions, block pressures,
         /// porosity); printed and written as HDF5 root attributes error_estimate_*.
@@ -59,15 +52,8 @@ enum Command {
         /// Go on to this simulated time, s (default: where the run was to end).
         #[arg(long)]
         until: Option<f64>,
-        /// Worker threads (0: all cores). Results do not depend on it.
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// No progress bar.
-        #[arg(short, long)]
-        quiet: bool,
-        /// Print the wall time of each stage of the step at the end.
-        #[arg(long)]
-        timings: bool,
+        #[command(flatten)]
+        stepping: Stepping,
         /// A new checkpoint interval, s (default: the run's own).
         #[arg(long)]
         checkpoint_interval: Option<f64>,
@@ -152,6 +138,20 @@ enum Command {
     },
 }
 
+/// How `run` and `resume` step: threads, progress, timings.
+#[derive(clap::Args)]
+struct Stepping {
+    /// Worker threads (0: all cores). Results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+    /// Print the wall time of each stage of the step at the end.
+    #[arg(long)]
+    timings: bool,
+}
+
 #[derive(serde::Deserialize)]
 struct IntegratorOnly {
     integrator: sandquake::case::IntegratorName,
@@ -207,14 +207,14 @@ where
         }
     };
     let result = match cli.command {
-        Command::Run { case, output, until, threads, quiet, timings, estimate_error, estimate_window, vtk, checkpoint_interval } => {
+        Command::Run { case, output, until, stepping: Stepping { threads, quiet, timings }, estimate_error, estimate_window, vtk, checkpoint_interval } => {
             let opts = RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window), checkpoint_interval };
             match (run(&case, &opts, stop_flag()), vtk) {
                 (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
                 (r, _) => r.map(|_| ()),
             }
         }
-        Command::Resume { output, until, threads, quiet, timings, checkpoint_interval } => {
+        Command::Resume { output, until, stepping: Stepping { threads, quiet, timings }, checkpoint_interval } => {
             crate::resume(&output, &crate::ResumeOptions { until, threads, quiet, summary: true, timings, checkpoint_interval }, stop_flag()).map(|_| ())
         }
         Command::Export { output, vtk } => export_vtk(&output, &vtk),

@@ -3,7 +3,10 @@
 //! and the run killed by SIGTERM resumes (`sandquake resume`) to the numbers of the run made at
 //! once.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{assert_same_output, case, status};
+use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -36,55 +39,6 @@ fn sigterm_and_sighup_close_the_output_as_sigint_does() {
         let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
         assert!(t.len() > 1 && *t.last().unwrap() < 20.0, "SIG{signal}: {} samples", t.len());
     }
-}
-
-fn case(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper").join(name)
-}
-
-/// Every dataset under `group` (recursively), by path.
-fn datasets(g: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
-    for name in g.member_names().unwrap() {
-        let path = format!("{prefix}/{name}");
-        if let Ok(sub) = g.group(&name) {
-            datasets(&sub, &path, out);
-        } else {
-            out.push(path);
-        }
-    }
-}
-
-/// The series and snapshots of the two files are the same, bit for bit (integers compared
-/// through f64, exact for the u8 and u32 datasets); so are the snapshots' attributes.
-fn assert_same_output(a: &Path, b: &Path) {
-    let (fa, fb) = (hdf5::File::open(a).unwrap(), hdf5::File::open(b).unwrap());
-    for top in ["series", "snapshots"] {
-        let (mut na, mut nb) = (Vec::new(), Vec::new());
-        datasets(&fa.group(top).unwrap(), top, &mut na);
-        datasets(&fb.group(top).unwrap(), top, &mut nb);
-        assert_eq!(na, nb, "{top}: the files hold different datasets");
-        for name in &na {
-            let x: Vec<f64> = fa.dataset(name).unwrap().read_raw().unwrap();
-            let y: Vec<f64> = fb.dataset(name).unwrap().read_raw().unwrap();
-            assert_eq!(x.len(), y.len(), "{name}: {} against {} values", x.len(), y.len());
-            if let Some(k) = x.iter().zip(&y).position(|(u, v)| u.to_bits() != v.to_bits()) {
-                panic!("{name}: value {k} differs: {} against {}", x[k], y[k]);
-            }
-        }
-    }
-    let snaps = fa.group("snapshots").unwrap();
-    for name in snaps.member_names().unwrap() {
-        for attr in ["time", "step", "ground_displacement"] {
-            let x: f64 = snaps.group(&name).unwrap().attr(attr).unwrap().read_scalar().unwrap();
-            let y: f64 = fb.group("snapshots").unwrap().group(&name).unwrap().attr(attr).unwrap().read_scalar().unwrap();
-            assert_eq!(x.to_bits(), y.to_bits(), "snapshot {name}: {attr}");
-        }
-    }
-}
-
-fn status(path: &Path) -> String {
-    let f = hdf5::File::open(path).unwrap();
-    f.attr("status").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str().to_string()
 }
 
 #[cfg(unix)]
