@@ -1,13 +1,15 @@
 //! Gives the core a hash of its own source (`SANDQUAKE_SOURCE_HASH`): a checkpoint names the
 //! source it was written by, and resumes only with the same (a state whose meaning changed with
-//! the code must not be read as if it had not).
+//! the code must not be read as if it had not). Every `.rs` file under `src/` counts, by its
+//! path relative to the crate (with `/`) and its bytes; an untracked scratch file there counts
+//! too.
 
 use std::path::{Path, PathBuf};
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    for e in entries.flatten() {
-        let p = e.path();
+    let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("cannot list {}: {e}", dir.display()));
+    for e in entries {
+        let p = e.unwrap_or_else(|e| panic!("cannot list {}: {e}", dir.display())).path();
         if p.is_dir() {
             collect(&p, out);
         } else if p.extension().is_some_and(|x| x == "rs") {
@@ -17,14 +19,19 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
-    collect(Path::new("src"), &mut files);
-    files.sort();
-    // FNV-1a over each file's path and contents
+    collect(&root.join("src"), &mut files);
+    let mut named: Vec<(String, PathBuf)> = files
+        .into_iter()
+        .map(|p| (p.strip_prefix(&root).expect("under the crate").to_string_lossy().replace('\\', "/"), p))
+        .collect();
+    named.sort();
+    // FNV-1a over each file's relative path and contents
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for f in &files {
-        let bytes = std::fs::read(f).unwrap_or_default();
-        for b in f.to_string_lossy().bytes().chain(bytes) {
+    for (name, path) in &named {
+        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        for b in name.bytes().chain([0u8]).chain(bytes) {
             h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
         }
     }

@@ -50,3 +50,20 @@ def test_a_file_without_a_checkpoint_is_refused(paper, tmp_path):
         sandquake.Simulation.load(str(out))
     with pytest.raises(sandquake.CheckpointError, match="no checkpoint"):
         sandquake.resume_run(str(out), until=0.002)
+
+
+def test_load_warns_of_a_damaged_later_checkpoint_and_takes_the_one_before(paper, tmp_path):
+    import h5py
+
+    out = tmp_path / "out.h5"
+    sandquake.run_case(str(paper / "case2.toml"), str(out), until=0.003, checkpoint_interval=0.001)
+    with h5py.File(out, "r+") as f:
+        g = f["checkpoint"]
+        latest = max(("state_0", "state_1"), key=lambda k: g[k].attrs["step"])
+        assert g[latest].attrs["step"] == 3000
+        data = g[latest][()]
+        data[len(data) // 2] ^= 0xFF
+        g[latest][...] = data
+    with pytest.warns(UserWarning, match="passed over"):
+        s = sandquake.Simulation.load(str(out))
+    assert s.steps == 2000

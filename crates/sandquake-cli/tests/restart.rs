@@ -114,3 +114,25 @@ fn a_torn_latest_checkpoint_is_passed_over_for_the_one_before() {
     let stored = sandquake_io::checkpoint::read_file(&part).unwrap();
     assert_eq!((stored.step, stored.skipped.len()), (5000, 0));
 }
+
+#[test]
+fn the_space_resume_asks_for_is_what_the_rest_of_the_run_writes() {
+    // from a checkpoint at step 0 (a run stopped before its first step) and from one mid-run:
+    // the estimate is within a factor 2 of what the file then grows by, either way (measured:
+    // 0.58 and 1.16 of it; HDF5's own structure for the new groups and chunks is not counted)
+    for (stop_at_start, first) in [(true, 0.004), (false, 0.01)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out.h5");
+        let stop = Arc::new(AtomicBool::new(stop_at_start));
+        let _ = run(&case("case2.toml"), &opts(&out, first, Some(0.005)), stop);
+        let stored = sandquake_io::checkpoint::read_file(&out).unwrap();
+        let steps_left = 40_000 - stored.step;
+        // case 2: series every 0.1 ms (100 steps), snapshots every 10 ms
+        let estimate = sandquake_io::checkpoint::rest_bytes(&out, steps_left / 100 + 1, steps_left / 10_000 + 1, stored.state.len()).unwrap() as f64;
+        let before = std::fs::metadata(&out).unwrap().len() as f64;
+        resume(&out, &ResumeOptions { until: Some(0.04), quiet: true, ..Default::default() }, Arc::new(AtomicBool::new(false))).unwrap();
+        let grown = std::fs::metadata(&out).unwrap().len() as f64 - before;
+        eprintln!("from step {}: estimate {estimate:.0} bytes, grown {grown:.0} ({:.2})", stored.step, estimate / grown);
+        assert!(estimate > 0.5 * grown && estimate < 2.0 * grown, "from step {}: estimate {estimate:.0} bytes, grown {grown:.0}", stored.step);
+    }
+}

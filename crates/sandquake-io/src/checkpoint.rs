@@ -158,6 +158,34 @@ pub fn read_file(path: &Path) -> Result<Stored> {
     })
 }
 
+/// The bytes the rest of a run will add to its output at `path`: `rows` series rows and
+/// `snapshots` snapshots at the sizes the file has (a row's width from `/series`, a snapshot's
+/// from the last one), and the checkpoint slots it does not have yet at `state_bytes` each.
+pub fn rest_bytes(path: &Path, rows: u64, snapshots: u64, state_bytes: usize) -> Result<u64> {
+    let file = hdf5::File::open(path).map_err(|e| io_err(path, e))?;
+    (|| -> hdf5::Result<u64> {
+        let series = file.group("series")?;
+        let mut row = 0usize;
+        for name in series.member_names()? {
+            let ds = series.dataset(&name)?;
+            row += ds.shape().iter().skip(1).product::<usize>() * ds.dtype()?.size();
+        }
+        let snaps = file.group("snapshots")?;
+        let last = snaps.member_names()?.into_iter().max();
+        let mut snapshot = 0usize;
+        if let Some(last) = last {
+            let g = snaps.group(&last)?;
+            for name in g.member_names()? {
+                let ds = g.dataset(&name)?;
+                snapshot += ds.size() * ds.dtype()?.size();
+            }
+        }
+        let slots = file.group(GROUP).map(|g| (0..2).filter(|k| g.dataset(&format!("state_{k}")).is_ok()).count()).unwrap_or(0);
+        Ok(rows * row as u64 + snapshots * snapshot as u64 + (2 - slots.min(2)) as u64 * state_bytes as u64)
+    })()
+    .map_err(|e| io_err(path, e))
+}
+
 /// Saves `state` alone as an HDF5 file at `path` (`/checkpoint`, one slot; `duration`, s, the
 /// horizon of the simulation's `run()`, as the group's attribute), written beside it and
 /// renamed over it, so `path` is always a whole checkpoint or what it was before.

@@ -16,11 +16,21 @@ static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::
 static EXIT_AFTER: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
 
 /// Held while an output or checkpoint write is in progress (see [`exit_after_writes`]).
-pub(crate) struct Writing;
+pub struct Writing;
 
 impl Writing {
-    pub(crate) fn start() -> Self {
+    /// Marks a write in progress until the guard is dropped. If an exit was asked for already,
+    /// the write does not start: the process ends (or waits for the writes in progress to end
+    /// it).
+    pub fn start() -> Self {
         WRITES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        if EXIT_AFTER.load(std::sync::atomic::Ordering::SeqCst) != 0 {
+            // the last write out ends the process: this one, now, or one in progress
+            drop(Writing);
+            loop {
+                std::thread::park();
+            }
+        }
         Writing
     }
 }

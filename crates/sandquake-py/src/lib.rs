@@ -418,16 +418,22 @@ impl Simulation {
     #[staticmethod]
     #[pyo3(signature = (path, threads = 1))]
     fn load(py: Python<'_>, path: &str, threads: usize) -> PyResult<Self> {
-        py.detach(|| {
-            let stored = sandquake_io::checkpoint::read_file(Path::new(path))?;
-            let inner = sandquake::Simulation::restore(&stored.state, threads)?;
-            let duration = match stored.duration {
-                Some(d) => d,
-                None => sandquake_run::planned_end(&stored.run, inner.dt())?,
-            };
-            Ok(Self { inner, duration })
-        })
-        .map_err(to_py)
+        let (sim, skipped) = py
+            .detach(|| {
+                let stored = sandquake_io::checkpoint::read_file(Path::new(path))?;
+                let inner = sandquake::Simulation::restore(&stored.state, threads)?;
+                let duration = match stored.duration {
+                    Some(d) => d,
+                    None => sandquake_run::planned_end(&stored.run, inner.dt())?,
+                };
+                Ok((Self { inner, duration }, stored.skipped))
+            })
+            .map_err(to_py)?;
+        for why in skipped {
+            let msg = std::ffi::CString::new(format!("{path}: a later checkpoint is passed over: {why}")).unwrap_or_default();
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+        }
+        Ok(sim)
     }
 
     fn __repr__(&self) -> String {

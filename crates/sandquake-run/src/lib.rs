@@ -239,8 +239,11 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
             out.display()
         )));
     }
-    let mut plan: RunPlan = sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(&stored.run)?, "the run's plan")?;
+    // the state first: its head names the build that wrote it
     let mut sim = Simulation::restore(&stored.state, threads)?;
+    let mut plan: RunPlan = sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(&stored.run)?, "the run's plan").map_err(|e| {
+        Error::Checkpoint(format!("{}: the run's plan does not fit this build's run driver ({e}); resume with the build that wrote it", out.display()))
+    })?;
     let dt = sim.dt();
     if let Some(t) = until {
         plan.total = (t / dt).round() as u64;
@@ -256,10 +259,12 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
     if checkpoint_interval.is_some() {
         plan.checkpoint_every = checkpoint_steps(checkpoint_interval, dt)?;
     }
-    // the rest of the output, from what the file has per step so far, and two checkpoints
-    let size = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0) as f64;
-    let rest = size * (plan.total - sim.steps()) as f64 / sim.steps().max(1) as f64 + 2.0 * stored.state.len() as f64;
-    preflight::check_output_space(out, rest as u64)?;
+    // the rest of the output: its rows and snapshots at the sizes the file has, and the
+    // checkpoint slots it does not have yet
+    let rest_steps = plan.total - sim.steps();
+    let rows = rest_steps / plan.series_every + 1;
+    let snapshots = rest_steps / plan.snapshot_every + 1;
+    preflight::check_output_space(out, sandquake_io::checkpoint::rest_bytes(out, rows, snapshots, stored.state.len())?)?;
     if !quiet {
         eprintln!("resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s", out.display(), sim.time(), sim.steps(), plan.total as f64 * dt);
     }
@@ -293,6 +298,8 @@ fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunP
     plan.snapshots = snapshots;
     plan.wall_before = wall;
     let run = sandquake::checkpoint::seal(sandquake::checkpoint::to_cbor(plan)?);
+    // a second signal waits for the whole checkpoint, its encoding too
+    let _writing = sandquake_io::Writing::start();
     writer.flush_series()?;
     writer.write_checkpoint(&sim.checkpoint()?, &run, sim.steps(), sim.time())
 }
