@@ -5,10 +5,10 @@
 
 mod common;
 
-use common::{assert_same_output, case, status};
+use common::{assert_same_output, case, status, wait_for_output};
 use std::path::Path;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[cfg(unix)]
 #[test]
@@ -22,12 +22,7 @@ fn sigterm_and_sighup_close_the_output_as_sigint_does() {
             .args(["run", case.to_str().unwrap(), "-o", out.to_str().unwrap(), "--until", "20", "--quiet", "--threads", "1"])
             .spawn()
             .unwrap();
-        // wait until the run has written its first samples
-        let t0 = Instant::now();
-        while !(out.exists() && std::fs::metadata(&out).map(|m| m.len() > 100_000).unwrap_or(false)) {
-            assert!(t0.elapsed() < Duration::from_secs(120), "no output after 2 minutes");
-            std::thread::sleep(Duration::from_millis(100));
-        }
+        wait_for_output(&out, 100_000);
         std::thread::sleep(Duration::from_millis(500));
         let killed = Command::new("kill").args([format!("-{signal}"), child.id().to_string()]).status().unwrap();
         assert!(killed.success());
@@ -53,11 +48,7 @@ fn a_run_killed_by_sigterm_resumes_to_the_numbers_of_the_run_made_at_once() {
         .args(["run", c.to_str().unwrap(), "-o", killed.to_str().unwrap(), "--until", "20", "--quiet", "--checkpoint-interval", "0.005"])
         .spawn()
         .unwrap();
-    let t0 = Instant::now();
-    while !(killed.exists() && std::fs::metadata(&killed).map(|m| m.len() > 200_000).unwrap_or(false)) {
-        assert!(t0.elapsed() < Duration::from_secs(120), "no output after 2 minutes");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_output(&killed, 200_000);
     // while the run writes it, the file is not resumed
     let busy = Command::new(sandquake).args(["resume", killed.to_str().unwrap(), "--quiet"]).output().unwrap();
     let message = String::from_utf8_lossy(&busy.stderr);

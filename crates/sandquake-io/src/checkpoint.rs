@@ -36,6 +36,13 @@ fn slot_meta(g: &hdf5::Group, k: usize) -> Option<(u64, bool)> {
     Some((step, complete))
 }
 
+/// The complete slots, as (step, slot), latest first.
+fn complete_slots(g: &hdf5::Group) -> Vec<(u64, usize)> {
+    let mut slots: Vec<(u64, usize)> = (0..2).filter_map(|k| slot_meta(g, k).filter(|m| m.1).map(|m| (m.0, k))).collect();
+    slots.sort_by(|a, b| b.cmp(a));
+    slots
+}
+
 fn write_bytes(g: &hdf5::Group, name: &str, bytes: &[u8]) -> hdf5::Result<hdf5::Dataset> {
     let ds = match g.dataset(name) {
         Ok(ds) => ds,
@@ -65,9 +72,8 @@ pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64
             Ok(g) => g,
             Err(_) => file.create_group(GROUP)?,
         };
-        let latest = (0..2).filter_map(|k| slot_meta(&g, k).filter(|m| m.1).map(|m| (m.0, k))).max();
-        let k = match latest {
-            Some((_, k)) => 1 - k,
+        let k = match complete_slots(&g).first() {
+            Some(&(_, latest)) => 1 - latest,
             None => 0,
         };
         if let Ok(ds) = g.dataset(&format!("state_{k}")) {
@@ -105,13 +111,13 @@ pub fn drop_newer(file: &hdf5::File, path: &Path, step: u64) -> Result<()> {
     .map_err(|e| io_err(path, e))
 }
 
-/// The latest complete checkpoint in `file` whose check sums match; None when it has none.
-/// A slot that is torn or damaged is passed over for the other (`skipped` gets why).
-pub fn read_latest(file: &hdf5::File, skipped: &mut Vec<String>) -> Option<Stored> {
-    let g = file.group(GROUP).ok()?;
-    let mut slots: Vec<(u64, usize)> = (0..2).filter_map(|k| slot_meta(&g, k).filter(|m| m.1).map(|m| (m.0, k))).collect();
-    slots.sort_by(|a, b| b.cmp(a));
-    for (step, k) in slots {
+/// The latest complete checkpoint in `file` whose check sums match, with why later ones were
+/// passed over (`Stored::skipped`); when there is none, why each slot was (empty: the file has
+/// no complete slot).
+fn read_latest(file: &hdf5::File) -> std::result::Result<Stored, Vec<String>> {
+    let mut skipped = Vec::new();
+    let Ok(g) = file.group(GROUP) else { return Err(skipped) };
+    for (step, k) in complete_slots(&g) {
         let read = || -> std::result::Result<Stored, String> {
             let ds = g.dataset(&format!("state_{k}")).map_err(|e| e.to_string())?;
             let state: Vec<u8> = ds.read_raw().map_err(|e| e.to_string())?;
@@ -125,31 +131,30 @@ pub fn read_latest(file: &hdf5::File, skipped: &mut Vec<String>) -> Option<Store
             Ok(Stored { state, run, step, time, duration, skipped: Vec::new() })
         };
         match read() {
-            Ok(mut s) => {
-                s.skipped = skipped.clone();
-                return Some(s);
-            }
+            Ok(s) => return Ok(Stored { skipped, ..s }),
             Err(e) => skipped.push(format!("slot {k} (step {step}): {e}")),
         }
     }
-    None
+    Err(skipped)
+}
+
+/// `e`, from opening `path`, as the core's I/O error; a refused lock (another process has the
+/// file) as `locked`, which says who may hold it and what to do.
+pub(crate) fn open_error(path: &Path, e: hdf5::Error, locked: &str) -> Error {
+    if e.to_string().contains("unable to lock file") {
+        Error::Io { path: path.display().to_string(), message: locked.into() }
+    } else {
+        io_err(path, e)
+    }
 }
 
 /// The latest checkpoint of the file at `path` (a run's output or a [`save_file`]), refused
 /// with what to do when it has none.
 pub fn read_file(path: &Path) -> Result<Stored> {
     let file = hdf5::File::open(path).map_err(|e| {
-        if e.to_string().contains("unable to lock file") {
-            Error::Io {
-                path: path.display().to_string(),
-                message: "the file is open for writing in another process (a run still writing it?): wait for it to end, or stop it (Ctrl-C, SIGTERM: it writes a checkpoint), then resume".into(),
-            }
-        } else {
-            io_err(path, e)
-        }
+        open_error(path, e, "the file is open for writing in another process (a run still writing it?): wait for it to end, or stop it (Ctrl-C, SIGTERM: it writes a checkpoint), then resume")
     })?;
-    let mut skipped = Vec::new();
-    read_latest(&file, &mut skipped).ok_or_else(|| {
+    read_latest(&file).map_err(|skipped| {
         Error::Checkpoint(if skipped.is_empty() {
             format!("{}: no checkpoint in the file (a run writes one when interrupted, and with --checkpoint-interval every so often)", path.display())
         } else {

@@ -152,14 +152,7 @@ impl OutputWriter {
         let _writing = crate::Writing::start();
         let e = |err| io_err(path, err);
         let file = hdf5::File::open_rw(path).map_err(|err| {
-            if err.to_string().contains("unable to lock file") {
-                sandquake::Error::Io {
-                    path: path.display().to_string(),
-                    message: "the file is open in another process (a run still writing it, or a reader: h5py, ParaView, a notebook's open_result): close it or let the run end, then resume".into(),
-                }
-            } else {
-                e(err)
-            }
+            crate::checkpoint::open_error(path, err, "the file is open in another process (a run still writing it, or a reader: h5py, ParaView, a notebook's open_result): close it or let the run end, then resume")
         })?;
         (|| -> hdf5::Result<()> {
             let g = file.group("series")?;

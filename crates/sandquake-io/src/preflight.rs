@@ -42,12 +42,10 @@ pub fn estimated_output_bytes(case: &Case, duration: f64) -> u64 {
     let rows = (duration / out.series_interval).floor() + 2.0;
     let snapshots = (duration / out.snapshot_interval).floor() + 2.0;
     let blocks = out.blocks.len() as f64;
-    let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
+    let saturated = has_pore_water(case);
     let layers = out.layers as f64 * if saturated { 7.0 } else { 5.0 };
     let columns = 7.0 + blocks + if saturated { 3.0 + blocks } else { 0.0 } + layers;
-    let pk = &case.packing;
-    let grains = pk.packing.particles as f64;
-    let n = grains + (pk.frame.bottom_particles + 2 * pk.frame.wall_particles) as f64;
+    let (grains, n) = particles(case);
     let (contacts, pores) = (2.0 * n, if saturated { 1.6 * grains } else { 0.0 });
     // positions and velocities (2 each), angular velocity, radius; kind (1 byte); contacts: two
     // u32 ends and two forces; pores: area, water, pressure, centroid (2), a polygon of about
@@ -64,10 +62,21 @@ pub fn estimated_output_bytes(case: &Case, duration: f64) -> u64 {
 pub fn estimated_checkpoint_bytes(case: &Case) -> u64 {
     const PER_PARTICLE: f64 = 550.0;
     const PER_PARTICLE_SATURATED: f64 = 1000.0;
+    let (_, n) = particles(case);
+    (2.0 * 1.1 * n * if has_pore_water(case) { PER_PARTICLE_SATURATED } else { PER_PARTICLE }) as u64
+}
+
+/// The case's grains, and its particles with the frame's.
+fn particles(case: &Case) -> (f64, f64) {
     let pk = &case.packing;
-    let n = (pk.packing.particles + pk.frame.bottom_particles + 2 * pk.frame.wall_particles) as f64;
-    let saturated = case.file.water.as_ref().is_some_and(|w| w.pore_pressure);
-    (2.0 * 1.1 * n * if saturated { PER_PARTICLE_SATURATED } else { PER_PARTICLE }) as u64
+    let grains = pk.packing.particles as f64;
+    (grains, grains + (pk.frame.bottom_particles + 2 * pk.frame.wall_particles) as f64)
+}
+
+/// Whether the case has pore pressure (its output has the water's series, its state a pore
+/// network).
+fn has_pore_water(case: &Case) -> bool {
+    case.file.water.as_ref().is_some_and(|w| w.pore_pressure)
 }
 
 /// Free space for an unprivileged writer on the file system holding `dir`, bytes (None where

@@ -424,7 +424,7 @@ impl Simulation {
                 let inner = sandquake::Simulation::restore(&stored.state, threads)?;
                 let duration = match stored.duration {
                     Some(d) => d,
-                    None => sandquake_run::planned_end(&stored.run, inner.dt())?,
+                    None => sandquake_run::planned_end(&stored.run, Path::new(path), inner.dt())?,
                 };
                 Ok((Self { inner, duration }, stored.skipped))
             })

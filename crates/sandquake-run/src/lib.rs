@@ -119,12 +119,19 @@ impl RunPlan {
     fn every(interval: f64, dt: f64) -> u64 {
         ((interval / dt).round() as u64).max(1)
     }
+
+    /// The plan the sealed `run` blob of a checkpoint in `file` holds.
+    fn from_sealed(run: &[u8], file: &Path) -> sandquake::Result<Self> {
+        sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(run)?, "the run's plan").map_err(|e| {
+            Error::Checkpoint(format!("{}: the run's plan does not fit this build's run driver ({e}); resume with the build that wrote it", file.display()))
+        })
+    }
 }
 
-/// Refuses a checkpoint interval that is not a positive time.
-fn checked_interval(interval: Option<f64>) -> sandquake::Result<Option<f64>> {
-    match interval {
-        Some(t) if !(t > 0.0 && t.is_finite()) => Err(Error::InvalidArgument(format!("--checkpoint-interval must be a positive time in s, got {t}"))),
+/// Refuses a time given as option `flag` that is not a positive finite time, s.
+fn positive_time(flag: &str, t: Option<f64>) -> sandquake::Result<Option<f64>> {
+    match t {
+        Some(t) if !(t > 0.0 && t.is_finite()) => Err(Error::InvalidArgument(format!("{flag} must be a positive time in s, got {t}"))),
         t => Ok(t),
     }
 }
@@ -150,7 +157,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     if !(duration > 0.0) {
         return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {duration}")));
     }
-    let checkpoint_interval = checked_interval(checkpoint_interval)?;
+    let checkpoint_interval = positive_time("--checkpoint-interval", checkpoint_interval)?;
     let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     preflight::check_output_path(&out)?;
     preflight::check_output_space(&out, preflight::estimated_output_bytes(&case, duration) + preflight::estimated_checkpoint_bytes(&case))?;
@@ -223,12 +230,8 @@ pub struct ResumeOptions {
 /// its end (or `until`) as if never stopped: the same numbers, bit for bit.
 pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
     let ResumeOptions { until, threads, quiet, summary, timings, checkpoint_interval } = opts.clone();
-    let checkpoint_interval = checked_interval(checkpoint_interval)?;
-    if let Some(t) = until {
-        if !(t > 0.0 && t.is_finite()) {
-            return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {t}")));
-        }
-    }
+    let checkpoint_interval = positive_time("--checkpoint-interval", checkpoint_interval)?;
+    let until = positive_time("--until", until)?;
     let stored = sandquake_io::checkpoint::read_file(out)?;
     for why in &stored.skipped {
         eprintln!("warning: {}: a later checkpoint is passed over: {why}", out.display());
@@ -241,9 +244,7 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
     }
     // the state first: its head names the build that wrote it
     let mut sim = Simulation::restore(&stored.state, threads)?;
-    let mut plan: RunPlan = sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(&stored.run)?, "the run's plan").map_err(|e| {
-        Error::Checkpoint(format!("{}: the run's plan does not fit this build's run driver ({e}); resume with the build that wrote it", out.display()))
-    })?;
+    let mut plan = RunPlan::from_sealed(&stored.run, out)?;
     let dt = sim.dt();
     if let Some(t) = until {
         plan.total = (t / dt).round() as u64;
@@ -278,10 +279,10 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
     end_run(&sim, status, error, wall, out, summary, None)
 }
 
-/// Where the run a checkpoint's sealed plan (`run`) belongs to ends, s, at time step `dt`.
-pub fn planned_end(run: &[u8], dt: f64) -> sandquake::Result<f64> {
-    let plan: RunPlan = sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(run)?, "the run's plan")?;
-    Ok(plan.total as f64 * dt)
+/// Where the run a sealed plan (`run`, of a checkpoint in `file`) belongs to ends, s, at time
+/// step `dt`.
+pub fn planned_end(run: &[u8], file: &Path, dt: f64) -> sandquake::Result<f64> {
+    Ok(RunPlan::from_sealed(run, file)?.total as f64 * dt)
 }
 
 fn push_sample(writer: &mut OutputWriter, sim: &Simulation, plan: &RunPlan) -> sandquake::Result<()> {
@@ -300,7 +301,6 @@ fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunP
     let run = sandquake::checkpoint::seal(sandquake::checkpoint::to_cbor(plan)?);
     // a second signal waits for the whole checkpoint, its encoding too
     let _writing = sandquake_io::Writing::start();
-    writer.flush_series()?;
     writer.write_checkpoint(&sim.checkpoint()?, &run, sim.steps(), sim.time())
 }
 

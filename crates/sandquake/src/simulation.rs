@@ -123,6 +123,11 @@ fn thread_pool(threads: usize) -> Result<Option<rayon::ThreadPool>> {
         .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))
 }
 
+/// The threads `pool` has; rayon's global pool's without one.
+fn pool_threads(pool: &Option<rayon::ThreadPool>) -> usize {
+    pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads)
+}
+
 /// Energies of the scene, J (per metre of depth: the scene is 2D).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Energy {
@@ -160,7 +165,7 @@ impl Simulation {
         let (step, world, info) = Scene::build(state, carried, spec)?.into_step();
         let pool = thread_pool(threads)?;
         let mut sim = Self { world, step, info, spec: kept_spec, pool, timed: None, initial_energy: 0.0, energy_scale: 0.0, accelerating_water };
-        sim.world.threads = sim.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
+        sim.world.threads = pool_threads(&sim.pool);
         if let Some(c) = carried {
             sim.step.contacts.set_history(&c.contacts)?;
         }
@@ -227,7 +232,7 @@ impl Simulation {
         info.law = law;
         info.stages = step.stage_names(&mut world);
         let pool = thread_pool(threads)?;
-        world.threads = pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads);
+        world.threads = pool_threads(&pool);
         Ok(Self { world, step, info, spec, pool, timed: None, initial_energy, energy_scale, accelerating_water })
     }
 

@@ -54,3 +54,13 @@ pub fn status(path: &Path) -> String {
     f.attr("status").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str().to_string()
 }
 
+
+/// Waits until the output a spawned run writes at `path` has grown past `bytes` (its first
+/// samples are in it); fails after two minutes.
+pub fn wait_for_output(path: &Path, bytes: u64) {
+    let t0 = std::time::Instant::now();
+    while !std::fs::metadata(path).map(|m| m.len() > bytes).unwrap_or(false) {
+        assert!(t0.elapsed() < std::time::Duration::from_secs(120), "no output after 2 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
