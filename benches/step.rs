@@ -1,5 +1,5 @@
 //! Criterion benches of the full step on the generated shaking scene (the LAMMPS peer's scene,
-//! see `sandquake::bench_scene`), at N = 239 (the paper's size), 2,000 and 20,000 grains, on one
+//! see `sandquake::generated_scene`), at N = 239 (the paper's size), 2,000 and 20,000 grains, on one
 //! thread: dry, and (239 and 20,000) saturated with the paper's undrained pore water on the same
 //! settled packing. Throughput is in grain-steps per second.
 //!
@@ -19,12 +19,12 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sandquake::packing::PackingState;
-use sandquake::{bench_scene, Simulation};
+use sandquake::{generated_scene, Simulation};
 use std::time::Duration;
 
 fn settled(n: usize, settle_steps: u64) -> PackingState {
-    let packing = bench_scene::deposit(n, 12345);
-    let mut settle = Simulation::new(&packing, bench_scene::spec(false), 1).expect("settle scene");
+    let packing = generated_scene::deposit(n, 12345);
+    let mut settle = Simulation::new(&packing, generated_scene::spec(false), 1).expect("settle scene");
     settle.step(settle_steps).expect("settling");
     settle.packing_state()
 }
@@ -35,10 +35,10 @@ fn full_step(c: &mut Criterion) {
     for &(n, steps, saturated) in &[(239usize, 1000u64, true), (2000, 200, false), (20000, 20, true)] {
         let state = settled(n, 10_000);
         group.throughput(Throughput::Elements(n as u64 * steps));
-        let mut dry = Simulation::new(&state, bench_scene::spec(true), 1).expect("dry scene");
+        let mut dry = Simulation::new(&state, generated_scene::spec(true), 1).expect("dry scene");
         group.bench_with_input(BenchmarkId::new("dry", n), &steps, |b, &steps| b.iter(|| dry.step(steps).expect("step")));
         if saturated {
-            let mut wet = Simulation::new(&state, bench_scene::saturated_spec(true), 1).expect("saturated scene");
+            let mut wet = Simulation::new(&state, generated_scene::saturated_spec(true), 1).expect("saturated scene");
             group.bench_with_input(BenchmarkId::new("saturated", n), &steps, |b, &steps| b.iter(|| wet.step(steps).expect("step")));
         }
     }
@@ -54,7 +54,7 @@ fn paper_cases(c: &mut Criterion) {
     for (name, file) in [("case2_dry", "case2.toml"), ("case1_saturated", "case1.toml")] {
         let case = sandquake::case::Case::from_path(&root.join(file)).expect("paper case file");
         let (packing, _) = sandquake_io::packing_cache::load_or_settle(&case, 1, |_, _| {}).expect("settled packing");
-        let mut sim = Simulation::from_case(&case, &packing, 1).expect("paper scene");
+        let mut sim = sandquake_run::prepare::simulation(&case, &packing, 1).expect("paper scene");
         group.bench_with_input(BenchmarkId::new(name, 239), &steps, |b, &steps| b.iter(|| sim.step(steps).expect("step")));
     }
     group.finish();
@@ -62,14 +62,14 @@ fn paper_cases(c: &mut Criterion) {
 
 fn stages(c: &mut Criterion) {
     use sandquake::case::PoreSolverName;
-    use sandquake::step::ForceStage;
+    use sandquake::stage::ForceStage;
     let mut group = c.benchmark_group("stage");
     group.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
     for n in [239usize, 20000] {
         let state = settled(n, 10_000);
         group.throughput(Throughput::Elements(n as u64));
         for solver in [PoreSolverName::Explicit, PoreSolverName::Implicit] {
-            let mut spec = bench_scene::saturated_spec(true);
+            let mut spec = generated_scene::saturated_spec(true);
             let w = spec.water.as_mut().expect("saturated");
             w.pore_solver = solver;
             w.rebuild_interval = u64::MAX; // time the stage, not its rebuilds

@@ -29,7 +29,7 @@ fn passes_check(f: &Path) -> Result<(), Failed> {
         sandquake::case::Case::from_path(f).map_err(|e| format!("{}: {e}", f.display()))?;
         return Ok(());
     }
-    match sandquake_cli::check(f) {
+    match sandquake_cli::check(f, &[]) {
         Ok(report) => {
             assert!(!refused, "{}: should be refused", f.display());
             assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");

@@ -123,8 +123,8 @@ fn a_bad_case_leaves_an_existing_output_untouched() {
     let bad = dir.join("bad.toml");
     let text = std::fs::read_to_string(base.join("case2.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", base.join("packing.toml").display()));
     std::fs::write(&bad, text.replace("duration = 0.2 ", "duration = -0.2 ")).unwrap();
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    let err = sandquake_run::run(&bad, &opts, Default::default()).unwrap_err();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
+    let err = sandquake_run::run(&bad, &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err();
     assert!(err.to_string().contains("simulation.duration"), "{err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"previous results");
 }
@@ -161,8 +161,8 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     let dir = tmp.path().to_path_buf();
     let out = dir.join("case1.h5");
     let case = cases_dir().join("paper/case1.toml");
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.003), quiet: true, threads: 1, estimate_error: Some(0.002), ..Default::default() };
-    sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.003), threads: 1, estimate_error: Some(0.002), ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let attr = |name: &str| f.attr(name).unwrap_or_else(|_| panic!("attribute {name}")).read_scalar::<f64>().unwrap();
     assert_eq!(attr("error_estimate_window_s"), 0.002);
@@ -191,8 +191,8 @@ fn estimate_error_is_the_dt_against_dt_half_comparison_and_lands_in_the_output()
     // a window that is no whole number of steps is snapped to one (the run and its dt/2 shadow
     // then end at the same time)
     let out2 = dir.join("case1_odd.h5");
-    let opts = sandquake_run::RunOptions { output: Some(out2.clone()), until: Some(0.002), quiet: true, threads: 1, estimate_error: Some(0.0013334), ..Default::default() };
-    sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out2.clone()), until: Some(0.002), threads: 1, estimate_error: Some(0.0013334), ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let window = hdf5::File::open(&out2).unwrap().attr("error_estimate_window_s").unwrap().read_scalar::<f64>().unwrap();
     assert!((window - 1333.0e-6).abs() < 1e-15, "{window}");
 }
@@ -227,8 +227,8 @@ fn an_unwritable_output_is_refused_before_the_packing_is_settled() {
     std::fs::write(dir.join("packing.toml"), packing).unwrap();
     std::fs::copy(base.join("case2.toml"), dir.join("case2.toml")).unwrap();
     for (out, want) in [(dir.join("missing/out.h5"), "does not exist"), (dir.to_path_buf(), "is a directory")] {
-        let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-        let err = sandquake_run::run(&dir.join("case2.toml"), &opts, Default::default()).unwrap_err();
+        let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
+        let err = sandquake_run::run(&dir.join("case2.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err();
         match &err {
             sandquake::Error::Io { path, message } => {
                 assert_eq!(path, &out.display().to_string());
@@ -243,7 +243,7 @@ fn an_unwritable_output_is_refused_before_the_packing_is_settled() {
 
 #[test]
 fn check_reads_a_packing_file_as_a_packing_file() {
-    let text = sandquake_cli::check(&cases_dir().join("stress/packing_dense.toml")).unwrap();
+    let text = sandquake_cli::check(&cases_dir().join("stress/packing_dense.toml"), &[]).unwrap();
     assert!(text.starts_with("packing file ") && text.contains(": ok"), "{text}");
     assert!(text.contains("192 (dense)") && text.contains("17 bottom particles"), "{text}");
     // and a bad one is refused naming its key
@@ -251,7 +251,7 @@ fn check_reads_a_packing_file_as_a_packing_file() {
     let bad = tmp.path().join("bad.toml");
     let good = std::fs::read_to_string(cases_dir().join("stress/packing_dense.toml")).unwrap();
     std::fs::write(&bad, good.replace("particles = 192", "particles = 192\ncolour = 3")).unwrap();
-    match sandquake_cli::check(&bad) {
+    match sandquake_cli::check(&bad, &[]) {
         Err(sandquake::Error::Case { key, .. }) => assert_eq!(key, "packing.colour"),
         other => panic!("expected a case error, got {other:?}"),
     }
@@ -262,8 +262,8 @@ fn the_output_size_estimate_is_near_the_written_file_and_a_disk_too_small_is_ref
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("case1.h5");
     let case = Case::from_path(&cases_dir().join("paper/case1.toml")).unwrap();
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
-    sandquake_run::run(&cases_dir().join("paper/case1.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), threads: 1, ..Default::default() };
+    sandquake_run::run(&cases_dir().join("paper/case1.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let written = std::fs::metadata(&out).unwrap().len() as f64;
     let estimate = sandquake_io::preflight::estimated_output_bytes(&case, 0.02) as f64;
     eprintln!("case 1, 0.02 s: estimated {estimate:.0} B, written {written:.0} B");
@@ -284,8 +284,8 @@ fn a_missing_motion_record_is_refused_before_the_packing_is_settled() {
     let case = std::fs::read_to_string(base.join("case6.toml")).unwrap();
     let file = case.lines().find(|l| l.starts_with("file = ") && l.contains(".csv")).unwrap().to_string();
     std::fs::write(dir.join("case6.toml"), case.replace(&file, "file = \"missing.csv\"")).unwrap();
-    let opts = sandquake_run::RunOptions { output: Some(dir.join("out.h5")), quiet: true, threads: 1, ..Default::default() };
-    for err in [sandquake_run::run(&dir.join("case6.toml"), &opts, Default::default()).unwrap_err(), sandquake_cli::check(&dir.join("case6.toml")).unwrap_err()] {
+    let opts = sandquake_run::RunOptions { output: Some(dir.join("out.h5")), threads: 1, ..Default::default() };
+    for err in [sandquake_run::run(&dir.join("case6.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err(), sandquake_cli::check(&dir.join("case6.toml"), &[]).unwrap_err()] {
         match &err {
             Error::Case { key, message, .. } => assert!(key == "motion.file" && message.contains("missing.csv"), "{key}: {message}"),
             other => panic!("expected a case error naming motion.file, got {other:?}"),

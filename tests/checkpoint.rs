@@ -3,7 +3,7 @@
 //! checkpoint bytes of both), with a neighbour-list rebuild and a pore-network rebuild between
 //! the checkpoint and the end, saved and restored on 1 and 2 threads.
 
-use sandquake::bench_scene;
+use sandquake::generated_scene;
 use sandquake::case::{IntegratorName, NormalLaw, PoreSolverName};
 use sandquake::scene::SceneSpec;
 use sandquake::Simulation;
@@ -31,7 +31,7 @@ fn rebuilds(sim: &Simulation) -> (u64, u64) {
 /// Runs `spec` to `total` steps straight, and with a checkpoint at `at`; a saturated scene's
 /// water slows the grains, so it runs longer to see both rebuilds after the checkpoint.
 fn check(name: &str, spec: SceneSpec, saturated: bool, at: u64, total: u64) {
-    let packing = bench_scene::deposit(300, 7);
+    let packing = generated_scene::deposit(300, 7);
     let mut reference = Simulation::new(&packing, spec.clone(), 1).unwrap();
     reference.step(at).unwrap();
     let at_checkpoint = rebuilds(&reference);
@@ -61,12 +61,12 @@ fn check(name: &str, spec: SceneSpec, saturated: bool, at: u64, total: u64) {
 
 #[test]
 fn a_restored_dry_run_goes_on_bit_for_bit() {
-    check("dry, shaken", bench_scene::spec(true), false, 1200, 3000);
+    check("dry, shaken", generated_scene::spec(true), false, 1200, 3000);
 }
 
 #[test]
 fn a_restored_saturated_run_goes_on_bit_for_bit() {
-    let mut spec = bench_scene::saturated_spec(true);
+    let mut spec = generated_scene::saturated_spec(true);
     // the water holds the grains almost still against each other: a skin of a tenth of the
     // default (1e-5 m, 1 % of a radius) has the neighbour list rebuilt within the run
     spec.broad_phase.skin = 1.0e-5;
@@ -77,7 +77,7 @@ fn a_restored_saturated_run_goes_on_bit_for_bit() {
 fn a_restored_run_with_every_kept_state_goes_on_bit_for_bit() {
     // the states the plain scenes do not have: the hysteretic spring's plastic overlap, the
     // predicted integrator's kept velocities, the implicit flow's statistics
-    let mut spec = bench_scene::saturated_spec(true);
+    let mut spec = generated_scene::saturated_spec(true);
     spec.contact.normal = NormalLaw::Hysteretic { stiffness: 1.4e5, unloading_ratio: 2.0 };
     spec.integrator = IntegratorName::VelocityVerletPredicted;
     spec.dt = Some(5.0e-7);
@@ -90,7 +90,7 @@ fn a_restored_run_with_every_kept_state_goes_on_bit_for_bit() {
 
 #[test]
 fn a_damaged_checkpoint_is_refused_by_name() {
-    let mut sim = Simulation::new(&bench_scene::deposit(300, 7), bench_scene::saturated_spec(true), 1).unwrap();
+    let mut sim = Simulation::new(&generated_scene::deposit(300, 7), generated_scene::saturated_spec(true), 1).unwrap();
     sim.step(10).unwrap();
     let bytes = sim.checkpoint().unwrap();
     let e = Simulation::restore(&bytes[..bytes.len() / 2], 1).err().expect("half a checkpoint is refused").to_string();
@@ -106,8 +106,8 @@ fn a_restored_large_scene_goes_on_bit_for_bit_through_the_parallel_paths() {
     // 4,000 grains: several contact tiles, and a pore network large enough for its parallel
     // face loops and for running beside the contacts (the 300-grain scenes take the sequential
     // paths on any thread count)
-    let packing = bench_scene::deposit(4000, 11);
-    for (name, mut spec) in [("dry", bench_scene::spec(true)), ("saturated", bench_scene::saturated_spec(true))] {
+    let packing = generated_scene::deposit(4000, 11);
+    for (name, mut spec) in [("dry", generated_scene::spec(true)), ("saturated", generated_scene::saturated_spec(true))] {
         spec.broad_phase.skin = 1.0e-5;
         let (at, total) = (1000, 2000);
         let mut reference = Simulation::new(&packing, spec.clone(), 1).unwrap();
@@ -132,13 +132,13 @@ fn a_restored_large_scene_goes_on_bit_for_bit_through_the_parallel_paths() {
 
 #[test]
 fn a_checkpoint_of_another_build_is_refused_by_name() {
-    let sim = Simulation::new(&bench_scene::deposit(300, 7), bench_scene::spec(true), 1).unwrap();
+    let sim = Simulation::new(&generated_scene::deposit(300, 7), generated_scene::spec(true), 1).unwrap();
     let bytes = sim.checkpoint().unwrap();
     // the head names the source hash: change one of its digits and seal it again
     let at = bytes.windows(16).position(|w| w == sandquake::SOURCE_HASH.as_bytes()).expect("the head names the source");
     let mut other = bytes[..bytes.len() - 8].to_vec();
     other[at] = if other[at] == b'0' { b'1' } else { b'0' };
-    let other = sandquake::checkpoint::finish(other);
+    let other = sandquake::codec::finish(other);
     let e = Simulation::restore(&other, 1).err().expect("another build's checkpoint is refused").to_string();
     assert!(e.contains("resumes with the build that wrote it") && e.contains(sandquake::SOURCE_HASH), "{e}");
 }

@@ -3,6 +3,7 @@
 
 mod common;
 use common::*;
+use sandquake::simulation::Start;
 use sandquake::packing::Role;
 use sandquake::{Simulation, Vec2};
 
@@ -156,7 +157,7 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     let run = |book: bool| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.water.as_mut().unwrap().ledger_gap_work = book;
-        let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+        let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.step(20_000).unwrap();
         report(if book { "case 1, gap work booked" } else { "case 1, gap work not booked" }, &sim);
         (sim.energy_residual_relative(), sim.pores().unwrap().gap_work(), sim.energy().work_input)
@@ -176,7 +177,7 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     let w = spec.water.as_mut().unwrap();
     w.pore_force = sandquake::case::PoreForceName::Gradient;
     w.ledger_gap_work = false;
-    let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+    let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     sim.step(20_000).unwrap();
     report("case 1, gradient pore force", &sim);
     assert_eq!(sim.pores().unwrap().gap_work(), 0.0);
@@ -203,7 +204,7 @@ fn saturated_ledger_is_second_order_while_the_frame_moves() {
             w.permeability_open = Some(0.0);
             w.permeability_contact = Some(0.0);
         }
-        let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+        let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.step((0.02 / dt).round() as u64).unwrap();
         sim.energy_residual_relative()
     };
@@ -295,7 +296,7 @@ fn a_ground_motion_given_mid_run_continues_the_frame_and_keeps_the_ledger_closed
     use sandquake::ground_motion::GroundMotion;
     // mid-shake: case 2 at 5 ms, the ground displaced
     let (case, packing) = paper_case("case2");
-    let mut sim = Simulation::from_case(&case, &packing, 1).unwrap();
+    let mut sim = sandquake_run::prepare::simulation(&case, &packing, 1).unwrap();
     sim.step(5000).unwrap();
     let ground: Vec<usize> = sim.world().particles.ground().collect();
     let before: Vec<f64> = ground.iter().map(|&i| sim.world().particles.position[i].x).collect();
@@ -315,7 +316,7 @@ fn a_ground_motion_given_mid_run_continues_the_frame_and_keeps_the_ledger_closed
         let (case, packing) = paper_case(file);
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.motion = GroundMotion::still();
-        let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+        let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         assert!(!sim.info().stages.contains(&"ground_work"));
         sim.step(1000).unwrap();
         sim.set_ground_motion(GroundMotion::sine(18.0, 50.0, sim.time(), 0.02, 0.005));

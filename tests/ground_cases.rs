@@ -3,7 +3,6 @@
 
 mod common;
 
-use sandquake::Simulation;
 use std::path::Path;
 
 fn small(name: &str) -> (sandquake::case::Case, sandquake::packing::PackingState) {
@@ -19,7 +18,7 @@ fn the_small_grounds_start_in_equilibrium_and_the_loose_one_is_looser() {
     for name in ["small_loose_sine", "small_dense_sine"] {
         let (case, packing) = small(name);
         let bound = case.file.start.as_ref().expect("a ground case starts in equilibrium").unbalanced_force;
-        let sim = Simulation::from_case(&case, &packing, 2).unwrap();
+        let sim = sandquake_run::prepare::simulation(&case, &packing, 2).unwrap();
         let info = sim.info();
         eprintln!("{name}: unbalanced force {:.3e} after {:.3} s of relaxation, porosity {:.4}", info.start_unbalanced_force, info.relaxed_for, sim.sample().porosity);
         assert!(info.start_unbalanced_force <= bound, "{name}: {:.3e}", info.start_unbalanced_force);

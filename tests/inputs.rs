@@ -51,7 +51,7 @@ fn packing_cache_is_reused_and_rebuilt_when_a_setting_changes() {
     assert!(!built, "second load comes from the cache");
     assert_eq!(first, again);
     // settling is deterministic: a fresh settle of the same spec gives the same state
-    assert_eq!(sandquake::packing::settle(&case.packing, 1, |_, _| {}).unwrap(), first);
+    assert_eq!(sandquake::settle::settle(&case.packing, 1, |_, _| {}).unwrap(), first);
     spec.packing.seed += 1;
     std::fs::write(dir.join("packing.toml"), toml::to_string(&spec).unwrap()).unwrap();
     let case = Case::from_toml(&case_text, "c.toml", &dir).unwrap();

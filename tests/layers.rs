@@ -4,6 +4,7 @@
 
 mod common;
 
+use sandquake::simulation::Start;
 use sandquake::case::StartSection;
 use sandquake::layers::LayerGrid;
 use sandquake::scene::SceneSpec;
@@ -82,7 +83,7 @@ fn balanced(name: &str, buoyancy: f64) -> (Simulation, f64) {
     let mut spec = SceneSpec::from_case(&case).unwrap();
     spec.start = Some(StartSection::default());
     let g = spec.material.gravity * (1.0 - buoyancy);
-    (Simulation::prepared(&packing, spec, 1).unwrap(), g)
+    (Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap(), g)
 }
 
 #[test]
@@ -111,8 +112,8 @@ fn the_output_file_has_the_layers_and_their_series_with_r_u_the_excess_pressure_
     let case = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/paper/case1.toml");
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("case1.h5");
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.005), quiet: true, threads: 1, ..Default::default() };
-    sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.005), threads: 1, ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let read = |name: &str| -> Vec<f64> { f.dataset(name).unwrap().read_raw().unwrap() };
     let time = read("series/time");

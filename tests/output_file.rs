@@ -22,8 +22,8 @@ fn attr_str(f: &hdf5::File, name: &str) -> String {
 #[test]
 fn output_has_the_documented_schema() {
     let (_dir_out, out) = tmp("schema.h5");
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), quiet: true, threads: 1, ..Default::default() };
-    let report = sandquake_run::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.02), threads: 1, ..Default::default() };
+    let report = sandquake_run::run(&paper("case2.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     assert_eq!(report.steps, 20_000);
     let f = hdf5::File::open(&out).unwrap();
     assert!(attr_str(&f, "case_toml").contains("[contact.normal]"));
@@ -80,8 +80,8 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
     let text = format!("{}{}", &text[..start], &text[end..]);
     std::fs::write(&case, text).unwrap();
     let out = dir.join("unstable.h5");
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    let err = sandquake_run::run(&case, &opts, Default::default()).unwrap_err();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
+    let err = sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err();
     assert!(matches!(err, sandquake::Error::BlowUp { .. }), "{err}");
     let f = hdf5::File::open(&out).unwrap();
     assert_eq!(attr_str(&f, "status"), "blown_up");
@@ -97,8 +97,8 @@ fn a_blown_up_run_leaves_a_readable_file_with_the_diagnosis() {
 #[test]
 fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
     let (_dir_out, out) = tmp("saturated.h5");
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.01), quiet: true, threads: 1, ..Default::default() };
-    sandquake_run::run(&paper("case1.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.01), threads: 1, ..Default::default() };
+    sandquake_run::run(&paper("case1.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
     assert_eq!(f.dataset("series/block_excess_pore_pressure").unwrap().shape(), vec![t.len(), 6]);
@@ -129,8 +129,8 @@ fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
     assert!(offsets.windows(2).all(|w| w[1] >= w[0] + 3), "every pore has at least three corners");
     // a dry run has none of them
     let (_dir_dry, dry) = tmp("dry.h5");
-    let opts = sandquake_run::RunOptions { output: Some(dry.clone()), until: Some(0.001), quiet: true, threads: 1, ..Default::default() };
-    sandquake_run::run(&paper("case2.toml"), &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(dry.clone()), until: Some(0.001), threads: 1, ..Default::default() };
+    sandquake_run::run(&paper("case2.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&dry).unwrap();
     assert!(f.dataset("series/total_water").is_err() && f.dataset("snapshots/000000/pore_area").is_err());
 }
@@ -141,8 +141,8 @@ fn a_configured_block_grid_writes_one_column_per_block_and_the_blocks_tile_the_g
     let text = std::fs::read_to_string(paper("case1.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper("packing.toml").display()));
     let case = dir.path().join("blocks.toml");
     std::fs::write(&case, text.replace("[output]\n", "[output]\nblocks = { rows = 4, columns = 3 } # twelve blocks\n")).unwrap();
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.005), quiet: true, threads: 1, ..Default::default() };
-    sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.005), threads: 1, ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let g = f.group("series").unwrap();
     assert_eq!((g.attr("block_rows").unwrap().read_scalar::<u64>().unwrap(), g.attr("block_columns").unwrap().read_scalar::<u64>().unwrap()), (4, 3));

@@ -21,8 +21,8 @@ fn run_case(name: &str) -> Porosity {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().to_path_buf();
     let out: PathBuf = dir.join(format!("{name}.h5"));
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    let report = sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
+    let report = sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     assert_eq!(report.steps, 200_000);
     let f = hdf5::File::open(&out).unwrap();
     let status: hdf5::types::VarLenUnicode = f.attr("status").unwrap().read_scalar().unwrap();

@@ -48,8 +48,8 @@ fn run_case(name: &str) -> Run {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().to_path_buf();
     let out = dir.join(format!("{name}.h5"));
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), quiet: true, threads: 1, ..Default::default() };
-    sandquake_run::run(&case, &opts, Default::default()).unwrap();
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
+    sandquake_run::run(&case, &opts, Default::default(), &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let time: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
     let porosity: Vec<f64> = f.dataset("series/porosity").unwrap().read_raw().unwrap();

@@ -2,13 +2,16 @@
 
 mod common;
 use common::paper_case;
+use sandquake::simulation::Start;
 use sandquake::packing::{PackingState, Role};
 use sandquake::particles::{Kind, MassModel, Particles};
 use sandquake::pore::network::OUTSIDE;
 use sandquake::pore::{PoreSettings, PoreStage};
-use sandquake::scene::{FrameGeometry, SceneSpec};
-use sandquake::step::{ForceStage, Kept, World};
-use sandquake::{bench_scene, Simulation, Vec2};
+use sandquake::frame::FrameGeometry;
+use sandquake::scene::SceneSpec;
+use sandquake::stage::ForceStage;
+use sandquake::world::{Kept, World};
+use sandquake::{generated_scene, Simulation, Vec2};
 use std::f64::consts::PI;
 
 fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
@@ -72,7 +75,7 @@ fn hull(points: &[Vec2]) -> Vec<usize> {
 #[test]
 fn pore_areas_plus_sectors_equal_the_triangulated_area() {
     for seed in [1u64, 2, 3] {
-        let packing = bench_scene::deposit(300, seed);
+        let packing = generated_scene::deposit(300, seed);
         let mut world = world_of(&packing);
         let stage = PoreStage::new(settings(1e3, 1e2, 0.0), &world.particles);
         let topo = stage.topology();
@@ -166,7 +169,7 @@ fn brute_force_pressure_force(stage: &PoreStage, p: &Particles, i: usize) -> Vec
 
 #[test]
 fn equal_pressure_gives_no_net_force_and_a_pressure_step_pushes_toward_the_low_side() {
-    let packing = bench_scene::deposit(300, 5);
+    let packing = generated_scene::deposit(300, 5);
     let mut world = world_of(&packing);
     let mut stage = PoreStage::new(settings(0.0, 0.0, 0.0), &world.particles);
     // an interior grain: all its triangles are pores
@@ -218,7 +221,7 @@ fn closed_box_keeps_its_water_through_shaking_and_rebuilds() {
     let w = spec.water.as_mut().unwrap();
     w.rebuild_interval = 150;
     w.permeability_frame = Some(0.0);
-    let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+    let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     assert!(sim.pores().unwrap().topology().is_closed(), "the lid closes the box");
     let w0 = sim.pores().unwrap().total_water();
     let r0 = sim.pores().unwrap().rebuilds;
@@ -290,7 +293,7 @@ fn buoyancy_reduces_contact_forces_by_the_density_ratio() {
     dry.start = None;
     wet.start = None;
     let mean_force = |spec: SceneSpec| {
-        let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+        let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.step(100_000).unwrap();
         sim.sample().mean_normal_force
     };
@@ -308,12 +311,12 @@ fn an_unstable_pore_flow_is_refused_then_caught_with_a_diagnosis() {
     spec.motion = sandquake::ground_motion::GroundMotion::still();
     // 30 steps of flow at once: 3e-5 s against the explicit limit of about 6e-6 s
     spec.water.as_mut().unwrap().flow_interval = 30;
-    match Simulation::prepared(&packing, spec.clone(), 1) {
+    match Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec.clone(), 1)) {
         Err(sandquake::Error::Unstable(msg)) => assert!(msg.contains("pore-pressure update"), "{msg}"),
         other => panic!("expected a refusal, got {:?}", other.err()),
     }
     spec.allow_unstable = true;
-    let mut sim = Simulation::prepared(&packing, spec, 1).unwrap();
+    let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     let n = sim.pores().unwrap().area().len();
     sim.set_pore_pressure(&vec![0.05; n]).unwrap();
     let err = sim.step(20_000).unwrap_err();
@@ -398,7 +401,7 @@ fn energy_gradient_force(mut world: World, stage: &mut PoreStage, i: usize, h: f
 
 #[test]
 fn the_gradient_pore_force_is_minus_the_gradient_of_the_water_energy_and_eq3_is_not() {
-    let packing = bench_scene::deposit(300, 5);
+    let packing = generated_scene::deposit(300, 5);
     let world = world_of(&packing);
     let p = world.particles.clone();
     for gradient in [true, false] {
@@ -437,7 +440,7 @@ fn the_gradient_pore_force_is_minus_the_gradient_of_the_water_energy_and_eq3_is_
 /// at the particles' velocities then, by the trapezoidal rule from zero power at the start.
 #[test]
 fn gap_work_is_the_power_of_the_gradient_forces_gap_share_at_the_step_end() {
-    let packing = bench_scene::deposit(300, 5);
+    let packing = generated_scene::deposit(300, 5);
     let world = world_of(&packing);
     let forces = |gradient: bool| {
         let mut s = settings(0.0, 0.0, 0.0);

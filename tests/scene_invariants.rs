@@ -2,9 +2,10 @@
 
 mod common;
 use common::*;
+use sandquake::simulation::Start;
 use sandquake::case::PackingFile;
 use sandquake::packing::{initial_arrangement, Role};
-use sandquake::{bench_scene, Error, Simulation, Vec2};
+use sandquake::{generated_scene, Error, Simulation, Vec2};
 
 fn paper_packing_spec() -> PackingFile {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/paper/packing.toml");
@@ -42,10 +43,10 @@ fn same_numbers_with_one_two_and_three_threads() {
     // cross pairs between them; with both kernels of the contact stage (the predicted
     // integrator's carries the per-pair onset flag).
     use sandquake::case::IntegratorName::*;
-    let st = bench_scene::deposit(3000, 7);
+    let st = generated_scene::deposit(3000, 7);
     for integrator in [VelocityVerlet, VelocityVerletPredicted] {
         let run = |threads| {
-            let mut spec = bench_scene::spec(true);
+            let mut spec = generated_scene::spec(true);
             spec.integrator = integrator;
             if matches!(integrator, VelocityVerletPredicted) {
                 spec.dt = Some(5.0e-7); // half of its limit here, as `dt = "auto"` takes
@@ -141,7 +142,7 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
         // the warning is the scene's, at its build: no equilibrium start (near its limit the
         // predicted integrator does not relax to 1e-3 within the case's 1 s)
         spec.start = None;
-        let sim = Simulation::prepared(&packing, spec, 1).unwrap();
+        let sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.info().warnings.iter().any(|w| w.contains("predicted integrator's limit"))
     };
     // the paper's dt is 0.95 of the predicted limit on this packing (1.05e-6 s)
@@ -157,10 +158,10 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
     // pressures and the ledger are the same bits with 1, 2 and 3 threads.
     // Both pore forces: Eq. 3's arcs with the gap work booked, and the energy gradient.
     use sandquake::case::{PoreForceName, PoreSolverName};
-    let st = bench_scene::deposit(6000, 7);
+    let st = generated_scene::deposit(6000, 7);
     for (solver, pore_force) in [(PoreSolverName::Explicit, PoreForceName::Arcs), (PoreSolverName::Implicit, PoreForceName::Arcs), (PoreSolverName::Explicit, PoreForceName::Gradient)] {
         let run = |threads| {
-            let mut spec = bench_scene::saturated_spec(true);
+            let mut spec = generated_scene::saturated_spec(true);
             let w = spec.water.as_mut().unwrap();
             w.pore_solver = solver;
             w.pore_force = pore_force;
@@ -186,9 +187,9 @@ fn a_contact_error_leaves_the_same_pore_state_on_one_and_two_threads() {
     // On two threads a large pore network's geometry runs beside the contact stage, so when the
     // contacts fail it has already been brought to the step's positions: one thread must leave
     // the same state. A grain pushed onto its neighbour makes the next step's overlap too large.
-    let st = bench_scene::deposit(6000, 7);
+    let st = generated_scene::deposit(6000, 7);
     let run = |threads| {
-        let mut sim = Simulation::new(&st, bench_scene::saturated_spec(true), threads).unwrap();
+        let mut sim = Simulation::new(&st, generated_scene::saturated_spec(true), threads).unwrap();
         sim.step(20).unwrap();
         assert!(sim.pores().unwrap().is_large());
         {

@@ -6,7 +6,7 @@ mod common;
 
 use sandquake::case::StartSection;
 use sandquake::scene::SceneSpec;
-use sandquake::simulation::start_state;
+use sandquake::simulation::Start;
 use sandquake::Simulation;
 
 /// The scene of paper case `name` with a `[start]` section of the default bound.
@@ -41,7 +41,7 @@ fn every_paper_case_with_a_start_section_begins_below_its_unbalanced_force_bound
         let name = format!("case{c}");
         let (packing, spec) = with_start(&name);
         let bound = spec.start.as_ref().unwrap().unbalanced_force;
-        let sim = Simulation::prepared(&packing, spec, 1).unwrap();
+        let sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         let info = sim.info();
         assert!(info.relaxed_for > 0.0, "{name}: relaxed for {}", info.relaxed_for);
         assert!(info.start_unbalanced_force <= bound, "{name}: unbalanced force at t = 0 {:.3e} > {bound:e}", info.start_unbalanced_force);
@@ -60,10 +60,10 @@ fn carried_contact_histories_keep_the_relaxed_forces() {
     // case 2: hysteretic normal springs (their plastic overlaps) and Coulomb tangential springs,
     // laminar walls. Rebuilt without the histories, the same positions carry other forces.
     let (packing, spec) = with_start("case2");
-    let start = start_state(&packing, &spec, 1).unwrap();
+    let start = Start::prepare(&packing, &spec, 1).unwrap();
     let carried = start.carried.as_ref().unwrap();
-    let with = Simulation::with_carried(&start.packing, Some(carried), spec.clone(), 1).unwrap();
-    let without = Simulation::with_carried(&start.packing, None, spec, 1).unwrap();
+    let with = Simulation::new(&Start { carried: Some(carried.clone()), ..Start::from(&start) }, spec.clone(), 1).unwrap();
+    let without = Simulation::new(&*start.packing, spec, 1).unwrap();
     assert!(with.unbalanced_force() <= 1e-3, "{:.3e}", with.unbalanced_force());
     assert!(without.unbalanced_force() > 0.1, "{:.3e}", without.unbalanced_force());
     // the force of every pair is the relaxation's last, to a small fraction of the mean (the
@@ -95,12 +95,13 @@ fn a_balanced_start_rests_on_the_frame_with_the_grains_weight() {
     for (name, buoyancy) in [("case2", 0.0), ("case1", 1000.0 / 2700.0)] {
         let (packing, spec) = with_start(name);
         let g = spec.material.gravity;
-        let sim = Simulation::prepared(&packing, spec.clone(), 1).unwrap();
+        let sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec.clone(), 1)).unwrap();
         let (support, weight) = frame_support_and_weight(&sim, g, buoyancy);
         eprintln!("{name}: frame support / weight {:.4} at unbalanced force {:.2e}", support / weight, sim.info().start_unbalanced_force);
         assert!((support / weight - 1.0).abs() < 0.01, "{name}: frame support {support:.5e} N/m against weight {weight:.5e} N/m");
         if buoyancy > 0.0 {
-            let plain = Simulation::prepared(&packing, SceneSpec { start: None, ..spec }, 1).unwrap();
+            let plain_spec = SceneSpec { start: None, ..spec };
+            let plain = Start::prepare(&packing, &plain_spec, 1).and_then(|s| Simulation::new(s, plain_spec, 1)).unwrap();
             let (support, weight) = frame_support_and_weight(&plain, g, buoyancy);
             eprintln!("{name} without [start]: frame support / weight {:.4}", support / weight);
             assert!(support / weight > 1.1, "{name} without [start]: frame support {support:.5e} against {weight:.5e}");
@@ -111,10 +112,10 @@ fn a_balanced_start_rests_on_the_frame_with_the_grains_weight() {
 #[test]
 fn contact_histories_go_only_to_a_scene_of_the_same_law() {
     let (packing, spec) = with_start("case2");
-    let start = start_state(&packing, &spec, 1).unwrap();
+    let start = Start::prepare(&packing, &spec, 1).unwrap();
     let mut other = spec.clone();
     other.contact.normal = sandquake::case::NormalLaw::Linear { stiffness: 1.4e5 };
-    let err = Simulation::with_carried(&start.packing, start.carried.as_ref(), other, 1).err().expect("refused");
+    let err = Simulation::new(&start, other, 1).err().expect("refused");
     assert!(err.to_string().contains("hysteretic/coulomb/dashpot"), "{err}");
 }
 
@@ -122,7 +123,7 @@ fn contact_histories_go_only_to_a_scene_of_the_same_law() {
 fn a_packing_that_cannot_balance_in_time_is_refused_naming_the_key() {
     let (packing, mut spec) = with_start("case2");
     spec.start = Some(StartSection { unbalanced_force: 1e-9, max_time: 0.003 });
-    let err = Simulation::prepared(&packing, spec, 1).err().expect("refused");
+    let err = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).err().expect("refused");
     let msg = err.to_string();
     assert!(msg.contains("start.max_time") && msg.contains("unbalanced force"), "{msg}");
 }

@@ -3,7 +3,7 @@
 //! thread and on two. Counted by a global allocator that counts every allocation of this
 //! process while a flag is up.
 
-use sandquake::bench_scene;
+use sandquake::generated_scene;
 use sandquake::simulation::Simulation;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -56,10 +56,10 @@ fn a_step_allocates_nothing_between_rebuilds() {
     COUNTING.store(false, Ordering::SeqCst);
     drop(probe);
     assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 1);
-    let st = bench_scene::deposit(6000, 7);
+    let st = generated_scene::deposit(6000, 7);
     for saturated in [false, true] {
         for threads in [1, 2] {
-            let spec = if saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
+            let spec = if saturated { generated_scene::saturated_spec(true) } else { generated_scene::spec(true) };
             let mut sim = Simulation::new(&st, spec, threads).unwrap();
             // warm up: the scratch buffers take their sizes in the first steps
             sim.step(20).unwrap();

@@ -7,7 +7,6 @@ mod common;
 
 use libtest_mimic::{Arguments, Failed, Trial};
 use sandquake::case::Case;
-use sandquake::Simulation;
 use std::path::{Path, PathBuf};
 
 fn stress_files() -> Vec<PathBuf> {
@@ -27,7 +26,7 @@ fn stable_or_refused_as_declared(f: &Path) -> Result<(), Failed> {
     let case = Case::from_path(f)?;
     let (packing, _) = sandquake_io::load_or_settle(&case, 1, |_, _| {})?;
     let name = f.file_name().unwrap().to_string_lossy().to_string();
-    match (expect.as_str(), Simulation::from_case(&case, &packing, 1)) {
+    match (expect.as_str(), sandquake_run::prepare::simulation(&case, &packing, 1)) {
         ("refused", Err(sandquake::Error::Unstable(msg))) => {
             eprintln!("{name}: refused: {msg}");
             assert!(msg.contains("exceeds the stability limit"), "{name}: {msg}");

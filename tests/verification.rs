@@ -5,9 +5,11 @@
 
 mod common;
 
+use sandquake::simulation::Start;
 use sandquake::diagnostics::region;
 use sandquake::pore::PoreStage;
-use sandquake::step::{ForceStage, Kept, World};
+use sandquake::stage::ForceStage;
+use sandquake::world::{Kept, World};
 use sandquake::{Simulation, Vec2};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -24,7 +26,7 @@ fn ground(name: &str) -> Simulation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/{name}.toml"));
     let case = sandquake::case::Case::from_path(&path).unwrap();
     let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
-    Simulation::from_case(&case, &packing, 2).unwrap()
+    sandquake_run::prepare::simulation(&case, &packing, 2).unwrap()
 }
 
 /// The ground of `sim` (walls' inner faces, floor to free surface).
@@ -212,11 +214,11 @@ fn a_sealed_ground_keeps_its_water_and_changes_volume_only_as_the_water_compress
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/verification/undrained_cyclic.toml");
     let case = sandquake::case::Case::from_path(&path).unwrap();
     let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
-    let mut sealed = Simulation::from_case(&case, &packing, 2).unwrap();
+    let mut sealed = sandquake_run::prepare::simulation(&case, &packing, 2).unwrap();
     // the same ground dry: the same packing, law and shaking, no water
     let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
     spec.water = None;
-    let mut dry = Simulation::from_start(&sandquake::simulation::start_state(&packing, &spec, 2).unwrap(), spec, 2).unwrap();
+    let mut dry = Simulation::new(Start::prepare(&packing, &spec, 2).unwrap(), spec, 2).unwrap();
     let (layers_sealed, layers_dry) = (sandquake::layers::LayerGrid::at_start(&sealed, 6), sandquake::layers::LayerGrid::at_start(&dry, 6));
     // the porosity of the middle four layers (fixed boxes cut at t = 0, inside the walls, away
     // from the floor's gaps and the surface), from the grain positions alone

@@ -27,14 +27,15 @@ fn main() {
         .map(|p| (p.strip_prefix(&root).expect("under the crate").to_string_lossy().replace('\\', "/"), p))
         .collect();
     named.sort();
-    // FNV-1a over each file's relative path and contents
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    // XXH3-64 over each file's relative path, a zero byte and its contents, in path order
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
     for (name, path) in &named {
         let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-        for b in name.bytes().chain([0u8]).chain(bytes) {
-            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        h.update(name.as_bytes());
+        h.update(&[0]);
+        h.update(&bytes);
     }
+    let h = h.digest();
     println!("cargo:rustc-env=SANDQUAKE_SOURCE_HASH={h:016x}");
     println!("cargo:rerun-if-changed=src");
 }

@@ -49,6 +49,7 @@ pub fn spec(normal: NormalLaw, tangential: TangentialLaw, damping: DampingLaw, g
         dt: Some(dt),
         dt_safety: 0.5,
         allow_unstable: false,
+        dt_reason: None,
         start: None,
         source: String::new(),
         blocks: Default::default(),

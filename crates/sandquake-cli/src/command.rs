@@ -2,6 +2,8 @@
 //! step.
 
 use clap::{Parser, Subcommand};
+use sandquake::case::{IntegratorName, PoreSolverName};
+use crate::console::Console;
 use crate::{bench, check, exit_code, run, BenchOptions, RunOptions};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -27,6 +29,8 @@ enum Command {
         until: Option<f64>,
         #[command(flatten)]
         stepping: Stepping,
+        #[command(flatten)]
+        settings: Settings,
         /// After the run, estimate its time-discretisation error: the first --estimate-window
         /// s again at dt and at dt/2 from the same start, compared (positions, block pressures,
         /// porosity); printed and written as HDF5 root attributes error_estimate_*.
@@ -59,7 +63,11 @@ enum Command {
         checkpoint_interval: Option<f64>,
     },
     /// Validate a case (or a packing file) and print its scene summary and time-step limits.
-    Check { case: PathBuf },
+    Check {
+        case: PathBuf,
+        #[command(flatten)]
+        settings: Settings,
+    },
     /// Write an output file's snapshots as ParaView files: particles, contacts and pores as VTK
     /// unstructured grids per snapshot, and a PVD time series of each (docs/paraview.md).
     Export {
@@ -76,16 +84,16 @@ enum Command {
         /// Time steps, s (each must divide --sample-interval).
         #[arg(long, value_delimiter = ',', default_value = "1e-6,5e-7,2.5e-7,1.25e-7")]
         dt: Vec<f64>,
-        /// Integrators: velocity_verlet, symplectic_euler, velocity_verlet_predicted.
-        #[arg(long, value_delimiter = ',', default_value = "velocity_verlet,symplectic_euler,velocity_verlet_predicted")]
-        integrators: Vec<String>,
+        /// Integrators (the names of `simulation.integrator`).
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "velocity_verlet,symplectic_euler,velocity_verlet_predicted")]
+        integrators: Vec<IntegratorName>,
         /// Integrator of the reference run at the finest time step (default: the predicted
         /// velocity Verlet, second order with dashpots).
-        #[arg(long, default_value = "velocity_verlet_predicted")]
-        reference_integrator: String,
-        /// Pore solvers (saturated cases): explicit, implicit.
-        #[arg(long, value_delimiter = ',', default_value = "explicit,implicit")]
-        pore_solvers: Vec<String>,
+        #[arg(long, value_enum, default_value = "velocity_verlet_predicted")]
+        reference_integrator: IntegratorName,
+        /// Pore solvers (saturated cases; the names of `water.pore_solver`).
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "explicit,implicit")]
+        pore_solvers: Vec<PoreSolverName>,
         /// Pore rebuild intervals (steps, saturated cases).
         #[arg(long, value_delimiter = ',', default_value = "250,1000,4000")]
         rebuild_intervals: Vec<u64>,
@@ -138,28 +146,34 @@ enum Command {
     },
 }
 
+/// Settings given beside the case file.
+#[derive(clap::Args)]
+struct Settings {
+    /// Set a case key as if the file said so (KEY=VALUE, the value as TOML: `--set
+    /// motion.amplitude=3.0 --set water.permeability_open=3e4`); repeatable, later wins. An
+    /// error at the key names the setting.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+impl Settings {
+    fn overrides(&self) -> sandquake::Result<Vec<sandquake::case::Override>> {
+        self.set.iter().map(|s| sandquake::case::Override::parse(s)).collect()
+    }
+}
+
 /// How `run` and `resume` step: threads, progress, timings.
 #[derive(clap::Args)]
 struct Stepping {
     /// Worker threads (0: all cores). Results do not depend on it.
     #[arg(long, default_value_t = 1)]
     threads: usize,
-    /// No progress bar.
+    /// No progress bar and no notes of the preparation (warnings and the summary stay).
     #[arg(short, long)]
     quiet: bool,
     /// Print the wall time of each stage of the step at the end.
     #[arg(long)]
     timings: bool,
-}
-
-#[derive(serde::Deserialize)]
-struct IntegratorOnly {
-    integrator: sandquake::case::IntegratorName,
-}
-
-#[derive(serde::Deserialize)]
-struct SolverOnly {
-    pore_solver: sandquake::case::PoreSolverName,
 }
 
 /// The interrupt flag of `run` and `resume`: set by SIGINT, SIGTERM or SIGHUP (one handler per process,
@@ -207,33 +221,22 @@ where
         }
     };
     let result = match cli.command {
-        Command::Run { case, output, until, stepping: Stepping { threads, quiet, timings }, estimate_error, estimate_window, vtk, checkpoint_interval } => {
-            let opts = RunOptions { output, until, threads, quiet, summary: true, timings, estimate_error: estimate_error.then_some(estimate_window), checkpoint_interval };
-            match (run(&case, &opts, stop_flag()), vtk) {
-                (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
-                (r, _) => r.map(|_| ()),
-            }
+        Command::Run { case, output, until, stepping: Stepping { threads, quiet, timings }, settings, estimate_error, estimate_window, vtk, checkpoint_interval } => {
+            settings.overrides().and_then(|overrides| {
+                let opts = RunOptions { output, until, threads, overrides, timings, estimate_error: estimate_error.then_some(estimate_window), checkpoint_interval };
+                match (run(&case, &opts, stop_flag(), &mut Console::new(quiet)), vtk) {
+                    (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
+                    (r, _) => r.map(|_| ()),
+                }
+            })
         }
         Command::Resume { output, until, stepping: Stepping { threads, quiet, timings }, checkpoint_interval } => {
-            crate::resume(&output, &crate::ResumeOptions { until, threads, quiet, summary: true, timings, checkpoint_interval }, stop_flag()).map(|_| ())
+            crate::resume(&output, &crate::ResumeOptions { until, threads, timings, checkpoint_interval }, stop_flag(), &mut Console::new(quiet)).map(|_| ())
         }
         Command::Export { output, vtk } => export_vtk(&output, &vtk),
-        Command::Check { case } => check(&case).map(|text| print!("{text}")),
+        Command::Check { case, settings } => settings.overrides().and_then(|o| check(&case, &o)).map(|text| print!("{text}")),
         Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, output } => {
-            let parse = |what: &str, v: &str| -> sandquake::Result<String> {
-                Ok(format!("{what} = \"{v}\""))
-            };
-            let result = (|| -> sandquake::Result<()> {
-                let integrators = integrators
-                    .iter()
-                    .map(|s| parse("integrator", s).and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--integrators").map(|x| x.integrator)))
-                    .collect::<sandquake::Result<Vec<_>>>()?;
-                let reference_integrator = parse("integrator", &reference_integrator)
-                    .and_then(|t| sandquake::case::parse_toml::<IntegratorOnly>(&t, "--reference-integrator").map(|x| x.integrator))?;
-                let pore_solvers = pore_solvers
-                    .iter()
-                    .map(|s| parse("pore_solver", s).and_then(|t| sandquake::case::parse_toml::<SolverOnly>(&t, "--pore-solvers").map(|x| x.pore_solver)))
-                    .collect::<sandquake::Result<Vec<_>>>()?;
+            (|| -> sandquake::Result<()> {
                 let knobs = crate::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, reference_integrator };
                 let (rows, table) = crate::convergence::convergence(&case, &knobs)?;
                 print!("{table}");
@@ -241,8 +244,7 @@ where
                     .map_err(|e| sandquake::Error::Io { path: output.display().to_string(), message: e.to_string() })?;
                 eprintln!("wrote {}", output.display());
                 Ok(())
-            })();
-            result
+            })()
         }
         Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint, json } => {
             bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint })

@@ -2,11 +2,13 @@
 //! [`sandquake_run`]'s), as a library so tests can call them directly.
 
 pub mod command;
+pub mod console;
 
 use sandquake::case::Case;
-use sandquake::{bench_scene, Error, Simulation};
-use sandquake_io::{load_or_settle, preflight};
-pub use sandquake_run::{convergence, resume, run, settle_progress, ResumeOptions, RunOptions, RunReport};
+use sandquake::{generated_scene, Error, Simulation};
+use sandquake::timestep::LimitSource;
+use sandquake_io::preflight;
+pub use sandquake_run::{convergence, resume, run, ResumeOptions, RunOptions, RunReport};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -22,21 +24,22 @@ pub fn exit_code(e: &Error) -> u8 {
 }
 
 /// Validates a case (or a packing file); returns the scene summary and its time-step limits.
-pub fn check(path: &Path) -> sandquake::Result<String> {
+pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake::Result<String> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
     if is_packing_file(&text) {
+        if !overrides.is_empty() {
+            return Err(Error::InvalidArgument("--set applies to a case file, not to a packing file".into()));
+        }
         return check_packing(path, &text);
     }
     let mut o = String::new();
-    let case = Case::from_path(path)?;
-    // the scene's inputs (a motion record) are checked before the packing is settled
-    sandquake::scene::SceneSpec::from_case(&case)?;
-    let (packing, built) = load_or_settle(&case, 1, settle_progress(false))?;
-    let sim = Simulation::from_case(&case, &packing, 1)?;
+    let case = Case::from_path_with(path, overrides)?;
+    let mut console = console::Console::new(true);
+    let sandquake_run::Prepared { case, simulation: sim, settled_now, .. } = sandquake_run::prepare(case, 1, &mut console)?;
     let info = sim.info();
     let f = &case.file;
     let _ = writeln!(o, "case {}: ok", path.display());
-    let _ = writeln!(o, "  packing      {} ({}{})", case.packing.packing.name, case.packing_path.display(), if built { ", settled now" } else { ", cached" });
+    let _ = writeln!(o, "  packing      {} ({}{})", case.packing.packing.name, case.packing_path.display(), if settled_now { ", settled now" } else { ", cached" });
     let _ = writeln!(o, "  particles    {} grains, {} laminar wall, {} moving with the ground", info.n_free, info.n_wall, info.n_ground);
     let _ = writeln!(o, 
         "  contact law  normal {} (k {:e} N/m, stiffest branch {:e}), tangential {}, damping {} (eta_n {}, eta_t {})",
@@ -83,10 +86,13 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
     let _ = writeln!(o, "  time-step limits ({:?} integrator, damped):", f.simulation.integrator);
     for l in &info.limits {
         let mark = if l == &info.binding { "  <- binding" } else { "" };
-        if l.mass > 0.0 {
-            let _ = writeln!(o, "    {:<78} k {:>9.3e} N/m  m {:>9.3e} kg  c {:>9.3e} N s/m  dt_max {:>9.3e} s{mark}", l.name, l.stiffness, l.mass, l.damping, l.dt_max);
-        } else {
-            let _ = writeln!(o, "    {:<78} rate {:>9.3e} 1/s {:>42} dt_max {:>9.3e} s{mark}", l.name, l.stiffness, "", l.dt_max);
+        match l.source {
+            LimitSource::Spring { stiffness, mass, damping } => {
+                let _ = writeln!(o, "    {:<78} k {stiffness:>9.3e} N/m  m {mass:>9.3e} kg  c {damping:>9.3e} N s/m  dt_max {:>9.3e} s{mark}", l.name, l.dt_max);
+            }
+            LimitSource::Rate { rate } => {
+                let _ = writeln!(o, "    {:<78} rate {rate:>9.3e} 1/s {:>42} dt_max {:>9.3e} s{mark}", l.name, "", l.dt_max);
+            }
         }
     }
     let _ = writeln!(o, 
@@ -95,6 +101,9 @@ pub fn check(path: &Path) -> sandquake::Result<String> {
         if case.dt_fixed().is_some() { "given" } else { "auto" },
         info.dt / info.binding.dt_max
     );
+    if let Some(why) = &f.simulation.dt_reason {
+        let _ = writeln!(o, "  dt reason    {why}");
+    }
     let _ = writeln!(o, "  steps        {}", (f.simulation.duration / info.dt).round() as u64);
     let bytes = preflight::estimated_output_bytes(&case, f.simulation.duration);
     let _ = writeln!(o, "  checkpoints  up to {} more (two of the whole state: written when interrupted, and with --checkpoint-interval)", preflight::human_bytes(preflight::estimated_checkpoint_bytes(&case)));
@@ -275,35 +284,32 @@ impl BenchReport {
         l
     }
 
-    /// The same as one JSON object.
+    /// The same as one JSON object (a non-finite number is `null`).
     pub fn json(&self) -> String {
-        let stages: Vec<String> = self.stages.iter().map(|(n, t)| format!("\"{n}\": {t}")).collect();
-        let checkpoint = match &self.checkpoint {
-            Some(c) => format!(
-                ", \"checkpoint\": {{\"bytes\": {}, \"take_s\": {}, \"write_s\": {}, \"read_s\": {}, \"restore_s\": {}}}",
-                c.bytes, c.take_s, c.write_s, c.read_s, c.restore_s
-            ),
-            None => String::new(),
-        };
-        format!(
-            "{{\"particles\": {}, \"total_particles\": {}, \"scene\": \"{}\", \"threads\": {}, \"steps\": {}, \"wall_s\": {}, \"particle_steps_per_s\": {}, \"steps_per_s\": {}, \"contacts_per_grain\": {}, \"neighbor_rebuilds\": {}, \"pore_rebuilds\": {}, \"setup_s\": {}, \"peak_rss_bytes\": {}, \"bytes_per_particle\": {}, \"stage_wall_s\": {{{}}}{}}}",
-            self.particles,
-            self.total_particles,
-            if self.saturated { "saturated" } else { "dry" },
-            self.threads,
-            self.steps,
-            self.wall_s,
-            self.particle_steps_per_s,
-            self.steps_per_s,
-            self.contacts_per_grain,
-            self.neighbor_rebuilds,
-            self.pore_rebuilds,
-            self.setup_s,
-            self.peak_rss_bytes,
-            self.bytes_per_particle,
-            stages.join(", "),
-            checkpoint
-        )
+        let stages: serde_json::Map<String, serde_json::Value> = self.stages.iter().map(|(n, t)| (n.to_string(), (*t).into())).collect();
+        let mut v = serde_json::json!({
+            "particles": self.particles,
+            "total_particles": self.total_particles,
+            "scene": if self.saturated { "saturated" } else { "dry" },
+            "threads": self.threads,
+            "steps": self.steps,
+            "wall_s": self.wall_s,
+            "particle_steps_per_s": self.particle_steps_per_s,
+            "steps_per_s": self.steps_per_s,
+            "contacts_per_grain": self.contacts_per_grain,
+            "neighbor_rebuilds": self.neighbor_rebuilds,
+            "pore_rebuilds": self.pore_rebuilds,
+            "setup_s": self.setup_s,
+            "peak_rss_bytes": self.peak_rss_bytes,
+            "bytes_per_particle": self.bytes_per_particle,
+            "stage_wall_s": stages,
+        });
+        if let Some(c) = &self.checkpoint {
+            v["checkpoint"] = serde_json::json!({
+                "bytes": c.bytes, "take_s": c.take_s, "write_s": c.write_s, "read_s": c.read_s, "restore_s": c.restore_s,
+            });
+        }
+        v.to_string()
     }
 }
 
@@ -319,8 +325,8 @@ fn proc_status_bytes(field: &str) -> u64 {
 /// dropped, settled `settle_steps` dry, then shaken (saturated with `saturated`) for `steps`.
 pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     let setup = Instant::now();
-    let packing = bench_scene::deposit(o.particles, 12345);
-    let mut settle = Simulation::new(&packing, bench_scene::spec(false), o.threads)?;
+    let packing = generated_scene::deposit(o.particles, 12345);
+    let mut settle = Simulation::new(&packing, generated_scene::spec(false), o.threads)?;
     settle.step(o.settle_steps)?;
     let settled = settle.packing_state();
     drop(settle);
@@ -328,7 +334,7 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     // the peak from here on: Linux resets the process's high-water mark on "5" to clear_refs
     let _ = std::fs::write("/proc/self/clear_refs", "5");
     let rss_before = proc_status_bytes("VmRSS:");
-    let mut spec = if o.saturated { bench_scene::saturated_spec(true) } else { bench_scene::spec(true) };
+    let mut spec = if o.saturated { generated_scene::saturated_spec(true) } else { generated_scene::spec(true) };
     if let Some(w) = spec.water.as_mut() {
         w.flow_interval = o.flow_interval.max(1);
         if o.implicit {

@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 fn opts(out: &Path, until: f64, checkpoint_interval: Option<f64>) -> RunOptions {
-    RunOptions { output: Some(out.to_path_buf()), until: Some(until), threads: 1, quiet: true, checkpoint_interval, ..Default::default() }
+    RunOptions { output: Some(out.to_path_buf()), until: Some(until), threads: 1, checkpoint_interval, ..Default::default() }
 }
 
 #[test]
@@ -25,14 +25,14 @@ fn a_run_taken_further_by_resume_writes_the_file_of_the_run_made_at_once() {
     for name in ["case2.toml", "case1.toml"] {
         let dir = tempfile::tempdir().unwrap();
         let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
-        run(&case(name), &opts(&whole, 0.05, None), stop.clone()).unwrap();
-        run(&case(name), &opts(&part, 0.03055, Some(0.01)), stop.clone()).unwrap();
-        let report = resume(&part, &ResumeOptions { until: Some(0.05), threads: 2, quiet: true, ..Default::default() }, stop.clone()).unwrap();
+        run(&case(name), &opts(&whole, 0.05, None), stop.clone(), &mut sandquake_run::Silent).unwrap();
+        run(&case(name), &opts(&part, 0.03055, Some(0.01)), stop.clone(), &mut sandquake_run::Silent).unwrap();
+        let report = resume(&part, &ResumeOptions { until: Some(0.05), threads: 2, ..Default::default() }, stop.clone(), &mut sandquake_run::Silent).unwrap();
         assert_eq!(report.steps, 50_000);
         assert_eq!(status(&part), "complete");
         assert_same_output(&whole, &part);
         // it is complete: going on asks for a later time
-        let e = resume(&part, &ResumeOptions { quiet: true, ..Default::default() }, stop.clone()).unwrap_err().to_string();
+        let e = resume(&part, &ResumeOptions { ..Default::default() }, stop.clone(), &mut sandquake_run::Silent).unwrap_err().to_string();
         assert!(e.contains("nothing to do") && e.contains("--until"), "{e}");
     }
 }
@@ -42,8 +42,8 @@ fn a_file_without_a_checkpoint_is_refused_by_resume_with_what_to_do() {
     let stop = Arc::new(AtomicBool::new(false));
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.h5");
-    run(&case("case2.toml"), &opts(&out, 0.002, None), stop.clone()).unwrap();
-    let e = resume(&out, &ResumeOptions { until: Some(0.004), quiet: true, ..Default::default() }, stop).unwrap_err().to_string();
+    run(&case("case2.toml"), &opts(&out, 0.002, None), stop.clone(), &mut sandquake_run::Silent).unwrap();
+    let e = resume(&out, &ResumeOptions { until: Some(0.004), ..Default::default() }, stop, &mut sandquake_run::Silent).unwrap_err().to_string();
     assert!(e.contains("no checkpoint") && e.contains("--checkpoint-interval"), "{e}");
 }
 
@@ -62,11 +62,11 @@ fn a_run_the_guard_stopped_resumes_from_its_last_checkpoint_to_the_same_stop() {
     let (c, out) = (dir.path().join("guarded.toml"), dir.path().join("out.h5"));
     std::fs::write(&c, text).unwrap();
     let stop = Arc::new(AtomicBool::new(false));
-    let first = run(&c, &opts(&out, 0.05, Some(0.001)), stop.clone()).unwrap_err();
+    let first = run(&c, &opts(&out, 0.05, Some(0.001)), stop.clone(), &mut sandquake_run::Silent).unwrap_err();
     let sandquake::Error::BlowUp { step, .. } = first else { panic!("not stopped by the guard: {first}") };
     assert!(step > 4000, "stopped at step {step}, before the checkpoints");
     assert_eq!(status(&out), "blown_up");
-    let again = resume(&out, &ResumeOptions { quiet: true, threads: 2, ..Default::default() }, stop).unwrap_err();
+    let again = resume(&out, &ResumeOptions { threads: 2, ..Default::default() }, stop, &mut sandquake_run::Silent).unwrap_err();
     assert_eq!(again, first, "the resumed run stops where the run did, with the same diagnosis");
     assert_eq!(status(&out), "blown_up");
 }
@@ -78,13 +78,13 @@ fn a_resumed_run_that_finished_goes_further_from_its_end_not_from_its_old_checkp
     let stop = Arc::new(AtomicBool::new(true));
     let dir = tempfile::tempdir().unwrap();
     let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
-    let e = run(&case("case2.toml"), &opts(&part, 0.004, None), stop).unwrap_err();
+    let e = run(&case("case2.toml"), &opts(&part, 0.004, None), stop, &mut sandquake_run::Silent).unwrap_err();
     assert!(matches!(e, sandquake::Error::Interrupted { step: 0, .. }), "{e}");
     let go = Arc::new(AtomicBool::new(false));
-    resume(&part, &ResumeOptions { quiet: true, ..Default::default() }, go.clone()).unwrap();
-    let report = resume(&part, &ResumeOptions { until: Some(0.006), quiet: true, ..Default::default() }, go.clone()).unwrap();
+    resume(&part, &ResumeOptions { ..Default::default() }, go.clone(), &mut sandquake_run::Silent).unwrap();
+    let report = resume(&part, &ResumeOptions { until: Some(0.006), ..Default::default() }, go.clone(), &mut sandquake_run::Silent).unwrap();
     assert_eq!(report.steps, 6000);
-    run(&case("case2.toml"), &opts(&whole, 0.006, None), go).unwrap();
+    run(&case("case2.toml"), &opts(&whole, 0.006, None), go, &mut sandquake_run::Silent).unwrap();
     assert_same_output(&whole, &part);
 }
 
@@ -93,8 +93,8 @@ fn a_torn_latest_checkpoint_is_passed_over_for_the_one_before() {
     let stop = Arc::new(AtomicBool::new(false));
     let dir = tempfile::tempdir().unwrap();
     let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
-    run(&case("case2.toml"), &opts(&whole, 0.005, None), stop.clone()).unwrap();
-    run(&case("case2.toml"), &opts(&part, 0.003, Some(0.001)), stop.clone()).unwrap();
+    run(&case("case2.toml"), &opts(&whole, 0.005, None), stop.clone(), &mut sandquake_run::Silent).unwrap();
+    run(&case("case2.toml"), &opts(&part, 0.003, Some(0.001)), stop.clone(), &mut sandquake_run::Silent).unwrap();
     {
         // the latest slot (the end, step 3000) damaged in its middle, as a torn write leaves it
         let f = hdf5::File::open_rw(&part).unwrap();
@@ -107,7 +107,7 @@ fn a_torn_latest_checkpoint_is_passed_over_for_the_one_before() {
         bytes[mid] ^= 0xff;
         ds.write_raw(&bytes).unwrap();
     }
-    let report = resume(&part, &ResumeOptions { until: Some(0.005), quiet: true, ..Default::default() }, stop).unwrap();
+    let report = resume(&part, &ResumeOptions { until: Some(0.005), ..Default::default() }, stop, &mut sandquake_run::Silent).unwrap();
     assert_eq!(report.steps, 5000);
     assert_same_output(&whole, &part);
     // and the file's checkpoint is the end's again, whole
@@ -124,13 +124,13 @@ fn the_space_resume_asks_for_is_what_the_rest_of_the_run_writes() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out.h5");
         let stop = Arc::new(AtomicBool::new(stop_at_start));
-        let _ = run(&case("case2.toml"), &opts(&out, first, Some(0.005)), stop);
+        let _ = run(&case("case2.toml"), &opts(&out, first, Some(0.005)), stop, &mut sandquake_run::Silent);
         let stored = sandquake_io::checkpoint::read_file(&out).unwrap();
         let steps_left = 40_000 - stored.step;
         // case 2: series every 0.1 ms (100 steps), snapshots every 10 ms
         let estimate = sandquake_io::checkpoint::rest_bytes(&out, steps_left / 100 + 1, steps_left / 10_000 + 1, stored.state.len()).unwrap() as f64;
         let before = std::fs::metadata(&out).unwrap().len() as f64;
-        resume(&out, &ResumeOptions { until: Some(0.04), quiet: true, ..Default::default() }, Arc::new(AtomicBool::new(false))).unwrap();
+        resume(&out, &ResumeOptions { until: Some(0.04), ..Default::default() }, Arc::new(AtomicBool::new(false)), &mut sandquake_run::Silent).unwrap();
         let grown = std::fs::metadata(&out).unwrap().len() as f64 - before;
         eprintln!("from step {}: estimate {estimate:.0} bytes, grown {grown:.0} ({:.2})", stored.step, estimate / grown);
         assert!(estimate > 0.5 * grown && estimate < 2.0 * grown, "from step {}: estimate {estimate:.0} bytes, grown {grown:.0}", stored.step);

@@ -6,7 +6,7 @@
 //! read.
 
 use crate::{io_err, scalar_attr};
-use sandquake::checkpoint::unseal;
+use sandquake::codec::unseal;
 use sandquake::{Error, Result};
 use std::path::Path;
 

@@ -104,12 +104,14 @@ fn append_blocks<'a>(g: &hdf5::Group, name: &str, n: usize, blocks: impl Iterato
 
 impl OutputWriter {
     /// Creates (truncates) the output file and writes the run's metadata.
-    pub fn create(path: &Path, case_toml: &str, sim: &Simulation) -> Result<Self> {
+    pub fn create(path: &Path, case: &sandquake::case::Case, sim: &Simulation) -> Result<Self> {
         let _writing = crate::Writing::start();
         let e = |err| io_err(path, err);
         let file = hdf5::File::create(path).map_err(e)?;
         (|| -> hdf5::Result<()> {
-            string_attr(&file, "case_toml", case_toml)?;
+            string_attr(&file, "case_toml", &case.text)?;
+            let overrides: Vec<String> = case.overrides.iter().map(|o| format!("{}={}", o.key, o.value)).collect();
+            string_attr(&file, "case_overrides", &overrides.join("\n"))?;
             string_attr(&file, "sandquake_version", sandquake::VERSION)?;
             string_attr(&file, "status", RunStatus::Running.label())?;
             f64_attr(&file, "dt", sim.dt())?;

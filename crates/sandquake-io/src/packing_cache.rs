@@ -82,7 +82,7 @@ pub fn load_or_settle(case: &Case, threads: usize, progress: impl FnMut(f64, f64
             }
         }
     }
-    let state = packing::settle(&case.packing, threads, progress)?;
+    let state = sandquake::settle::settle(&case.packing, threads, progress)?;
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::Io { path: dir.display().to_string(), message: format!("cannot create cache directory: {e}") })?;

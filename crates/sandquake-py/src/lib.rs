@@ -9,11 +9,11 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::PyType;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sandquake::case::{parse_case_file, Case};
+use sandquake::case::{parse_case_file_with, Case, Override};
 use sandquake::packing::{PackingState, Role};
 use sandquake::scene::SceneSpec;
 use sandquake::{Error, Vec2};
-use std::path::Path;
+use std::path::PathBuf;
 
 create_exception!(_native, SandquakeError, PyException, "Base class of sandquake's errors.");
 create_exception!(_native, CaseError, SandquakeError, "A case file or setting is malformed or out of range (names the file and key).");
@@ -86,6 +86,29 @@ fn read_vec2(a: &PyReadonlyArray2<f64>, what: &str) -> PyResult<Vec<Vec2>> {
     Ok((0..shape[0]).map(|i| Vec2::new(v[[i, 0]], v[[i, 1]])).collect())
 }
 
+/// The overrides Python passes (dotted key, TOML value text) as the core's.
+fn parse_overrides(overrides: &[(String, String)]) -> PyResult<Vec<Override>> {
+    overrides.iter().map(|(k, v)| Override::new(k, v)).collect::<sandquake::Result<_>>().map_err(to_py)
+}
+
+/// Each of `lines` as a `UserWarning` (what the CLI prints as "warning: ...").
+fn warn_all(py: Python<'_>, lines: &[String]) -> PyResult<()> {
+    for line in lines {
+        let msg = std::ffi::CString::new(line.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+    }
+    Ok(())
+}
+
+/// A case prepared by the one preparation path ([`sandquake_run::prepare`]), with the warnings
+/// it raised.
+fn prepared(case: Case, threads: usize) -> sandquake::Result<(Simulation, Vec<String>)> {
+    let mut warnings = sandquake_run::Warnings::default();
+    let duration = case.file.simulation.duration;
+    let p = sandquake_run::prepare(case, threads, &mut warnings)?;
+    Ok((Simulation { inner: p.simulation, duration }, warnings.0))
+}
+
 /// A running scene.
 #[pyclass(module = "sandquake._native")]
 struct Simulation {
@@ -96,44 +119,52 @@ struct Simulation {
 
 #[pymethods]
 impl Simulation {
-    /// A simulation of a case file (its packing is settled and cached on first use).
+    /// A simulation of a case file (its packing is settled and cached on first use), with
+    /// `overrides` (dotted key -> TOML value text) applied to the file first.
     #[staticmethod]
-    #[pyo3(signature = (path, threads = 1))]
-    fn from_case(py: Python<'_>, path: &str, threads: usize) -> PyResult<Self> {
-        py.detach(|| {
-            let case = Case::from_path(Path::new(path))?;
-            let (packing, _) = sandquake_io::load_or_settle(&case, threads, |_, _| {})?;
-            let inner = sandquake::Simulation::from_case(&case, &packing, threads)?;
-            Ok(Self { inner, duration: case.file.simulation.duration })
-        })
-        .map_err(to_py)
+    #[pyo3(signature = (path, threads = 1, overrides = Vec::new()))]
+    fn from_case(py: Python<'_>, path: PathBuf, threads: usize, overrides: Vec<(String, String)>) -> PyResult<Self> {
+        let overrides = parse_overrides(&overrides)?;
+        let (sim, warnings) = py
+            .detach(|| {
+                let case = Case::from_path_with(&path, &overrides)?;
+                prepared(case, threads)
+            })
+            .map_err(to_py)?;
+        warn_all(py, &warnings)?;
+        Ok(sim)
     }
 
     /// A simulation of case text; relative paths resolve against `base_dir`.
     #[staticmethod]
-    #[pyo3(signature = (text, base_dir = ".", threads = 1))]
-    fn from_toml(py: Python<'_>, text: &str, base_dir: &str, threads: usize) -> PyResult<Self> {
-        py.detach(|| {
-            let case = Case::from_toml(text, "<toml>", Path::new(base_dir))?;
-            let (packing, _) = sandquake_io::load_or_settle(&case, threads, |_, _| {})?;
-            let inner = sandquake::Simulation::from_case(&case, &packing, threads)?;
-            Ok(Self { inner, duration: case.file.simulation.duration })
-        })
-        .map_err(to_py)
+    #[pyo3(signature = (text, base_dir = PathBuf::from("."), threads = 1, overrides = Vec::new()))]
+    fn from_toml(py: Python<'_>, text: &str, base_dir: PathBuf, threads: usize, overrides: Vec<(String, String)>) -> PyResult<Self> {
+        let overrides = parse_overrides(&overrides)?;
+        let (sim, warnings) = py
+            .detach(|| {
+                let case = Case::from_toml_with(text, "<toml>", &base_dir, &overrides)?;
+                prepared(case, threads)
+            })
+            .map_err(to_py)?;
+        warn_all(py, &warnings)?;
+        Ok(sim)
     }
 
     /// A scene from arrays: positions (N, 2) m, radii (N,) m, kinds (N,) 0 grain / 1 laminar
     /// wall / 2 bottom (moves with the ground), sorted in that order; `case_toml` is a case
     /// without a [packing] section.
     #[staticmethod]
-    #[pyo3(signature = (positions, radii, kinds, case_toml, base_dir = ".", threads = 1))]
+    #[pyo3(signature = (positions, radii, kinds, case_toml, base_dir = PathBuf::from("."), threads = 1, overrides = Vec::new()))]
+    #[allow(clippy::too_many_arguments)]
     fn from_arrays(
+        py: Python<'_>,
         positions: PyReadonlyArray2<f64>,
         radii: PyReadonlyArray1<f64>,
         kinds: PyReadonlyArray1<u8>,
         case_toml: &str,
-        base_dir: &str,
+        base_dir: PathBuf,
         threads: usize,
+        overrides: Vec<(String, String)>,
     ) -> PyResult<Self> {
         let position = read_vec2(&positions, "positions")?;
         let radius: Vec<f64> = radii.as_array().to_vec();
@@ -150,12 +181,21 @@ impl Simulation {
                 role.len()
             )));
         }
-        let file = parse_case_file(case_toml, "<case_toml>").map_err(to_py)?;
-        let spec = SceneSpec::from_case_file(&file, Path::new(base_dir), "<case_toml>").map_err(to_py)?;
+        let overrides = parse_overrides(&overrides)?;
+        let file = parse_case_file_with(case_toml, "<case_toml>", &overrides).map_err(to_py)?;
+        let spec = SceneSpec::from_case_file(&file, &base_dir, "<case_toml>").map_err(to_py)?;
         let n = position.len();
         let state = PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role };
-        let inner = sandquake::Simulation::prepared(&state, spec, threads).map_err(to_py)?;
-        Ok(Self { inner, duration: file.simulation.duration })
+        // the preparation phase relaxes the packing: the GIL is released through it
+        let (sim, warnings) = py
+            .detach(|| {
+                let (_, inner) = sandquake_run::prepare::started(&state, spec, threads)?;
+                let warnings = inner.info().warnings.clone();
+                Ok((Self { inner, duration: file.simulation.duration }, warnings))
+            })
+            .map_err(to_py)?;
+        warn_all(py, &warnings)?;
+        Ok(sim)
     }
 
     /// Advances `n` steps with the GIL released, in chunks of at most 10,000 steps between
@@ -392,11 +432,11 @@ impl Simulation {
     /// comments; the first other line names the columns): `time_column` in s, and
     /// `acceleration_column` times `scale` in m/s^2 (9.81 for a record in g, 0.01 in gal).
     #[pyo3(signature = (path, time_column, acceleration_column, scale = 1.0, start = None, taper = 0.0))]
-    fn set_record_motion_csv(&mut self, path: &str, time_column: &str, acceleration_column: &str, scale: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
+    fn set_record_motion_csv(&mut self, path: PathBuf, time_column: &str, acceleration_column: &str, scale: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
         if !(scale.is_finite() && scale != 0.0) {
             return Err(argument_error(format!("scale must be a finite, non-zero factor to m/s^2, got {scale}")));
         }
-        let (t, a) = sandquake::ground_motion::read_csv_columns(Path::new(path), time_column, acceleration_column).map_err(to_py)?;
+        let (t, a) = sandquake::ground_motion::read_csv_columns(&path, time_column, acceleration_column).map_err(to_py)?;
         let a: Vec<f64> = a.iter().map(|v| v * scale).collect();
         let start = start.unwrap_or(self.inner.time());
         let motion = sandquake::ground_motion::GroundMotion::from_record(&t, &a, start, taper).map_err(to_py)?;
@@ -405,10 +445,10 @@ impl Simulation {
     }
     /// Saves the whole state to `path` (an HDF5 file holding one checkpoint, written beside it
     /// and moved into place): `Simulation.load(path)` goes on from it bit for bit.
-    fn save(&self, py: Python<'_>, path: &str) -> PyResult<()> {
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         py.detach(|| {
             let bytes = self.inner.checkpoint()?;
-            sandquake_io::checkpoint::save_file(Path::new(path), &bytes, self.inner.steps(), self.inner.time(), Some(self.duration))
+            sandquake_io::checkpoint::save_file(&path, &bytes, self.inner.steps(), self.inner.time(), Some(self.duration))
         })
         .map_err(to_py)
     }
@@ -417,22 +457,20 @@ impl Simulation {
     /// checkpoint; on `threads` threads (the results do not depend on it).
     #[staticmethod]
     #[pyo3(signature = (path, threads = 1))]
-    fn load(py: Python<'_>, path: &str, threads: usize) -> PyResult<Self> {
+    fn load(py: Python<'_>, path: PathBuf, threads: usize) -> PyResult<Self> {
         let (sim, skipped) = py
             .detach(|| {
-                let stored = sandquake_io::checkpoint::read_file(Path::new(path))?;
+                let stored = sandquake_io::checkpoint::read_file(&path)?;
                 let inner = sandquake::Simulation::restore(&stored.state, threads)?;
                 let duration = match stored.duration {
                     Some(d) => d,
-                    None => sandquake_run::planned_end(&stored.run, Path::new(path), inner.dt())?,
+                    None => sandquake_run::planned_end(&stored.run, &path, inner.dt())?,
                 };
                 Ok((Self { inner, duration }, stored.skipped))
             })
             .map_err(to_py)?;
-        for why in skipped {
-            let msg = std::ffi::CString::new(format!("{path}: a later checkpoint is passed over: {why}")).unwrap_or_default();
-            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
-        }
+        let skipped: Vec<String> = skipped.iter().map(|why| format!("{}: a later checkpoint is passed over: {why}", path.display())).collect();
+        warn_all(py, &skipped)?;
         Ok(sim)
     }
 
@@ -446,12 +484,19 @@ impl Simulation {
 /// thread, holding the GIL between naps, sees Python's signals; the run stops between two
 /// output intervals, with a checkpoint written and the file marked interrupted, and the
 /// KeyboardInterrupt is raised.
-fn interruptible(py: Python<'_>, work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static) -> PyResult<()> {
+fn interruptible(
+    py: Python<'_>,
+    work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>, &mut sandquake_run::Warnings) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static,
+) -> PyResult<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    let run = std::thread::spawn(move || work(flag));
+    let run = std::thread::spawn(move || {
+        let mut warnings = sandquake_run::Warnings::default();
+        let r = work(flag, &mut warnings);
+        (r, warnings.0)
+    });
     let mut interrupt = None;
     while !run.is_finished() {
         py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
@@ -462,7 +507,8 @@ fn interruptible(py: Python<'_>, work: impl FnOnce(std::sync::Arc<std::sync::ato
             }
         }
     }
-    let result = run.join().map_err(|_| PyRuntimeError::new_err("the run's thread panicked"))?;
+    let (result, warnings) = run.join().map_err(|_| PyRuntimeError::new_err("the run's thread panicked"))?;
+    warn_all(py, &warnings)?;
     match (interrupt, result) {
         (Some(e), _) => Err(e),
         (None, r) => r.map(|_| ()).map_err(to_py),
@@ -474,21 +520,20 @@ fn interruptible(py: Python<'_>, work: impl FnOnce(std::sync::Arc<std::sync::ato
 /// Ctrl-C stops it between two output intervals, with a checkpoint written and the file marked
 /// interrupted, and raises KeyboardInterrupt; `resume_run` goes on.
 #[pyfunction]
-#[pyo3(signature = (path, output, until = None, threads = 1, checkpoint_interval = None))]
-fn run_case(py: Python<'_>, path: &str, output: &str, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>) -> PyResult<()> {
-    let opts = sandquake_run::RunOptions { output: Some(output.into()), until, threads, quiet: true, summary: false, timings: false, estimate_error: None, checkpoint_interval };
-    let path = path.to_string();
-    interruptible(py, move |stop| sandquake_run::run(Path::new(&path), &opts, stop))
+#[pyo3(signature = (path, output, until = None, threads = 1, checkpoint_interval = None, overrides = Vec::new()))]
+fn run_case(py: Python<'_>, path: PathBuf, output: PathBuf, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>, overrides: Vec<(String, String)>) -> PyResult<()> {
+    let overrides = parse_overrides(&overrides)?;
+    let opts = sandquake_run::RunOptions { output: Some(output), until, threads, overrides, timings: false, estimate_error: None, checkpoint_interval };
+    interruptible(py, move |stop, observer| sandquake_run::run(&path, &opts, stop, observer))
 }
 
 /// Goes on with the run whose output is `output` from its latest checkpoint, in the same file,
 /// exactly as `sandquake resume` does (to `until` s, default where the run was to end).
 #[pyfunction]
 #[pyo3(signature = (output, until = None, threads = 1, checkpoint_interval = None))]
-fn resume_run(py: Python<'_>, output: &str, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>) -> PyResult<()> {
-    let opts = sandquake_run::ResumeOptions { until, threads, quiet: true, summary: false, timings: false, checkpoint_interval };
-    let output = output.to_string();
-    interruptible(py, move |stop| sandquake_run::resume(Path::new(&output), &opts, stop))
+fn resume_run(py: Python<'_>, output: PathBuf, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>) -> PyResult<()> {
+    let opts = sandquake_run::ResumeOptions { until, threads, timings: false, checkpoint_interval };
+    interruptible(py, move |stop, observer| sandquake_run::resume(&output, &opts, stop, observer))
 }
 
 /// The `sandquake` command (`args` as on the command line, the program's name first); returns

@@ -15,7 +15,6 @@ use sandquake::packing::{PackingState, Role};
 use sandquake::scene::SceneSpec;
 use sandquake::simulation::Start;
 use sandquake::{Error, Result, Simulation, Vec2};
-use sandquake_io::load_or_settle;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -101,7 +100,7 @@ fn run_variant(case: &Case, start: &Start<'_>, v: &Variant, horizon: f64, sample
             w.flow_interval = f;
         }
     }
-    let mut sim = Simulation::with_carried(&start.packing, start.carried.as_ref(), spec, 1)?;
+    let mut sim = Simulation::new(start, spec, 1)?;
     let per_sample = (sample_interval / v.dt).round() as u64;
     if per_sample == 0 || ((per_sample as f64) * v.dt - sample_interval).abs() > 1e-9 * sample_interval {
         return Err(Error::InvalidArgument(format!("dt {:e} s must divide the sample interval {:e} s", v.dt, sample_interval)));
@@ -135,16 +134,6 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
     } else {
         (s / n as f64).sqrt()
     }
-}
-
-/// The state every variant starts from: the case's settled packing, relaxed once (under
-/// buoyant weight when saturated, or into equilibrium under the case's law with a `[start]`
-/// section) at the case's own dt, so that the errors measure the shaking run only, not the
-/// divergence of the relaxation run at different steps.
-fn start_state(case: &Case) -> Result<Start<'static>> {
-    let (settled, _) = load_or_settle(case, 1, |_, _| {})?;
-    let spec = SceneSpec::from_case(case)?;
-    Ok(sandquake::simulation::start_state(&settled, &spec, 1)?.into_owned())
 }
 
 /// Mean radius and number of the free grains.
@@ -226,8 +215,11 @@ pub fn estimate_error(case: &Case, start: &Start<'_>, dt: f64, window: f64) -> R
 
 /// Runs every variant; returns the rows and a printable table.
 pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
-    let case = Case::from_path(path)?;
-    let packing = start_state(&case)?;
+    // The state every variant starts from: the case's settled packing, relaxed once (under
+    // buoyant weight when saturated, or into equilibrium under the case's law with a `[start]`
+    // section) at the case's own dt, so that the errors measure the shaking run only, not the
+    // divergence of the relaxation run at different steps.
+    let crate::Prepared { case, start: packing, .. } = crate::prepare(Case::from_path(path)?, 1, &mut crate::Silent)?;
     let until = knobs.until.unwrap_or(case.file.simulation.duration);
     let base_dt = case.dt_fixed().ok_or_else(|| Error::InvalidArgument("convergence needs a case with a fixed dt".into()))?;
     let mut variants = Vec::new();

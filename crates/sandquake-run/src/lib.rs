@@ -5,14 +5,16 @@
 //! CLI (`sandquake run`) and the Python package (`sandquake.run_case`) both call [`run`].
 
 pub mod convergence;
+pub mod observer;
+pub mod prepare;
 
-use indicatif::{ProgressBar, ProgressStyle};
+pub use observer::{Observer, Silent, Warnings};
+pub use prepare::{prepare, Prepared};
+
 use sandquake::case::Case;
 use sandquake::layers::LayerGrid;
-use sandquake::scene::SceneSpec;
-use sandquake::simulation::Start;
 use sandquake::{Error, Simulation};
-use sandquake_io::{load_or_settle, preflight, OutputWriter, RunStatus};
+use sandquake_io::{preflight, OutputWriter, RunStatus};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -27,11 +29,9 @@ pub struct RunOptions {
     pub until: Option<f64>,
     /// Worker threads (0: all cores).
     pub threads: usize,
-    /// No progress bar and no settling messages.
-    pub quiet: bool,
-    /// Print the end-of-run summary (status, speed, energy and water balance, timings) to
-    /// stderr: the CLI does, the Python package does not.
-    pub summary: bool,
+    /// Settings applied to the case file before it is read (`--set KEY=VALUE`).
+    pub overrides: Vec<sandquake::case::Override>,
+    /// Time each stage (reported in the summary).
     pub timings: bool,
     /// After the run, estimate its time-discretisation error by a shadow run at dt/2 over
     /// this early window, s (clipped to the run's length).
@@ -48,51 +48,6 @@ pub struct RunReport {
     pub steps: u64,
     pub wall_time_s: f64,
     pub particle_steps_per_s: f64,
-}
-
-pub fn settle_progress(quiet: bool) -> impl FnMut(f64, f64) {
-    let mut last = Instant::now();
-    move |t, rms| {
-        if !quiet && last.elapsed().as_secs_f64() > 1.0 {
-            eprintln!("  settling packing: t = {t:.3} s, rms speed {rms:.2e} m/s");
-            last = Instant::now();
-        }
-    }
-}
-
-/// The case, its settled packing (loaded or settled and cached) and its simulation at t = 0.
-pub fn prepare(path: &Path, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Simulation)> {
-    let (case, packing, _, sim) = prepare_start(Case::from_path(path)?, threads, quiet)?;
-    Ok((case, packing, sim))
-}
-
-/// [`prepare`], with the start the simulation was built from (the packing relaxed and its
-/// contact histories, when the case relaxes before t = 0).
-fn prepare_start(case: Case, threads: usize, quiet: bool) -> sandquake::Result<(Case, sandquake::packing::PackingState, Start<'static>, Simulation)> {
-    if !quiet {
-        eprintln!("packing {} ({})", case.packing.packing.name, case.packing_path.display());
-    }
-    // the scene's inputs (a motion record) are read and checked before the packing is settled
-    let spec = SceneSpec::from_case(&case)?;
-    let (packing, built) = load_or_settle(&case, threads, settle_progress(quiet))?;
-    if built && !quiet {
-        eprintln!("  settled and cached");
-    }
-    let start = sandquake::simulation::start_state(&packing, &spec, threads)?.into_owned();
-    let sim = Simulation::from_start(&start, spec, threads)?;
-    if !quiet {
-        report_start(&sim);
-    }
-    Ok((case, packing, start, sim))
-}
-
-/// Prints how the run starts: its relaxation and its unbalanced force at t = 0.
-fn report_start(sim: &Simulation) {
-    let info = sim.info();
-    if info.relaxed_for > 0.0 {
-        eprintln!("  relaxed {:.4} s before t = 0 (no shaking)", info.relaxed_for);
-    }
-    eprintln!("  unbalanced force at t = 0: {:.3e} (mean net force on a grain / mean contact force)", info.start_unbalanced_force);
 }
 
 /// What a run's loop needs to go on from a checkpoint, kept with it: its plan (steps, intervals,
@@ -122,7 +77,7 @@ impl RunPlan {
 
     /// The plan the sealed `run` blob of a checkpoint in `file` holds.
     fn from_sealed(run: &[u8], file: &Path) -> sandquake::Result<Self> {
-        sandquake::checkpoint::from_cbor(sandquake::checkpoint::unseal(run)?, "the run's plan").map_err(|e| {
+        sandquake::codec::from_cbor(sandquake::codec::unseal(run)?, "the run's plan").map_err(|e| {
             Error::Checkpoint(format!("{}: the run's plan does not fit this build's run driver ({e}); resume with the build that wrote it", file.display()))
         })
     }
@@ -148,11 +103,11 @@ fn checkpoint_steps(interval: Option<f64>, dt: f64) -> sandquake::Result<Option<
 /// Runs a case and writes its output; the interrupt flag is checked between output intervals.
 /// An interrupted run writes a checkpoint first, and with `checkpoint_interval` one is written
 /// every so often and at the end: [`resume`] goes on from the latest.
-pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
-    let RunOptions { output, until, threads, quiet, summary, timings, estimate_error, checkpoint_interval } = opts.clone();
+pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>, observer: &mut dyn Observer) -> sandquake::Result<RunReport> {
+    let RunOptions { output, until, threads, overrides, timings, estimate_error, checkpoint_interval } = opts.clone();
     // Everything is validated before the output file is touched, so a bad case loses nothing;
     // the output path and the disk's space before the packing is settled.
-    let case = Case::from_path(path)?;
+    let case = Case::from_path_with(path, &overrides)?;
     let duration = until.unwrap_or(case.file.simulation.duration);
     if !(duration > 0.0) {
         return Err(Error::InvalidArgument(format!("--until must be a positive time in s, got {duration}")));
@@ -161,10 +116,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
     let out = output.unwrap_or_else(|| PathBuf::from(format!("{}.h5", path.file_stem().and_then(|s| s.to_str()).unwrap_or("out"))));
     preflight::check_output_path(&out)?;
     preflight::check_output_space(&out, preflight::estimated_output_bytes(&case, duration) + preflight::estimated_checkpoint_bytes(&case))?;
-    let (case, _, start, mut sim) = prepare_start(case, threads, quiet)?;
-    for w in &sim.info().warnings {
-        eprintln!("warning: {w}");
-    }
+    let Prepared { case, start, simulation: mut sim, .. } = prepare(case, threads, observer)?;
     if timings {
         sim.enable_timings();
     }
@@ -185,13 +137,13 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
         snapshots: 0,
         wall_before: 0.0,
     };
-    let mut writer = OutputWriter::create(&out, &case.text, &sim)?;
+    let mut writer = OutputWriter::create(&out, &case, &sim)?;
     if let Some(grid) = &plan.layers {
         writer.add_layers(grid, sim.pores().is_some())?;
     }
     push_sample(&mut writer, &sim, &plan)?;
     writer.write_snapshot(&sim)?;
-    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, quiet)?;
+    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, observer)?;
     // The error estimate runs after the output is complete, so an interrupt or a failure in it
     // loses nothing of the run; a blown-up run gets none.
     let estimate = match (estimate_error, &status, &start) {
@@ -202,13 +154,13 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>) -> sandquake::
             }
             Err(e) => {
                 // the run itself is complete and written: a failed estimate is reported, not fatal
-                eprintln!("warning: no error estimate: {e}");
+                observer.warning(&format!("no error estimate: {e}"));
                 None
             }
         },
         _ => None,
     };
-    end_run(&sim, status, error, wall, &out, summary, estimate.as_ref())
+    end_run(&sim, status, error, wall, &out, estimate.as_ref(), observer)
 }
 
 /// Options of `sandquake resume`.
@@ -218,8 +170,7 @@ pub struct ResumeOptions {
     pub until: Option<f64>,
     /// Worker threads (0: all cores); the results do not depend on it.
     pub threads: usize,
-    pub quiet: bool,
-    pub summary: bool,
+    /// Time each stage (reported in the summary).
     pub timings: bool,
     /// A new checkpoint interval, s (default: the run's own).
     pub checkpoint_interval: Option<f64>,
@@ -228,13 +179,13 @@ pub struct ResumeOptions {
 /// Goes on with the run whose output is `out` from its latest checkpoint, in the same file: its
 /// series and snapshots are cut back to where the checkpoint was taken, and the run goes on to
 /// its end (or `until`) as if never stopped: the same numbers, bit for bit.
-pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandquake::Result<RunReport> {
-    let ResumeOptions { until, threads, quiet, summary, timings, checkpoint_interval } = opts.clone();
+pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>, observer: &mut dyn Observer) -> sandquake::Result<RunReport> {
+    let ResumeOptions { until, threads, timings, checkpoint_interval } = opts.clone();
     let checkpoint_interval = positive_time("--checkpoint-interval", checkpoint_interval)?;
     let until = positive_time("--until", until)?;
     let stored = sandquake_io::checkpoint::read_file(out)?;
     for why in &stored.skipped {
-        eprintln!("warning: {}: a later checkpoint is passed over: {why}", out.display());
+        observer.warning(&format!("{}: a later checkpoint is passed over: {why}", out.display()));
     }
     if stored.run.is_empty() {
         return Err(Error::Checkpoint(format!(
@@ -266,17 +217,15 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>) -> sandqu
     let rows = rest_steps / plan.series_every + 1;
     let snapshots = rest_steps / plan.snapshot_every + 1;
     preflight::check_output_space(out, sandquake_io::checkpoint::rest_bytes(out, rows, snapshots, stored.state.len())?)?;
-    if !quiet {
-        eprintln!("resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s", out.display(), sim.time(), sim.steps(), plan.total as f64 * dt);
-    }
+    observer.note(&format!("resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s", out.display(), sim.time(), sim.steps(), plan.total as f64 * dt));
     if timings {
         sim.enable_timings();
     }
     let mut writer = OutputWriter::reopen(out, plan.rows, plan.snapshots, plan.layers.as_ref().map_or(0, |g| g.len()), sim.threads())?;
     // a later slot (passed over) must not stay the one the next checkpoint keeps
     writer.drop_checkpoints_after(stored.step)?;
-    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, quiet)?;
-    end_run(&sim, status, error, wall, out, summary, None)
+    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, observer)?;
+    end_run(&sim, status, error, wall, out, None, observer)
 }
 
 /// Where the run a sealed plan (`run`, of a checkpoint in `file`) belongs to ends, s, at time
@@ -298,7 +247,7 @@ fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunP
     plan.rows = rows;
     plan.snapshots = snapshots;
     plan.wall_before = wall;
-    let run = sandquake::checkpoint::seal(sandquake::checkpoint::to_cbor(plan)?);
+    let run = sandquake::codec::seal(sandquake::codec::to_cbor(plan)?);
     // a second signal waits for the whole checkpoint, its encoding too
     let _writing = sandquake_io::Writing::start();
     writer.write_checkpoint(&sim.checkpoint()?, &run, sim.steps(), sim.time())
@@ -308,14 +257,9 @@ fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunP
 /// checks the stop flag between intervals (an interrupted run writes a checkpoint and stops).
 /// Ends with the last snapshot and the end-of-run attributes written; returns the status, the
 /// error (a blow-up) and the run's wall time, s (with the time before its checkpoint).
-fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, stop: &AtomicBool, quiet: bool) -> sandquake::Result<(RunStatus, Option<Error>, f64)> {
+fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, stop: &AtomicBool, observer: &mut dyn Observer) -> sandquake::Result<(RunStatus, Option<Error>, f64)> {
     let total = plan.total;
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  t = {msg}  {per_sec}  ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_position(sim.steps());
+    observer.stepping(sim.steps(), total);
     let started = Instant::now();
     let wall_before = plan.wall_before;
     let wall = |t: &Instant| wall_before + t.elapsed().as_secs_f64();
@@ -350,8 +294,7 @@ fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, st
         if plan.checkpoint_every.is_some_and(|c| s % c == 0) && s != total {
             write_checkpoint(sim, writer, plan, writer.rows(), writer.snapshots(), wall(&started))?;
         }
-        bar.set_position(s);
-        bar.set_message(format!("{:.4} s", sim.time()));
+        observer.progress(s, sim.time());
     }
     writer.write_snapshot(sim)?;
     // A complete run can be taken further (`resume --until`): its checkpoint goes with the
@@ -366,17 +309,15 @@ fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, st
     }
     let wall = wall(&started);
     writer.finish(sim, &status, wall)?;
-    bar.finish_and_clear();
+    observer.stepped();
     Ok((status, error, wall))
 }
 
 /// The end of `run` and `resume`: the summary, and the outcome as a report or an error.
-fn end_run(sim: &Simulation, status: RunStatus, error: Option<Error>, wall: f64, out: &Path, summary: bool, estimate: Option<&convergence::ErrorEstimate>) -> sandquake::Result<RunReport> {
+fn end_run(sim: &Simulation, status: RunStatus, error: Option<Error>, wall: f64, out: &Path, estimate: Option<&convergence::ErrorEstimate>, observer: &mut dyn Observer) -> sandquake::Result<RunReport> {
     let steps = sim.steps();
     let n = sim.world().particles.len() as f64;
-    if summary {
-        print_summary(sim, &status, wall, out, estimate);
-    }
+    observer.summary(&summary(sim, &status, wall, out, estimate));
     match (status, error) {
         (_, Some(e)) => Err(e),
         (RunStatus::Interrupted, _) => Err(Error::Interrupted { step: steps, time: sim.time() }),
@@ -384,12 +325,13 @@ fn end_run(sim: &Simulation, status: RunStatus, error: Option<Error>, wall: f64,
     }
 }
 
-/// What a run prints when it ends: its status, speed, energy balance, water balance, error
+/// What a run reports when it ends, a line each: its status, speed, energy balance, water balance, error
 /// estimate and stage timings.
-fn print_summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, estimate: Option<&convergence::ErrorEstimate>) {
+fn summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, estimate: Option<&convergence::ErrorEstimate>) -> Vec<String> {
+    let mut lines = Vec::new();
     let steps = sim.steps();
     let n = sim.world().particles.len() as f64;
-    eprintln!(
+    lines.push(format!(
         "{}: {steps} steps, t = {:.6} s, wall {wall:.2} s, {:.3e} particle-steps/s, largest overlap {:.3e} of a radius, {} neighbour rebuilds -> {}",
         status_word(status),
         sim.time(),
@@ -397,36 +339,37 @@ fn print_summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, es
         sim.world().monitor.max_overlap_ratio_run,
         sim.world().monitor.rebuilds,
         out.display()
-    );
+    ));
     let e = sim.energy();
-    eprintln!(
+    lines.push(format!(
         "energy (J/m): work input {:.4e}, dissipated {:.4e}, kinetic {:.3e}; balance residual {:.3e} ({:.2e} of the energy turned over)",
         e.work_input,
         e.dissipated,
         e.kinetic,
         sim.energy_residual(),
         sim.energy_residual_relative()
-    );
+    ));
     if let Some(p) = sim.pores() {
         let (solves, iterations, unconverged) = p.solver_stats();
-        eprintln!(
+        lines.push(format!(
             "pore water: {} rebuilds, water balance residual {:.2e} (relative), exchanged at rebuilds {:.3e} m^2{}",
             p.rebuilds,
             p.water_balance_residual(),
             p.rebuild_exchange(),
             if solves > 0 { format!(", implicit solver {:.1} CG iterations per solve, {unconverged} unconverged", iterations as f64 / solves as f64) } else { String::new() }
-        );
+        ));
     }
     if let Some(e) = estimate {
-        eprintln!("{}", e.summary());
+        lines.push(e.summary());
     }
     if let Some(t) = sim.timings() {
         let sum: f64 = t.iter().map(|(_, d)| d.as_secs_f64()).sum();
-        eprintln!("stage timings (wall s, share of the step):");
+        lines.push("stage timings (wall s, share of the step):".to_string());
         for (name, d) in t {
-            eprintln!("  {name:<16} {:>9.4}  {:>5.1}%", d.as_secs_f64(), 100.0 * d.as_secs_f64() / sum.max(1e-12));
+            lines.push(format!("  {name:<16} {:>9.4}  {:>5.1}%", d.as_secs_f64(), 100.0 * d.as_secs_f64() / sum.max(1e-12)));
         }
     }
+    lines
 }
 
 fn status_word(s: &RunStatus) -> &'static str {

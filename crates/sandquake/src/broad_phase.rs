@@ -7,7 +7,7 @@
 //! the frame carries no contacts within itself.
 
 use crate::particles::Particles;
-use crate::step::World;
+use crate::world::World;
 use crate::Vec2;
 use parry2d_f64::bounding_volume::Aabb;
 use parry2d_f64::math::Vector as PVec;
@@ -80,7 +80,7 @@ impl VerletBroadPhase {
         pairs.extend(keys.iter().map(|k| [(k >> 32) as u32, *k as u32]));
         world.neighbors.generation = world.neighbors.generation.wrapping_add(1);
         world.monitor.rebuilds += 1;
-        crate::step::ground_frame_positions(&world.particles, world.ground.displacement, &mut self.reference);
+        crate::world::ground_frame_positions(&world.particles, world.ground.displacement, &mut self.reference);
         self.built = true;
     }
 }

@@ -11,8 +11,8 @@
 use crate::case::BlockGrid;
 use crate::geometry::disk_rectangle_area;
 use crate::particles::Particles;
-use crate::scene::FrameGeometry;
-use crate::step::ContactView;
+use crate::frame::FrameGeometry;
+use crate::contact::ContactView;
 
 /// The pore-water part of a sample.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -2,7 +2,8 @@
 
 use crate::error::Result;
 use crate::particles::Particles;
-use crate::step::{Kept, Ledger, World, ForceStage};
+use crate::stage::{ForceStage, Ledger};
+use crate::world::{Kept, World};
 
 /// Weight of the free grains: m g, or the buoyant weight (rho - rho_w)/rho m g in a saturated
 /// scene (the paper's treatment of static water pressure).

@@ -5,7 +5,8 @@
 //! shear spring k_w and a dashpot eta_w acting on the horizontal relative displacement.
 
 use crate::particles::{Kind, Particles};
-use crate::step::{ForceStage, Kept, Ledger, World};
+use crate::stage::{ForceStage, Ledger};
+use crate::world::{Kept, World};
 
 /// One side wall: the bottom-row particle it stands on and its particles from bottom to top.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -125,5 +126,39 @@ impl Ledger for WallShear {
             }
         }
         e
+    }
+}
+
+/// The internal region of the frame at rest (ground displacement zero), m.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrameGeometry {
+    /// Inner face of the left wall.
+    pub inner_left: f64,
+    /// Inner face of the right wall.
+    pub inner_right: f64,
+    /// Top of the bottom row.
+    pub floor: f64,
+}
+
+impl FrameGeometry {
+    /// From the frame particles of a packing (falls back to the grains' extent without a frame).
+    pub fn of(p: &Particles) -> Self {
+        let frame: Vec<usize> = (p.first_frame()..p.len()).collect();
+        let pick = |idx: &[usize], f: &dyn Fn(usize) -> f64, max: bool| {
+            idx.iter().map(|&i| f(i)).fold(if max { f64::NEG_INFINITY } else { f64::INFINITY }, |a, b| if max { a.max(b) } else { a.min(b) })
+        };
+        if frame.is_empty() {
+            let all: Vec<usize> = p.free().collect();
+            return Self {
+                inner_left: pick(&all, &|i| p.rest_position[i].x - p.radius[i], false),
+                inner_right: pick(&all, &|i| p.rest_position[i].x + p.radius[i], true),
+                floor: pick(&all, &|i| p.rest_position[i].y - p.radius[i], false),
+            };
+        }
+        Self {
+            inner_left: pick(&frame, &|i| p.rest_position[i].x + p.radius[i], false),
+            inner_right: pick(&frame, &|i| p.rest_position[i].x - p.radius[i], true),
+            floor: pick(&frame, &|i| p.rest_position[i].y + p.radius[i], false),
+        }
     }
 }

@@ -10,7 +10,7 @@
 
 use crate::case::MotionSection;
 use crate::error::{Error, Result};
-use crate::step::GroundState;
+use crate::world::GroundState;
 use std::path::Path;
 
 /// Piecewise-linear ground acceleration with exact velocity and displacement.

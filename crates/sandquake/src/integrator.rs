@@ -15,14 +15,15 @@
 //! particle held fixed (inverse mass and inertia zero) stays put with no test in the loops.
 
 use crate::case::IntegratorName;
+use crate::codec::{read_stage, write_stage, Checkpointed};
 use crate::error::{Error, Result};
 use crate::par;
 use crate::particles::Particles;
-use crate::step::{Kept, World};
+use crate::world::{Kept, World};
 use crate::Vec2;
 
 /// The time integrator of a step.
-pub trait Integrator: Send + Sync {
+pub trait Integrator: Checkpointed + Send + Sync {
     /// Opens the step: the kick with the last step's forces and the drift. Leaves in
     /// `particles.velocity` the velocities the force stages see (see [`crate::step`]).
     fn open(&mut self, world: &mut World);
@@ -33,11 +34,21 @@ pub trait Integrator: Send + Sync {
     /// The velocities kept apart from the particles' while the forces run (empty but for the
     /// predicted integrator).
     fn kept(&self) -> &Kept;
-    /// Appends the integrator's whole state to a checkpoint ([`crate::checkpoint`]).
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<()>;
-    /// Takes the state [`Self::save_state`] wrote from the front of `input`; refuses another
-    /// integrator's.
-    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()>;
+}
+
+/// The checkpoint tag of an integrator: its case name and whether it rotates ("velocity_verlet",
+/// "symplectic_euler/no_rotation").
+fn tag(name: IntegratorName, rotates: bool) -> String {
+    let name = match name {
+        IntegratorName::VelocityVerlet => "velocity_verlet",
+        IntegratorName::VelocityVerletPredicted => "velocity_verlet_predicted",
+        IntegratorName::SymplecticEuler => "symplectic_euler",
+    };
+    if rotates {
+        name.to_string()
+    } else {
+        format!("{name}/no_rotation")
+    }
 }
 
 /// The integrator a scene asks for, compiled for whether it rotates.
@@ -134,13 +145,19 @@ impl<const ROTATES: bool, const PREDICT: bool> Integrator for VelocityVerlet<ROT
     fn kept(&self) -> &Kept {
         &self.kept
     }
+}
+
+impl<const ROTATES: bool, const PREDICT: bool> Checkpointed for VelocityVerlet<ROTATES, PREDICT> {
+    fn tag(&self) -> String {
+        tag(if PREDICT { IntegratorName::VelocityVerletPredicted } else { IntegratorName::VelocityVerlet }, ROTATES)
+    }
 
     fn save_state(&self, out: &mut Vec<u8>) -> Result<()> {
-        crate::checkpoint::write_stage(out, std::any::type_name::<Self>(), self)
+        write_stage(out, &self.tag(), self)
     }
 
     fn restore_state(&mut self, input: &mut &[u8]) -> Result<()> {
-        *self = crate::checkpoint::read_stage(input, std::any::type_name::<Self>(), "integrator")?;
+        *self = read_stage(input, &self.tag(), "integrator")?;
         Ok(())
     }
 }
@@ -163,13 +180,19 @@ impl<const ROTATES: bool> Integrator for SymplecticEuler<ROTATES> {
     fn kept(&self) -> &Kept {
         &self.kept
     }
+}
+
+impl<const ROTATES: bool> Checkpointed for SymplecticEuler<ROTATES> {
+    fn tag(&self) -> String {
+        tag(IntegratorName::SymplecticEuler, ROTATES)
+    }
 
     fn save_state(&self, out: &mut Vec<u8>) -> Result<()> {
-        crate::checkpoint::write_stage(out, std::any::type_name::<Self>(), self)
+        write_stage(out, &self.tag(), self)
     }
 
     fn restore_state(&mut self, input: &mut &[u8]) -> Result<()> {
-        *self = crate::checkpoint::read_stage(input, std::any::type_name::<Self>(), "integrator")?;
+        *self = read_stage(input, &self.tag(), "integrator")?;
         Ok(())
     }
 }

@@ -34,14 +34,14 @@
 //! - [`timestep`]: stable time step from every stiffness in the scene.
 //! - [`diagnostics`]: porosity, blocks, energies, coordination.
 
-pub mod bench_scene;
 pub mod broad_phase;
 pub mod case;
-pub mod checkpoint;
+pub mod codec;
 pub mod contact;
 pub mod diagnostics;
 pub mod error;
 pub mod forces;
+pub mod generated_scene;
 pub mod frame;
 pub mod geometry;
 pub mod ground_motion;
@@ -53,9 +53,12 @@ pub mod particles;
 pub mod pore;
 pub mod rng;
 pub mod scene;
+pub mod settle;
 pub mod simulation;
+pub mod stage;
 pub mod step;
 pub mod timestep;
+pub mod world;
 
 pub use error::{Error, Result};
 pub use simulation::Simulation;

@@ -1,14 +1,12 @@
-//! Packing by dropping: a loose random arrangement of grains above the floor of the frame,
-//! settled under gravity by the DEM itself until it is at rest. Deterministic from the seed;
-//! the settled state is what every case sharing the packing file starts from (the I/O crate
-//! caches it, keyed by [`cache_key`]).
+//! A packing as data: each particle's position, velocity, radius and role ([`PackingState`],
+//! [`Role`]), and the arrangement a packing file starts from before it settles (a loose random
+//! arrangement of grains above the floor of the frame, deterministic from the seed:
+//! [`initial_arrangement`]). Settling it by the DEM is [`crate::settle`], above the
+//! simulation; the settled state is what every case sharing the packing file starts from (the
+//! I/O crate caches it, keyed by [`cache_key`]).
 
 use crate::case::*;
-use crate::error::{Error, Result};
-use crate::ground_motion::GroundMotion;
 use crate::rng::SplitMix64;
-use crate::scene::SceneSpec;
-use crate::simulation::Simulation;
 use crate::Vec2;
 
 /// Bump when the algorithm changes, so cached packings are rebuilt.
@@ -60,13 +58,9 @@ impl PackingState {
 
 /// Cache key of a packing file: a hash of its canonical form and the algorithm version.
 pub fn cache_key(spec: &PackingFile) -> String {
-    let canonical = toml::to_string(spec).expect("packing spec serialises");
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in canonical.bytes().chain(PACKING_ALGORITHM_VERSION.to_le_bytes()) {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    let mut canonical = toml::to_string(spec).unwrap_or_default().into_bytes();
+    canonical.extend(PACKING_ALGORITHM_VERSION.to_le_bytes());
+    format!("{:016x}", xxhash_rust::xxh3::xxh3_64(&canonical))
 }
 
 /// Centres of the bottom row: touching, at z = 0, from x = 0.
@@ -125,70 +119,4 @@ pub fn initial_arrangement(spec: &PackingFile) -> PackingState {
         position.push(Vec2::new(x, z));
     }
     in_frame(position, radii, f)
-}
-
-/// The scene used to settle a packing: linear springs with Coulomb friction and dashpots, rigid
-/// walls, no shaking.
-pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
-    let st = &spec.settle;
-    SceneSpec {
-        material: MaterialSection { density: st.density, mass_model: MassModelName::Sphere, disk_thickness: None, gravity: st.gravity },
-        contact: ContactSection {
-            normal: NormalLaw::Linear { stiffness: st.normal_stiffness },
-            tangential: TangentialLaw::Coulomb { stiffness: st.tangential_stiffness, friction: st.friction },
-            damping: DampingLaw::Dashpot { normal: st.normal_damping, tangential: st.tangential_damping },
-        },
-        frame: FrameSection { walls: WallModelName::Rigid, ..FrameSection::default() },
-        water: None,
-        motion: GroundMotion::still(),
-        broad_phase: BroadPhaseSection::default(),
-        guard: GuardSection::default(),
-        dt: Some(st.dt),
-        dt_safety: 0.5,
-        allow_unstable: false,
-        start: None,
-        source: String::new(),
-        blocks: Default::default(),
-        integrator: IntegratorName::VelocityVerlet,
-    }
-}
-
-/// Drops and settles the packing. `progress` is called now and then with (time, rms speed).
-pub fn settle(spec: &PackingFile, threads: usize, mut progress: impl FnMut(f64, f64)) -> Result<PackingState> {
-    let init = initial_arrangement(spec);
-    let mut sim = Simulation::new(&init, settle_scene(spec), threads)?;
-    let st = &spec.settle;
-    let chunk = ((1.0e-3 / st.dt).round() as u64).max(1);
-    loop {
-        sim.step(chunk)?;
-        let rms = sim.rms_free_speed();
-        progress(sim.time(), rms);
-        if sim.time() >= st.min_time && rms < st.rms_speed_threshold {
-            break;
-        }
-        if sim.time() >= st.max_time {
-            return Err(Error::case(
-                "packing",
-                "settle.max_time",
-                format!("packing not settled after {} s (rms speed {rms:.3e} m/s > {})", st.max_time, st.rms_speed_threshold),
-            ));
-        }
-    }
-    let state = sim.packing_state();
-    let f = &spec.frame;
-    let inner_right = (f.bottom_particles - 1) as f64 * 2.0 * f.radius;
-    let top = f.wall_particles as f64 * f.wall_spacing;
-    for i in 0..state.len() {
-        if state.role[i] == Role::Free {
-            let x = state.position[i];
-            if x.x < 0.0 || x.x > inner_right || x.y < 0.0 || x.y > top {
-                return Err(Error::case(
-                    "packing",
-                    "frame.wall_particles",
-                    format!("grain {i} left the box while settling (at {:.4e}, {:.4e} m); raise the walls", x.x, x.y),
-                ));
-            }
-        }
-    }
-    Ok(state)
 }

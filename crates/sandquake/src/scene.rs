@@ -13,8 +13,11 @@ use crate::integrator;
 use crate::packing::{PackingState, Role};
 use crate::particles::{Kind, MassModel, Particles};
 use crate::pore::{PoreSettings, PoreStage};
-use crate::step::{ContactForces, Shaking, Step, World};
-use crate::timestep::{binding, StabilityLimit};
+use crate::contact::ContactForces;
+use crate::step::{Shaking, Step};
+use crate::world::World;
+use crate::frame::FrameGeometry;
+use crate::timestep::{ChosenStep, StabilityLimit, StepSettings};
 
 /// What a scene carries from the scene its packing relaxed in: the frame's rest positions (a
 /// laminar wall's springs were loaded there), the wall particles' velocities and the contact
@@ -42,6 +45,9 @@ pub struct SceneSpec {
     pub dt: Option<f64>,
     pub dt_safety: f64,
     pub allow_unstable: bool,
+    /// Why a fixed dt above the advisory crowded-grain limit is kept (`simulation.dt_reason`).
+    #[serde(default)]
+    pub dt_reason: Option<String>,
     pub integrator: IntegratorName,
     /// Relax into equilibrium before t = 0 ([`crate::simulation::start_state`]).
     pub start: Option<StartSection>,
@@ -77,6 +83,7 @@ impl SceneSpec {
             integrator: f.simulation.integrator,
             dt_safety: f.simulation.dt_safety,
             allow_unstable: f.simulation.allow_unstable,
+            dt_reason: f.simulation.dt_reason.clone(),
             start: f.start.clone(),
             source: name.to_string(),
             blocks: f.output.blocks,
@@ -113,46 +120,24 @@ impl SceneSpec {
         })
     }
 
+    /// What the time step depends on besides the particles and stages.
+    pub fn time_step(&self) -> StepSettings<'_> {
+        StepSettings {
+            dt: self.dt,
+            dt_safety: self.dt_safety,
+            allow_unstable: self.allow_unstable,
+            dt_reason: self.dt_reason.as_deref(),
+            integrator: self.integrator,
+            frame: &self.frame,
+        }
+    }
+
     pub fn mass_model(&self) -> MassModel {
         match self.material.mass_model {
             MassModelName::Sphere => MassModel::Sphere,
             MassModelName::Disk => MassModel::Disk {
                 thickness: self.material.disk_thickness.expect("a validated disk material has a thickness"),
             },
-        }
-    }
-}
-
-/// The internal region of the frame at rest (ground displacement zero), m.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FrameGeometry {
-    /// Inner face of the left wall.
-    pub inner_left: f64,
-    /// Inner face of the right wall.
-    pub inner_right: f64,
-    /// Top of the bottom row.
-    pub floor: f64,
-}
-
-impl FrameGeometry {
-    /// From the frame particles of a packing (falls back to the grains' extent without a frame).
-    pub fn of(p: &Particles) -> Self {
-        let frame: Vec<usize> = (p.first_frame()..p.len()).collect();
-        let pick = |idx: &[usize], f: &dyn Fn(usize) -> f64, max: bool| {
-            idx.iter().map(|&i| f(i)).fold(if max { f64::NEG_INFINITY } else { f64::INFINITY }, |a, b| if max { a.max(b) } else { a.min(b) })
-        };
-        if frame.is_empty() {
-            let all: Vec<usize> = p.free().collect();
-            return Self {
-                inner_left: pick(&all, &|i| p.rest_position[i].x - p.radius[i], false),
-                inner_right: pick(&all, &|i| p.rest_position[i].x + p.radius[i], true),
-                floor: pick(&all, &|i| p.rest_position[i].y - p.radius[i], false),
-            };
-        }
-        Self {
-            inner_left: pick(&frame, &|i| p.rest_position[i].x + p.radius[i], false),
-            inner_right: pick(&frame, &|i| p.rest_position[i].x - p.radius[i], true),
-            floor: pick(&frame, &|i| p.rest_position[i].y + p.radius[i], false),
         }
     }
 }
@@ -239,63 +224,14 @@ impl Scene {
         }
 
         let (contacts, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
-        let mut limits = stability_limits(&particles, &law, &spec);
-        // the limits that depend on the integrator (contacts, walls); the pore water's come after
-        let integrator_limits = limits.len();
         // The pore network (saturated scenes with pore pressure) is built on the initial
         // positions; it adds the water's stiffness and the explicit flow update to the limits.
-        let pores = spec.pore_settings().map(|settings| {
-            let pores = PoreStage::new(settings, &particles);
-            limits.extend(pore_limits(&pores, &particles));
-            pores
-        });
-        let bind = binding(&limits).expect("at least the normal contact limit").clone();
-        let crowd = crowded_grain_limit(&particles, &law, &spec);
-        let mut warnings = Vec::new();
-        let dt = match spec.dt {
-            None => (spec.dt_safety * bind.dt_max).min(crowd.dt_max),
-            Some(dt) => {
-                if dt > bind.dt_max {
-                    let what = if bind.mass > 0.0 {
-                        format!("k = {:e} N/m, m = {:e} kg, c = {:e} N s/m", bind.stiffness, bind.mass, bind.damping)
-                    } else {
-                        format!("rate = {:e} 1/s", bind.stiffness)
-                    };
-                    let msg = format!(
-                        "dt = {dt:e} s exceeds the stability limit {:e} s of the {} ({what}); use dt <= {:e} s or dt = \"auto\"",
-                        bind.dt_max, bind.name, bind.dt_max
-                    );
-                    if !spec.allow_unstable {
-                        return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));
-                    }
-                    warnings.push(format!("allow_unstable: {msg}"));
-                }
-                dt
-            }
-        };
-        if dt > crowd.dt_max {
-            warnings.push(format!(
-                "dt = {dt:.3e} s exceeds {:.3e} s, the limit of the {}: a light grain with many contacts then chatters at the time step (a period-2 oscillation its no-tension clamp bounds), which keeps the assembly from coming to rest (measured in cases/ground: an unbalanced force of 2e-2 against 1e-4 at half the step); dt <= {:.3e} s or dt = \"auto\" is stable",
-                crowd.dt_max, crowd.name, crowd.dt_max
-            ));
-        }
-        limits.push(crowd);
-        // Stable up to its limit, the predicted integrator is accurate only well below it (its
-        // predicted velocity feeds the dashpots back; docs/accuracy.md).
-        let own = binding(&limits[..integrator_limits]).unwrap_or(&bind);
-        if spec.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * own.dt_max && dt <= own.dt_max {
-            warnings.push(format!(
-                "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s (the {}): stable, but its error rises steeply above about 0.6 of the limit (docs/accuracy.md); dt <= {:.3e} s keeps it accurate",
-                dt / own.dt_max,
-                own.dt_max,
-                own.name,
-                0.5 * own.dt_max
-            ));
-        }
+        let pores = spec.pore_settings().map(|settings| PoreStage::new(settings, &particles));
+        let ChosenStep { dt, limits, binding, warnings } = ChosenStep::choose(&particles, &law, pores.as_ref(), &spec.time_step())?;
         let info = SceneInfo {
             dt,
             limits,
-            binding: bind,
+            binding,
             law,
             geometry: FrameGeometry::of(&particles),
             stages: Vec::new(),
@@ -337,84 +273,4 @@ impl Scene {
         info.stages = step.stage_names(&mut world);
         (step, world, info)
     }
-}
-
-/// The pore water's stability limits: its stiffness on the grain it binds hardest, and the
-/// explicit flow update's rate (none for the implicit solver).
-fn pore_limits(pores: &PoreStage, p: &Particles) -> Vec<StabilityLimit> {
-    let mut limits = Vec::new();
-    let k_w = pores.particle_stiffness(p);
-    let stiffest = p.free().filter(|&i| k_w[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k_w[a]).total_cmp(&(p.mass[b] / k_w[b])));
-    if let Some(i) = stiffest {
-        limits.push(StabilityLimit::new(format!("pore water stiffness on grain {i} (E_w sum |S|^2/A over its pores)"), k_w[i], p.mass[i], 0.0));
-    }
-    // the flow advances flow_interval steps at once: its limit on dt is that much smaller
-    let settings = pores.settings();
-    if settings.solver == crate::pore::PoreSolver::Explicit {
-        let interval = settings.flow_interval as f64;
-        limits.push(StabilityLimit::rate(
-            format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
-            pores.flow_rate_bound() * interval,
-        ));
-    }
-    limits
-}
-
-/// The normal contacts of a lightest grain with six neighbours (the most a grain can touch among
-/// grains no smaller), as a bound on the normal-contact modes of the whole assembly: each
-/// contact's 2 x 2 blocks make K <= 2 diag(K), so the largest eigenvalue of M^-1 K is at most
-/// 2 lambda_max(sum k n n^T) / m over the grains, and six contacts at least 60 degrees apart give
-/// lambda_max = 3. The dashpots are the same multiple of K (one law), so the limit is the pair's
-/// with k and c three times larger. (The tangential springs and rotation are left to their own
-/// limit.)
-/// Advisory: a given dt above it is not refused (the paper's Table 2 dt is above it for its
-/// lightest grains, and the chatter it causes stays bounded), but warned of; `dt = "auto"` stays
-/// below it.
-pub fn crowded_grain_limit(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> StabilityLimit {
-    let m_min = p.free().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
-    StabilityLimit::for_integrator(
-        format!("normal contacts ({}) of a lightest grain among six neighbours (advisory)", law.description),
-        3.0 * law.normal_stiffness,
-        0.5 * m_min,
-        3.0 * law.normal_damping,
-        spec.integrator,
-    )
-}
-
-/// Every stability limit of the scene (see [`crate::timestep`]).
-pub fn stability_limits(p: &Particles, law: &LawSummary, spec: &SceneSpec) -> Vec<StabilityLimit> {
-    let mut limits = Vec::new();
-    let free = p.free();
-    let m_min = free.clone().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
-    limits.push(StabilityLimit::for_integrator(
-        format!("normal contact ({}) between the two lightest grains", law.description),
-        law.normal_stiffness,
-        0.5 * m_min,
-        law.normal_damping,
-        spec.integrator,
-    ));
-    if law.rotates && law.tangential_stiffness > 0.0 {
-        let m_t = free
-            .clone()
-            .map(|i| 1.0 / (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]))
-            .fold(f64::INFINITY, f64::min);
-        limits.push(StabilityLimit::for_integrator(
-            "tangential contact with rotation (contact-point mass of the lightest grains)",
-            law.tangential_stiffness,
-            0.5 * m_t,
-            law.tangential_damping,
-            spec.integrator,
-        ));
-    }
-    if spec.frame.walls == WallModelName::Laminar && !p.walls().is_empty() {
-        let m_w = p.walls().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
-        limits.push(StabilityLimit::for_integrator(
-            "laminar wall shear chain (highest mode, 4 k_w / m)",
-            4.0 * spec.frame.wall_shear_stiffness,
-            m_w,
-            4.0 * spec.frame.wall_shear_damping,
-            spec.integrator,
-        ));
-    }
-    limits
 }

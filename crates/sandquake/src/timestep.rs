@@ -20,24 +20,42 @@
 //!
 //! These are single-contact estimates. A grain with several stiff contacts is stiffer: the
 //! advisory limit of a lightest grain among six neighbours
-//! ([`crate::scene::crowded_grain_limit`]) bounds the assembly's stiffest mode, and
+//! ([`crowded_grain_limit`]) bounds the assembly's stiffest mode, and
 //! `dt = "auto"` (the safety factor, default 0.5, times the binding limit) stays below it too.
 
-use crate::case::IntegratorName;
+use crate::case::{FrameSection, IntegratorName, WallModelName};
+use crate::contact::LawSummary;
+use crate::error::{Error, Result};
+use crate::particles::Particles;
+use crate::pore::{PoreSolver, PoreStage};
 
-/// One stability limit.
+/// One stability limit: what it is, what sets it, and the largest stable step.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StabilityLimit {
-    /// What spring this is.
+    /// What spring or update this is.
     pub name: String,
-    /// Stiffness, N/m.
-    pub stiffness: f64,
-    /// Mass it acts on, kg.
-    pub mass: f64,
-    /// Dashpot, N s/m.
-    pub damping: f64,
+    pub source: LimitSource,
     /// Largest stable step, s.
     pub dt_max: f64,
+}
+
+/// What sets a stability limit: a damped spring on a mass, or the relaxation rate of an
+/// explicit first-order update.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum LimitSource {
+    /// Stiffness, N/m; the mass it acts on, kg; its dashpot, N s/m.
+    Spring { stiffness: f64, mass: f64, damping: f64 },
+    /// A bound on half the largest relaxation rate, 1/s (dt_max = 1 / rate).
+    Rate { rate: f64 },
+}
+
+impl std::fmt::Display for LimitSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            LimitSource::Spring { stiffness, mass, damping } => write!(f, "k = {stiffness:e} N/m, m = {mass:e} kg, c = {damping:e} N s/m"),
+            LimitSource::Rate { rate } => write!(f, "rate = {rate:e} 1/s"),
+        }
+    }
 }
 
 /// Largest stable velocity-Verlet step for mass `m`, stiffness `k`, dashpot `c`.
@@ -95,14 +113,14 @@ pub fn predicted_limit(k: f64, m: f64, c: f64) -> f64 {
 impl StabilityLimit {
     /// A limit from a relaxation rate of a first-order explicit update (forward Euler on
     /// dU/dt = -L U is stable for dt < 2 / lambda_max; `rate` bounds lambda_max / 2, so
-    /// dt_max = 1 / rate). Stored with `stiffness` = rate (1/s) and `mass` = 0.
+    /// dt_max = 1 / rate).
     pub fn rate(name: impl Into<String>, rate: f64) -> Self {
-        Self { name: name.into(), stiffness: rate, mass: 0.0, damping: 0.0, dt_max: if rate > 0.0 { 1.0 / rate } else { f64::INFINITY } }
+        Self { name: name.into(), source: LimitSource::Rate { rate }, dt_max: if rate > 0.0 { 1.0 / rate } else { f64::INFINITY } }
     }
 
     /// The limit of a damped spring under velocity Verlet or symplectic Euler.
     pub fn new(name: impl Into<String>, stiffness: f64, mass: f64, damping: f64) -> Self {
-        Self { name: name.into(), stiffness, mass, damping, dt_max: damped_limit(stiffness, mass, damping) }
+        Self { name: name.into(), source: LimitSource::Spring { stiffness, mass, damping }, dt_max: damped_limit(stiffness, mass, damping) }
     }
 
     /// The limit of a damped spring under `integrator`.
@@ -111,13 +129,177 @@ impl StabilityLimit {
             IntegratorName::VelocityVerlet | IntegratorName::SymplecticEuler => damped_limit(stiffness, mass, damping),
             IntegratorName::VelocityVerletPredicted => predicted_limit(stiffness, mass, damping),
         };
-        Self { name: name.into(), stiffness, mass, damping, dt_max }
+        Self { name: name.into(), source: LimitSource::Spring { stiffness, mass, damping }, dt_max }
     }
 }
 
 /// The binding (smallest) limit.
 pub fn binding(limits: &[StabilityLimit]) -> Option<&StabilityLimit> {
     limits.iter().min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
+}
+
+/// The pore water's stability limits: its stiffness on the grain it binds hardest, and the
+/// explicit flow update's rate (none for the implicit solver).
+pub fn pore_limits(pores: &PoreStage, p: &Particles) -> Vec<StabilityLimit> {
+    let mut limits = Vec::new();
+    let k_w = pores.particle_stiffness(p);
+    let stiffest = p.free().filter(|&i| k_w[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k_w[a]).total_cmp(&(p.mass[b] / k_w[b])));
+    if let Some(i) = stiffest {
+        limits.push(StabilityLimit::new(format!("pore water stiffness on grain {i} (E_w sum |S|^2/A over its pores)"), k_w[i], p.mass[i], 0.0));
+    }
+    // the flow advances flow_interval steps at once: its limit on dt is that much smaller
+    let settings = pores.settings();
+    if settings.solver == PoreSolver::Explicit {
+        let interval = settings.flow_interval as f64;
+        limits.push(StabilityLimit::rate(
+            format!("explicit pore-pressure update (largest pore relaxation rate x flow_interval {})", settings.flow_interval),
+            pores.flow_rate_bound() * interval,
+        ));
+    }
+    limits
+}
+
+/// The normal contacts of a lightest grain with six neighbours (the most a grain can touch among
+/// grains no smaller), as a bound on the normal-contact modes of the whole assembly: each
+/// contact's 2 x 2 blocks make K <= 2 diag(K), so the largest eigenvalue of M^-1 K is at most
+/// 2 lambda_max(sum k n n^T) / m over the grains, and six contacts at least 60 degrees apart give
+/// lambda_max = 3. The dashpots are the same multiple of K (one law), so the limit is the pair's
+/// with k and c three times larger. (The tangential springs and rotation are left to their own
+/// limit.)
+/// Advisory: a given dt above it is not refused (the paper's Table 2 dt is above it for its
+/// lightest grains, and the chatter it causes stays bounded), but warned of; `dt = "auto"` stays
+/// below it.
+pub fn crowded_grain_limit(p: &Particles, law: &LawSummary, integrator: IntegratorName) -> StabilityLimit {
+    let m_min = p.free().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
+    StabilityLimit::for_integrator(
+        format!("normal contacts ({}) of a lightest grain among six neighbours (advisory)", law.description),
+        3.0 * law.normal_stiffness,
+        0.5 * m_min,
+        3.0 * law.normal_damping,
+        integrator,
+    )
+}
+
+/// The stability limits of the contacts and the laminar walls under `integrator` (see the
+/// module doc).
+pub fn stability_limits(p: &Particles, law: &LawSummary, frame: &FrameSection, integrator: IntegratorName) -> Vec<StabilityLimit> {
+    let mut limits = Vec::new();
+    let free = p.free();
+    let m_min = free.clone().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
+    limits.push(StabilityLimit::for_integrator(
+        format!("normal contact ({}) between the two lightest grains", law.description),
+        law.normal_stiffness,
+        0.5 * m_min,
+        law.normal_damping,
+        integrator,
+    ));
+    if law.rotates && law.tangential_stiffness > 0.0 {
+        let m_t = free
+            .clone()
+            .map(|i| 1.0 / (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]))
+            .fold(f64::INFINITY, f64::min);
+        limits.push(StabilityLimit::for_integrator(
+            "tangential contact with rotation (contact-point mass of the lightest grains)",
+            law.tangential_stiffness,
+            0.5 * m_t,
+            law.tangential_damping,
+            integrator,
+        ));
+    }
+    if frame.walls == WallModelName::Laminar && !p.walls().is_empty() {
+        let m_w = p.walls().map(|i| p.mass[i]).fold(f64::INFINITY, f64::min);
+        limits.push(StabilityLimit::for_integrator(
+            "laminar wall shear chain (highest mode, 4 k_w / m)",
+            4.0 * frame.wall_shear_stiffness,
+            m_w,
+            4.0 * frame.wall_shear_damping,
+            integrator,
+        ));
+    }
+    limits
+}
+
+/// What the time step of a scene depends on besides its particles and stages.
+#[derive(Debug, Clone, Copy)]
+pub struct StepSettings<'a> {
+    /// The fixed step, s; `None` for automatic.
+    pub dt: Option<f64>,
+    /// Automatic step: this fraction of the binding limit.
+    pub dt_safety: f64,
+    /// Run a fixed step above the binding limit (warned of) instead of refusing it.
+    pub allow_unstable: bool,
+    /// Why a fixed step above the advisory crowded-grain limit is kept (`simulation.dt_reason`):
+    /// when given, that is no warning.
+    pub dt_reason: Option<&'a str>,
+    pub integrator: IntegratorName,
+    pub frame: &'a FrameSection,
+}
+
+/// The time step a scene runs at, every limit it was chosen against, and what is warned of.
+#[derive(Debug, Clone)]
+pub struct ChosenStep {
+    /// s.
+    pub dt: f64,
+    /// Every limit: the contacts', the walls', the pore water's, then the advisory one.
+    pub limits: Vec<StabilityLimit>,
+    /// The smallest of the limits that are not advisory.
+    pub binding: StabilityLimit,
+    /// One line each, saying what to do.
+    pub warnings: Vec<String>,
+}
+
+impl ChosenStep {
+    /// The time step of particles `p` under contact law `law` and pore stage `pores`: automatic
+    /// (the safety fraction of the binding limit, and below the advisory one), or the fixed one,
+    /// refused above the binding limit unless `allow_unstable`.
+    pub fn choose(p: &Particles, law: &LawSummary, pores: Option<&PoreStage>, s: &StepSettings<'_>) -> Result<Self> {
+        let mut limits = stability_limits(p, law, s.frame, s.integrator);
+        // the limits that depend on the integrator (contacts, walls); the pore water's come after
+        let integrator_limits = limits.len();
+        if let Some(pores) = pores {
+            limits.extend(pore_limits(pores, p));
+        }
+        let Some(bind) = binding(&limits).cloned() else {
+            return Err(Error::InvalidArgument("the scene has no stability limit (no free grain)".into()));
+        };
+        let crowd = crowded_grain_limit(p, law, s.integrator);
+        let mut warnings = Vec::new();
+        let dt = match s.dt {
+            None => (s.dt_safety * bind.dt_max).min(crowd.dt_max),
+            Some(dt) => {
+                if dt > bind.dt_max {
+                    let msg = format!(
+                        "dt = {dt:e} s exceeds the stability limit {:e} s of the {} ({}); use dt <= {:e} s or dt = \"auto\"",
+                        bind.dt_max, bind.name, bind.source, bind.dt_max
+                    );
+                    if !s.allow_unstable {
+                        return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));
+                    }
+                    warnings.push(format!("allow_unstable: {msg}"));
+                }
+                dt
+            }
+        };
+        if dt > crowd.dt_max && s.dt_reason.is_none() {
+            warnings.push(format!(
+                "dt = {dt:.3e} s is above the advisory limit {:.3e} s of a crowded light grain, which may chatter and not come to rest (docs/cases.md): use dt <= {:.3e} s, dt = \"auto\", or say why in simulation.dt_reason",
+                crowd.dt_max, crowd.dt_max
+            ));
+        }
+        limits.push(crowd);
+        // Stable up to its limit, the predicted integrator is accurate only well below it (its
+        // predicted velocity feeds the dashpots back; docs/accuracy.md).
+        let own = binding(&limits[..integrator_limits]).unwrap_or(&bind);
+        if s.integrator == IntegratorName::VelocityVerletPredicted && dt > 0.6 * own.dt_max && dt <= own.dt_max {
+            warnings.push(format!(
+                "dt = {dt:.3e} s is {:.2} of the predicted integrator's limit {:.3e} s, where its error rises steeply (docs/accuracy.md): use dt <= {:.3e} s",
+                dt / own.dt_max,
+                own.dt_max,
+                0.5 * own.dt_max
+            ));
+        }
+        Ok(Self { dt, limits, binding: bind, warnings })
+    }
 }
 
 #[cfg(test)]

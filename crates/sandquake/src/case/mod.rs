@@ -8,6 +8,7 @@
 //! allowed name.
 
 pub mod locate;
+pub mod overrides;
 pub mod packing_schema;
 pub mod schema;
 pub mod validate;
@@ -17,6 +18,7 @@ pub use schema::*;
 
 use crate::error::{Error, Result};
 use locate::Document;
+pub use overrides::Override;
 use std::path::{Path, PathBuf};
 
 /// A case file read, validated and with its packing file loaded.
@@ -26,8 +28,10 @@ pub struct Case {
     pub path: String,
     /// Directory that relative paths in the case are taken from.
     pub base_dir: PathBuf,
-    /// The case text as given.
+    /// The case text as read: the file's, with the overrides applied.
     pub text: String,
+    /// The settings given beside the file ([`overrides`]), in the order applied.
+    pub overrides: Vec<Override>,
     pub file: CaseFile,
     /// Resolved path and content of the packing file.
     pub packing_path: PathBuf,
@@ -37,15 +41,33 @@ pub struct Case {
 impl Case {
     /// Reads and validates a case file from disk.
     pub fn from_path(path: &Path) -> Result<Case> {
+        Case::from_path_with(path, &[])
+    }
+
+    /// Reads a case file from disk with `overrides` applied, and validates it.
+    pub fn from_path_with(path: &Path, overrides: &[Override]) -> Result<Case> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Case::from_toml(&text, &path.display().to_string(), &base)
+        Case::from_toml_with(&text, &path.display().to_string(), &base, overrides)
     }
 
     /// Parses and validates case text; `name` is used in error messages, `base_dir` resolves
     /// relative paths.
     pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
+        Case::from_toml_with(text, name, base_dir, &[])
+    }
+
+    /// [`Self::from_toml`] with `overrides` applied to the text first; an error at an
+    /// overridden key names the override.
+    pub fn from_toml_with(text: &str, name: &str, base_dir: &Path, overrides: &[Override]) -> Result<Case> {
+        let edited = overrides::Edited::apply(text, overrides)?;
+        let mut case = Case::read(&edited.text, name, base_dir).map_err(|e| edited.locate(e))?;
+        case.overrides = overrides.to_vec();
+        Ok(case)
+    }
+
+    fn read(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
         let doc = Document::parse(text);
         let file = parse_case_in(text, name, &doc)?;
         let packing_ref = file
@@ -56,7 +78,7 @@ impl Case {
         let packing_text = std::fs::read_to_string(&packing_path)
             .map_err(|e| doc.error_at(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display())))?;
         let packing = parse_packing_file(&packing_text, &packing_path.display().to_string())?;
-        Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), file, packing_path, packing })
+        Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), overrides: Vec::new(), file, packing_path, packing })
     }
 
     /// The fixed time step, s (None for `dt = "auto"`).
@@ -68,6 +90,12 @@ impl Case {
 /// Parses and validates case text (without loading its packing).
 pub fn parse_case_file(text: &str, name: &str) -> Result<CaseFile> {
     parse_case_in(text, name, &Document::parse(text))
+}
+
+/// [`parse_case_file`] with `overrides` applied to the text first.
+pub fn parse_case_file_with(text: &str, name: &str, overrides: &[Override]) -> Result<CaseFile> {
+    let edited = overrides::Edited::apply(text, overrides)?;
+    parse_case_file(&edited.text, name).map_err(|e| edited.locate(e))
 }
 
 fn parse_case_in(text: &str, name: &str, doc: &Document<'_>) -> Result<CaseFile> {

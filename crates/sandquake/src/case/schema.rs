@@ -77,6 +77,10 @@ pub struct SimulationSection {
     /// Run even when `dt` exceeds a stability limit (a warning instead of a refusal).
     #[serde(default)]
     pub allow_unstable: bool,
+    /// Why a fixed `dt` above the advisory limit of a crowded light grain is kept (for example
+    /// "Table 2's dt, to reproduce the paper"): said once in `check`, not warned of each run.
+    #[serde(default)]
+    pub dt_reason: Option<String>,
     /// Time integrator.
     #[serde(default)]
     pub integrator: IntegratorName,
@@ -143,6 +147,7 @@ impl Serialize for TimeStep {
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum IntegratorName {
     /// Velocity Verlet (kick-drift-kick leapfrog), second order.
@@ -435,6 +440,7 @@ pub enum PoreForceName {
     Gradient,
 }
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum PoreSolverName {
     #[default]

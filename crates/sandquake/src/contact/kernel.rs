@@ -1,12 +1,12 @@
 //! The force of one candidate pair under a contact law, with its history and its bookings in
-//! the energy ledger: the kernel every monomorphised [`super::ContactStage`] loops over.
+//! the energy ledger: the kernel every monomorphised [`super::stage::ContactStage`] loops over.
 
 use super::damping::DampingModel;
 use super::normal::NormalModel;
 use super::tangential::TangentialModel;
-use super::ContactLaw;
+use super::law::ContactLaw;
 use crate::particles::Particles;
-use crate::step::Kept;
+use crate::world::Kept;
 use crate::Vec2;
 
 /// What the kernel reads besides the pair's own state: the particles (positions, velocities,

@@ -3,7 +3,7 @@
 /// A normal force law. `State` is the per-contact history it needs (`()` for none, so an elastic
 /// scene stores no plastic state).
 pub trait NormalModel: Copy + Send + Sync + 'static + serde::Serialize + serde::de::DeserializeOwned {
-    type State: super::HistoryValue + Send + Sync + 'static;
+    type State: super::history::HistoryValue + Send + Sync + 'static;
     /// Name used in reports.
     const NAME: &'static str;
     /// Elastic normal force, N (before damping and the no-tension clamp), at `overlap` m > 0.

@@ -2,7 +2,7 @@
 
 /// A tangential force law with its per-contact history.
 pub trait TangentialModel: Copy + Send + Sync + 'static + serde::Serialize + serde::de::DeserializeOwned {
-    type State: super::HistoryValue + Send + Sync + 'static;
+    type State: super::history::HistoryValue + Send + Sync + 'static;
     const NAME: &'static str;
     /// Whether this law produces torque; without it the scene integrates no rotation.
     const ROTATES: bool;

@@ -32,6 +32,7 @@ pub mod diagnostics;
 pub mod faces;
 mod implicit;
 pub mod network;
+mod pcg;
 pub mod seepage;
 mod darcy;
 mod limits;
@@ -40,11 +41,12 @@ pub mod triangulation;
 
 use crate::error::Result;
 use crate::particles::Particles;
-use crate::step::{ForceStage, Kept, Ledger, World};
+use crate::stage::{ForceStage, Ledger};
+use crate::world::{Kept, World};
 use crate::Vec2;
 pub use darcy::{coupling_area, darcy_transfer};
 use faces::{FacePush, Faces};
-use implicit::ImplicitScratch;
+use pcg::ImplicitScratch;
 use network::{Topology, OUTSIDE};
 
 /// Settings of the pore-water model.
@@ -566,7 +568,7 @@ impl PoreStage {
     /// diagnosis).
     pub fn prepare(&mut self, p: &Particles, ground_displacement: f64, step: u64, time: f64, threads: usize) -> Result<()> {
         self.steps_since_rebuild += 1;
-        let moved = crate::step::moved_beyond(p, ground_displacement, &self.reference, self.settings.rebuild_displacement, threads);
+        let moved = crate::world::moved_beyond(p, ground_displacement, &self.reference, self.settings.rebuild_displacement, threads);
         let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || moved {
             self.rebuild(p, ground_displacement);
             self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())

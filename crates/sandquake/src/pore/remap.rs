@@ -71,7 +71,7 @@ impl PoreStage {
         if self.rebuilds > 0 {
             self.rebuild_energy += self.water_energy() - energy_before;
         }
-        crate::step::ground_frame_positions(p, ground_displacement, &mut self.reference);
+        crate::world::ground_frame_positions(p, ground_displacement, &mut self.reference);
         self.steps_since_rebuild = 0;
         self.inverted = false;
         self.rebuilds += 1;

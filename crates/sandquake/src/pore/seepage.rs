@@ -16,7 +16,7 @@
 //! is Terzaghi's coefficient of consolidation for a rigid skeleton (m^2/s).
 
 use super::network::OUTSIDE;
-use super::implicit::pcg;
+use super::pcg::pcg;
 use super::PoreStage;
 use crate::diagnostics::Region;
 use crate::error::{Error, Result};

@@ -1,54 +1,35 @@
-//! Checkpoints: a simulation's whole state as bytes, and the simulation again from them, bit for
-//! bit, so a run resumed from a checkpoint gives the same numbers as one never stopped, on any
-//! thread count.
-//!
-//! What a checkpoint holds: the scene spec (without its ground motion: the step's motion is kept
-//! with the step), what the simulation knows of its scene ([`crate::scene::SceneInfo`] but the
-//! stage names and the law summary, which come from the rebuilt stages), the world (particles,
-//! forces of the last evaluation, the neighbour list, the ground, the clock, the monitor), every
-//! stage of the step with its own state (the broad phase's reference positions, the contact
-//! histories, the pore network with its faces' tracked angles, water and ledgers, the ground
-//! motion and its work, the integrator's kept velocities, the walls' dashpots) and the start of
-//! the energy ledger. Left out: scratch that every step writes afresh before reading it (the
-//! BVH workspace, the parallel paths' per-face buffers, the implicit solver's vectors: its CG
-//! starts from zero), and the thread count, which no result depends on.
-//!
-//! The bytes are [`MAGIC`], then four CBOR items (RFC 8949: self-describing, readable with any
-//! CBOR library, e.g. Python's `cbor2`): who wrote it (version and source hash), the state, the
-//! contact stage, the integrator; then an 8-byte check sum of all before it: a checkpoint torn
-//! by a crash mid-write is refused, never resumed.
+//! The checkpoint codec: values as CBOR items (RFC 8949: self-describing, readable with any
+//! CBOR library, e.g. Python's `cbor2`) in a sealed blob: [`MAGIC`], the items, then an 8-byte
+//! check sum of all before it, so a blob torn by a crash mid-write is refused, never read. A
+//! leaf: it knows nothing of what it encodes. What a simulation's checkpoint holds is
+//! [`crate::simulation::saved`]; a stage behind a trait object saves its own part through
+//! [`Checkpointed`].
 
 use crate::error::{Error, Result};
-use crate::forces::{Gravity, WaterAcceleration};
-use crate::frame::WallShear;
-use crate::pore::PoreStage;
-use crate::scene::{SceneInfo, SceneSpec};
-use crate::step::{Shaking, World};
-use crate::broad_phase::VerletBroadPhase;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 /// The first bytes of every checkpoint: "sandquake checkpoint", and the layout's number (bumped
 /// whenever the sequence of items changes, so an older checkpoint is refused by name instead of
 /// misread).
-pub const MAGIC: &[u8; 8] = b"SQCKPT02";
+pub const MAGIC: &[u8; 8] = b"SQCKPT03";
 
 /// The first item of a checkpoint: who wrote it. Read before anything else, so a checkpoint of
 /// another build is refused by name, not by a field that does not fit.
 #[derive(Serialize, Deserialize)]
-pub(crate) struct Head {
+pub struct Head {
     pub version: String,
     /// [`crate::SOURCE_HASH`] of the build that wrote it.
     pub source: String,
 }
 
 impl Head {
-    pub(crate) fn this_build() -> Self {
+    pub fn this_build() -> Self {
         Self { version: crate::VERSION.into(), source: crate::SOURCE_HASH.into() }
     }
 
     /// Refuses a checkpoint written by another build.
-    pub(crate) fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<()> {
         if self.version != crate::VERSION || self.source != crate::SOURCE_HASH {
             return Err(Error::Checkpoint(format!(
                 "written by sandquake {} (source {}), this is {} (source {}): a checkpoint resumes with the build that wrote it",
@@ -84,20 +65,10 @@ pub fn from_cbor<T: DeserializeOwned>(mut bytes: &[u8], what: &str) -> Result<T>
     read_cbor(&mut bytes, what)
 }
 
-/// A 64-bit check sum of `bytes` (FNV-1a over 8-byte words, then the tail): detects a torn or
-/// damaged checkpoint, not an adversary.
+/// A 64-bit check sum of `bytes` (XXH3-64): detects a torn or damaged checkpoint, not an
+/// adversary.
 pub fn checksum(bytes: &[u8]) -> u64 {
-    const PRIME: u64 = 0x0000_0100_0000_01b3;
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut words = bytes.chunks_exact(8);
-    for w in &mut words {
-        h = (h ^ u64::from_le_bytes(w.try_into().expect("8 bytes"))).wrapping_mul(PRIME);
-        h ^= h >> 29;
-    }
-    for &b in words.remainder() {
-        h = (h ^ b as u64).wrapping_mul(PRIME);
-    }
-    h ^ bytes.len() as u64
+    xxhash_rust::xxh3::xxh3_64(bytes)
 }
 
 /// A buffer that starts a sealed blob: [`MAGIC`], then the items [`write_cbor`] appends.
@@ -139,50 +110,28 @@ pub fn unseal(bytes: &[u8]) -> Result<&[u8]> {
     Ok(&body[8..])
 }
 
-/// What a checkpoint holds besides the stages behind trait objects (which follow it as items of
-/// their own: the contact stage's, then the integrator's), borrowed from a running simulation
-/// (written) ...
-#[derive(Serialize)]
-pub(crate) struct SavedRef<'a> {
-    pub spec: &'a SceneSpec,
-    pub info: &'a SceneInfo,
-    pub world: &'a World,
-    pub shaking: &'a Option<Shaking>,
-    pub broad_phase: &'a VerletBroadPhase,
-    pub gravity: &'a Option<Gravity>,
-    pub shaken_water: &'a Option<WaterAcceleration>,
-    pub pores: &'a Option<PoreStage>,
-    pub walls: &'a Option<WallShear>,
-    pub initial_energy: f64,
-    pub energy_scale: f64,
-    pub accelerating_water: Option<f64>,
+/// A stage behind a trait object (the contact law, the integrator) that saves its own part of a
+/// checkpoint: its state as one item, tagged with [`Checkpointed::tag`], so a state goes back
+/// only into a stage of the same kind.
+pub trait Checkpointed {
+    /// What kind of stage this is, stable across builds and compilers ("linear/coulomb/dashpot",
+    /// "velocity_verlet"): the checkpoint's tag for the state.
+    fn tag(&self) -> String;
+    /// Appends the stage's whole state to a checkpoint ([`write_stage`]).
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()>;
+    /// Takes the state [`Self::save_state`] wrote from the front of `input` ([`read_stage`]);
+    /// refuses another kind's.
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()>;
 }
 
-/// ... and owned (read back): the same fields.
-#[derive(Deserialize)]
-pub(crate) struct Saved {
-    pub spec: SceneSpec,
-    pub info: SceneInfo,
-    pub world: World,
-    pub shaking: Option<Shaking>,
-    pub broad_phase: VerletBroadPhase,
-    pub gravity: Option<Gravity>,
-    pub shaken_water: Option<WaterAcceleration>,
-    pub pores: Option<PoreStage>,
-    pub walls: Option<WallShear>,
-    pub initial_energy: f64,
-    pub energy_scale: f64,
-    pub accelerating_water: Option<f64>,
-}
-
-/// Appends a stage behind a trait object, with the name of its concrete type: a state goes back
-/// only into a stage of the same type (the same contact law, the same integrator).
-pub(crate) fn write_stage<T: Serialize>(out: &mut Vec<u8>, name: &str, stage: &T) -> Result<()> {
+/// Appends a stage behind a trait object, tagged with its kind's name: a state goes back only
+/// into a stage of the same kind (the same contact law, the same integrator).
+pub fn write_stage<T: Serialize>(out: &mut Vec<u8>, name: &str, stage: &T) -> Result<()> {
     write_cbor(out, &(name, stage))
 }
 
 /// Reads the stage [`write_stage`] wrote, refused unless it is of the type named `name`.
-pub(crate) fn read_stage<T: DeserializeOwned>(input: &mut &[u8], name: &str, what: &str) -> Result<T> {
+pub fn read_stage<T: DeserializeOwned>(input: &mut &[u8], name: &str, what: &str) -> Result<T> {
     let (saved, stage): (String, T) = read_cbor(input, what)?;
     if saved != name {
         return Err(Error::Checkpoint(format!("the checkpoint's {what} is a {saved}, the scene's a {name}")));

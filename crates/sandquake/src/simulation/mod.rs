@@ -1,15 +1,19 @@
 //! The simulation: a world and its step, stepped in a thread pool, and the preparation phase
 //! a saturated scene starts from ([`start_state`]).
 
-use crate::case::Case;
-use crate::checkpoint::{Saved, SavedRef};
+pub mod prepare;
+pub mod saved;
+
 use crate::ground_motion::GroundMotion;
 use crate::diagnostics::{self, SeriesSample};
 use crate::error::{Error, Result};
 use crate::packing::{PackingState, Role};
 use crate::forces::{GroundWork, WaterAcceleration};
 use crate::scene::{Carried, Scene, SceneInfo, SceneSpec};
-use crate::step::{ContactView, Direct, Shaking, Step, Timed, World};
+use crate::contact::ContactView;
+use crate::stage::{Direct, Timed};
+use crate::step::{Shaking, Step};
+use crate::world::World;
 use std::borrow::Cow;
 use std::time::Duration;
 
@@ -33,7 +37,7 @@ pub struct Simulation {
     accelerating_water: Option<f64>,
 }
 
-/// The state a scene starts from, and how it got there ([`start_state`]).
+/// The state a scene starts from, and how it got there ([`Start::prepare`]).
 #[derive(Debug, Clone)]
 pub struct Start<'a> {
     pub packing: Cow<'a, PackingState>,
@@ -45,70 +49,24 @@ pub struct Start<'a> {
     pub relaxed_for: f64,
 }
 
+impl<'a> From<&'a PackingState> for Start<'a> {
+    /// A packing as given: nothing carried, nothing relaxed.
+    fn from(packing: &'a PackingState) -> Self {
+        Start { packing: Cow::Borrowed(packing), carried: None, relaxed_for: 0.0 }
+    }
+}
+
+impl<'a> From<&'a Start<'_>> for Start<'a> {
+    fn from(start: &'a Start<'_>) -> Self {
+        Start { packing: Cow::Borrowed(&*start.packing), carried: start.carried.clone(), relaxed_for: start.relaxed_for }
+    }
+}
+
 impl Start<'_> {
     /// The same start, owning its packing.
     pub fn into_owned(self) -> Start<'static> {
         Start { packing: Cow::Owned(self.packing.into_owned()), carried: self.carried, relaxed_for: self.relaxed_for }
     }
-}
-
-/// The state a scene starts from:
-/// - with a `[start]` section: the packing relaxed under the scene's own contact law, frame and
-///   gravity (buoyant weight with static water when saturated: no pore pressure, so the pores
-///   close on W = A, U = 0 at t = 0), without shaking, until its unbalanced force
-///   ([`Simulation::unbalanced_force`]) is below `start.unbalanced_force`, checked every
-///   millisecond, and for at least `water.initial_relaxation`; its contact histories carry
-///   into the run. Refused when not balanced within `start.max_time`;
-/// - without, for a saturated scene with pore pressure and `water.initial_relaxation` > 0: the
-///   packing relaxed that long under buoyant weight (its contact histories are not carried);
-/// - otherwise the packing as given.
-///
-/// The one preparation phase `run`, Python and `convergence` share; a study of several
-/// variants can start them all from one relaxed state.
-pub fn start_state<'a>(state: &'a PackingState, spec: &SceneSpec, threads: usize) -> Result<Start<'a>> {
-    let min_time = spec.water.as_ref().filter(|w| w.pore_pressure).map_or(0.0, |w| w.initial_relaxation);
-    match &spec.start {
-        Some(start) => {
-            let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
-            let chunk = ((1.0e-3 / sim.dt()).round() as u64).max(1);
-            loop {
-                let unbalanced = sim.unbalanced_force();
-                if sim.time() >= min_time && unbalanced <= start.unbalanced_force {
-                    break;
-                }
-                if sim.time() >= start.max_time {
-                    return Err(Error::case(
-                        if spec.source.is_empty() { "scene" } else { &spec.source },
-                        "start.max_time",
-                        format!(
-                            "the packing is not in equilibrium after relaxing {} s under the case's law: unbalanced force {unbalanced:.3e} > start.unbalanced_force = {:.3e}; relax longer (start.max_time) or accept a looser bound",
-                            start.max_time, start.unbalanced_force
-                        ),
-                    ));
-                }
-                sim.step(chunk)?;
-            }
-            let carried = Carried { rest_position: sim.world.particles.rest_position.clone(), wall_velocity: sim.world.particles.velocity.clone(), contacts: sim.step.contacts.history() };
-            Ok(Start { packing: Cow::Owned(sim.packing_state()), carried: Some(carried), relaxed_for: sim.time() })
-        }
-        None if min_time > 0.0 => {
-            let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
-            sim.step((min_time / sim.dt()).round() as u64)?;
-            Ok(Start { packing: Cow::Owned(sim.packing_state()), carried: None, relaxed_for: sim.time() })
-        }
-        None => Ok(Start { packing: Cow::Borrowed(state), carried: None, relaxed_for: 0.0 }),
-    }
-}
-
-/// The scene a packing relaxes in before t = 0: the scene's own, still, with static water only.
-fn relaxation_spec(spec: &SceneSpec) -> SceneSpec {
-    let mut s = spec.clone();
-    if let Some(w) = s.water.as_mut() {
-        w.pore_pressure = false;
-    }
-    s.motion = crate::ground_motion::GroundMotion::still();
-    s.start = None;
-    s
 }
 
 /// A pool of `threads` threads; none (rayon's global pool) for 0.
@@ -150,19 +108,17 @@ impl Energy {
 }
 
 impl Simulation {
-    /// The scene of a packing as given (no preparation phase: see [`start_state`]).
-    /// `threads` = 0 uses rayon's global pool, otherwise a pool of that many threads. Results
-    /// do not depend on the thread count.
-    pub fn new(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
-        Self::with_carried(state, None, spec, threads)
-    }
-
-    /// [`Self::new`], going on with what `carried` brings from a scene of the same law on the
-    /// same particles (see [`start_state`]).
-    pub fn with_carried(state: &PackingState, carried: Option<&Carried>, spec: SceneSpec, threads: usize) -> Result<Self> {
+    /// The scene of `start` (a packing as given, `&PackingState`, or the start its preparation
+    /// phase made, [`Start::prepare`]), going on with what the start carries from a scene of
+    /// the same law on the same particles. `threads` = 0 uses rayon's global pool, otherwise a
+    /// pool of that many threads. Results do not depend on the thread count. (The other way to
+    /// build one is from a checkpoint: [`Self::restore`].)
+    pub fn new<'s>(start: impl Into<Start<'s>>, spec: SceneSpec, threads: usize) -> Result<Self> {
+        let start = start.into();
+        let carried = start.carried.as_ref();
         let accelerating_water = spec.accelerating_water_fraction();
         let kept_spec = SceneSpec { motion: GroundMotion::still(), ..spec.clone() };
-        let (step, world, info) = Scene::build(state, carried, spec)?.into_step();
+        let (step, world, info) = Scene::build(&start.packing, carried, spec)?.into_step();
         let pool = thread_pool(threads)?;
         let mut sim = Self { world, step, info, spec: kept_spec, pool, timed: None, initial_energy: 0.0, energy_scale: 0.0, accelerating_water };
         sim.world.threads = pool_threads(&sim.pool);
@@ -177,80 +133,11 @@ impl Simulation {
             None => run()?,
         }
         sim.info.start_unbalanced_force = sim.unbalanced_force();
+        sim.info.relaxed_for = start.relaxed_for;
         // the ledger starts here (what the first force evaluation booked is in it)
         sim.initial_energy = sim.energy().total();
         sim.energy_scale = diagnostics::kinetic_energy(&sim.world.particles) + sim.step.contacts.potential_energy(&sim.world);
         Ok(sim)
-    }
-
-    /// The whole state, sealed ([`crate::checkpoint`]): [`Self::restore`] makes from it a
-    /// simulation that goes on bit for bit as this one does.
-    pub fn checkpoint(&self) -> Result<Vec<u8>> {
-        use crate::checkpoint::{begin, finish, write_cbor, Head};
-        let s = &self.step;
-        let saved = SavedRef {
-            spec: &self.spec,
-            info: &self.info,
-            world: &self.world,
-            shaking: &s.shaking,
-            broad_phase: &s.broad_phase,
-            gravity: &s.gravity,
-            shaken_water: &s.shaken_water,
-            pores: &s.pores,
-            walls: &s.walls,
-            initial_energy: self.initial_energy,
-            energy_scale: self.energy_scale,
-            accelerating_water: self.accelerating_water,
-        };
-        let mut out = begin();
-        write_cbor(&mut out, &Head::this_build())?;
-        write_cbor(&mut out, &saved)?;
-        s.contacts.save_state(&mut out)?;
-        s.integrator.save_state(&mut out)?;
-        Ok(finish(out))
-    }
-
-    /// The simulation a [`Self::checkpoint`] was taken of, on `threads` threads (0: rayon's
-    /// global pool; the results do not depend on it). Refuses bytes that are not a whole
-    /// checkpoint of this build. Timing is off.
-    pub fn restore(bytes: &[u8], threads: usize) -> Result<Self> {
-        use crate::checkpoint::{read_cbor, unseal, Head};
-        let mut input = unseal(bytes)?;
-        read_cbor::<Head>(&mut input, "the checkpoint's head")?.check()?;
-        let saved: Saved = read_cbor(&mut input, "the checkpoint's state")?;
-        let Saved { spec, mut info, mut world, shaking, broad_phase, gravity, shaken_water, pores, walls, initial_energy, energy_scale, accelerating_water } = saved;
-        // the stages behind trait objects: built for the spec's law and integrator, then given
-        // their saved state
-        let (mut contact_stage, law) = crate::contact::build_contact_stage(&spec.contact, spec.guard.max_overlap);
-        contact_stage.restore_state(&mut input)?;
-        let mut integrator_stage = crate::integrator::build(spec.integrator, law.rotates, &world.particles, world.dt, spec.guard.max_step_displacement);
-        integrator_stage.restore_state(&mut input)?;
-        if !input.is_empty() {
-            return Err(Error::Checkpoint(format!("{} bytes after the last item: the checkpoint is damaged", input.len())));
-        }
-        let mut step = Step { shaking, integrator: integrator_stage, broad_phase, gravity, shaken_water, contacts: contact_stage, pores, walls };
-        info.law = law;
-        info.stages = step.stage_names(&mut world);
-        let pool = thread_pool(threads)?;
-        world.threads = pool_threads(&pool);
-        Ok(Self { world, step, info, spec, pool, timed: None, initial_energy, energy_scale, accelerating_water })
-    }
-
-    /// The scene of a packing after its preparation phase ([`start_state`]).
-    pub fn prepared(state: &PackingState, spec: SceneSpec, threads: usize) -> Result<Self> {
-        Self::from_start(&start_state(state, &spec, threads)?, spec, threads)
-    }
-
-    /// The scene from a start [`start_state`] made for it.
-    pub fn from_start(start: &Start<'_>, spec: SceneSpec, threads: usize) -> Result<Self> {
-        let mut sim = Self::with_carried(&start.packing, start.carried.as_ref(), spec, threads)?;
-        sim.info.relaxed_for = start.relaxed_for;
-        Ok(sim)
-    }
-
-    /// A simulation of a case, from its (settled) packing, after the preparation phase.
-    pub fn from_case(case: &Case, packing: &PackingState, threads: usize) -> Result<Self> {
-        Self::prepared(packing, SceneSpec::from_case(case)?, threads)
     }
 
     /// Advances `n` steps. On a blow-up the state is left at the failing step.
@@ -512,14 +399,14 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench_scene;
+    use crate::generated_scene;
 
     #[test]
     fn the_ledger_sums_in_step_order() {
         // Step::ledgers lists the energetic stages a second time; it must follow the order
         // Step::advance runs them in (the energy sums, and so the outputs, depend on it)
-        for spec in [bench_scene::spec(true), bench_scene::saturated_spec(true)] {
-            let sim = Simulation::new(&bench_scene::deposit(300, 3), spec, 1).unwrap();
+        for spec in [generated_scene::spec(true), generated_scene::saturated_spec(true)] {
+            let sim = Simulation::new(&generated_scene::deposit(300, 3), spec, 1).unwrap();
             let ledger: Vec<&str> = sim.step.ledgers().iter().map(|(n, _)| *n).collect();
             let in_step: Vec<&str> = sim.info.stages.iter().copied().filter(|n| ledger.contains(n)).collect();
             assert_eq!(ledger, in_step);

@@ -283,6 +283,7 @@ pub fn spec(shaking: bool) -> SceneSpec {
         dt: Some(1.0e-6),
         dt_safety: 0.5,
         allow_unstable: false,
+        dt_reason: None,
         start: None,
         source: String::new(),
         blocks: Default::default(),

@@ -1,0 +1,383 @@
+//! The contact stage: one monomorphised loop per combination of sub-models, owning the per-pair
+//! history across neighbour-list rebuilds and its part of the energy ledger.
+
+use super::damping::DampingModel;
+use super::forces::{ContactForces, ContactView};
+use super::history::{ContactHistory, HistoryValue};
+use super::kernel::{pair_kernel, Inputs, PairForce, PairHistory};
+use super::law::ContactLaw;
+use super::normal::NormalModel;
+use super::tangential::TangentialModel;
+use super::tiles::{TileSlices, Tiles};
+use crate::codec::Checkpointed;
+use crate::error::{Error, Result};
+use crate::stage::{ForceStage, Ledger};
+use crate::world::{ContactWorld, Kept, World};
+
+/// The contact stage: owns the per-pair history (tangential spring, plastic overlap), keeps it
+/// across neighbour-list rebuilds, and adds the contact forces to the world.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
+    law: ContactLaw<N, T, D>,
+    generation: u64,
+    pairs: Vec<[u32; 2]>,
+    /// Per pair: what its next evaluation needs of the last.
+    history: Vec<PairHistory<N::State, T::State>>,
+    /// Per pair: the normal and tangential force of the last evaluation (what outputs read).
+    normal_force: Vec<f64>,
+    tangential_force: Vec<f64>,
+    /// Per cross pair (see [`Tiles`]), in pair order: its force this step.
+    cross_force: Vec<PairForce>,
+    /// The pairs by tile.
+    tiles: Tiles,
+    /// Per tile: the largest overlap ratio and the dissipated energy of its pairs, J.
+    tile_sums: Vec<(f64, f64)>,
+    /// The arrays of the previous neighbour list, kept to reuse their memory at the next remap
+    /// (cleared before use: not part of a checkpoint).
+    #[serde(skip)]
+    spare: (Vec<PairHistory<N::State, T::State>>, Vec<f64>, Vec<f64>),
+    /// Overlap guard: largest allowed overlap / smaller radius.
+    max_overlap_ratio: f64,
+    /// Energy dissipated by the contacts so far, J (summed per pair, per tile in pair order,
+    /// then over the tiles in order, so it does not depend on the thread count).
+    dissipated: f64,
+    /// Whether the stage has evaluated once (the scene's forces at t = 0): from then on a pair
+    /// that touches and did not at the last evaluation has just closed.
+    started: bool,
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
+    /// The law's name in a [`ContactHistory`].
+    fn law_name() -> String {
+        format!("{}/{}/{}", N::NAME, T::NAME, D::NAME)
+    }
+
+    pub fn new(law: ContactLaw<N, T, D>, max_overlap_ratio: f64) -> Self {
+        Self {
+            law,
+            generation: u64::MAX,
+            pairs: Vec::new(),
+            history: Vec::new(),
+            normal_force: Vec::new(),
+            tangential_force: Vec::new(),
+            cross_force: Vec::new(),
+            tiles: Tiles::default(),
+            tile_sums: Vec::new(),
+            spare: (Vec::new(), Vec::new(), Vec::new()),
+            max_overlap_ratio,
+            dissipated: 0.0,
+            started: false,
+        }
+    }
+
+    /// Takes the new neighbour list, carrying the history of pairs present in both (both lists
+    /// are sorted, so this is one merge pass).
+    fn remap(&mut self, new_pairs: &[[u32; 2]]) {
+        let n = new_pairs.len();
+        let (mut history, mut nf, mut tf) = std::mem::take(&mut self.spare);
+        history.clear();
+        history.resize(n, PairHistory::default());
+        nf.clear();
+        nf.resize(n, 0.0);
+        tf.clear();
+        tf.resize(n, 0.0);
+        let (mut a, mut b) = (0, 0);
+        while a < self.pairs.len() && b < n {
+            match self.pairs[a].cmp(&new_pairs[b]) {
+                std::cmp::Ordering::Less => a += 1,
+                std::cmp::Ordering::Greater => b += 1,
+                std::cmp::Ordering::Equal => {
+                    history[b] = self.history[a];
+                    nf[b] = self.normal_force[a];
+                    tf[b] = self.tangential_force[a];
+                    a += 1;
+                    b += 1;
+                }
+            }
+        }
+        self.pairs.clear();
+        self.pairs.extend_from_slice(new_pairs);
+        let old_history = std::mem::replace(&mut self.history, history);
+        let old_nf = std::mem::replace(&mut self.normal_force, nf);
+        let old_tf = std::mem::replace(&mut self.tangential_force, tf);
+        self.spare = (old_history, old_nf, old_tf);
+    }
+
+    fn overlap_error(&self, world: &ContactWorld<'_>) -> Error {
+        let p = &world.particles;
+        let (mut worst, mut at) = (0.0, 0);
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let ov = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).norm();
+            let ratio = ov / p.radius[i].min(p.radius[j]);
+            if !(ratio <= worst) {
+                worst = ratio;
+                at = k;
+            }
+        }
+        let [i, j] = self.pairs[at];
+        Error::BlowUp {
+            step: world.step,
+            time: world.time,
+            particle: i as usize,
+            quantity: format!("overlap with particle {j} / smaller radius"),
+            value: worst,
+            limit: self.max_overlap_ratio,
+            hint: "The contacts are too soft for the load, or the time step too large: lower dt, raise the stiffness, or raise guard.max_overlap.".into(),
+        }
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ForceStage for ContactStage<N, T, D> {
+    fn add_forces(&mut self, world: &mut World, kept: &Kept) -> Result<()> {
+        self.add_contact_forces(world.contact_world(), kept)
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> Ledger for ContactStage<N, T, D> {
+    fn potential_energy(&self, world: &World) -> f64 {
+        self.stored_energy(world)
+    }
+
+    fn dissipated_energy(&self) -> f64 {
+        self.dissipated
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactForces for ContactStage<N, T, D> {
+    fn view(&self) -> ContactView<'_> {
+        ContactView { pairs: &self.pairs, normal_force: &self.normal_force, tangential_force: &self.tangential_force }
+    }
+
+    fn history(&self) -> ContactHistory {
+        ContactHistory {
+            law: Self::law_name(),
+            pairs: self.pairs.clone(),
+            normal_state: self.history.iter().map(|h| h.normal.encode()).collect(),
+            tangential_state: self.history.iter().map(|h| h.tangential.encode()).collect(),
+            touching: self.history.iter().map(|h| h.touching).collect(),
+            normal_force: self.normal_force.clone(),
+            tangential_force: self.tangential_force.clone(),
+        }
+    }
+
+    fn set_history(&mut self, h: &ContactHistory) -> Result<()> {
+        let n = h.pairs.len();
+        let lengths = [h.normal_state.len(), h.tangential_state.len(), h.touching.len(), h.normal_force.len(), h.tangential_force.len()];
+        if h.law != Self::law_name() || lengths.iter().any(|&l| l != n) || h.pairs.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(Error::InvalidArgument(format!(
+                "contact histories of the law {} ({n} pairs) cannot go to a scene of the law {}: a history carries to the same law, one entry per sorted pair",
+                h.law,
+                Self::law_name()
+            )));
+        }
+        self.pairs.clear();
+        self.pairs.extend_from_slice(&h.pairs);
+        self.history.clear();
+        self.history.extend((0..n).map(|k| PairHistory {
+            normal: N::State::decode(h.normal_state[k]),
+            tangential: T::State::decode(h.tangential_state[k]),
+            dissipative: Default::default(),
+            touching: h.touching[k],
+        }));
+        self.normal_force.clear();
+        self.normal_force.extend_from_slice(&h.normal_force);
+        self.tangential_force.clear();
+        self.tangential_force.extend_from_slice(&h.tangential_force);
+        // the next evaluation takes the neighbour list afresh, carrying these by pair
+        self.generation = u64::MAX;
+        Ok(())
+    }
+
+    fn add_contact_forces(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
+        // which kernel: decided once per step, not per pair
+        if kept.is_kept() {
+            self.run_pairs::<true>(world, kept)
+        } else {
+            self.run_pairs::<false>(world, kept)
+        }
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> Checkpointed for ContactStage<N, T, D> {
+    fn tag(&self) -> String {
+        Self::law_name()
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<()> {
+        crate::codec::write_stage(out, &Self::law_name(), self)
+    }
+
+    fn restore_state(&mut self, input: &mut &[u8]) -> Result<()> {
+        *self = crate::codec::read_stage(input, &Self::law_name(), "contact stage")?;
+        Ok(())
+    }
+}
+
+impl<N: NormalModel, T: TangentialModel, D: DampingModel> ContactStage<N, T, D> {
+    /// One step of every candidate pair, with the kernel for `HALF` (see [`pair_kernel`]). Not
+    /// inlined: each kernel is its own function, laid out on its own, so the predicted
+    /// kernel's extra code does not slow the velocity-Verlet one.
+    ///
+    /// The pairs go tile by tile (see [`Tiles`]): each tile computes its pairs in order and
+    /// adds each to its two particles, except a cross pair, whose force is added to its first
+    /// particle and kept; then the kept forces are added to their second particles in one pass
+    /// (each particle's in pair order, after the additions of its own tile). On several threads
+    /// the tiles run in parallel; every particle gets the same additions in the same order on
+    /// any thread count, and the dissipated energy is summed per tile in pair order, then over
+    /// the tiles in order.
+    #[inline(never)]
+    fn run_pairs<const HALF: bool>(&mut self, world: ContactWorld<'_>, kept: &Kept) -> Result<()> {
+        let neighbors = world.neighbors;
+        if self.generation != neighbors.generation {
+            self.remap(&neighbors.pairs);
+            self.tiles.rebuild(&neighbors.pairs, world.particles.len());
+            self.cross_force.resize(self.tiles.cross_pair.len(), PairForce::default());
+            self.generation = neighbors.generation;
+        }
+        let law = self.law;
+        let input = Inputs { particles: world.particles, kept, dt: world.dt, started: self.started };
+        self.started = true;
+        let tiles = &self.tiles;
+        let n_tiles = tiles.len();
+        self.tile_sums.resize(n_tiles, (0.0, 0.0));
+        let pairs = &self.pairs;
+        let state = TileSlices {
+            history: &mut self.history[..],
+            normal_force: &mut self.normal_force[..],
+            tangential_force: &mut self.tangential_force[..],
+            cross: &mut self.cross_force[..],
+            force: &mut world.force[..],
+            torque: &mut world.torque[..],
+            sums: &mut self.tile_sums[..],
+            first_tile: 0,
+        };
+        let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
+            s.sums[0] = own_pairs::<N, T, D, HALF>(&law, &input, pairs, tiles.pairs_of(u), &mut s);
+        };
+        if world.threads <= 1 || n_tiles < 2 {
+            tiles.in_order(state, &tile_pass);
+        } else {
+            tiles.in_parallel(0..n_tiles, state, &tile_pass);
+        }
+        // the cross forces, each added to its second particle (a few per cent of the pairs,
+        // in one pass: each particle's in pair order, after those of its own tile)
+        for &c in &tiles.incoming {
+            let pf = &self.cross_force[c as usize];
+            if pf.touching {
+                let j = pairs[tiles.cross_pair[c as usize] as usize][1] as usize;
+                world.force[j] += pf.force;
+                if T::ROTATES {
+                    world.torque[j] += pf.torque_j;
+                }
+            }
+        }
+        let (mut max_ratio, mut dissipated) = (0.0f64, 0.0);
+        for &(m, d) in &self.tile_sums {
+            max_ratio = max_ratio.max(m);
+            dissipated += d;
+        }
+        self.dissipated += dissipated;
+        world.monitor.max_overlap_ratio = max_ratio;
+        if max_ratio > world.monitor.max_overlap_ratio_run {
+            world.monitor.max_overlap_ratio_run = max_ratio;
+        }
+        if !(max_ratio <= self.max_overlap_ratio) {
+            return Err(self.overlap_error(&world));
+        }
+        Ok(())
+    }
+
+    /// Energy in the contact springs, J.
+    fn stored_energy(&self, world: &World) -> f64 {
+        let p = &world.particles;
+        let mut e = 0.0;
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let overlap = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).norm();
+            let h = &self.history[k];
+            if self.law.normal.engaged(overlap, &h.normal) {
+                e += self.law.normal.elastic_energy(overlap, &h.normal);
+                e += self.law.tangential.elastic_energy(&h.tangential);
+            }
+        }
+        e
+    }
+}
+
+/// One tile's pairs `range`, in order, each computed and added to its two particles; a cross
+/// pair (second particle beyond the tile) only to its first, its force kept in `cross`.
+/// Returns the largest overlap ratio and the energy dissipated, J, summed in pair order.
+#[inline(never)]
+fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool>(
+    law: &ContactLaw<N, T, D>,
+    input: &Inputs<'_>,
+    pairs: &[[u32; 2]],
+    range: std::ops::Range<usize>,
+    s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
+) -> (f64, f64) {
+    let (mut max_ratio, mut dissipated) = (0.0f64, 0.0);
+    let first = s.first_particle();
+    let TileSlices { history, normal_force, tangential_force, cross, force, torque, .. } = s;
+    let (history, normal_force, tangential_force) = (&mut history[..], &mut normal_force[..], &mut tangential_force[..]);
+    let (cross, force, torque) = (&mut cross[..], &mut force[..], &mut torque[..]);
+    let end = first + force.len();
+    let start = range.start;
+    let mut c = 0;
+    for k in range {
+        let [i, j] = pairs[k];
+        let (i, j) = (i as usize - first, j as usize);
+        let l = k - start;
+        let pf = pair_kernel::<N, T, D, HALF>(law, input, pairs[k], &mut history[l], &mut normal_force[l], &mut tangential_force[l], &mut max_ratio, &mut dissipated);
+        if pf.touching {
+            force[i] -= pf.force;
+            if T::ROTATES {
+                torque[i] += pf.torque_i;
+            }
+            if j < end {
+                force[j - first] += pf.force;
+                if T::ROTATES {
+                    torque[j - first] += pf.torque_j;
+                }
+            } else {
+                cross[c] = pf;
+                c += 1;
+            }
+        } else if j >= end {
+            cross[c].touching = false;
+            c += 1;
+        }
+    }
+    (max_ratio, dissipated)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::damping::*;
+    use crate::contact::normal::*;
+    use crate::contact::tangential::*;
+
+    #[test]
+    fn tangential_plastic_and_touching_history_follow_a_contact_across_rebuilds() {
+        let law = ContactLaw {
+            normal: WaltonBraun { loading: 1.0, unloading: 4.0 },
+            tangential: CoulombSpring { stiffness: 1.0, friction: 0.5 },
+            damping: Undamped,
+        };
+        let mut stage = ContactStage::new(law, 0.1);
+        stage.remap(&[[0, 1], [0, 2], [1, 3]]);
+        for (h, (n, (t, touching))) in stage.history.iter_mut().zip([1.0, 2.0, 3.0].into_iter().zip([10.0, 20.0, 30.0].into_iter().zip([true, true, false]))) {
+            (h.normal, h.tangential, h.touching) = (n, t, touching);
+        }
+        // [0, 2] leaves, [0, 3] and [2, 3] arrive; [0, 1] and [1, 3] keep their history.
+        stage.remap(&[[0, 1], [0, 3], [1, 3], [2, 3]]);
+        assert_eq!(stage.pairs, vec![[0, 1], [0, 3], [1, 3], [2, 3]]);
+        assert_eq!(stage.history.iter().map(|h| h.normal).collect::<Vec<_>>(), vec![1.0, 0.0, 3.0, 0.0]);
+        assert_eq!(stage.history.iter().map(|h| h.tangential).collect::<Vec<_>>(), vec![10.0, 0.0, 30.0, 0.0]);
+        // a carried pair keeps whether it touched (else its next evaluation would take it for a
+        // new contact and reset its spring); an arriving one has not touched
+        assert_eq!(stage.history.iter().map(|h| h.touching).collect::<Vec<_>>(), vec![true, false, false, false]);
+    }
+}
