@@ -70,8 +70,8 @@ fn stages(c: &mut Criterion) {
         group.throughput(Throughput::Elements(n as u64));
         for solver in [PoreSolverName::Explicit, PoreSolverName::Implicit] {
             let mut spec = generated_scene::saturated_spec(true);
-            let w = spec.water.as_mut().expect("saturated");
-            w.pore_solver = solver;
+            spec.set_pore_solver(solver);
+            let w = spec.pore_settings_mut().expect("saturated");
             w.rebuild_interval = u64::MAX; // time the stage, not its rebuilds
             w.rebuild_displacement = f64::INFINITY;
             let mut sim = Simulation::new(&state, spec, 1).expect("saturated scene");

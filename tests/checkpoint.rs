@@ -80,10 +80,10 @@ fn a_restored_run_with_every_kept_state_goes_on_bit_for_bit() {
     let mut spec = generated_scene::saturated_spec(true);
     spec.contact.normal = NormalLaw::Hysteretic { stiffness: 1.4e5, unloading_ratio: 2.0 };
     spec.integrator = IntegratorName::VelocityVerletPredicted;
-    spec.dt = Some(5.0e-7);
+    spec.set_dt(5.0e-7);
     spec.broad_phase.skin = 1.0e-5;
-    if let Some(w) = spec.water.as_mut() {
-        w.pore_solver = PoreSolverName::Implicit;
+    if spec.water.is_some() {
+        spec.set_pore_solver(PoreSolverName::Implicit);
     }
     check("hysteretic, predicted, implicit flow", spec, true, 8000, 24000);
 }

@@ -12,7 +12,7 @@ fn head_on(sim_spec: sandquake::scene::SceneSpec, r: f64, v0: f64) -> (f64, f64)
     let gap = 1.0e-6;
     let mut st = state(vec![Vec2::new(-r - gap, 0.0), Vec2::new(r + gap, 0.0)], vec![r, r], vec![Role::Free, Role::Free]);
     st.velocity = vec![Vec2::new(v0, 0.0), Vec2::new(-v0, 0.0)];
-    let dt = sim_spec.dt.unwrap();
+    let dt = sim_spec.step.fixed().unwrap();
     let mut sim = Simulation::new(&st, sim_spec, 1).unwrap();
     let mut in_contact_steps = 0u64;
     let mut touched = false;

@@ -114,10 +114,7 @@ fn shaken_static_water_carries_a_free_grain_with_its_displaced_mass() {
     );
     let run = |accelerates: bool| {
         let mut s = spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1e-6);
-        let mut water: sandquake::case::WaterSection =
-            toml::from_str("pore_pressure = false").unwrap();
-        water.accelerates_with_ground = accelerates;
-        s.water = Some(water);
+        s.water = Some(sandquake::case::Water { density: 1000.0, accelerates_with_ground: accelerates, initial_relaxation: 0.0, network: None });
         s.motion = sandquake::ground_motion::GroundMotion::sine(18.0, 50.0, 0.0, 0.2, 0.01);
         let mut sim = Simulation::new(&st, s, 1).unwrap();
         sim.step(13_000).unwrap(); // t = 13 ms: mid-cycle, the ground moving
@@ -156,7 +153,7 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     let (case, packing) = paper_case("case1");
     let run = |book: bool| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
-        spec.water.as_mut().unwrap().ledger_gap_work = book;
+        spec.pore_settings_mut().unwrap().ledger_gap_work = book;
         let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.step(20_000).unwrap();
         report(if book { "case 1, gap work booked" } else { "case 1, gap work not booked" }, &sim);
@@ -174,8 +171,8 @@ fn saturated_ledger_closes_once_the_gap_segments_work_is_booked() {
     // with the energy-conserving pore force (minus the water energy's gradient) there is no gap
     // work to book, and the balance closes by itself
     let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
-    let w = spec.water.as_mut().unwrap();
-    w.pore_force = sandquake::case::PoreForceName::Gradient;
+    let w = spec.pore_settings_mut().unwrap();
+    w.gradient_force = true;
     w.ledger_gap_work = false;
     let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     sim.step(20_000).unwrap();
@@ -196,13 +193,13 @@ fn saturated_ledger_is_second_order_while_the_frame_moves() {
     let (case, packing) = paper_case("case1");
     let residual = |dt: f64, sealed_gradient: bool| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
-        spec.dt = Some(dt);
+        spec.set_dt(dt);
         if sealed_gradient {
-            let w = spec.water.as_mut().unwrap();
-            w.pore_force = sandquake::case::PoreForceName::Gradient;
+            let w = spec.pore_settings_mut().unwrap();
+            w.gradient_force = true;
             w.ledger_gap_work = false;
-            w.permeability_open = Some(0.0);
-            w.permeability_contact = Some(0.0);
+            w.permeability_open = 0.0;
+            w.permeability_contact = 0.0;
         }
         let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.step((0.02 / dt).round() as u64).unwrap();

@@ -52,7 +52,7 @@ fn output_has_the_documented_schema() {
     let n = 192 + 47;
     assert_eq!(s.dataset("position").unwrap().shape(), vec![n, 2]);
     assert_eq!(s.dataset("velocity").unwrap().shape(), vec![n, 2]);
-    for name in ["angular_velocity", "radius", "kind"] {
+    for name in ["angular_velocity", "radius", "role"] {
         assert_eq!(s.dataset(name).unwrap().shape(), vec![n], "{name}");
     }
     let ci: Vec<u32> = s.dataset("contact_i").unwrap().read_raw().unwrap();

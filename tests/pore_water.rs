@@ -218,9 +218,9 @@ fn closed_box_keeps_its_water_through_shaking_and_rebuilds() {
     let mut spec = SceneSpec::from_case(&case).unwrap();
     // a rigid box (laminar walls would shear away from the rigid lid and open its corners)
     spec.frame.walls = sandquake::case::WallModelName::Rigid;
-    let w = spec.water.as_mut().unwrap();
+    let w = spec.pore_settings_mut().unwrap();
     w.rebuild_interval = 150;
-    w.permeability_frame = Some(0.0);
+    w.permeability_frame = 0.0;
     let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     assert!(sim.pores().unwrap().topology().is_closed(), "the lid closes the box");
     let w0 = sim.pores().unwrap().total_water();
@@ -310,12 +310,12 @@ fn an_unstable_pore_flow_is_refused_then_caught_with_a_diagnosis() {
     let mut spec = SceneSpec::from_case(&case).unwrap();
     spec.motion = sandquake::ground_motion::GroundMotion::still();
     // 30 steps of flow at once: 3e-5 s against the explicit limit of about 6e-6 s
-    spec.water.as_mut().unwrap().flow_interval = 30;
+    spec.pore_settings_mut().unwrap().flow_interval = 30;
     match Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec.clone(), 1)) {
         Err(sandquake::Error::Unstable(msg)) => assert!(msg.contains("pore-pressure update"), "{msg}"),
         other => panic!("expected a refusal, got {:?}", other.err()),
     }
-    spec.allow_unstable = true;
+    spec.allow_unstable();
     let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     let n = sim.pores().unwrap().area().len();
     sim.set_pore_pressure(&vec![0.05; n]).unwrap();

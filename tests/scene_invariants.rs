@@ -49,7 +49,7 @@ fn same_numbers_with_one_two_and_three_threads() {
             let mut spec = generated_scene::spec(true);
             spec.integrator = integrator;
             if matches!(integrator, VelocityVerletPredicted) {
-                spec.dt = Some(5.0e-7); // half of its limit here, as `dt = "auto"` takes
+                spec.set_dt(5.0e-7); // half of its limit here, as `dt = "auto"` takes
             }
             let mut sim = Simulation::new(&st, spec, threads).unwrap();
             sim.step(400).unwrap();
@@ -95,10 +95,10 @@ fn guard_catches_an_unstable_time_step_before_any_nan() {
     let mut s = spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1.0e-6);
     let m = sandquake::particles::MassModel::Sphere.mass_inertia(2700.0, r).0;
     let limit = 2.0 * (m / 1.4e5f64).sqrt();
-    s.dt = Some(1.01 * limit);
+    s.set_dt(1.01 * limit);
     let refused = Simulation::new(&st, s.clone(), 1);
     assert!(matches!(&refused, Err(Error::Unstable(msg)) if msg.contains("normal contact")), "{:?}", refused.err());
-    s.allow_unstable = true;
+    s.allow_unstable();
     let mut sim = Simulation::new(&st, s, 1).unwrap();
     assert!(!sim.info().warnings.is_empty());
     let err = sim.step(100_000).unwrap_err();
@@ -138,7 +138,7 @@ fn predicted_integrator_near_its_limit_is_warned_about() {
     let warned = |dt: f64| {
         let mut spec = sandquake::scene::SceneSpec::from_case(&case).unwrap();
         spec.integrator = sandquake::case::IntegratorName::VelocityVerletPredicted;
-        spec.dt = Some(dt);
+        spec.set_dt(dt);
         // the warning is the scene's, at its build: no equilibrium start (near its limit the
         // predicted integrator does not relax to 1e-3 within the case's 1 s)
         spec.start = None;
@@ -162,9 +162,9 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
     for (solver, pore_force) in [(PoreSolverName::Explicit, PoreForceName::Arcs), (PoreSolverName::Implicit, PoreForceName::Arcs), (PoreSolverName::Explicit, PoreForceName::Gradient)] {
         let run = |threads| {
             let mut spec = generated_scene::saturated_spec(true);
-            let w = spec.water.as_mut().unwrap();
-            w.pore_solver = solver;
-            w.pore_force = pore_force;
+            spec.set_pore_solver(solver);
+            let w = spec.pore_settings_mut().unwrap();
+            w.gradient_force = pore_force == PoreForceName::Gradient;
             w.rebuild_interval = 100;
             let mut sim = Simulation::new(&st, spec, threads).unwrap();
             sim.step(300).unwrap();

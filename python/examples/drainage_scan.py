@@ -22,10 +22,14 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import re
+import sys
 import tempfile
 import time
-import tomllib
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:
+    import tomli as tomllib
 
 import numpy as np
 
@@ -36,22 +40,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 PAPER = ROOT / "cases" / "paper"
 
 
-def with_settings(text: str, **settings) -> str:
-    """Sets `key = value` lines of a case file's text; each key must occur exactly once."""
-    for key, value in settings.items():
-        text, n = re.subn(rf"(?m)^(\s*{key}\s*=\s*)[^\s#]+", lambda m: m.group(1) + str(value), text)
-        if n != 1:
-            raise ValueError(f"case file: key {key!r} found {n} times, expected once")
-    return text
-
-
-def variant(name: str, out: pathlib.Path, **settings) -> pathlib.Path:
-    text = (PAPER / f"{name}.toml").read_text()
-    packing = (PAPER / "packing.toml").resolve()
-    text = with_settings(text, file=f'"{packing}"', snapshot_interval="0.001", **settings)
-    path = out / (name + "_" + "_".join(f"{k}-{v}" for k, v in settings.items()).replace('"', "") + ".toml")
-    path.write_text(text)
-    return path
+def variant(name: str, settings: dict | None = None) -> tuple[pathlib.Path, dict]:
+    """Paper case `name` and the settings it runs with, as overrides ({dotted key: value}):
+    `settings`, and a snapshot every 1 ms (for the contact speeds). The case file is not
+    copied or edited: the core applies them (and the output file records them)."""
+    return PAPER / f"{name}.toml", {"output.snapshot_interval": 0.001, **(settings or {})}
 
 
 def high_passed(x: np.ndarray, n: int) -> np.ndarray:
@@ -62,23 +55,23 @@ def high_passed(x: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def measure(case: pathlib.Path, until) -> dict:
-    h5 = case.with_suffix(".h5")
+def measure(case: pathlib.Path, overrides: dict, h5: pathlib.Path, until) -> dict:
+    """Runs `case` with `overrides` into `h5` and measures it (the file is removed after)."""
     start = time.perf_counter()
-    sandquake.run_case(str(case), str(h5), until=until)
+    sandquake.run_case(case, h5, until=until, overrides=overrides)
     wall = time.perf_counter() - start
-    r = results.open_result(str(h5))
-    t = r.time
-    n_window = max(int(round(0.01 / (t[1] - t[0]))), 1)
-    after = t >= 0.03  # past the taper and the first period
-    porosity = r.series["block_porosity"]
-    swing = np.array([np.nanstd(high_passed(porosity[:, b], n_window)[after]) / porosity[after, b].mean() for b in range(6)])
-    speeds = []
-    for s in r.snapshots:
-        if s.time < 0.03 or len(s.contact_i) == 0:
-            continue
-        speeds.append(np.median(np.linalg.norm(s.velocity[s.contact_i] - s.velocity[s.contact_j], axis=1)))
-    largest = float(np.abs(r.series["block_excess_pore_pressure"]).max()) if r.saturated else 0.0
+    with results.open_result(h5) as r:
+        t = r.time
+        n_window = max(int(round(0.01 / (t[1] - t[0]))), 1)
+        after = t >= 0.03  # past the taper and the first period
+        porosity = r.series["block_porosity"]
+        swing = np.array([np.nanstd(high_passed(porosity[:, b], n_window)[after]) / porosity[after, b].mean() for b in range(6)])
+        speeds = []
+        for s in r.snapshots:
+            if s.time < 0.03 or len(s.contact_i) == 0:
+                continue
+            speeds.append(np.median(np.linalg.norm(s.velocity[s.contact_i] - s.velocity[s.contact_j], axis=1)))
+        largest = float(np.abs(r.series["block_excess_pore_pressure"]).max()) if r.saturated else 0.0
     h5.unlink()
     return {"largest": largest, "swing": swing, "speed": float(np.mean(speeds)), "wall": wall}
 
@@ -91,19 +84,23 @@ def main():
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
-        dry = measure(variant("case2", tmp), a.until)
-        undrained = measure(variant("case1", tmp), a.until)
+        dry = measure(*variant("case2"), tmp / "case2.h5", a.until)
+        undrained = measure(*variant("case1"), tmp / "case1.h5", a.until)
         scan = []
         water = tomllib.loads((PAPER / "case3.toml").read_text())["water"]  # Table 3, case 3
         k1, k2, k3 = (water[k] for k in ("permeability_open", "permeability_contact", "permeability_frame"))
         for f in a.factors:
-            solver = '"implicit"' if f > 1 else '"explicit"'
-            case = variant(
-                "case3", tmp,
-                permeability_open=f"{k1 * f:.3e}", permeability_contact=f"{k2 * f:.3e}", permeability_frame=f"{k3 * f:.3e}",
-                pore_solver=solver,
+            case, overrides = variant(
+                "case3",
+                {
+                    # k x f to four significant digits
+                    "water.permeability_open": float(f"{k1 * f:.3e}"),
+                    "water.permeability_contact": float(f"{k2 * f:.3e}"),
+                    "water.permeability_frame": float(f"{k3 * f:.3e}"),
+                    "water.pore_solver": "implicit" if f > 1 else "explicit",
+                },
             )
-            m = measure(case, a.until)
+            m = measure(case, overrides, tmp / f"case3_x{f:g}.h5", a.until)
             scan.append((f, m))
             print(f"factor {f:g} done ({m['wall']:.1f} s)", flush=True)
 

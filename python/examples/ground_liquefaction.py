@@ -72,8 +72,8 @@ def summarise(name: str, r: results.Result, frequency: float, shaking: float) ->
         f0 = f0[f0 > 0].mean()
         line = []
         for snap in r.snapshots:
-            grains = (snap.kind == 0).sum()
-            ends = lambda m: ((snap.kind[snap.contact_i[m]] == 0).sum() + (snap.kind[snap.contact_j[m]] == 0).sum()) / grains  # noqa: E731
+            grains = (snap.role == 0).sum()
+            ends = lambda m: ((snap.role[snap.contact_i[m]] == 0).sum() + (snap.role[snap.contact_j[m]] == 0).sum()) / grains  # noqa: E731
             fn = snap.normal_force
             line.append(f"{snap.time:.1f} s: {ends(fn > 0):.2f} / {ends(fn > 0.1 * f0):.2f} / {ends(fn > 0.01 * f0):.2f}")
         print("  coordination, all touching / carrying >= 0.1 / >= 0.01 of the start's mean force: " + "; ".join(line))

@@ -5,12 +5,13 @@ amplitude of a sine shaking.
         [--amplitudes 1.5 2.25 3.0 4.5] [--cycles 20] [--runs DIR] [--out docs/figures]
         [--sandquake target/release/sandquake] [--threads 1]
 
-For each amplitude (m/s^2) it writes a variant of the case that shakes at that amplitude for
-`--cycles` cycles of the case's frequency and then stops (no rest: only the cycles count), runs
-it with the `sandquake` binary into DIR/amplitude_<a>.h5 (unless that file is there already),
-and finds, for each of `--levels` (0.95 and 0.8 by default), the cycles until the one-period
-running mean of some layer's r_u first reaches it (`plot.cycles_to_liquefaction`; N_L at 0.95),
-and the plateau (the largest such mean). It prints the table and draws
+For each amplitude (m/s^2) it runs the case shaking at that amplitude for `--cycles` cycles of
+the case's frequency and then stopping (no rest: only the cycles count): the `sandquake` binary
+with those settings as `--set KEY=VALUE` (the case file is not copied or edited; the output
+file records them), into DIR/amplitude_<a>.h5 unless that file is there already. It finds, for
+each of `--levels` (0.95 and 0.8 by default), the cycles until the one-period running mean of
+some layer's r_u first reaches it (`plot.cycles_to_liquefaction`; N_L at 0.95), and the plateau
+(the largest such mean). It prints the table and draws
 `<case>_resistance.png` (cycles against amplitude, a line per level) and
 `<case>_resistance_generation.png` (each run's r_u against N / N_L beside Seed et al. 1975, for
 the runs that reach the first level).
@@ -25,35 +26,38 @@ import argparse
 import pathlib
 import subprocess
 import sys
-import tomllib
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:
+    import tomli as tomllib
 
 import numpy as np
+import tomli_w
 
 from sandquake import plot, results
-from sandquake.sweep import with_setting
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
-def variant(case: pathlib.Path, amplitude: float, cycles: float, out: pathlib.Path) -> pathlib.Path:
-    """A copy of `case` shaking at `amplitude` for `cycles` cycles, its packing path made
-    absolute; only the lines of those keys change, so every comment stays."""
-    text = case.read_text()
-    parsed = tomllib.loads(text)
-    m = parsed["motion"]
+def variant(case: pathlib.Path, amplitude: float, cycles: float) -> dict:
+    """The settings ({dotted key: value}) that make `case` shake at `amplitude` m/s^2 for
+    `cycles` cycles of its sine and end with the shaking."""
+    m = tomllib.loads(case.read_text())["motion"]
     if m.get("type") != "sine":
         sys.exit(f"{case}: [motion] must be a sine for a resistance curve, got {m.get('type')!r}")
     shaking = cycles / m["frequency"]
     start = m.get("start", 0.0)
+    return {"motion.amplitude": float(amplitude), "motion.duration": float(shaking), "simulation.duration": float(start + shaking)}
 
-    text = with_setting(text, "motion.amplitude", float(amplitude))
-    text = with_setting(text, "motion.duration", float(shaking))
-    text = with_setting(text, "simulation.duration", float(start + shaking))
-    packing = (case.parent / parsed["packing"]["file"]).resolve()
-    text = with_setting(text, "packing.file", str(packing))
-    path = out / f"amplitude_{amplitude:g}.toml"
-    path.write_text(f"# {case.name} at {amplitude:g} m/s^2 for {cycles:g} cycles (written by resistance_curve.py)\n" + text)
-    return path
+
+def command(sandquake: str, case: pathlib.Path, h5: pathlib.Path, threads: int, settings: dict) -> list:
+    """The `sandquake run` command line of `case` into `h5` with `settings` as `--set KEY=VALUE`
+    (the value as TOML, written by tomli-w)."""
+    sets = []
+    for key, value in settings.items():
+        sets += ["--set", f"{key}={tomli_w.dumps({'v': value}).partition(' = ')[2].strip()}"]
+    return [sandquake, "run", str(case), "-o", str(h5), "--threads", str(threads), *sets]
 
 
 def main() -> None:
@@ -79,9 +83,8 @@ def main() -> None:
     for amplitude in a.amplitudes:
         h5 = runs / f"amplitude_{amplitude:g}.h5"
         if not h5.exists():
-            toml = variant(case, amplitude, a.cycles, runs)
-            print(f"running {toml.name} -> {h5}", flush=True)
-            subprocess.run([a.sandquake, "run", str(toml), "-o", str(h5), "--threads", str(a.threads)], check=True)
+            print(f"running {case.name} at {amplitude:g} m/s^2 -> {h5}", flush=True)
+            subprocess.run(command(a.sandquake, case, h5, a.threads, variant(case, amplitude, a.cycles)), check=True)
         r = results.open_result(str(h5), snapshots=False)
         layers = range(r.series["layer_r_u"].shape[1])
         plateau = max(plot.cycles_to_liquefaction(r, l, frequency, start)[2].max() for l in layers)

@@ -14,22 +14,18 @@ def load(name):
     return module
 
 
-def test_drainage_scan_variant_sets_each_key_once_and_keeps_the_comments(tmp_path):
+def test_drainage_scan_variant_is_the_paper_case_with_its_settings_as_overrides():
     scan = load("drainage_scan")
-    case = scan.variant("case3", tmp_path, permeability_open="1.000e+06", pore_solver='"implicit"')
-    text = case.read_text()
-    assert "permeability_open = 1.000e+06    # 1/s, k1" in text
-    assert 'pore_solver = "implicit"    #' in text
-    assert str((ROOT / "cases" / "paper" / "packing.toml").resolve()) in text
-    # the variant is a valid case: the native parser accepts it
+    case, overrides = scan.variant("case3", {"water.permeability_open": 1.0e6, "water.pore_solver": "implicit"})
+    assert case == ROOT / "cases" / "paper" / "case3.toml"
+    assert overrides == {"output.snapshot_interval": 0.001, "water.permeability_open": 1.0e6, "water.pore_solver": "implicit"}
+    # the core takes them; a misspelt one is refused by its name
     import sandquake
 
-    sim = sandquake.Simulation.from_case(str(case))
-    assert sim.dt == 1.0e-6
-    with pytest.raises(ValueError, match="'no_such_key' found 0 times"):
-        scan.with_settings(text, no_such_key=1)
-    with pytest.raises(ValueError, match="'duration' found 2 times"):
-        scan.with_settings(text, duration=1.0)
+    sim = sandquake.Simulation.from_case(case, overrides=overrides)
+    assert sim.dt == 1.0e-6 and "pore_water" in sim.stages
+    with pytest.raises(sandquake.CaseError, match=r"^--set water\.permeability_opn"):
+        sandquake.Simulation.from_case(*scan.variant("case3", {"water.permeability_opn": 1.0}))
 
 
 def test_drainage_scan_high_pass_removes_a_constant_and_blanks_the_ends():
@@ -44,18 +40,12 @@ def test_drainage_scan_high_pass_removes_a_constant_and_blanks_the_ends():
     assert np.allclose(y[inner], (x - 3.0)[inner], atol=2e-2)
 
 
-def test_resistance_curve_variant_changes_the_amplitude_and_durations_of_their_sections_only(tmp_path):
+def test_resistance_curve_variant_sets_the_amplitude_and_the_durations_as_overrides(tmp_path):
     rc = load("resistance_curve")
     case = ROOT / "cases" / "ground" / "small_loose_sine.toml"
-    path = rc.variant(case, 4.5, 20, tmp_path)
-    text = path.read_text()
-    import tomllib
-
-    parsed = tomllib.loads(text)
-    assert parsed["motion"]["amplitude"] == 4.5
+    settings = rc.variant(case, 4.5, 20)
     # 20 cycles at 10 Hz: 2 s of shaking, and the run ends with it
-    assert parsed["motion"]["duration"] == 2.0 and parsed["simulation"]["duration"] == 2.0
-    assert parsed["packing"]["file"] == str((ROOT / "cases" / "ground" / "packing_small_loose.toml").resolve())
-    # everything else as in the case, comments included
-    assert parsed["water"] == tomllib.loads(case.read_text())["water"]
-    assert "frequency = 10.0            # Hz" in text
+    assert settings == {"motion.amplitude": 4.5, "motion.duration": 2.0, "simulation.duration": 2.0}
+    argv = rc.command("sandquake", case, tmp_path / "a.h5", 2, settings)
+    assert argv[:7] == ["sandquake", "run", str(case), "-o", str(tmp_path / "a.h5"), "--threads", "2"]
+    assert argv[7:] == ["--set", "motion.amplitude=4.5", "--set", "motion.duration=2.0", "--set", "simulation.duration=2.0"]

@@ -3,6 +3,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np
+import pytest
 
 import sandquake
 from sandquake import plot, results
@@ -163,6 +164,7 @@ import matplotlib
 matplotlib.use("svg")
 import matplotlib.pyplot as plt
 import numpy as np
+import pytest
 from sandquake import plot, results
 assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
 t = np.linspace(0.0, 1.0, 11)
@@ -173,3 +175,41 @@ assert type(fig).__name__ == "Figure"
 """
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def _hand_made_file(path, role_name):
+    """A minimal output file of one snapshot of three particles, its roles under `role_name`."""
+    import h5py
+
+    with h5py.File(path, "w") as f:
+        f.attrs["status"] = "complete"
+        f.create_group("series").create_dataset("time", data=np.array([0.0]))
+        g = f.create_group("snapshots").create_group("000000")
+        g.attrs["time"] = 0.0
+        g.attrs["step"] = 0
+        g["position"] = np.array([[0.0, 1e-3], [2e-3, 1e-3], [1e-3, 0.0]])
+        g["velocity"] = np.zeros((3, 2))
+        g["radius"] = np.full(3, 1e-3)
+        g[role_name] = np.array([0, 1, 2], dtype=np.uint8)
+        g["contact_i"] = np.array([0], dtype=np.uint32)
+        g["contact_j"] = np.array([2], dtype=np.uint32)
+        g["normal_force"] = np.array([1.0])
+        g["tangential_force"] = np.array([0.0])
+
+
+def test_snapshot_roles_read_from_role_or_from_kind_in_older_files(tmp_path):
+    for name in ["role", "kind"]:
+        path = tmp_path / f"{name}.h5"
+        _hand_made_file(path, name)
+        with results.open_result(path) as r:
+            s = r.snapshots[0]
+            np.testing.assert_array_equal(s.role, [0, 1, 2], err_msg=name)
+            assert s.kind is s.role, name
+            # the figure colours grains by role: drawn from either file
+            fig = plot.particles(s)
+            assert len(fig.axes[0].collections) >= 2, name
+    # made by hand under either name, read as `role`
+    assert results.Snapshot(0.0, kind=np.array([0, 2])).role.tolist() == [0, 2]
+    assert results.Snapshot(0.0, role=np.array([0, 1])).kind.tolist() == [0, 1]
+    with pytest.raises(TypeError, match="not both"):
+        results.Snapshot(0.0, role=np.array([0]), kind=np.array([0]))

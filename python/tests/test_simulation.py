@@ -10,9 +10,9 @@ def test_arrays_have_shapes_dtypes_and_units(paper):
     n = 192 + 47
     assert s.positions.shape == (n, 2) and s.positions.dtype == np.float64
     assert s.velocities.shape == (n, 2) and s.angular_velocities.shape == (n,)
-    assert s.radii.shape == (n,) and s.kinds.dtype == np.uint8 and s.forces.shape == (n, 2)
-    grains = s.kinds == 0
-    assert grains.sum() == 192 and np.all(np.diff(s.kinds) >= 0)
+    assert s.radii.shape == (n,) and s.roles.dtype == np.uint8 and s.forces.shape == (n, 2)
+    grains = s.roles == 0
+    assert grains.sum() == 192 and np.all(np.diff(s.roles) >= 0)
     # metres: radii 0.8-1.25 mm, the box 32 mm wide
     assert 0.8e-3 <= s.radii[grains].min() and s.radii[grains].max() <= 1.25e-3
     # (the laminar walls rest against their springs after the start's relaxation: within 1 um)
@@ -103,9 +103,9 @@ def test_from_arrays_scene_runs_dry_and_saturated():
     bottom = [[2 * r * k, 0.0] for k in range(5)]
     grains = [[2 * r, 2.2 * r], [3.05 * r, 4.0 * r], [5.0 * r, 2.3 * r]]
     pos = np.array(grains + bottom)
-    kinds = np.array([0] * 3 + [2] * 5, dtype=np.uint8)
+    roles = np.array([0] * 3 + [2] * 5, dtype=np.uint8)
     radii = np.full(len(pos), r)
-    s = sandquake.from_arrays(pos, radii, kinds, simulation={"duration": 0.01, "dt": "auto"})
+    s = sandquake.from_arrays(pos, radii, roles, simulation={"duration": 0.01, "dt": "auto"})
     z0 = s.positions[:3, 1].copy()
     s.run()
     assert abs(s.time - 0.01) <= s.dt  # the nearest whole number of steps
@@ -113,7 +113,7 @@ def test_from_arrays_scene_runs_dry_and_saturated():
     wet = sandquake.from_arrays(
         pos,
         radii,
-        kinds,
+        roles,
         water={"bulk_modulus": 2.4e3, "permeability_open": 1e3, "permeability_contact": 1e2, "permeability_frame": 0.0, "initial_relaxation": 0.0},
     )
     assert "pore_water" in wet.stages and wet.pores() is not None
@@ -161,7 +161,7 @@ def test_ctrl_c_stops_a_run_cleanly_between_chunks(paper):
 
 def test_array_properties_are_read_only_so_no_write_is_lost(paper):
     s = sandquake.Simulation.from_case(str(paper / "case2.toml"))
-    for name in ["positions", "velocities", "angular_velocities", "radii", "kinds", "forces", "fixed"]:
+    for name in ["positions", "velocities", "angular_velocities", "radii", "roles", "forces", "fixed"]:
         a = getattr(s, name)
         assert not a.flags.writeable, name
         with pytest.raises(ValueError, match="read-only"):
@@ -262,18 +262,19 @@ def test_a_recorded_motion_set_from_arrays_plays_as_the_same_sine(paper):
         b.set_record_motion(np.array([0.0, 1e-9, 100.0]), np.zeros(3))
 
 
-def test_kinds_come_back_in_the_code_table_they_went_in():
+def test_roles_come_back_in_the_code_table_they_went_in():
     # three grains between two rigid walls of two disks each, above a bottom row of five
     r = 1e-3
     grains = [[3 * r, 2.2 * r], [4.05 * r, 4.0 * r], [6.0 * r, 2.3 * r]]
     walls = [[0.0, 2.2 * r], [0.0, 4.4 * r], [8 * r, 2.2 * r], [8 * r, 4.4 * r]]
     bottom = [[2 * r * k, 0.0] for k in range(5)]
     pos = np.array(grains + walls + bottom)
-    kinds = np.array([0] * 3 + [1] * 4 + [2] * 5, dtype=np.uint8)
+    roles = np.array([0] * 3 + [1] * 4 + [2] * 5, dtype=np.uint8)
     for walls_model in ["rigid", "laminar"]:
-        s = sandquake.from_arrays(pos, np.full(len(pos), r), kinds, frame={"walls": walls_model})
+        s = sandquake.from_arrays(pos, np.full(len(pos), r), roles, frame={"walls": walls_model})
         # a rigid wall moves with the ground, but it is a wall: 1 in, 1 out
-        np.testing.assert_array_equal(s.kinds, kinds, err_msg=walls_model)
+        np.testing.assert_array_equal(s.roles, roles, err_msg=walls_model)
+
 
 
 def test_a_recorded_motion_from_a_csv_file_plays_as_its_arrays(paper, tmp_path):
@@ -290,3 +291,127 @@ def test_a_recorded_motion_from_a_csv_file_plays_as_its_arrays(paper, tmp_path):
         assert a.sample()["input_acceleration"] == b.sample()["input_acceleration"]
     with pytest.raises(sandquake.InputError):
         b.set_record_motion_csv(str(tmp_path / "missing.csv"), "time_s", "accel_g")
+
+
+def test_overrides_change_the_case_as_if_the_file_said_so(paper):
+    case = paper / "case2.toml"  # its sine: 18 m/s^2, 50 Hz; six blocks
+    base = sandquake.Simulation.from_case(case)
+    weak = sandquake.Simulation.from_case(case, overrides={"motion.amplitude": 3.0, "output.blocks": {"rows": 2, "columns": 2}})
+    base.step(2000)
+    weak.step(2000)
+    a, b = base.sample(), weak.sample()
+    # the same sine (taper, baseline correction) at a sixth of the amplitude
+    assert abs(a["input_acceleration"]) > 0.1
+    assert b["input_acceleration"] == pytest.approx(a["input_acceleration"] * 3.0 / 18.0, rel=1e-9)
+    # a dict is an inline table: the case gets a 2 x 2 block grid
+    assert a["block_porosity"].shape == (6,) and b["block_porosity"].shape == (4,)
+    # a string: Table 2's fixed step replaced by the automatic one, below it
+    auto = sandquake.Simulation.from_case(case, overrides={"simulation.dt": "auto"})
+    assert auto.dt < 1.0e-6 and base.dt == 1.0e-6
+
+
+def test_a_refused_override_is_a_case_error_naming_it(paper):
+    case = paper / "case2.toml"
+    with pytest.raises(sandquake.CaseError, match=r"^--set contact\.tangential\.friction=-1\.0"):
+        sandquake.Simulation.from_case(case, overrides={"contact.tangential.friction": -1.0})
+    # a misspelt key is the override's, not a line of the file
+    with pytest.raises(sandquake.CaseError, match=r"^--set motion\.amplitud=3\b"):
+        sandquake.Simulation.from_case(case, overrides={"motion.amplitud": 3})
+    with pytest.raises(sandquake.CaseError, match=r"--set"):
+        sandquake.Simulation.from_toml(case.read_text(), base_dir=paper, overrides={"motion amplitude": 3.0})
+    with pytest.raises(TypeError, match="mapping"):
+        sandquake.Simulation.from_case(case, overrides=[("motion.amplitude", "3.0")])
+    with pytest.raises(TypeError, match="motion.amplitude"):
+        sandquake.Simulation.from_case(case, overrides={"motion.amplitude": None})
+
+
+def test_run_case_applies_overrides_and_the_file_records_them(paper, tmp_path):
+    import h5py
+
+    out = tmp_path / "case2.h5"
+    sandquake.run_case(paper / "case2.toml", out, until=0.002, overrides={"output.snapshot_interval": 0.0005, "motion.amplitude": 9.0})
+    with results.open_result(out) as r:
+        assert r.path == str(out)
+        # snapshots every 0.5 ms instead of the file's 10 ms: at 0, 0.5, 1, 1.5 and 2 ms
+        assert [s.time for s in r.snapshots] == pytest.approx([0.0, 0.0005, 0.001, 0.0015, 0.002])
+        overrides = r.attrs["case_overrides"].splitlines()
+        assert overrides == ["output.snapshot_interval=0.0005", "motion.amplitude=9.0"], overrides
+        assert "amplitude = 9.0" in r.attrs["case_toml"]
+        s = r.snapshots[-1]
+        # the particles' roles, as the simulation has them; `kind` is their old name
+        sim = sandquake.Simulation.from_case(paper / "case2.toml")
+        np.testing.assert_array_equal(s.role, sim.roles)
+        assert s.kind is s.role
+    with h5py.File(out, "r") as f:
+        assert "role" in f["snapshots/000000"] and "kind" not in f["snapshots/000000"]
+
+
+def test_paths_may_be_pathlib_paths(paper, tmp_path):
+    s = sandquake.Simulation.from_case(paper / "case2.toml")
+    s.step(100)
+    s.save(tmp_path / "state.h5")
+    back = sandquake.Simulation.load(tmp_path / "state.h5")
+    assert back.steps == 100
+    np.testing.assert_array_equal(back.positions, s.positions)
+    t = sandquake.Simulation.from_toml((paper / "case2.toml").read_text(), base_dir=paper)
+    assert isinstance(t, sandquake.Simulation) and t.dt == s.dt
+    csv = tmp_path / "record.csv"
+    csv.write_text("time_s,accel\n" + "".join(f"{k * 0.001!r},{float(k % 2)!r}\n" for k in range(20)))
+    s.set_record_motion_csv(csv, "time_s", "accel")
+    with pytest.raises(sandquake.InputError, match="missing.toml"):
+        sandquake.Simulation.from_case(tmp_path / "missing.toml")
+
+
+def _advisory(seen):
+    """The warnings of the advisory time-step limit among warnings `seen`."""
+    return [w for w in seen if "advisory limit" in str(w.message)]
+
+
+def test_warnings_arrive_as_user_warnings(paper, tmp_path):
+    import warnings
+
+    # Table 2's dt = 1e-6 s is above the advisory limit of the paper packing's lightest grains
+    # among six neighbours (about 7e-7 s): kept, and warned of
+    with pytest.warns(UserWarning, match="advisory limit"):
+        sandquake.Simulation.from_case(paper / "case2.toml")
+    with pytest.warns(UserWarning, match="advisory limit"):
+        sandquake.run_case(paper / "case2.toml", tmp_path / "case2.h5", until=0.0005)
+    # the same step with the reason it is kept: no such warning
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        sandquake.Simulation.from_case(paper / "case2.toml", overrides={"simulation.dt_reason": "the paper's Table 2 step"})
+    assert _advisory(seen) == [], [str(w.message) for w in seen]
+
+
+def test_a_scene_from_arrays_warns_of_a_fixed_step_above_the_advisory_limit():
+    import warnings
+
+    # three 1 mm grains above a bottom row: the binding limit (two lightest grains' normal
+    # contact) is about 3.9e-6 s, the advisory one (a grain among six) about 1.4e-6 s
+    r = 1e-3
+    pos = np.array([[2 * r, 2.2 * r], [3.05 * r, 4.0 * r], [5.0 * r, 2.3 * r]] + [[2 * r * k, 0.0] for k in range(5)])
+    roles = np.array([0] * 3 + [2] * 5, dtype=np.uint8)
+    radii = np.full(len(pos), r)
+    with pytest.warns(UserWarning, match="advisory limit"):
+        s = sandquake.from_arrays(pos, radii, roles, simulation={"duration": 0.01, "dt": 2.5e-6})
+    assert s.dt == 2.5e-6
+    for quiet in [
+        dict(simulation={"duration": 0.01, "dt": 2.5e-6}, overrides={"simulation.dt_reason": "a test"}),
+        dict(simulation={"duration": 0.01, "dt": "auto"}),
+    ]:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            sandquake.from_arrays(pos, radii, roles, **quiet)
+        assert _advisory(seen) == [], quiet
+
+
+def test_an_output_that_cannot_be_written_is_an_output_error(paper, tmp_path):
+    assert issubclass(sandquake.OutputError, sandquake.SandquakeError) and not issubclass(sandquake.OutputError, sandquake.InputError)
+    # refused before the run is prepared: nothing is lost
+    with pytest.raises(sandquake.OutputError, match="is a directory"):
+        sandquake.run_case(paper / "case2.toml", tmp_path, until=0.001)
+    with pytest.raises(sandquake.OutputError, match="does not exist"):
+        sandquake.run_case(paper / "case2.toml", tmp_path / "no_such_dir" / "out.h5", until=0.001)
+    # an input that cannot be read stays an InputError
+    with pytest.raises(sandquake.InputError, match="missing.toml"):
+        sandquake.run_case(tmp_path / "missing.toml", tmp_path / "out.h5")

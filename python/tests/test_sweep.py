@@ -3,24 +3,37 @@
 import pytest
 
 import sandquake
-from sandquake.sweep import variants, with_setting
+from sandquake.sweep import _overrides, variants
 
 pytest.importorskip("distributed")
 pytest.importorskip("pandas")
 
 
-def test_with_setting_replaces_a_key_in_its_table_only_and_keeps_the_comment(paper):
-    text = (paper / "case2.toml").read_text()
-    new = with_setting(text, "motion.duration", 0.1)
-    assert "duration = 0.1              # s" in new or "duration = 0.1" in new
-    import tomllib
-
-    parsed, old = tomllib.loads(new), tomllib.loads(text)
-    assert parsed["motion"]["duration"] == 0.1 and parsed["simulation"]["duration"] == old["simulation"]["duration"]
-    assert with_setting(text, "contact.normal.stiffness", 2e5).count("stiffness = 200000.0") == 1
-    with pytest.raises(KeyError, match=r"no \[nosuch\] table"):
-        with_setting(text, "nosuch.key", 1)
+def test_variants_and_their_overrides():
     assert variants({"a.x": [1, 2], "b.y": [3, 4]}) == [{"a.x": 1, "b.y": 3}, {"a.x": 1, "b.y": 4}, {"a.x": 2, "b.y": 3}, {"a.x": 2, "b.y": 4}]
+    # the settings go to the core as TOML value text, the case file untouched
+    assert _overrides({"motion.amplitude": 1.5, "output.layers": 4, "water.pore_solver": "implicit", "simulation.allow_unstable": True}) == [
+        ("motion.amplitude", "1.5"),
+        ("output.layers", "4"),
+        ("water.pore_solver", '"implicit"'),
+        ("simulation.allow_unstable", "true"),
+    ]
+    with pytest.raises(KeyError, match="with its table"):
+        _overrides({"amplitude": 1.5})
+    with pytest.raises(TypeError, match="motion.amplitude"):
+        _overrides({"motion.amplitude": None})
+
+
+def test_a_key_without_its_table_is_refused_before_any_work(paper, tmp_path):
+    class NoCluster:
+        def submit(self, *args, **kwargs):
+            raise AssertionError("a variant was submitted")
+
+    with pytest.raises(KeyError, match="'amplitude': give the key with its table"):
+        sandquake.sweep(str(paper / "case1.toml"), grid={"motion.duration": [0.1], "amplitude": [1.5, 3.0]}, client=NoCluster(), output_dir=str(tmp_path))
+    with pytest.raises(FileNotFoundError, match="nosuch.toml"):
+        sandquake.sweep(paper / "nosuch.toml", grid={"motion.amplitude": [1.5]}, client=NoCluster(), output_dir=tmp_path)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_two_by_two_sweep_on_a_local_cluster_gives_four_rows_and_an_invalid_variant_is_an_error_row(paper, tmp_path):
@@ -42,10 +55,15 @@ def test_a_two_by_two_sweep_on_a_local_cluster_gives_four_rows_and_an_invalid_va
     bad = table[table["contact.tangential.friction"] == -1.0]
     assert list(ok["status"]) == ["complete", "complete"] and (ok["error"] == "").all()
     assert list(bad["status"]) == ["failed", "failed"]
-    assert all("contact.tangential.friction" in e for e in bad["error"]), list(bad["error"])
-    # each complete variant wrote its own file
+    assert all(e.startswith("CaseError: --set contact.tangential.friction=-1.0") for e in bad["error"]), list(bad["error"])
+    # each complete variant wrote its own file, which records its settings as overrides
     assert all(pathlib_exists(p) for p in ok["output"])
     assert ok["largest_r_u"].notna().all()
+    for _, row in ok.iterrows():
+        with sandquake.results.open_result(row["output"], snapshots=False) as r:
+            assert f"motion.amplitude={float(row['motion.amplitude'])}" in r.attrs["case_overrides"].splitlines()
+    # the case file is run where it is: no copy of it is written
+    assert not list(tmp_path.glob("*.toml"))
 
 
 def pathlib_exists(p):

@@ -23,16 +23,16 @@ def test_vtk_export_matches_the_hdf5_snapshots(paper, tmp_path):
     with results.open_result(str(out)) as r:
         snaps = r.snapshots
         # the PVD collections list every snapshot with its time
-        for kind in ["particles", "contacts", "pores"]:
-            entries = ET.parse(vtk / f"{kind}.pvd").getroot().findall("./Collection/DataSet")
-            assert [float(e.get("timestep")) for e in entries] == [s.time for s in snaps], kind
+        for what in ["particles", "contacts", "pores"]:
+            entries = ET.parse(vtk / f"{what}.pvd").getroot().findall("./Collection/DataSet")
+            assert [float(e.get("timestep")) for e in entries] == [s.time for s in snaps], what
         for k, s in enumerate(snaps):
             name = f"{k:06d}"
             p = meshio.read(vtk / f"particles_{name}.vtu")
             np.testing.assert_array_equal(p.points[:, :2], s.position)
             np.testing.assert_array_equal(p.point_data["radius"], s.radius)
             np.testing.assert_array_equal(p.point_data["velocity"][:, :2], s.velocity)
-            np.testing.assert_array_equal(p.point_data["kind"], s.kind)
+            np.testing.assert_array_equal(p.point_data["role"], s.role)
             np.testing.assert_array_equal(p.point_data["id"], np.arange(len(s.radius)))
             c = meshio.read(vtk / f"contacts_{name}.vtu")
             lines = c.cells_dict["line"]

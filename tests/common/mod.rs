@@ -39,17 +39,14 @@ pub fn state(position: Vec<Vec2>, radius: Vec<f64>, role: Vec<Role>) -> PackingS
 /// no shaking, default guard.
 pub fn spec(normal: NormalLaw, tangential: TangentialLaw, damping: DampingLaw, gravity: f64, dt: f64) -> SceneSpec {
     SceneSpec {
-        material: MaterialSection { density: 2700.0, mass_model: MassModelName::Sphere, disk_thickness: None, gravity },
+        material: Material { density: 2700.0, mass: sandquake::particles::MassModel::Sphere, gravity },
         contact: ContactSection { normal, tangential, damping },
         frame: FrameSection { walls: WallModelName::Rigid, ..FrameSection::default() },
         water: None,
         motion: GroundMotion::still(),
         broad_phase: BroadPhaseSection::default(),
         guard: GuardSection::default(),
-        dt: Some(dt),
-        dt_safety: 0.5,
-        allow_unstable: false,
-        dt_reason: None,
+        step: StepSize::Fixed { dt, allow_unstable: false, reason: None },
         start: None,
         source: String::new(),
         blocks: Default::default(),

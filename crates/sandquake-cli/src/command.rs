@@ -189,7 +189,7 @@ fn stop_flag() -> Arc<AtomicBool> {
         let _ = ctrlc::set_handler(move || {
             if flag.swap(true, Ordering::SeqCst) {
                 // never in the middle of an HDF5 write: the file would be torn
-                sandquake_io::exit_after_writes(130);
+                sandquake_io::close_after_writes(|| std::process::exit(130));
             }
         });
         stop
@@ -241,7 +241,7 @@ where
                 let (rows, table) = crate::convergence::convergence(&case, &knobs)?;
                 print!("{table}");
                 std::fs::write(&output, crate::convergence::to_csv(&rows))
-                    .map_err(|e| sandquake::Error::Io { path: output.display().to_string(), message: e.to_string() })?;
+                    .map_err(|e| sandquake::Error::Output { path: output.display().to_string(), message: format!("cannot write: {e}") })?;
                 eprintln!("wrote {}", output.display());
                 Ok(())
             })()

@@ -16,7 +16,7 @@ use std::time::Instant;
 /// Exit code for an error.
 pub fn exit_code(e: &Error) -> u8 {
     match e {
-        Error::Case { .. } | Error::Io { .. } | Error::InvalidArgument(_) | Error::Checkpoint(_) => 2,
+        Error::Case { .. } | Error::Input { .. } | Error::Output { .. } | Error::InvalidArgument(_) | Error::Checkpoint(_) => 2,
         Error::Unstable(_) => 3,
         Error::BlowUp { .. } => 4,
         Error::Interrupted { .. } => 130,
@@ -25,7 +25,7 @@ pub fn exit_code(e: &Error) -> u8 {
 
 /// Validates a case (or a packing file); returns the scene summary and its time-step limits.
 pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake::Result<String> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Input { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
     if is_packing_file(&text) {
         if !overrides.is_empty() {
             return Err(Error::InvalidArgument("--set applies to a case file, not to a packing file".into()));
@@ -34,11 +34,14 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     }
     let mut o = String::new();
     let case = Case::from_path_with(path, overrides)?;
-    let mut console = console::Console::new(true);
-    let sandquake_run::Prepared { case, simulation: sim, settled_now, .. } = sandquake_run::prepare(case, 1, &mut console)?;
+    // the report lists the warnings itself
+    let sandquake_run::Prepared { case, simulation: sim, settled_now, .. } = sandquake_run::prepare(case, 1, &mut sandquake_run::Silent)?;
     let info = sim.info();
     let f = &case.file;
     let _ = writeln!(o, "case {}: ok", path.display());
+    for setting in &case.overrides {
+        let _ = writeln!(o, "  --set        {} = {}", setting.key, setting.value);
+    }
     let _ = writeln!(o, "  packing      {} ({}{})", case.packing.packing.name, case.packing_path.display(), if settled_now { ", settled now" } else { ", cached" });
     let _ = writeln!(o, "  particles    {} grains, {} laminar wall, {} moving with the ground", info.n_free, info.n_wall, info.n_ground);
     let _ = writeln!(o, 
@@ -335,11 +338,11 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
     let rss_before = proc_status_bytes("VmRSS:");
     let mut spec = if o.saturated { generated_scene::saturated_spec(true) } else { generated_scene::spec(true) };
-    if let Some(w) = spec.water.as_mut() {
+    if let Some(w) = spec.pore_settings_mut() {
         w.flow_interval = o.flow_interval.max(1);
-        if o.implicit {
-            w.pore_solver = sandquake::case::PoreSolverName::Implicit;
-        }
+    }
+    if o.implicit {
+        spec.set_pore_solver(sandquake::case::PoreSolverName::Implicit);
     }
     let mut sim = Simulation::new(&settled, spec, o.threads)?;
     drop(settled);

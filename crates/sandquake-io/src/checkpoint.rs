@@ -5,7 +5,7 @@
 //! both are written and flushed). The latest complete slot whose check sums match is the one
 //! read.
 
-use crate::{io_err, scalar_attr};
+use crate::{locked_by_another, read_err, scalar_attr, write_err};
 use sandquake::codec::unseal;
 use sandquake::{Error, Result};
 use std::path::Path;
@@ -66,7 +66,7 @@ fn flush_to_disk(file: &hdf5::File, path: &Path) -> hdf5::Result<()> {
 /// is marked incomplete and put on the disk, written and put on the disk, then marked complete
 /// and put on the disk.
 pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64, time: f64) -> Result<()> {
-    let _writing = crate::Writing::start();
+    let _writing = crate::Writing::start()?;
     (|| -> hdf5::Result<()> {
         let g = match file.group(GROUP) {
             Ok(g) => g,
@@ -89,7 +89,7 @@ pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64
         scalar_attr(&ds, "complete", &1u8)?;
         flush_to_disk(file, path)
     })()
-    .map_err(|e| io_err(path, e))
+    .map_err(|e| write_err(path, e))
 }
 
 /// Marks every complete slot of a checkpoint later than `step` incomplete: the one a run
@@ -97,7 +97,7 @@ pub fn write(file: &hdf5::File, path: &Path, state: &[u8], run: &[u8], step: u64
 /// over it (a later slot was passed over as torn or damaged, and the output has been cut back
 /// to `step` anyway).
 pub fn drop_newer(file: &hdf5::File, path: &Path, step: u64) -> Result<()> {
-    let _writing = crate::Writing::start();
+    let _writing = crate::Writing::start()?;
     (|| -> hdf5::Result<()> {
         let Ok(g) = file.group(GROUP) else { return Ok(()) };
         for k in 0..2 {
@@ -108,7 +108,7 @@ pub fn drop_newer(file: &hdf5::File, path: &Path, step: u64) -> Result<()> {
         }
         flush_to_disk(file, path)
     })()
-    .map_err(|e| io_err(path, e))
+    .map_err(|e| write_err(path, e))
 }
 
 /// The latest complete checkpoint in `file` whose check sums match, with why later ones were
@@ -140,11 +140,11 @@ fn read_latest(file: &hdf5::File) -> std::result::Result<Stored, Vec<String>> {
 
 /// `e`, from opening `path`, as the core's I/O error; a refused lock (another process has the
 /// file) as `locked`, which says who may hold it and what to do.
-pub(crate) fn open_error(path: &Path, e: hdf5::Error, locked: &str) -> Error {
-    if e.to_string().contains("unable to lock file") {
-        Error::Io { path: path.display().to_string(), message: locked.into() }
+pub(crate) fn open_error(path: &Path, e: hdf5::Error, locked: &str, for_writing: bool) -> Error {
+    if locked_by_another(path, for_writing) {
+        Error::Input { path: path.display().to_string(), message: locked.into() }
     } else {
-        io_err(path, e)
+        read_err(path, e)
     }
 }
 
@@ -152,7 +152,7 @@ pub(crate) fn open_error(path: &Path, e: hdf5::Error, locked: &str) -> Error {
 /// with what to do when it has none.
 pub fn read_file(path: &Path) -> Result<Stored> {
     let file = hdf5::File::open(path).map_err(|e| {
-        open_error(path, e, "the file is open for writing in another process (a run still writing it?): wait for it to end, or stop it (Ctrl-C, SIGTERM: it writes a checkpoint), then resume")
+        open_error(path, e, "the file is open for writing in another process (a run still writing it?): wait for it to end, or stop it (Ctrl-C, SIGTERM: it writes a checkpoint), then resume", false)
     })?;
     read_latest(&file).map_err(|skipped| {
         Error::Checkpoint(if skipped.is_empty() {
@@ -167,7 +167,7 @@ pub fn read_file(path: &Path) -> Result<Stored> {
 /// `snapshots` snapshots at the sizes the file has (a row's width from `/series`, a snapshot's
 /// from the last one), and the checkpoint slots it does not have yet at `state_bytes` each.
 pub fn rest_bytes(path: &Path, rows: u64, snapshots: u64, state_bytes: usize) -> Result<u64> {
-    let file = hdf5::File::open(path).map_err(|e| io_err(path, e))?;
+    let file = hdf5::File::open(path).map_err(|e| read_err(path, e))?;
     (|| -> hdf5::Result<u64> {
         let series = file.group("series")?;
         let mut row = 0usize;
@@ -188,29 +188,24 @@ pub fn rest_bytes(path: &Path, rows: u64, snapshots: u64, state_bytes: usize) ->
         let slots = file.group(GROUP).map(|g| (0..2).filter(|k| g.dataset(&format!("state_{k}")).is_ok()).count()).unwrap_or(0);
         Ok(rows * row as u64 + snapshots * snapshot as u64 + (2 - slots.min(2)) as u64 * state_bytes as u64)
     })()
-    .map_err(|e| io_err(path, e))
+    .map_err(|e| read_err(path, e))
 }
 
 /// Saves `state` alone as an HDF5 file at `path` (`/checkpoint`, one slot; `duration`, s, the
 /// horizon of the simulation's `run()`, as the group's attribute), written beside it and
 /// renamed over it, so `path` is always a whole checkpoint or what it was before.
 pub fn save_file(path: &Path, state: &[u8], step: u64, time: f64, duration: Option<f64>) -> Result<()> {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint");
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let file = hdf5::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    let result = crate::string_attr(&file, "sandquake_version", sandquake::VERSION)
-        .map_err(|e| io_err(&tmp, e))
-        .and_then(|_| write(&file, &tmp, state, &[], step, time))
+    let tmp = crate::beside(path)?;
+    let at = tmp.path().to_path_buf();
+    let file = hdf5::File::create(&at).map_err(|e| write_err(&at, e))?;
+    crate::string_attr(&file, "sandquake_version", sandquake::VERSION)
+        .map_err(|e| write_err(&at, e))
+        .and_then(|_| write(&file, &at, state, &[], step, time))
         .and_then(|_| match duration {
-            Some(d) => file.group(GROUP).and_then(|g| scalar_attr(&g, "duration", &d)).and_then(|_| file.flush()).map_err(|e| io_err(&tmp, e)),
+            Some(d) => file.group(GROUP).and_then(|g| scalar_attr(&g, "duration", &d)).and_then(|_| file.flush()).map_err(|e| write_err(&at, e)),
             None => Ok(()),
-        });
+        })?;
     drop(file);
-    match result {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot move the saved checkpoint into place: {e}") }),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
+    // (on an error above, the temporary file is removed when `tmp` drops)
+    crate::persist(tmp, path)
 }

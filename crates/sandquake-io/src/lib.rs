@@ -10,49 +10,52 @@ pub mod vtk;
 pub use output::{OutputWriter, RunStatus};
 pub use packing_cache::{load_or_settle, read_packing, write_packing};
 
-/// HDF5 writes in progress in this process, and the exit code asked for while one was
-/// ([`exit_after_writes`]; 0: none).
+/// HDF5 writes in progress in this process, and whether the process is closing
+/// ([`close_after_writes`]).
 static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-static EXIT_AFTER: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+static CLOSING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// What the caller of [`close_after_writes`] does once no write is in progress (the CLI: end
+/// the process).
+static ON_IDLE: std::sync::OnceLock<fn()> = std::sync::OnceLock::new();
 
-/// Held while an output or checkpoint write is in progress (see [`exit_after_writes`]).
-pub struct Writing;
+/// Held while an output or checkpoint write is in progress (see [`close_after_writes`]).
+pub struct Writing(());
 
 impl Writing {
-    /// Marks a write in progress until the guard is dropped. If an exit was asked for already,
-    /// the write does not start: the process ends (or waits for the writes in progress to end
-    /// it).
-    pub fn start() -> Self {
+    /// Marks a write in progress until the guard is dropped; refused once the process is
+    /// closing (no write starts that would be cut off).
+    pub fn start() -> sandquake::Result<Self> {
         WRITES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        if EXIT_AFTER.load(std::sync::atomic::Ordering::SeqCst) != 0 {
-            // the last write out ends the process: this one, now, or one in progress
-            drop(Writing);
-            loop {
-                std::thread::park();
-            }
+        let w = Writing(());
+        if CLOSING.load(std::sync::atomic::Ordering::SeqCst) {
+            drop(w);
+            return Err(sandquake::Error::Output { path: "(output)".into(), message: "not written: the process is closing after a second interrupt".into() });
         }
-        Writing
+        Ok(w)
     }
 }
 
 impl Drop for Writing {
     fn drop(&mut self) {
-        if WRITES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) == 1 {
-            let code = EXIT_AFTER.load(std::sync::atomic::Ordering::SeqCst);
-            if code != 0 {
-                std::process::exit(code);
+        if WRITES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) == 1 && CLOSING.load(std::sync::atomic::Ordering::SeqCst) {
+            if let Some(f) = ON_IDLE.get() {
+                f();
             }
         }
     }
 }
 
-/// Ends the process with `code` now, or, when an HDF5 write is in progress, as soon as it is
-/// done: what the command line's second interrupt does, so that it never leaves a file torn
-/// mid-write.
-pub fn exit_after_writes(code: i32) {
-    EXIT_AFTER.store(code, std::sync::atomic::Ordering::SeqCst);
+/// Lets no new HDF5 write start, and calls `on_idle` as soon as none is in progress: now, or
+/// when the last one in progress is done. What the command line's second interrupt does (its
+/// `on_idle` ends the process), so that a file is never left torn mid-write. The library itself
+/// never ends the process.
+pub fn close_after_writes(on_idle: fn()) {
+    let _ = ON_IDLE.set(on_idle);
+    CLOSING.store(true, std::sync::atomic::Ordering::SeqCst);
     if WRITES.load(std::sync::atomic::Ordering::SeqCst) == 0 {
-        std::process::exit(code);
+        if let Some(f) = ON_IDLE.get() {
+            f();
+        }
     }
 }
 
@@ -70,7 +73,48 @@ pub(crate) fn string_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5
     scalar_attr(loc, name, &v)
 }
 
-/// Converts an HDF5 error into the core's I/O error for `path`.
-pub(crate) fn io_err(path: &std::path::Path, e: impl std::fmt::Display) -> sandquake::Error {
-    sandquake::Error::Io { path: path.display().to_string(), message: format!("HDF5: {e}") }
+/// A temporary file beside `path` (same directory, so the final rename stays on one file
+/// system), named after it: written whole, then moved over `path` ([`persist`]), so that `path`
+/// is always a whole file or what it was before.
+pub(crate) fn beside(path: &std::path::Path) -> sandquake::Result<tempfile::NamedTempFile> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("sandquake");
+    let prefix = format!(".{name}.");
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix).suffix(".tmp");
+    // the mode a file written in place would have (tempfile's own is 0600)
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    b.tempfile_in(dir)
+        .map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot create a file beside it: {e}") })
+}
+
+/// Moves a [`beside`] file over `path`.
+pub(crate) fn persist(tmp: tempfile::NamedTempFile, path: &std::path::Path) -> sandquake::Result<()> {
+    tmp.persist(path).map(|_| ()).map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot move the written file into place: {}", e.error) })
+}
+
+/// An HDF5 error reading `path` as the core's input error.
+pub(crate) fn read_err(path: &std::path::Path, e: impl std::fmt::Display) -> sandquake::Error {
+    sandquake::Error::Input { path: path.display().to_string(), message: format!("cannot read (HDF5: {e})") }
+}
+
+/// An HDF5 error writing `path` as the core's output error.
+pub(crate) fn write_err(path: &std::path::Path, e: impl std::fmt::Display) -> sandquake::Error {
+    sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot write (HDF5: {e})") }
+}
+
+/// Whether another process holds a lock on the file at `path` that keeps this one from taking
+/// it shared (`exclusive` false: a reader's view) or exclusive (a writer's): HDF5 locks its
+/// files with `flock`, as the standard library's `File::try_lock` does.
+pub(crate) fn locked_by_another(path: &std::path::Path, exclusive: bool) -> bool {
+    let Ok(f) = std::fs::File::open(path) else { return false };
+    let r = if exclusive { f.try_lock() } else { f.try_lock_shared() };
+    matches!(r, Err(std::fs::TryLockError::WouldBlock))
 }

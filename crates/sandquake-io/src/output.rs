@@ -4,7 +4,7 @@
 //! every block and every snapshot, so a run that stops (blow-up, Ctrl-C) leaves a readable file
 //! with everything up to that point, and a root attribute `status` saying how it ended.
 
-use crate::io_err;
+use crate::write_err;
 use crate::{scalar_attr, string_attr};
 use ndarray::{Array1, Array2};
 use sandquake::diagnostics::SeriesSample;
@@ -105,8 +105,8 @@ fn append_blocks<'a>(g: &hdf5::Group, name: &str, n: usize, blocks: impl Iterato
 impl OutputWriter {
     /// Creates (truncates) the output file and writes the run's metadata.
     pub fn create(path: &Path, case: &sandquake::case::Case, sim: &Simulation) -> Result<Self> {
-        let _writing = crate::Writing::start();
-        let e = |err| io_err(path, err);
+        let _writing = crate::Writing::start()?;
+        let e = |err| write_err(path, err);
         let file = hdf5::File::create(path).map_err(e)?;
         (|| -> hdf5::Result<()> {
             string_attr(&file, "case_toml", &case.text)?;
@@ -151,10 +151,10 @@ impl OutputWriter {
     /// when the checkpoint was taken), the status is `running` again and `threads` the resumed
     /// run's; `layers` is the number of layers its series have (0: none).
     pub fn reopen(path: &Path, rows: usize, snapshots: usize, layers: usize, threads: usize) -> Result<Self> {
-        let _writing = crate::Writing::start();
-        let e = |err| io_err(path, err);
+        let _writing = crate::Writing::start()?;
+        let e = |err| write_err(path, err);
         let file = hdf5::File::open_rw(path).map_err(|err| {
-            crate::checkpoint::open_error(path, err, "the file is open in another process (a run still writing it, or a reader: h5py, ParaView, a notebook's open_result): close it or let the run end, then resume")
+            crate::checkpoint::open_error(path, err, "the file is open in another process (a run still writing it, or a reader: h5py, ParaView, a notebook's open_result): close it or let the run end, then resume", true)
         })?;
         (|| -> hdf5::Result<()> {
             let g = file.group("series")?;
@@ -199,7 +199,7 @@ impl OutputWriter {
     /// Marks the checkpoints newer than `step` as not to be resumed (see
     /// [`crate::checkpoint::drop_newer`]).
     pub fn drop_checkpoints_after(&mut self, step: u64) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         crate::checkpoint::drop_newer(&self.file, &self.path, step)
     }
 
@@ -211,7 +211,7 @@ impl OutputWriter {
     /// Writes the buffered series, then a checkpoint ([`crate::checkpoint::write`]): the
     /// simulation's sealed state and the run's sealed plan.
     pub fn write_checkpoint(&mut self, state: &[u8], run: &[u8], step: u64, time: f64) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         self.flush_series()?;
         crate::checkpoint::write(&self.file, &self.path, state, run, step, time)
     }
@@ -220,7 +220,7 @@ impl OutputWriter {
     /// per series sample, one column per layer, bottom up); from now on every sample is pushed
     /// with its layer sample ([`Self::push_sample_with_layers`]). Before the first sample.
     pub fn add_layers(&mut self, grid: &LayerGrid, saturated: bool) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         let n = grid.len();
         if self.written + self.buffer.len() > 0 || n == 0 {
             return Err(sandquake::Error::InvalidArgument("layers are added before the first sample, and at least one".into()));
@@ -238,7 +238,7 @@ impl OutputWriter {
             }
             self.file.flush()
         })()
-        .map_err(|e| io_err(&self.path, e))?;
+        .map_err(|e| write_err(&self.path, e))?;
         self.layers = n;
         Ok(())
     }
@@ -260,7 +260,7 @@ impl OutputWriter {
 
     /// Writes the buffered samples and flushes the file.
     pub fn flush_series(&mut self) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         if self.buffer.is_empty() {
             return Ok(());
         }
@@ -307,14 +307,14 @@ impl OutputWriter {
             }
             self.file.flush()
         })()
-        .map_err(|e| io_err(&self.path, e))?;
+        .map_err(|e| write_err(&self.path, e))?;
         self.written = b;
         Ok(())
     }
 
     /// Writes a snapshot of particles and force-carrying contacts.
     pub fn write_snapshot(&mut self, sim: &Simulation) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         let w = sim.world();
         let p = &w.particles;
         let n = p.len();
@@ -332,8 +332,8 @@ impl OutputWriter {
             g.new_dataset_builder().with_data(&vel).create("velocity")?;
             g.new_dataset_builder().with_data(&Array1::from(p.angular_velocity.clone())).create("angular_velocity")?;
             g.new_dataset_builder().with_data(&Array1::from(p.radius.clone())).create("radius")?;
-            let kinds: Vec<u8> = sim.info().roles.iter().map(|&r| r as u8).collect();
-            g.new_dataset_builder().with_data(&Array1::from(kinds)).create("kind")?;
+            let roles: Vec<u8> = sim.info().roles.iter().map(|&r| r as u8).collect();
+            g.new_dataset_builder().with_data(&Array1::from(roles)).create("role")?;
             let ci: Vec<u32> = active.iter().map(|&k| contacts.pairs[k][0]).collect();
             let cj: Vec<u32> = active.iter().map(|&k| contacts.pairs[k][1]).collect();
             let fnorm: Vec<f64> = active.iter().map(|&k| contacts.normal_force[k]).collect();
@@ -355,7 +355,7 @@ impl OutputWriter {
             }
             self.file.flush()
         })()
-        .map_err(|e| io_err(&self.path, e))?;
+        .map_err(|e| write_err(&self.path, e))?;
         self.snapshots += 1;
         Ok(())
     }
@@ -365,7 +365,7 @@ impl OutputWriter {
     /// (mean radii), the block-pressure difference (N/m and relative, saturated scenes), the
     /// porosity difference and the estimate's wall time (s).
     pub fn write_error_estimate(&mut self, window: f64, position: f64, pressure: Option<(f64, f64)>, porosity: f64, wall_time_s: f64) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         (|| -> hdf5::Result<()> {
             f64_attr(&self.file, "error_estimate_window_s", window)?;
             f64_attr(&self.file, "error_estimate_position", position)?;
@@ -377,12 +377,12 @@ impl OutputWriter {
             f64_attr(&self.file, "error_estimate_wall_time_s", wall_time_s)?;
             self.file.flush()
         })()
-        .map_err(|e| io_err(&self.path, e))
+        .map_err(|e| write_err(&self.path, e))
     }
 
     /// Writes the end-of-run attributes (also after a blow-up or an interruption).
     pub fn finish(&mut self, sim: &Simulation, status: &RunStatus, wall_time_s: f64) -> Result<()> {
-        let _writing = crate::Writing::start();
+        let _writing = crate::Writing::start()?;
         self.flush_series()?;
         let w = sim.world();
         (|| -> hdf5::Result<()> {
@@ -417,6 +417,6 @@ impl OutputWriter {
             }
             self.file.flush()
         })()
-        .map_err(|e| io_err(&self.path, e))
+        .map_err(|e| write_err(&self.path, e))
     }
 }

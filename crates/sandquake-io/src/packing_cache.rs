@@ -2,7 +2,7 @@
 //! packing file in `.sandquake-cache/`. A case naming a packing reuses the settled state; a
 //! change of any packing setting (or of the packing algorithm) changes the key and rebuilds it.
 
-use crate::{io_err, string_attr};
+use crate::{read_err, string_attr, write_err};
 use hdf5::types::VarLenUnicode;
 use ndarray::{Array1, Array2};
 use sandquake::case::Case;
@@ -13,10 +13,10 @@ use std::path::{Path, PathBuf};
 /// Writes a packing state to `path`, with its key.
 pub fn write_packing(path: &Path, state: &PackingState, key: &str, spec_toml: &str) -> Result<()> {
     let n = state.len();
-    // Unique per process and thread, so concurrent settles of the same packing do not collide.
-    let tmp = path.with_extension(format!("h5.{}.{:?}.tmp", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""));
+    // a name of its own (tempfile), so concurrent settles of the same packing do not collide
+    let tmp = crate::beside(path)?;
     (|| -> hdf5::Result<()> {
-        let f = hdf5::File::create(&tmp)?;
+        let f = hdf5::File::create(tmp.path())?;
         string_attr(&f, "key", key)?;
         string_attr(&f, "packing_toml", spec_toml)?;
         let pos = Array2::from_shape_fn((n, 2), |(i, c)| state.position[i][c]);
@@ -29,8 +29,8 @@ pub fn write_packing(path: &Path, state: &PackingState, key: &str, spec_toml: &s
         f.new_dataset_builder().with_data(&Array1::from(roles)).create("role")?;
         f.flush()
     })()
-    .map_err(|e| io_err(path, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    .map_err(|e| write_err(path, e))?;
+    crate::persist(tmp, path)
 }
 
 /// Reads a packing state and its key.
@@ -56,7 +56,7 @@ pub fn read_packing(path: &Path) -> Result<(PackingState, String)> {
             key.as_str().to_string(),
         ))
     })()
-    .map_err(|e| io_err(path, e))
+    .map_err(|e| read_err(path, e))
 }
 
 /// Where the settled state of a case's packing is cached.
@@ -85,7 +85,7 @@ pub fn load_or_settle(case: &Case, threads: usize, progress: impl FnMut(f64, f64
     let state = sandquake::settle::settle(&case.packing, threads, progress)?;
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)
-            .map_err(|e| Error::Io { path: dir.display().to_string(), message: format!("cannot create cache directory: {e}") })?;
+            .map_err(|e| Error::Output { path: dir.display().to_string(), message: format!("cannot create cache directory: {e}") })?;
     }
     let spec_toml = toml::to_string(&case.packing).unwrap_or_default();
     write_packing(&path, &state, &key, &spec_toml)?;

@@ -10,7 +10,7 @@ use std::path::Path;
 /// existing file there is kept until the run starts writing); a probe file is created and
 /// removed beside it.
 pub fn check_output_path(out: &Path) -> sandquake::Result<()> {
-    let io = |message: String| Error::Io { path: out.display().to_string(), message };
+    let io = |message: String| Error::Output { path: out.display().to_string(), message };
     if out.is_dir() {
         return Err(io("is a directory: give -o the path of the HDF5 file to write".into()));
     }
@@ -101,7 +101,7 @@ pub fn check_output_space(out: &Path, bytes: u64) -> sandquake::Result<()> {
         _ => Path::new("."),
     };
     match free_bytes(dir) {
-        Some(free) if (bytes as f64) * 1.1 > free as f64 => Err(Error::Io {
+        Some(free) if (bytes as f64) * 1.1 > free as f64 => Err(Error::Output {
             path: out.display().to_string(),
             message: format!(
                 "the output needs about {} and {} has {} free: free some space, write elsewhere (-o), or write less (output.series_interval, output.snapshot_interval, --until)",

@@ -3,7 +3,7 @@
 //! snapshots' times, so ParaView opens the run as time series.
 //!
 //! - `particles_NNNNNN.vtu`: a vertex per particle at its centre, with `radius` (m), `velocity`
-//!   (m/s, 3 components, z = 0), `angular_velocity` (rad/s), `kind` (0 grain, 1 wall particle,
+//!   (m/s, 3 components, z = 0), `angular_velocity` (rad/s), `role` (0 grain, 1 wall particle,
 //!   laminar or rigid, 2 bottom row) and `id` (its index in the output file);
 //! - `contacts_NNNNNN.vtu`: a line per force-carrying contact between the two centres, with
 //!   `normal_force` and `tangential_force` (N) and `normal` (the unit vector from i to j);
@@ -24,7 +24,7 @@ struct Snapshot {
     velocity: Array2<f64>,
     angular_velocity: Vec<f64>,
     radius: Vec<f64>,
-    kind: Vec<u8>,
+    role: Vec<u8>,
     contact_i: Vec<u32>,
     contact_j: Vec<u32>,
     normal_force: Vec<f64>,
@@ -51,7 +51,8 @@ fn read_snapshot(g: &hdf5::Group) -> hdf5::Result<Snapshot> {
         velocity: g.dataset("velocity")?.read_2d()?,
         angular_velocity: g.dataset("angular_velocity")?.read_raw()?,
         radius: g.dataset("radius")?.read_raw()?,
-        kind: g.dataset("kind")?.read_raw()?,
+        // `role`; files written before it was named so call it `kind`
+        role: g.dataset("role").or_else(|_| g.dataset("kind"))?.read_raw()?,
         contact_i: g.dataset("contact_i")?.read_raw()?,
         contact_j: g.dataset("contact_j")?.read_raw()?,
         normal_force: g.dataset("normal_force")?.read_raw()?,
@@ -117,7 +118,8 @@ const VTK_POLYGON: u8 = 7;
 /// Writes the snapshots of `h5` into `dir` (created if missing): the VTU files and
 /// `particles.pvd`, `contacts.pvd` and (saturated) `pores.pvd`. Returns the PVD paths.
 pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
-    let io = |path: &Path, e: String| Error::Io { path: path.display().to_string(), message: e };
+    let io = |path: &Path, e: String| Error::Input { path: path.display().to_string(), message: e };
+    let out = |path: &Path, e: String| Error::Output { path: path.display().to_string(), message: e };
     let f = hdf5::File::open(h5).map_err(|e| io(h5, format!("cannot open the output file: {e}")))?;
     let snaps = f.group("snapshots").map_err(|e| io(h5, format!("no snapshots: {e}")))?;
     let mut names = snaps.member_names().map_err(|e| io(h5, e.to_string()))?;
@@ -125,7 +127,7 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
     if names.is_empty() {
         return Err(io(h5, "the file has no snapshots to export".into()));
     }
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, format!("cannot create the VTK directory: {e}")))?;
+    std::fs::create_dir_all(dir).map_err(|e| out(dir, format!("cannot create the VTK directory: {e}")))?;
     let mut collections: Vec<(&str, Vec<(f64, String)>)> = vec![("particles", Vec::new()), ("contacts", Vec::new()), ("pores", Vec::new())];
     for name in &names {
         let g = snaps.group(name).map_err(|e| io(h5, e.to_string()))?;
@@ -138,7 +140,7 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
                 data_array(o, "Float64", "radius", 1, s.radius.iter().map(|&v| Exact(v)));
                 data_array(o, "Float64", "velocity", 3, (0..n).flat_map(|i| [Exact(s.velocity[[i, 0]]), Exact(s.velocity[[i, 1]]), Exact(0.0)]));
                 data_array(o, "Float64", "angular_velocity", 1, s.angular_velocity.iter().map(|&v| Exact(v)));
-                data_array(o, "UInt8", "kind", 1, s.kind.iter());
+                data_array(o, "UInt8", "role", 1, s.role.iter());
                 data_array(o, "Int64", "id", 1, 0..n);
             },
             |_| {},
@@ -172,7 +174,7 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
         }
         for (kind, text) in files {
             let file = format!("{kind}_{name}.vtu");
-            std::fs::write(dir.join(&file), text).map_err(|e| io(&dir.join(&file), e.to_string()))?;
+            std::fs::write(dir.join(&file), text).map_err(|e| out(&dir.join(&file), format!("cannot write: {e}")))?;
             collections.iter_mut().find(|c| c.0 == kind).expect("a known kind").1.push((s.time, file));
         }
     }
@@ -187,7 +189,7 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
         }
         o.push_str("</Collection>\n</VTKFile>\n");
         let path = dir.join(format!("{kind}.pvd"));
-        std::fs::write(&path, o).map_err(|e| io(&path, e.to_string()))?;
+        std::fs::write(&path, o).map_err(|e| out(&path, format!("cannot write: {e}")))?;
         written.push(path);
     }
     Ok(written)

@@ -20,6 +20,7 @@ create_exception!(_native, CaseError, SandquakeError, "A case file or setting is
 create_exception!(_native, UnstableError, SandquakeError, "A setting would make the explicit scheme unstable.");
 create_exception!(_native, BlowUpError, SandquakeError, "The run blew up; the message names step, time, particle and quantity.");
 create_exception!(_native, InputError, SandquakeError, "An input file could not be read.");
+create_exception!(_native, OutputError, SandquakeError, "An output file could not be written (the run's HDF5 output, a checkpoint, the packing cache, an export).");
 create_exception!(_native, RunInterrupted, SandquakeError, "The run was interrupted (Ctrl-C); what it wrote is kept.");
 create_exception!(_native, CheckpointError, SandquakeError, "A checkpoint cannot be resumed: the file has none, or it is torn, damaged or of another build.");
 
@@ -65,7 +66,8 @@ fn to_py(e: Error) -> PyErr {
         Error::Case { .. } => CaseError::new_err(msg),
         Error::Unstable(_) => UnstableError::new_err(msg),
         Error::BlowUp { .. } => BlowUpError::new_err(msg),
-        Error::Io { .. } => InputError::new_err(msg),
+        Error::Input { .. } => InputError::new_err(msg),
+        Error::Output { .. } => OutputError::new_err(msg),
         Error::InvalidArgument(_) => argument_error(msg),
         Error::Interrupted { .. } => RunInterrupted::new_err(msg),
         Error::Checkpoint(_) => CheckpointError::new_err(msg),
@@ -150,17 +152,17 @@ impl Simulation {
         Ok(sim)
     }
 
-    /// A scene from arrays: positions (N, 2) m, radii (N,) m, kinds (N,) 0 grain / 1 laminar
+    /// A scene from arrays: positions (N, 2) m, radii (N,) m, roles (N,) 0 grain / 1 laminar
     /// wall / 2 bottom (moves with the ground), sorted in that order; `case_toml` is a case
     /// without a [packing] section.
     #[staticmethod]
-    #[pyo3(signature = (positions, radii, kinds, case_toml, base_dir = PathBuf::from("."), threads = 1, overrides = Vec::new()))]
+    #[pyo3(signature = (positions, radii, roles, case_toml, base_dir = PathBuf::from("."), threads = 1, overrides = Vec::new()))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         py: Python<'_>,
         positions: PyReadonlyArray2<f64>,
         radii: PyReadonlyArray1<f64>,
-        kinds: PyReadonlyArray1<u8>,
+        roles: PyReadonlyArray1<u8>,
         case_toml: &str,
         base_dir: PathBuf,
         threads: usize,
@@ -168,22 +170,22 @@ impl Simulation {
     ) -> PyResult<Self> {
         let position = read_vec2(&positions, "positions")?;
         let radius: Vec<f64> = radii.as_array().to_vec();
-        let role: Vec<Role> = kinds
+        let role: Vec<Role> = roles
             .as_array()
             .iter()
             .map(|&k| Role::from_code(k).ok_or_else(|| argument_error(format!("kind {k}: allowed are 0 (grain), 1 (wall), 2 (bottom)"))))
             .collect::<PyResult<_>>()?;
         if radius.len() != position.len() || role.len() != position.len() {
             return Err(argument_error(format!(
-                "positions ({}), radii ({}) and kinds ({}) must have the same length",
+                "positions ({}), radii ({}) and roles ({}) must have the same length",
                 position.len(),
                 radius.len(),
                 role.len()
             )));
         }
         let overrides = parse_overrides(&overrides)?;
-        let file = parse_case_file_with(case_toml, "<case_toml>", &overrides).map_err(to_py)?;
-        let spec = SceneSpec::from_case_file(&file, &base_dir, "<case_toml>").map_err(to_py)?;
+        let parsed = parse_case_file_with(case_toml, "<case_toml>", &overrides).map_err(to_py)?;
+        let spec = SceneSpec::from_parsed(&parsed.file, &parsed.checked, &base_dir, "<case_toml>").map_err(to_py)?;
         let n = position.len();
         let state = PackingState { position, velocity: vec![Vec2::zeros(); n], angular_velocity: vec![0.0; n], radius, role };
         // the preparation phase relaxes the packing: the GIL is released through it
@@ -191,7 +193,7 @@ impl Simulation {
             .detach(|| {
                 let (_, inner) = sandquake_run::prepare::started(&state, spec, threads)?;
                 let warnings = inner.info().warnings.clone();
-                Ok((Self { inner, duration: file.simulation.duration }, warnings))
+                Ok((Self { inner, duration: parsed.file.simulation.duration }, warnings))
             })
             .map_err(to_py)?;
         warn_all(py, &warnings)?;
@@ -291,10 +293,10 @@ impl Simulation {
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         frozen(PyArray1::from_slice(py, &self.inner.world().particles.radius))
     }
-    /// Kinds, (N,) uint8: 0 grain, 1 wall particle (laminar or rigid), 2 bottom row: the codes
+    /// Roles, (N,) uint8: 0 grain, 1 wall particle (laminar or rigid), 2 bottom row: the codes
     /// `from_arrays` takes.
     #[getter]
-    fn kinds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
+    fn roles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         let k: Vec<u8> = self.inner.info().roles.iter().map(|&r| r as u8).collect();
         frozen(PyArray1::from_vec(py, k))
     }
@@ -556,6 +558,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UnstableError", py.get_type::<UnstableError>())?;
     m.add("BlowUpError", py.get_type::<BlowUpError>())?;
     m.add("InputError", py.get_type::<InputError>())?;
+    m.add("OutputError", py.get_type::<OutputError>())?;
     m.add("ArgumentError", argument_error_type(py)?)?;
     m.add("RunInterrupted", py.get_type::<RunInterrupted>())?;
     m.add("CheckpointError", py.get_type::<CheckpointError>())?;

@@ -84,12 +84,12 @@ impl Variant {
 /// pressures and porosity every `sample_interval` s (which `v.dt` must divide).
 fn run_variant(case: &Case, start: &Start<'_>, v: &Variant, horizon: f64, sample_interval: f64, until: f64, base_dt: f64) -> Result<Trace> {
     let mut spec = SceneSpec::from_case(case)?;
-    spec.dt = Some(v.dt);
+    spec.set_dt(v.dt);
     spec.integrator = v.integrator;
-    if let Some(w) = spec.water.as_mut() {
-        if let Some(s) = v.solver {
-            w.pore_solver = s;
-        }
+    if let Some(s) = v.solver {
+        spec.set_pore_solver(s);
+    }
+    if let Some(w) = spec.pore_settings_mut() {
         // Rebuild intervals are counted in steps; keep them the same in time (the case's
         // interval at its own dt), so every variant rebuilds its pore diagram at the same
         // instants and the comparison measures the knob, not when the diagram was redrawn.

@@ -249,7 +249,7 @@ fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunP
     plan.wall_before = wall;
     let run = sandquake::codec::seal(sandquake::codec::to_cbor(plan)?);
     // a second signal waits for the whole checkpoint, its encoding too
-    let _writing = sandquake_io::Writing::start();
+    let _writing = sandquake_io::Writing::start()?;
     writer.write_checkpoint(&sim.checkpoint()?, &run, sim.steps(), sim.time())
 }
 

@@ -28,9 +28,15 @@ pub enum Error {
         hint: String,
     },
 
-    /// An input data file (accelerogram, packing) could not be read.
+    /// An input file (a case, a packing, an accelerogram, a run's output read back) could not
+    /// be read.
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Input { path: String, message: String },
+
+    /// An output file (the run's HDF5 output, a checkpoint, the packing cache, an export)
+    /// could not be written.
+    #[error("{path}: {message}")]
+    Output { path: String, message: String },
 
     /// A call from the API with arguments that do not fit (array lengths, indices).
     #[error("invalid argument: {0}")]

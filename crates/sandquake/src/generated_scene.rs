@@ -240,25 +240,24 @@ impl Deposit {
 /// (Table 2 and 3, cases 1, 4, 6: E_w 2.4e3 N/m, k1 1e3, k2 1e2, k3 0 1/s).
 pub fn saturated_spec(shaking: bool) -> SceneSpec {
     let mut s = spec(shaking);
-    s.water = Some(WaterSection {
+    s.water = Some(Water {
         density: 1000.0,
-        pore_pressure: true,
-        bulk_modulus: Some(2.4e3),
-        permeability_open: Some(1.0e3),
-        permeability_contact: Some(1.0e2),
-        permeability_frame: Some(0.0),
-        contact_gap: 2.0e-5,
-        pore_gap: 5.0e-4,
-        rebuild_interval: 1000,
-        rebuild_displacement: 1.0e-4,
-        flow_interval: 1,
-        pore_solver: PoreSolverName::Explicit,
-        solver_tolerance: 1.0e-10,
-        solver_max_iterations: 500,
-        initial_relaxation: 0.0,
         accelerates_with_ground: false,
-        ledger_gap_work: true,
-        pore_force: PoreForceName::Arcs,
+        initial_relaxation: 0.0,
+        network: Some(PoreSettings {
+            bulk_modulus: 2.4e3,
+            permeability_open: 1.0e3,
+            permeability_contact: 1.0e2,
+            permeability_frame: 0.0,
+            contact_gap: 2.0e-5,
+            pore_gap: 5.0e-4,
+            rebuild_interval: 1000,
+            rebuild_displacement: 1.0e-4,
+            flow_interval: 1,
+            solver: PoreSolver::Explicit,
+            ledger_gap_work: true,
+            gradient_force: false,
+        }),
     });
     s
 }
@@ -269,7 +268,7 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
 /// tangential dashpot; laminar walls, dry, dt = 1e-6 s, shaking from t = 0 when `shaking`.
 pub fn spec(shaking: bool) -> SceneSpec {
     SceneSpec {
-        material: MaterialSection::default(),
+        material: Material { density: 2700.0, mass: crate::particles::MassModel::Sphere, gravity: 9.81 },
         contact: ContactSection {
             normal: NormalLaw::Linear { stiffness: 1.4e5 },
             tangential: TangentialLaw::Coulomb { stiffness: 3.5e4, friction: 0.5 },
@@ -280,10 +279,7 @@ pub fn spec(shaking: bool) -> SceneSpec {
         motion: if shaking { GroundMotion::sine(18.0, 50.0, 0.0, 1.0, 0.0) } else { GroundMotion::still() },
         broad_phase: BroadPhaseSection::default(),
         guard: GuardSection::default(),
-        dt: Some(1.0e-6),
-        dt_safety: 0.5,
-        allow_unstable: false,
-        dt_reason: None,
+        step: StepSize::Fixed { dt: 1.0e-6, allow_unstable: false, reason: None },
         start: None,
         source: String::new(),
         blocks: Default::default(),

@@ -137,7 +137,7 @@ impl GroundMotion {
                 let file = m.file.as_str();
                 let path = base_dir.join(file);
                 let (t, a) = read_csv_columns(&path, &m.time_column, &m.acceleration_column).map_err(|e| match e {
-                    Error::Io { path, message } => Error::case(case_name, "motion.file", format!("{path}: {message}")),
+                    Error::Input { path, message } => Error::case(case_name, "motion.file", format!("{path}: {message}")),
                     e => e,
                 })?;
                 let unit = m.acceleration_unit.to_si();
@@ -248,7 +248,7 @@ fn resample(t: &[f64], a: &[f64], unit: f64, t0: f64, t1: f64) -> Option<(f64, V
 /// Reads two named columns of a CSV file (lines starting with '#' are comments; the first other
 /// line is the header).
 pub fn read_csv_columns(path: &Path, time_col: &str, value_col: &str) -> Result<(Vec<f64>, Vec<f64>)> {
-    let io = |message: String| Error::Io { path: path.display().to_string(), message };
+    let io = |message: String| Error::Input { path: path.display().to_string(), message };
     let text = std::fs::read_to_string(path).map_err(|e| io(format!("cannot read: {e}")))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     let (_, header) = lines.next().ok_or_else(|| io("no header line".into()))?;

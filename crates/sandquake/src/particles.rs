@@ -26,7 +26,7 @@ impl Kind {
 }
 
 /// How mass and moment of inertia follow from radius and density.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum MassModel {
     /// A sphere of the disk's radius: m = rho 4/3 pi r^3, I = 2/5 m r^2 (MODEL.md's default;
     /// it is what the paper's damping constants imply).

@@ -11,8 +11,8 @@ use crate::frame::{wall_chains, WallShear};
 use crate::ground_motion::GroundMotion;
 use crate::integrator;
 use crate::packing::{PackingState, Role};
-use crate::particles::{Kind, MassModel, Particles};
-use crate::pore::{PoreSettings, PoreStage};
+use crate::particles::{Kind, Particles};
+use crate::pore::PoreStage;
 use crate::contact::ContactForces;
 use crate::step::{Shaking, Step};
 use crate::world::World;
@@ -34,22 +34,17 @@ pub struct Carried {
 /// Everything that defines a scene besides its particles.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SceneSpec {
-    pub material: MaterialSection,
+    pub material: Material,
     pub contact: ContactSection,
     pub frame: FrameSection,
-    pub water: Option<WaterSection>,
+    /// Water in the pores (with or without its network); none: dry.
+    pub water: Option<Water>,
     pub motion: GroundMotion,
     pub broad_phase: BroadPhaseSection,
     pub guard: GuardSection,
-    /// Fixed time step, s; None for automatic.
-    pub dt: Option<f64>,
-    pub dt_safety: f64,
-    pub allow_unstable: bool,
-    /// Why a fixed dt above the advisory crowded-grain limit is kept (`simulation.dt_reason`).
-    #[serde(default)]
-    pub dt_reason: Option<String>,
+    pub step: StepSize,
     pub integrator: IntegratorName,
-    /// Relax into equilibrium before t = 0 ([`crate::simulation::start_state`]).
+    /// Relax into equilibrium before t = 0 ([`crate::simulation::Start::prepare`]).
     pub start: Option<StartSection>,
     /// The case file the spec was read from, for error messages ("" for a scene from arrays).
     pub source: String,
@@ -65,80 +60,70 @@ impl SceneSpec {
     }
 
     pub fn from_case(case: &Case) -> Result<Self> {
-        Self::from_case_file(&case.file, &case.base_dir, &case.path)
+        Self::from_parsed(&case.file, &case.checked, &case.base_dir, &case.path)
     }
 
     /// From a parsed case (see [`crate::case::parse_case_file`]); `base_dir` resolves the
     /// accelerogram path, `name` is used in error messages.
-    pub fn from_case_file(f: &CaseFile, base_dir: &std::path::Path, name: &str) -> Result<Self> {
+    pub fn from_parsed(f: &CaseFile, checked: &Checked, base_dir: &std::path::Path, name: &str) -> Result<Self> {
         Ok(Self {
-            material: f.material.clone(),
+            material: checked.material,
             contact: f.contact.clone(),
             frame: f.frame.clone(),
-            water: f.water.clone(),
+            water: checked.water,
             motion: GroundMotion::from_case(&f.motion, base_dir, name)?,
             broad_phase: f.broad_phase.clone(),
             guard: f.guard.clone(),
-            dt: f.simulation.dt.fixed(),
+            step: checked.step.clone(),
             integrator: f.simulation.integrator,
-            dt_safety: f.simulation.dt_safety,
-            allow_unstable: f.simulation.allow_unstable,
-            dt_reason: f.simulation.dt_reason.clone(),
             start: f.start.clone(),
             source: name.to_string(),
             blocks: f.output.blocks,
         })
     }
 
-    /// The pore-water settings, when the scene has pore pressure (its keys are required then:
-    /// [`crate::case::validate`]).
+    /// The pore network's settings, when the scene has one.
     pub fn pore_settings(&self) -> Option<PoreSettings> {
-        let w = self.water.as_ref().filter(|w| w.pore_pressure)?;
-        let (Some(bulk_modulus), Some(permeability_open), Some(permeability_contact), Some(permeability_frame)) =
-            (w.bulk_modulus, w.permeability_open, w.permeability_contact, w.permeability_frame)
-        else {
-            unreachable!("a validated water section with pore_pressure = true has E_w and k1-k3");
+        self.water.as_ref().and_then(|w| w.network)
+    }
+
+    /// The pore network's settings, to change in place (none for a dry or static-water scene).
+    pub fn pore_settings_mut(&mut self) -> Option<&mut PoreSettings> {
+        self.water.as_mut().and_then(|w| w.network.as_mut())
+    }
+
+    /// A fixed time step `dt`, s (keeping whether it may run above the binding limit and why,
+    /// when the step was fixed already).
+    pub fn set_dt(&mut self, dt: f64) {
+        self.step = match std::mem::replace(&mut self.step, StepSize::Auto { safety: 0.5 }) {
+            StepSize::Fixed { allow_unstable, reason, .. } => StepSize::Fixed { dt, allow_unstable, reason },
+            StepSize::Auto { .. } => StepSize::Fixed { dt, allow_unstable: false, reason: None },
         };
-        Some(PoreSettings {
-            bulk_modulus,
-            permeability_open,
-            permeability_contact,
-            permeability_frame,
-            contact_gap: w.contact_gap,
-            pore_gap: w.pore_gap,
-            rebuild_interval: w.rebuild_interval,
-            rebuild_displacement: w.rebuild_displacement,
-            flow_interval: w.flow_interval,
-            ledger_gap_work: w.ledger_gap_work,
-            gradient_force: w.pore_force == PoreForceName::Gradient,
-            solver: match w.pore_solver {
-                PoreSolverName::Explicit => crate::pore::PoreSolver::Explicit,
-                PoreSolverName::Implicit => {
-                    crate::pore::PoreSolver::Implicit { tolerance: w.solver_tolerance, max_iterations: w.solver_max_iterations }
-                }
-            },
-        })
+    }
+
+    /// Lets a fixed step run above the binding limit (warned of); no change to an automatic one.
+    pub fn allow_unstable(&mut self) {
+        if let StepSize::Fixed { allow_unstable, .. } = &mut self.step {
+            *allow_unstable = true;
+        }
+    }
+
+    /// The pore network's solver by its case name (an implicit one keeps its tolerance and
+    /// iteration cap, an explicit one becomes implicit with the case file's defaults); no
+    /// change to a scene without a network.
+    pub fn set_pore_solver(&mut self, name: PoreSolverName) {
+        if let Some(n) = self.pore_settings_mut() {
+            n.solver = match (name, n.solver) {
+                (PoreSolverName::Explicit, _) => PoreSolver::Explicit,
+                (PoreSolverName::Implicit, kept @ PoreSolver::Implicit { .. }) => kept,
+                (PoreSolverName::Implicit, PoreSolver::Explicit) => PoreSolver::implicit(),
+            };
+        }
     }
 
     /// What the time step depends on besides the particles and stages.
     pub fn time_step(&self) -> StepSettings<'_> {
-        StepSettings {
-            dt: self.dt,
-            dt_safety: self.dt_safety,
-            allow_unstable: self.allow_unstable,
-            dt_reason: self.dt_reason.as_deref(),
-            integrator: self.integrator,
-            frame: &self.frame,
-        }
-    }
-
-    pub fn mass_model(&self) -> MassModel {
-        match self.material.mass_model {
-            MassModelName::Sphere => MassModel::Sphere,
-            MassModelName::Disk => MassModel::Disk {
-                thickness: self.material.disk_thickness.expect("a validated disk material has a thickness"),
-            },
-        }
+        StepSettings { step: &self.step, integrator: self.integrator, frame: &self.frame }
     }
 }
 
@@ -203,7 +188,7 @@ impl Scene {
                 Role::Bottom => Kind::Ground,
             })
             .collect();
-        let mut particles = Particles::new(state.position.clone(), state.radius.clone(), kind, spec.material.density, spec.mass_model())?;
+        let mut particles = Particles::new(state.position.clone(), state.radius.clone(), kind, spec.material.density, spec.material.mass)?;
         // Frame particles are at rest in a packing; grains carry their settled velocities.
         for i in particles.free() {
             particles.velocity[i] = state.velocity[i];

@@ -5,6 +5,7 @@ use crate::case::*;
 use crate::error::{Error, Result};
 use crate::ground_motion::GroundMotion;
 use crate::packing::{initial_arrangement, PackingState, Role};
+use crate::particles::MassModel;
 use crate::scene::SceneSpec;
 use crate::simulation::Simulation;
 
@@ -13,7 +14,7 @@ use crate::simulation::Simulation;
 pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
     let st = &spec.settle;
     SceneSpec {
-        material: MaterialSection { density: st.density, mass_model: MassModelName::Sphere, disk_thickness: None, gravity: st.gravity },
+        material: Material { density: st.density, mass: MassModel::Sphere, gravity: st.gravity },
         contact: ContactSection {
             normal: NormalLaw::Linear { stiffness: st.normal_stiffness },
             tangential: TangentialLaw::Coulomb { stiffness: st.tangential_stiffness, friction: st.friction },
@@ -24,10 +25,7 @@ pub fn settle_scene(spec: &PackingFile) -> SceneSpec {
         motion: GroundMotion::still(),
         broad_phase: BroadPhaseSection::default(),
         guard: GuardSection::default(),
-        dt: Some(st.dt),
-        dt_safety: 0.5,
-        allow_unstable: false,
-        dt_reason: None,
+        step: StepSize::Fixed { dt: st.dt, allow_unstable: false, reason: None },
         start: None,
         source: String::new(),
         blocks: Default::default(),

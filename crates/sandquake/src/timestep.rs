@@ -23,7 +23,7 @@
 //! ([`crowded_grain_limit`]) bounds the assembly's stiffest mode, and
 //! `dt = "auto"` (the safety factor, default 0.5, times the binding limit) stays below it too.
 
-use crate::case::{FrameSection, IntegratorName, WallModelName};
+use crate::case::{FrameSection, IntegratorName, StepSize, WallModelName};
 use crate::contact::LawSummary;
 use crate::error::{Error, Result};
 use crate::particles::Particles;
@@ -222,15 +222,9 @@ pub fn stability_limits(p: &Particles, law: &LawSummary, frame: &FrameSection, i
 /// What the time step of a scene depends on besides its particles and stages.
 #[derive(Debug, Clone, Copy)]
 pub struct StepSettings<'a> {
-    /// The fixed step, s; `None` for automatic.
-    pub dt: Option<f64>,
-    /// Automatic step: this fraction of the binding limit.
-    pub dt_safety: f64,
-    /// Run a fixed step above the binding limit (warned of) instead of refusing it.
-    pub allow_unstable: bool,
-    /// Why a fixed step above the advisory crowded-grain limit is kept (`simulation.dt_reason`):
-    /// when given, that is no warning.
-    pub dt_reason: Option<&'a str>,
+    /// Automatic, or fixed (with whether it may run above the binding limit, and why it is
+    /// kept above the advisory one: then that is no warning).
+    pub step: &'a StepSize,
     pub integrator: IntegratorName,
     pub frame: &'a FrameSection,
 }
@@ -264,23 +258,23 @@ impl ChosenStep {
         };
         let crowd = crowded_grain_limit(p, law, s.integrator);
         let mut warnings = Vec::new();
-        let dt = match s.dt {
-            None => (s.dt_safety * bind.dt_max).min(crowd.dt_max),
-            Some(dt) => {
+        let (dt, reason) = match *s.step {
+            StepSize::Auto { safety } => ((safety * bind.dt_max).min(crowd.dt_max), None),
+            StepSize::Fixed { dt, allow_unstable, ref reason } => {
                 if dt > bind.dt_max {
                     let msg = format!(
                         "dt = {dt:e} s exceeds the stability limit {:e} s of the {} ({}); use dt <= {:e} s or dt = \"auto\"",
                         bind.dt_max, bind.name, bind.source, bind.dt_max
                     );
-                    if !s.allow_unstable {
+                    if !allow_unstable {
                         return Err(Error::Unstable(format!("{msg} (or set simulation.allow_unstable = true)")));
                     }
                     warnings.push(format!("allow_unstable: {msg}"));
                 }
-                dt
+                (dt, reason.as_deref())
             }
         };
-        if dt > crowd.dt_max && s.dt_reason.is_none() {
+        if dt > crowd.dt_max && reason.is_none() {
             warnings.push(format!(
                 "dt = {dt:.3e} s is above the advisory limit {:.3e} s of a crowded light grain, which may chatter and not come to rest (docs/cases.md): use dt <= {:.3e} s, dt = \"auto\", or say why in simulation.dt_reason",
                 crowd.dt_max, crowd.dt_max

@@ -1,7 +1,10 @@
 """sandquake: 2D DEM of saturated sand under seismic shaking.
 
 The stepper (`Simulation`) is the Rust core, through a thin native module; `results` reads
-HDF5 output files as numpy arrays, `plot` draws the paper's kinds of figure.
+HDF5 output files as numpy arrays; `sweep` runs grids of case settings on Dask; `plot` (with
+the `plot` extra: ``pip install 'sandquake[plot]'``, matplotlib) draws the paper's kinds of
+figure. Settings given beside a case (`overrides={"motion.amplitude": 3.0}`) are applied by
+the core as if the file said so. Warnings of a preparation or a run arrive as UserWarnings.
 """
 
 from ._native import (
@@ -10,19 +13,17 @@ from ._native import (
     CaseError,
     CheckpointError,
     InputError,
+    OutputError,
     RunInterrupted,
     SandquakeError,
     UnstableError,
     __version__,
     resume_run,
-    run_case,
 )
-from ._native import Simulation as _NativeSimulation
+from ._simulation import Simulation, run_case
 from . import results
 from ._arrays import from_arrays
 from .sweep import sweep
-
-Simulation = _NativeSimulation
 
 __all__ = [
     "Simulation",
@@ -36,6 +37,7 @@ __all__ = [
     "UnstableError",
     "BlowUpError",
     "InputError",
+    "OutputError",
     "ArgumentError",
     "RunInterrupted",
     "CheckpointError",

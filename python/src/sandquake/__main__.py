@@ -13,12 +13,14 @@ from ._native import cli
 
 
 def _value(text: str):
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return {"true": True, "false": False}.get(text, text)
+    """A value of `--set KEY=V1,V2` as `sandquake run --set` reads it: a TOML value (9, 9.0,
+    1e3, true, "sine"), or else the text as a string (sine)."""
+    from ._toml import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
 
 
 def sweep_main(argv) -> int:

@@ -17,17 +17,24 @@
 Every function draws into a new `matplotlib.figure.Figure` (or the given axes) and returns it:
 no pyplot, so importing this module switches no backend, opens no window and registers no
 figure; a figure is freed when it is dropped. `fig.savefig(...)` writes it.
+
+matplotlib is the package's optional `plot` extra (``pip install 'sandquake[plot]'``): without
+it, importing this module raises an ImportError that says so; the rest of the package works.
 """
 
 from __future__ import annotations
 
 from typing import Iterable, Optional, Tuple, Union
 
-import matplotlib
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.collections import LineCollection, PatchCollection
-from matplotlib.patches import Circle
+
+try:
+    import matplotlib
+    from matplotlib.figure import Figure
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle
+except ImportError as e:  # the optional extra is not installed
+    raise ImportError("sandquake.plot needs matplotlib: pip install 'sandquake[plot]' (or ./python[plot])", name=e.name, path=e.path) from e
 
 from .results import Result, Snapshot
 
@@ -50,12 +57,13 @@ def _finish(fig, ax, xlabel: str, ylabel: str, title: str, legend_size: int = 8)
 
 
 def _state(source) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """(position, velocity, radius, kind, contact_i, contact_j, normal_force, time)."""
+    """(position, velocity, radius, role, contact_i, contact_j, normal_force, time) of a
+    snapshot or a live Simulation."""
     if isinstance(source, Snapshot):
         s = source
-        return s.position, s.velocity, s.radius, s.kind, s.contact_i, s.contact_j, s.normal_force, s.time
+        return s.position, s.velocity, s.radius, s.role, s.contact_i, s.contact_j, s.normal_force, s.time
     c = source.contacts()
-    return source.positions, source.velocities, source.radii, source.kinds, c["i"], c["j"], c["normal_force"], source.time
+    return source.positions, source.velocities, source.radii, source.roles, c["i"], c["j"], c["normal_force"], source.time
 
 
 def _force_chains(ax, pos_mm: np.ndarray, ci: np.ndarray, cj: np.ndarray, fn: np.ndarray, force_scale: Optional[float], color=None) -> None:
@@ -75,17 +83,17 @@ def particles(source, ax=None, arrows: bool = True, forces: bool = True, arrow_s
     arrows (grains); normal-force chains as lines between centres, width proportional to force
     (3 points at `force_scale` N, the largest force when None: give one scale to compare
     snapshots)."""
-    pos, vel, rad, kind, ci, cj, fn, t = _state(source)
+    pos, vel, rad, role, ci, cj, fn, t = _state(source)
     fig = ax.figure if ax is not None else Figure(figsize=(6, 6))
     ax = ax if ax is not None else fig.add_subplot(111)
     pos_mm = pos * 1e3
     circles = [Circle((x, z), r * 1e3) for (x, z), r in zip(pos_mm, rad)]
-    colors = np.where(kind == 0, "0.8", "0.35")
+    colors = np.where(role == 0, "0.8", "0.35")
     ax.add_collection(PatchCollection(circles, facecolors=colors, edgecolors="0.5", linewidths=0.3))
     if forces:
         _force_chains(ax, pos_mm, ci, cj, fn, force_scale)
     if arrows:
-        g = kind == 0
+        g = role == 0
         ax.quiver(pos_mm[g, 0], pos_mm[g, 1], vel[g, 0], vel[g, 1], color="tab:green", scale=arrow_scale, width=0.003)
     ax.set_aspect("equal")
     ax.autoscale_view()

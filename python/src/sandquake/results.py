@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple, Union
 
 import h5py
 import numpy as np
@@ -14,15 +15,26 @@ class Snapshot:
     """One snapshot of a run. Read from a file, its arrays are read on first access (and then
     kept); made by hand, they are the ones given.
 
-    Arrays: position, velocity (N, 2) m, m/s; angular_velocity (N,) rad/s; radius (N,) m; kind
-    (N,) uint8; contact_i, contact_j, normal_force, tangential_force (C,) (N); pores: None for a
-    dry run, else a dict of area, water, pressure, centroid, polygon_vertices,
-    polygon_offsets. `attrs` holds every attribute of the snapshot (time s, step,
-    ground_displacement m)."""
+    Arrays: position, velocity (N, 2) m, m/s; angular_velocity (N,) rad/s; radius (N,) m; role
+    (N,) uint8, what each particle is: 0 grain, 1 wall particle (laminar or rigid), 2 bottom
+    row (the codes of `Simulation.roles` and `from_arrays`); contact_i, contact_j,
+    normal_force, tangential_force (C,) (N); pores: None for a dry run, else a dict of area,
+    water, pressure, centroid, polygon_vertices, polygon_offsets. `attrs` holds every
+    attribute of the snapshot (time s, step, ground_displacement m).
 
-    FIELDS = ("position", "velocity", "angular_velocity", "radius", "kind", "contact_i", "contact_j", "normal_force", "tangential_force")
+    `kind` is the same array as `role` (its name in files and code from before the rename: a
+    file written then has a dataset `kind`, read as `role`)."""
+
+    FIELDS = ("position", "velocity", "angular_velocity", "radius", "role", "contact_i", "contact_j", "normal_force", "tangential_force")
+    #: Older names of fields: {old name: field}.
+    ALIASES = {"kind": "role"}
 
     def __init__(self, time: float, pores: Optional[Dict[str, np.ndarray]] = None, *, group=None, attrs: Optional[Dict[str, object]] = None, **arrays: np.ndarray):
+        for old, new in Snapshot.ALIASES.items():
+            if old in arrays:
+                if new in arrays:
+                    raise TypeError(f"give `{new}` or its old name `{old}`, not both")
+                arrays[new] = arrays.pop(old)
         unknown = set(arrays) - set(Snapshot.FIELDS)
         if unknown:
             raise TypeError(f"unknown snapshot arrays {sorted(unknown)}: allowed are {Snapshot.FIELDS}")
@@ -33,13 +45,14 @@ class Snapshot:
         self._pores = pores
 
     def __getattr__(self, name: str):
+        name = Snapshot.ALIASES.get(name, name)
         if name in Snapshot.FIELDS:
             arrays = self.__dict__["_arrays"]
             if name not in arrays:
                 group = self.__dict__["_group"]
                 if group is None:
                     raise AttributeError(f"this snapshot was made without `{name}`")
-                arrays[name] = group[name][()]
+                arrays[name] = _dataset(group, name)[()]
             return arrays[name]
         raise AttributeError(name)
 
@@ -119,6 +132,17 @@ class Result:
         self.close()
 
 
+def _dataset(group, name: str):
+    """The dataset `name` of a snapshot group, or the one of its old name (`kind` for `role`)
+    in a file written before the rename."""
+    if name in group:
+        return group[name]
+    for old, new in Snapshot.ALIASES.items():
+        if new == name and old in group:
+            return group[old]
+    raise KeyError(f"{group.file.filename}: snapshot {group.name} has no dataset `{name}`")
+
+
 def _attr(v):
     if isinstance(v, bytes):
         return v.decode()
@@ -127,9 +151,11 @@ def _attr(v):
     return v
 
 
-def open_result(path: str, snapshots: bool = True) -> Result:
-    """Opens `path` (read-only): every attribute of the file, its series and layers; with
-    snapshots=False no snapshot list. Arrays are read when first used."""
+def open_result(path: Union[str, "os.PathLike[str]"], snapshots: bool = True) -> Result:
+    """Opens the output file `path` (read-only): every attribute of the file, its series and
+    layers; with snapshots=False no snapshot list. Arrays are read when first used. Files
+    written before `role` was named so (a snapshot dataset `kind`) read the same."""
+    path = os.fspath(path)
     f = h5py.File(path, "r")
     try:
         attrs = {k: _attr(v) for k, v in f.attrs.items()}
@@ -149,4 +175,4 @@ def open_result(path: str, snapshots: bool = True) -> Result:
     except Exception:
         f.close()
         raise
-    return Result(path=str(path), attrs=attrs, series=series, snapshots=snaps, layers=layers, blocks=blocks, file=f)
+    return Result(path=path, attrs=attrs, series=series, snapshots=snaps, layers=layers, blocks=blocks, file=f)

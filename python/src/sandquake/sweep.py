@@ -7,60 +7,34 @@ cluster works unchanged), one HDF5 file per variant, and a table of what came ou
                             grid={"motion.amplitude": [1.5, 3.0], "water.permeability_open": [1e3, 3e4]},
                             output_dir="sweep", until=0.5)
 
-Keys are the case file's dotted key paths (`section.key`, `contact.normal.stiffness`). A
-variant that fails (a refused value, a blow-up) is a row with its error, not the end of the
-sweep. Needs `dask[distributed]` and `pandas` (`pip install "dask[distributed]" pandas`).
+Keys are the case file's dotted key paths (`section.key`, `contact.normal.stiffness`). Each
+variant's settings go to the core as overrides, as `sandquake run CASE --set KEY=VALUE` gives
+them: the case file is not copied or edited, its relative paths stay its own, and a key it
+does not set yet is added to its table. A variant that fails (a refused value, a blow-up) is a
+row with its error, not the end of the sweep. Needs `dask[distributed]` and `pandas`
+(`pip install "dask[distributed]" pandas`).
 """
 
 from __future__ import annotations
 
 import itertools
-import json
+import os
 import pathlib
-import re
 import time
-from typing import Any, Dict, Mapping, Optional, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    if isinstance(v, str):
-        return json.dumps(v)
-    raise TypeError(f"sweep value {v!r}: allowed are numbers, strings and booleans")
+from . import _toml
 
 
-def with_setting(text: str, key: str, value: Any) -> str:
-    """Case text with the dotted `key` (`section.key`, `contact.normal.stiffness`) set to
-    `value`: its line replaced in its table, the comment kept; added at the table's end if the
-    table does not set it yet. Raises KeyError for a table the case does not have."""
-    section, _, name = key.rpartition(".")
-    if not section:
-        raise KeyError(f"{key!r}: give the key with its table, e.g. 'motion.amplitude'")
-    head = re.search(rf"(?m)^\[{re.escape(section)}\][^\n]*\n", text)
-    if head is None:
-        raise KeyError(f"{key!r}: the case has no [{section}] table")
-    nxt = re.search(r"(?m)^\[", text[head.end():])
-    end = head.end() + (nxt.start() if nxt else len(text) - head.end())
-    body = text[head.end():end]
-    new, n = re.subn(rf"(?m)^{re.escape(name)}\s*=\s*[^#\n]*?(\s*#[^\n]*)?$", lambda m: f"{name} = {_toml_value(value)}" + (m.group(1) or ""), body, count=1)
-    if n == 0:
-        new = body.rstrip("\n") + f"\n{name} = {_toml_value(value)}\n\n"
-    return text[: head.end()] + new + text[end:]
-
-
-def _toml():
-    try:
-        import tomllib
-    except ImportError:  # Python < 3.11
-        import tomli as tomllib
-    return tomllib
+def _overrides(settings: Mapping[str, Any]) -> List[Tuple[str, str]]:
+    """A variant's settings as overrides for the core; a key without its table, or a value TOML
+    cannot hold, is refused here (KeyError, TypeError)."""
+    for key in settings:
+        if not isinstance(key, str) or "." not in key.strip("."):
+            raise KeyError(f"{key!r}: give the key with its table, e.g. 'motion.amplitude'")
+    return _toml.overrides(settings)
 
 
 def _summarise(row: Dict[str, Any], out: pathlib.Path) -> None:
@@ -74,27 +48,18 @@ def _summarise(row: Dict[str, Any], out: pathlib.Path) -> None:
         row["porosity_change"] = float(s["porosity"][-1] - s["porosity"][0])
 
 
-def _run_variant(case_text: str, base_dir: str, output: str, until: Optional[float], settings: Dict[str, Any]) -> Dict[str, Any]:
-    """One variant, on a worker: writes its case beside its output, runs it, and summarises.
-    A blown-up or interrupted run keeps its file and its summary, with the error."""
+def _run_variant(case: str, output: str, until: Optional[float], settings: Dict[str, Any]) -> Dict[str, Any]:
+    """One variant, on a worker: runs the case file with its settings as overrides (the output
+    file records them, and the case text as run) and summarises the output. A blown-up or
+    interrupted run keeps its file and its summary, with the error."""
     import sandquake
 
     row: Dict[str, Any] = dict(settings)
     out = pathlib.Path(output)
-    case = out.with_suffix(".toml")
-    text = case_text
     t0 = time.perf_counter()
     try:
-        # the files the case names stay its own: their paths made absolute
-        parsed = _toml().loads(text)
-        for key, rel in [("packing.file", parsed.get("packing", {}).get("file")), ("motion.file", parsed.get("motion", {}).get("file"))]:
-            if rel is not None:
-                text = with_setting(text, key, str((pathlib.Path(base_dir) / rel).resolve()))
-        for key, value in settings.items():
-            text = with_setting(text, key, value)
-        case.write_text(text)
         try:
-            sandquake.run_case(str(case), str(out), until=until)
+            sandquake.run_case(case, out, until=until, overrides=settings)
             row["error"] = ""
         except (sandquake.BlowUpError, sandquake.RunInterrupted) as e:
             row["error"] = f"{type(e).__name__}: {e}"
@@ -115,19 +80,33 @@ def variants(grid: Mapping[str, Sequence[Any]]):
     return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
 
 
-def sweep(case: str, grid: Mapping[str, Sequence[Any]], client=None, output_dir: str = ".", until: Optional[float] = None):
+def sweep(
+    case: Union[str, "os.PathLike[str]"],
+    grid: Mapping[str, Sequence[Any]],
+    client=None,
+    output_dir: Union[str, "os.PathLike[str]"] = ".",
+    until: Optional[float] = None,
+):
     """Runs every combination of `grid` ({dotted key: [values]}) of the case file `case` on a
     Dask client (a LocalCluster of processes when None), each into
-    `output_dir/variant_NNN.h5`; returns a pandas DataFrame, a row per variant: its settings,
-    status (`complete`, `blown_up`, `interrupted` or `failed`), largest_r_u (the largest r_u of
-    any layer and sample; NaN dry), porosity_change, wall_time_s, output and error."""
+    `output_dir/variant_NNN.h5` as `sandquake run CASE --set KEY=VALUE ...` would (the file
+    records the settings and the case text as run); returns a pandas DataFrame, a row per
+    variant: its settings, status (`complete`, `blown_up`, `interrupted` or `failed`),
+    largest_r_u (the largest r_u of any layer and sample; NaN dry), porosity_change,
+    wall_time_s (s), output and error (empty, or the exception, e.g. the CaseError naming
+    ``--set KEY=VALUE`` for a value the schema refuses).
+
+    A key without its table, a value TOML cannot hold (KeyError, TypeError) or a case file that
+    is not there (FileNotFoundError) is refused before any work."""
     import pandas as pd
     from distributed import Client, LocalCluster
 
     case_path = pathlib.Path(case).resolve()
-    text = case_path.read_text()
-    for key in grid:
-        with_setting(text, key, 0)  # a key whose table is missing fails here, before any work
+    if not case_path.is_file():
+        raise FileNotFoundError(f"{case_path}: no such case file")
+    every = variants(grid)
+    for v in every:
+        _overrides(v)  # refused here, before any work
     out = pathlib.Path(output_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     own = client is None
@@ -136,8 +115,8 @@ def sweep(case: str, grid: Mapping[str, Sequence[Any]], client=None, output_dir:
         client = Client(cluster)
     try:
         futures = [
-            client.submit(_run_variant, text, str(case_path.parent), str(out / f"variant_{k:03d}.h5"), until, v, pure=False)
-            for k, v in enumerate(variants(grid))
+            client.submit(_run_variant, str(case_path), str(out / f"variant_{k:03d}.h5"), until, v, pure=False)
+            for k, v in enumerate(every)
         ]
         rows = client.gather(futures)
     finally:

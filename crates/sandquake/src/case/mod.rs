@@ -7,12 +7,14 @@
 //! line and column, the dotted key and what is allowed; a misspelt key gets the nearest
 //! allowed name.
 
+pub mod checked;
 pub mod locate;
 pub mod overrides;
 pub mod packing_schema;
 pub mod schema;
 pub mod validate;
 
+pub use checked::{Checked, Material, Parsed, PoreSettings, PoreSolver, StepSize, Water};
 pub use packing_schema::*;
 pub use schema::*;
 
@@ -33,6 +35,8 @@ pub struct Case {
     /// The settings given beside the file ([`overrides`]), in the order applied.
     pub overrides: Vec<Override>,
     pub file: CaseFile,
+    /// The sections validation made into checked types.
+    pub checked: Checked,
     /// Resolved path and content of the packing file.
     pub packing_path: PathBuf,
     pub packing: PackingFile,
@@ -47,7 +51,7 @@ impl Case {
     /// Reads a case file from disk with `overrides` applied, and validates it.
     pub fn from_path_with(path: &Path, overrides: &[Override]) -> Result<Case> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Io { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
+            .map_err(|e| Error::Input { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Case::from_toml_with(&text, &path.display().to_string(), &base, overrides)
     }
@@ -69,7 +73,7 @@ impl Case {
 
     fn read(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
         let doc = Document::parse(text);
-        let file = parse_case_in(text, name, &doc)?;
+        let Parsed { file, checked } = parse_case_in(text, name, &doc)?;
         let packing_ref = file
             .packing
             .as_ref()
@@ -78,30 +82,30 @@ impl Case {
         let packing_text = std::fs::read_to_string(&packing_path)
             .map_err(|e| doc.error_at(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display())))?;
         let packing = parse_packing_file(&packing_text, &packing_path.display().to_string())?;
-        Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), overrides: Vec::new(), file, packing_path, packing })
+        Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), overrides: Vec::new(), file, checked, packing_path, packing })
     }
 
     /// The fixed time step, s (None for `dt = "auto"`).
     pub fn dt_fixed(&self) -> Option<f64> {
-        self.file.simulation.dt.fixed()
+        self.checked.step.fixed()
     }
 }
 
 /// Parses and validates case text (without loading its packing).
-pub fn parse_case_file(text: &str, name: &str) -> Result<CaseFile> {
+pub fn parse_case_file(text: &str, name: &str) -> Result<Parsed> {
     parse_case_in(text, name, &Document::parse(text))
 }
 
 /// [`parse_case_file`] with `overrides` applied to the text first.
-pub fn parse_case_file_with(text: &str, name: &str, overrides: &[Override]) -> Result<CaseFile> {
+pub fn parse_case_file_with(text: &str, name: &str, overrides: &[Override]) -> Result<Parsed> {
     let edited = overrides::Edited::apply(text, overrides)?;
     parse_case_file(&edited.text, name).map_err(|e| edited.locate(e))
 }
 
-fn parse_case_in(text: &str, name: &str, doc: &Document<'_>) -> Result<CaseFile> {
+fn parse_case_in(text: &str, name: &str, doc: &Document<'_>) -> Result<Parsed> {
     let file: CaseFile = parse_in(text, name, doc)?;
-    validate::case(&file, name, doc)?;
-    Ok(file)
+    let checked = validate::case(&file, name, doc)?;
+    Ok(Parsed { file, checked })
 }
 
 /// Parses and validates a packing file's text.

@@ -42,25 +42,17 @@ pub struct CaseFile {
 /// tangential springs) into the run, makes t = 0 a state of rest and the effective stresses
 /// measured there those of a ground in equilibrium.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct StartSection {
     /// Bound on the unbalanced force at t = 0: the mean magnitude of the net force on a grain
     /// over the mean magnitude of the contact forces (YADE's `unbalancedForce`), dimensionless.
-    #[serde(default = "default_unbalanced_force")]
     pub unbalanced_force: f64,
     /// Longest relaxation, s of simulated time: a packing not balanced by then is refused.
-    #[serde(default = "default_max_relaxation")]
     pub max_time: f64,
-}
-fn default_unbalanced_force() -> f64 {
-    1.0e-3
-}
-fn default_max_relaxation() -> f64 {
-    1.0
 }
 impl Default for StartSection {
     fn default() -> Self {
-        Self { unbalanced_force: default_unbalanced_force(), max_time: default_max_relaxation() }
+        Self { unbalanced_force: 1.0e-3, max_time: 1.0 }
     }
 }
 
@@ -71,10 +63,11 @@ pub struct SimulationSection {
     pub duration: f64,
     /// Time step: seconds, or "auto" (the binding stability limit times `dt_safety`).
     pub dt: TimeStep,
-    /// Fraction of the critical time step used when `dt = "auto"`.
-    #[serde(default = "default_dt_safety")]
-    pub dt_safety: f64,
-    /// Run even when `dt` exceeds a stability limit (a warning instead of a refusal).
+    /// Fraction of the binding stability limit used when `dt = "auto"` (0.5 when not given;
+    /// refused with a fixed dt).
+    #[serde(default)]
+    pub dt_safety: Option<f64>,
+    /// Run even when a fixed `dt` exceeds a stability limit (a warning instead of a refusal).
     #[serde(default)]
     pub allow_unstable: bool,
     /// Why a fixed `dt` above the advisory limit of a crowded light grain is kept (for example
@@ -84,9 +77,6 @@ pub struct SimulationSection {
     /// Time integrator.
     #[serde(default)]
     pub integrator: IntegratorName,
-}
-fn default_dt_safety() -> f64 {
-    0.5
 }
 
 /// `simulation.dt`: a fixed step in seconds or `"auto"`.
@@ -168,30 +158,20 @@ pub struct PackingRef {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct MaterialSection {
     /// Grain density, kg/m^3.
-    #[serde(default = "default_density")]
     pub density: f64,
     /// "sphere" (default) or "disk".
-    #[serde(default)]
     pub mass_model: MassModelName,
     /// Disk thickness, m (only with mass_model = "disk", and required there).
-    #[serde(default)]
     pub disk_thickness: Option<f64>,
     /// Gravitational acceleration, m/s^2 (acts in -z).
-    #[serde(default = "default_gravity")]
     pub gravity: f64,
-}
-fn default_density() -> f64 {
-    2700.0
-}
-fn default_gravity() -> f64 {
-    9.81
 }
 impl Default for MaterialSection {
     fn default() -> Self {
-        Self { density: default_density(), mass_model: MassModelName::Sphere, disk_thickness: None, gravity: default_gravity() }
+        Self { density: 2700.0, mass_model: MassModelName::Sphere, disk_thickness: None, gravity: 9.81 }
     }
 }
 
@@ -327,26 +307,17 @@ pub enum WallModelName {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct FrameSection {
-    #[serde(default)]
     pub walls: WallModelName,
     /// Shear spring between neighbouring wall particles, N/m.
-    #[serde(default = "default_kw")]
     pub wall_shear_stiffness: f64,
     /// Shear dashpot between neighbouring wall particles, N s/m.
-    #[serde(default = "default_etaw")]
     pub wall_shear_damping: f64,
-}
-fn default_kw() -> f64 {
-    1.5e5
-}
-fn default_etaw() -> f64 {
-    0.6
 }
 impl Default for FrameSection {
     fn default() -> Self {
-        Self { walls: WallModelName::Laminar, wall_shear_stiffness: default_kw(), wall_shear_damping: default_etaw() }
+        Self { walls: WallModelName::Laminar, wall_shear_stiffness: 1.5e5, wall_shear_damping: 0.6 }
     }
 }
 
@@ -355,56 +326,43 @@ impl Default for FrameSection {
 /// and its keys (`bulk_modulus`, the three permeabilities) are required; with `false` they are
 /// refused ([`super::validate`]: `pore_pressure` is a boolean, which serde cannot tag by).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct WaterSection {
     /// Water density, kg/m^3.
-    #[serde(default = "default_rho_w")]
     pub density: f64,
     /// Model the excess pore pressure (the pore network); false: static water only.
-    #[serde(default = "yes")]
     pub pore_pressure: bool,
     /// E_w, N/m (the paper's water modulus over a unit-depth slab).
-    #[serde(default)]
     pub bulk_modulus: Option<f64>,
     /// k1: permeability across a gap wider than contact_gap, 1/s.
-    #[serde(default)]
     pub permeability_open: Option<f64>,
     /// k2: permeability between touching disks (within contact_gap), 1/s.
-    #[serde(default)]
     pub permeability_contact: Option<f64>,
     /// k3: permeability through the frame (walls and bottom) to the outside, 1/s.
-    #[serde(default)]
     pub permeability_frame: Option<f64>,
     /// epsilon_m of Eq. 4, m: disks closer than this count as touching.
-    #[serde(default = "default_contact_gap")]
     pub contact_gap: f64,
     /// l_m of Eq. 5, m: a wider gap is not a pore boundary (the triangles on both sides merge).
-    #[serde(default = "default_pore_gap")]
     pub pore_gap: f64,
     /// Rebuild the pore diagram at least every this many steps.
-    #[serde(default = "default_rebuild_interval")]
     pub rebuild_interval: u64,
     /// ... and when a particle has moved this far since the last rebuild (relative to the ground), m.
-    #[serde(default = "default_rebuild_displacement")]
     pub rebuild_displacement: f64,
     /// Update the water by Darcy flow every this many steps (with that many time steps at once);
     /// pressures and forces follow the grains every step. Must keep flow_interval x dt below the
     /// explicit flow limit that `check` prints.
-    #[serde(default = "default_flow_interval")]
     pub flow_interval: u64,
     /// "explicit" (forward Euler, limited by the flow limit `check` prints) or "implicit"
     /// (linearised backward Euler with a CG solve: stable at any permeability and E_w).
-    #[serde(default)]
     pub pore_solver: PoreSolverName,
-    /// Implicit: relative residual at which the CG solve stops.
-    #[serde(default = "default_solver_tolerance")]
-    pub solver_tolerance: f64,
-    /// Implicit: CG iteration cap per solve.
-    #[serde(default = "default_solver_max_iterations")]
-    pub solver_max_iterations: usize,
+    /// Implicit: relative residual at which the CG solve stops (1e-10 when not given; refused
+    /// with the explicit solver).
+    pub solver_tolerance: Option<f64>,
+    /// Implicit: CG iteration cap per solve (500 when not given; refused with the explicit
+    /// solver).
+    pub solver_max_iterations: Option<usize>,
     /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
     /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
-    #[serde(default = "default_initial_relaxation")]
     pub initial_relaxation: f64,
     /// The static water accelerates with the shaken box: its pressure then carries, besides the
     /// hydrostatic gradient rho_w g, a horizontal gradient rho_w a_ground, whose buoyancy pushes
@@ -412,7 +370,6 @@ pub struct WaterSection {
     /// force). The consistent extension of the buoyant weight to a shaken box; false: buoyancy
     /// acts on gravity only (the paper's literal treatment, which loads the skeleton with the
     /// grains' full mass against their buoyant weight).
-    #[serde(default = "yes")]
     pub accelerates_with_ground: bool,
     /// Book, in the energy ledger, the work the water's pressure does on the open-gap segments of
     /// the pore boundaries (the straight part between two grains not touching): Eq. 3 pushes the
@@ -420,14 +377,37 @@ pub struct WaterSection {
     /// grain and, unbooked, is the saturated balance's residual (docs/accuracy.md). Costs about a
     /// tenth of the pore stage; on by default, so that the residual a run reports is its
     /// integration error.
-    #[serde(default = "yes")]
     pub ledger_gap_work: bool,
     /// The force of the pore water on the grains: "arcs" (Eq. 3: the pressure on each grain's
     /// arcs, the paper's) or "gradient" (minus the gradient of the water's energy: the arcs plus,
     /// where two grains do not touch, the pressure difference across the gap segment between
     /// them shared by its two ends; conserves energy, so the ledger has no gap work to book).
-    #[serde(default)]
     pub pore_force: PoreForceName,
+}
+
+impl Default for WaterSection {
+    fn default() -> Self {
+        Self {
+            density: 1000.0,
+            pore_pressure: true,
+            bulk_modulus: None,
+            permeability_open: None,
+            permeability_contact: None,
+            permeability_frame: None,
+            contact_gap: 2.0e-5,
+            pore_gap: 5.0e-4,
+            rebuild_interval: 1000,
+            rebuild_displacement: 1.0e-4,
+            flow_interval: 1,
+            pore_solver: PoreSolverName::Explicit,
+            solver_tolerance: None,
+            solver_max_iterations: None,
+            initial_relaxation: 0.02,
+            accelerates_with_ground: true,
+            ledger_gap_work: true,
+            pore_force: PoreForceName::Arcs,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
@@ -446,36 +426,6 @@ pub enum PoreSolverName {
     #[default]
     Explicit,
     Implicit,
-}
-fn default_solver_tolerance() -> f64 {
-    1.0e-10
-}
-fn default_solver_max_iterations() -> usize {
-    500
-}
-fn default_flow_interval() -> u64 {
-    1
-}
-fn default_initial_relaxation() -> f64 {
-    0.02
-}
-fn yes() -> bool {
-    true
-}
-fn default_contact_gap() -> f64 {
-    2.0e-5
-}
-fn default_pore_gap() -> f64 {
-    5.0e-4
-}
-fn default_rebuild_interval() -> u64 {
-    1000
-}
-fn default_rebuild_displacement() -> f64 {
-    1.0e-4
-}
-fn default_rho_w() -> f64 {
-    1000.0
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
@@ -566,65 +516,46 @@ fn one() -> f64 {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct BroadPhaseSection {
     /// Verlet skin, m: pairs closer than this gap are listed; the list is rebuilt when some
     /// particle has moved more than half of it (relative to the ground).
-    #[serde(default = "default_skin")]
     pub skin: f64,
-}
-fn default_skin() -> f64 {
-    1.0e-4
 }
 impl Default for BroadPhaseSection {
     fn default() -> Self {
-        Self { skin: default_skin() }
+        Self { skin: 1.0e-4 }
     }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct GuardSection {
     /// Largest allowed overlap, as a fraction of the smaller radius of the pair.
-    #[serde(default = "default_max_overlap")]
     pub max_overlap: f64,
     /// Largest allowed displacement in one step, as a fraction of the particle's radius.
-    #[serde(default = "default_max_step")]
     pub max_step_displacement: f64,
-}
-fn default_max_overlap() -> f64 {
-    0.1
-}
-fn default_max_step() -> f64 {
-    0.1
 }
 impl Default for GuardSection {
     fn default() -> Self {
-        Self { max_overlap: default_max_overlap(), max_step_displacement: default_max_step() }
+        Self { max_overlap: 0.1, max_step_displacement: 0.1 }
     }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct OutputSection {
     /// Interval between time-series samples, s.
-    #[serde(default = "default_series_interval")]
     pub series_interval: f64,
     /// Interval between snapshots, s (a snapshot is also written at the start and the end).
-    #[serde(default = "default_snapshot_interval")]
     pub snapshot_interval: f64,
     /// Horizontal layers of equal height the ground is cut into at t = 0, for the effective
     /// stress, r_u, porosity and coordination by depth (`/series/layer_*`); 0 for none.
-    #[serde(default = "default_layers")]
     pub layers: usize,
     /// The grid of blocks the internal region is cut into for `/series/block_porosity` and
     /// `/series/block_excess_pore_pressure`: rows (bottom up) by columns (left to right);
     /// block b (0-based) is row b / columns, column b % columns. The paper's 3 x 2 by default.
-    #[serde(default)]
     pub blocks: BlockGrid,
-}
-fn default_layers() -> usize {
-    5
 }
 
 /// Rows by columns of blocks over the internal region (see `OutputSection::blocks`).
@@ -650,14 +581,8 @@ impl BlockGrid {
         self.len() == 0
     }
 }
-fn default_series_interval() -> f64 {
-    1.0e-4
-}
-fn default_snapshot_interval() -> f64 {
-    0.01
-}
 impl Default for OutputSection {
     fn default() -> Self {
-        Self { series_interval: default_series_interval(), snapshot_interval: default_snapshot_interval(), layers: default_layers(), blocks: BlockGrid::default() }
+        Self { series_interval: 1.0e-4, snapshot_interval: 0.01, layers: 5, blocks: BlockGrid::default() }
     }
 }

@@ -2,9 +2,11 @@
 //! Which keys a model has is the schema's business ([`super::schema`]); this is what values
 //! they may take. Every error names the key and, through [`Document`], its line and column.
 
+use super::checked::{Checked, Material, PoreSettings, PoreSolver, StepSize, Water, IMPLICIT_MAX_ITERATIONS, IMPLICIT_TOLERANCE};
 use super::locate::Document;
 use super::packing_schema::*;
 use super::schema::*;
+use crate::particles::MassModel;
 use crate::error::{Error, Result};
 
 struct Check<'a> {
@@ -55,29 +57,43 @@ impl Check<'_> {
     }
 }
 
-/// Checks every value of a case file.
-pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
+/// Checks every value of a case file; returns the sections whose keys depend on each other as
+/// the types that hold only what is allowed ([`super::checked`]).
+pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<Checked> {
     let c = Check { file, doc };
     let s = &f.simulation;
     c.positive("simulation.duration", s.duration, "s")?;
-    if let TimeStep::Fixed(dt) = s.dt {
-        c.positive("simulation.dt", dt, "s (or \"auto\")")?;
-        if dt > s.duration {
-            return Err(c.err("simulation.dt", format!("{dt} s is longer than simulation.duration")));
+    let step = match s.dt {
+        TimeStep::Fixed(dt) => {
+            c.positive("simulation.dt", dt, "s (or \"auto\")")?;
+            if dt > s.duration {
+                return Err(c.err("simulation.dt", format!("{dt} s is longer than simulation.duration")));
+            }
+            c.forbidden("simulation.dt_safety", &s.dt_safety, "with a fixed dt (it is the fraction of the limit dt = \"auto\" takes)")?;
+            StepSize::Fixed { dt, allow_unstable: s.allow_unstable, reason: s.dt_reason.clone() }
         }
-    }
-    c.range("simulation.dt_safety", s.dt_safety, 1e-3, 1.0, "a fraction of the critical step")?;
+        TimeStep::Auto => {
+            let safety = s.dt_safety.unwrap_or(0.5);
+            c.range("simulation.dt_safety", safety, 1e-3, 1.0, "a fraction of the critical step")?;
+            c.forbidden("simulation.dt_reason", &s.dt_reason, "with dt = \"auto\" (it stays below the advisory limit)")?;
+            StepSize::Auto { safety }
+        }
+    };
 
     let m = &f.material;
     c.positive("material.density", m.density, "kg/m^3")?;
     c.non_negative("material.gravity", m.gravity, "m/s^2")?;
-    match m.mass_model {
-        MassModelName::Sphere => c.forbidden("material.disk_thickness", &m.disk_thickness, "with mass_model = \"sphere\"")?,
+    let mass = match m.mass_model {
+        MassModelName::Sphere => {
+            c.forbidden("material.disk_thickness", &m.disk_thickness, "with mass_model = \"sphere\"")?;
+            MassModel::Sphere
+        }
         MassModelName::Disk => {
             let t = c.required("material.disk_thickness", m.disk_thickness, "with mass_model = \"disk\" (m)")?;
-            c.positive("material.disk_thickness", t, "m")?;
+            MassModel::Disk { thickness: c.positive("material.disk_thickness", t, "m")? }
         }
-    }
+    };
+    let material = Material { density: m.density, mass, gravity: m.gravity };
 
     let n = &f.contact.normal;
     c.positive("contact.normal.stiffness", n.stiffness(), "N/m")?;
@@ -104,9 +120,7 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     if f.frame.walls == WallModelName::Laminar {
         c.positive("frame.wall_shear_stiffness", f.frame.wall_shear_stiffness, "N/m")?;
     }
-    if let Some(w) = &f.water {
-        water(&c, w, m.density)?;
-    }
+    let water = f.water.as_ref().map(|w| water(&c, w, m.density)).transpose()?;
     motion(&c, &f.motion)?;
 
     c.positive("broad_phase.skin", f.broad_phase.skin, "m")?;
@@ -115,7 +129,7 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     if let Some(st) = &f.start {
         c.range("start.unbalanced_force", st.unbalanced_force, 1e-9, 0.5, "a ratio of mean net force to mean contact force")?;
         c.positive("start.max_time", st.max_time, "s")?;
-        if let Some(w) = f.water.as_ref().filter(|w| w.pore_pressure && w.initial_relaxation > st.max_time) {
+        if let Some(w) = water.filter(|w| w.network.is_some() && w.initial_relaxation > st.max_time) {
             return Err(c.err("start.max_time", format!("must be at least water.initial_relaxation ({} s): the start relaxes that long at least", w.initial_relaxation)));
         }
     }
@@ -130,34 +144,41 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<()> {
     if f.output.layers > 1000 {
         return Err(c.err("output.layers", format!("must be a number of layers in [0, 1000], got {}", f.output.layers)));
     }
-    Ok(())
+    Ok(Checked { material, water, step })
 }
 
-fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<()> {
+fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
     c.positive("water.density", w.density, "kg/m^3")?;
     if w.density >= grain_density {
         return Err(c.err("water.density", format!("must be below material.density ({grain_density}) so grains sink")));
     }
-    let network = [
-        ("water.bulk_modulus", w.bulk_modulus, "E_w, N/m"),
-        ("water.permeability_open", w.permeability_open, "1/s"),
-        ("water.permeability_contact", w.permeability_contact, "1/s"),
-        ("water.permeability_frame", w.permeability_frame, "1/s"),
+    let network_keys = [
+        ("water.bulk_modulus", w.bulk_modulus),
+        ("water.permeability_open", w.permeability_open),
+        ("water.permeability_contact", w.permeability_contact),
+        ("water.permeability_frame", w.permeability_frame),
     ];
-    if !w.pore_pressure {
-        for (key, v, _) in network {
-            c.forbidden(key, &v, "with pore_pressure = false (static water only)")?;
-        }
-        return Ok(());
-    }
-    for (key, v, unit) in network {
-        let v = c.required(key, v, &format!("with pore_pressure = true ({unit})"))?;
-        if key == "water.bulk_modulus" {
-            c.positive(key, v, "N/m")?;
+    c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
+    let static_only = |key: &str, given: bool| -> Result<()> {
+        if given {
+            Err(c.err(key, "is not allowed with pore_pressure = false (static water only)".into()))
         } else {
-            c.non_negative(key, v, "1/s")?;
+            Ok(())
         }
+    };
+    if !w.pore_pressure {
+        for (key, v) in network_keys {
+            static_only(key, v.is_some())?;
+        }
+        static_only("water.solver_tolerance", w.solver_tolerance.is_some())?;
+        static_only("water.solver_max_iterations", w.solver_max_iterations.is_some())?;
+        return Ok(Water { density: w.density, accelerates_with_ground: w.accelerates_with_ground, initial_relaxation: w.initial_relaxation, network: None });
     }
+    let need = |key: &str, v: Option<f64>, unit: &str| c.required(key, v, &format!("with pore_pressure = true ({unit})"));
+    let bulk_modulus = c.positive("water.bulk_modulus", need("water.bulk_modulus", w.bulk_modulus, "E_w, N/m")?, "N/m")?;
+    let permeability_open = c.non_negative("water.permeability_open", need("water.permeability_open", w.permeability_open, "1/s")?, "1/s")?;
+    let permeability_contact = c.non_negative("water.permeability_contact", need("water.permeability_contact", w.permeability_contact, "1/s")?, "1/s")?;
+    let permeability_frame = c.non_negative("water.permeability_frame", need("water.permeability_frame", w.permeability_frame, "1/s")?, "1/s")?;
     c.non_negative("water.contact_gap", w.contact_gap, "m")?;
     c.positive("water.pore_gap", w.pore_gap, "m")?;
     if w.pore_gap <= w.contact_gap {
@@ -165,11 +186,35 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<()> {
     }
     c.at_least_one("water.rebuild_interval", w.rebuild_interval, "step")?;
     c.positive("water.rebuild_displacement", w.rebuild_displacement, "m")?;
-    c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
-    c.range("water.solver_tolerance", w.solver_tolerance, 1e-16, 1e-2, "a relative residual")?;
-    c.at_least_one("water.solver_max_iterations", w.solver_max_iterations as u64, "iteration")?;
     c.at_least_one("water.flow_interval", w.flow_interval, "step")?;
-    Ok(())
+    let solver = match w.pore_solver {
+        PoreSolverName::Explicit => {
+            c.forbidden("water.solver_tolerance", &w.solver_tolerance, "with pore_solver = \"explicit\" (it is the implicit solver's)")?;
+            c.forbidden("water.solver_max_iterations", &w.solver_max_iterations, "with pore_solver = \"explicit\" (it is the implicit solver's)")?;
+            PoreSolver::Explicit
+        }
+        PoreSolverName::Implicit => {
+            let tolerance = c.range("water.solver_tolerance", w.solver_tolerance.unwrap_or(IMPLICIT_TOLERANCE), 1e-16, 1e-2, "a relative residual")?;
+            let max_iterations = w.solver_max_iterations.unwrap_or(IMPLICIT_MAX_ITERATIONS);
+            c.at_least_one("water.solver_max_iterations", max_iterations as u64, "iteration")?;
+            PoreSolver::Implicit { tolerance, max_iterations }
+        }
+    };
+    let network = PoreSettings {
+        bulk_modulus,
+        permeability_open,
+        permeability_contact,
+        permeability_frame,
+        contact_gap: w.contact_gap,
+        pore_gap: w.pore_gap,
+        rebuild_interval: w.rebuild_interval,
+        rebuild_displacement: w.rebuild_displacement,
+        flow_interval: w.flow_interval,
+        solver,
+        ledger_gap_work: w.ledger_gap_work,
+        gradient_force: w.pore_force == PoreForceName::Gradient,
+    };
+    Ok(Water { density: w.density, accelerates_with_ground: w.accelerates_with_ground, initial_relaxation: w.initial_relaxation, network: Some(network) })
 }
 
 fn motion(c: &Check<'_>, m: &MotionSection) -> Result<()> {

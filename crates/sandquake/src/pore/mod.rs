@@ -39,6 +39,7 @@ mod limits;
 mod remap;
 pub mod triangulation;
 
+pub use crate::case::{PoreSettings, PoreSolver};
 use crate::error::Result;
 use crate::particles::Particles;
 use crate::stage::{ForceStage, Ledger};
@@ -48,64 +49,6 @@ pub use darcy::{coupling_area, darcy_transfer};
 use faces::{FacePush, Faces};
 use pcg::ImplicitScratch;
 use network::{Topology, OUTSIDE};
-
-/// Settings of the pore-water model.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PoreSettings {
-    /// E_w, N/m.
-    pub bulk_modulus: f64,
-    /// k1 (gap wider than epsilon_m), 1/s.
-    pub permeability_open: f64,
-    /// k2 (disks within epsilon_m: touching), 1/s.
-    pub permeability_contact: f64,
-    /// k3 (through the frame), 1/s.
-    pub permeability_frame: f64,
-    /// epsilon_m, m.
-    pub contact_gap: f64,
-    /// l_m, m.
-    pub pore_gap: f64,
-    /// Rebuild at least every this many steps.
-    pub rebuild_interval: u64,
-    /// Rebuild when a particle has moved this far (relative to the ground) since the last, m.
-    pub rebuild_displacement: f64,
-    /// Update the water by Darcy flow every this many steps, with that many time steps at once
-    /// (pressures and forces are updated every step). 1: every step.
-    pub flow_interval: u64,
-    /// How the flow is advanced.
-    pub solver: PoreSolver,
-    /// Book the work of the water on the faces' open-gap segments in the energy ledger (see
-    /// `PoreStage::gap_work`): closes the saturated balance, at about a tenth of the stage's
-    /// cost.
-    pub ledger_gap_work: bool,
-    /// Push the grains with minus the gradient of the water's energy (arcs and gap segments)
-    /// instead of Eq. 3's arc force; the gap work is then zero by construction.
-    pub gradient_force: bool,
-}
-
-impl PoreSettings {
-    /// Whether the energy ledger books the water's work on the open-gap segments: asked for
-    /// (`ledger_gap_work`) and not handed to the grains already by the gradient force.
-    pub fn books_gap_work(&self) -> bool {
-        self.ledger_gap_work && !self.gradient_force
-    }
-}
-
-/// The time integration of the pore flow.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub enum PoreSolver {
-    /// Forward Euler on the fluxes: cheap, stable below the explicit flow limit.
-    Explicit,
-    /// Backward Euler, linearised about the current state (dU/dW = E_w A / W^2, link
-    /// conductances frozen), solved by conjugate gradients with a Jacobi preconditioner on the
-    /// symmetric positive-definite network matrix; stable at any permeability and E_w. The water
-    /// is then moved by the resulting fluxes, so it is conserved whatever the solver residual.
-    Implicit {
-        /// Relative residual at which CG stops.
-        tolerance: f64,
-        /// Iteration cap (reaching it is counted, see `PoreStage::solver_stats`).
-        max_iterations: usize,
-    },
-}
 
 /// Internal faces from which a step's face advance runs in parallel.
 const PARALLEL_FACES: usize = 8192;

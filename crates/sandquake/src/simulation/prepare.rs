@@ -21,7 +21,7 @@ impl<'a> Start<'a> {
     /// The one preparation phase `run`, Python and `convergence` share; a study of several
     /// variants can start them all from one relaxed state.
     pub fn prepare(state: &'a PackingState, spec: &SceneSpec, threads: usize) -> Result<Start<'a>> {
-        let min_time = spec.water.as_ref().filter(|w| w.pore_pressure).map_or(0.0, |w| w.initial_relaxation);
+        let min_time = spec.water.as_ref().filter(|w| w.network.is_some()).map_or(0.0, |w| w.initial_relaxation);
         match &spec.start {
             Some(start) => {
                 let mut sim = Simulation::new(state, relaxation_spec(spec), threads)?;
@@ -60,7 +60,7 @@ impl<'a> Start<'a> {
 fn relaxation_spec(spec: &SceneSpec) -> SceneSpec {
     let mut s = spec.clone();
     if let Some(w) = s.water.as_mut() {
-        w.pore_pressure = false;
+        w.network = None;
     }
     s.motion = crate::ground_motion::GroundMotion::still();
     s.start = None;
