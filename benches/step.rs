@@ -85,12 +85,8 @@ fn stages(c: &mut Criterion) {
             let pores = step.pores.as_mut().expect("pore stage");
             group.bench_with_input(BenchmarkId::new(name, n), &(), |b, _| b.iter(|| pores.add_forces(world, &kept).expect("pores")));
             if solver == PoreSolverName::Explicit {
-                group.bench_with_input(BenchmarkId::new("pore_rebuild", n), &(), |b, _| {
-                    b.iter(|| pores.rebuild(&world.particles, world.ground.displacement))
-                });
-                group.bench_with_input(BenchmarkId::new("contacts", n), &(), |b, _| {
-                    b.iter(|| step.contacts.add_forces(world, &kept).expect("contacts"))
-                });
+                group.bench_with_input(BenchmarkId::new("pore_rebuild", n), &(), |b, _| b.iter(|| pores.rebuild(&world.particles, world.ground.displacement)));
+                group.bench_with_input(BenchmarkId::new("contacts", n), &(), |b, _| b.iter(|| step.contacts.add_forces(world, &kept).expect("contacts")));
                 group.bench_with_input(BenchmarkId::new("neighbor_rebuild", n), &(), |b, _| b.iter(|| step.broad_phase.rebuild(world)));
             }
         }

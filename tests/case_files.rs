@@ -93,9 +93,8 @@ fn an_error_inside_an_inline_table_names_its_key_path() {
     let text = std::fs::read_to_string(cases_dir().join("paper/case2.toml")).unwrap();
     let a = text.find("[contact.normal]").unwrap();
     let b = text.find("[contact.tangential]").unwrap();
-    let inline = text[..a].to_string()
-        + "[contact]\nnormal = { model = \"hysteretic\", stiffness = 1.4e5, unloading_ratio = 4.0, stifness = 2.0 }\n"
-        + &text[b..];
+    let inline =
+        text[..a].to_string() + "[contact]\nnormal = { model = \"hysteretic\", stiffness = 1.4e5, unloading_ratio = 4.0, stifness = 2.0 }\n" + &text[b..];
     let r = Case::from_toml(&inline, "bad.toml", &cases_dir().join("paper"));
     let (key, l, c, message) = located(r);
     let line = inline.lines().position(|l| l.starts_with("normal = {")).unwrap() + 1;
@@ -121,7 +120,9 @@ fn a_bad_case_leaves_an_existing_output_untouched() {
     std::fs::write(&out, b"previous results").unwrap();
     let base = cases_dir().join("paper");
     let bad = dir.join("bad.toml");
-    let text = std::fs::read_to_string(base.join("case2.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", base.join("packing.toml").display()));
+    let text = std::fs::read_to_string(base.join("case2.toml"))
+        .unwrap()
+        .replace("file = \"packing.toml\"", &format!("file = \"{}\"", base.join("packing.toml").display()));
     std::fs::write(&bad, text.replace("duration = 0.2 ", "duration = -0.2 ")).unwrap();
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
     let err = sandquake_run::run(&bad, &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err();
@@ -274,7 +275,6 @@ fn the_output_size_estimate_is_near_the_written_file_and_a_disk_too_small_is_ref
     assert!(sandquake_io::preflight::check_output_space(&out, 1000).is_ok());
 }
 
-
 #[test]
 fn a_missing_motion_record_is_refused_before_the_packing_is_settled() {
     let tmp = tempfile::tempdir().unwrap();
@@ -285,7 +285,10 @@ fn a_missing_motion_record_is_refused_before_the_packing_is_settled() {
     let file = case.lines().find(|l| l.starts_with("file = ") && l.contains(".csv")).unwrap().to_string();
     std::fs::write(dir.join("case6.toml"), case.replace(&file, "file = \"missing.csv\"")).unwrap();
     let opts = sandquake_run::RunOptions { output: Some(dir.join("out.h5")), threads: 1, ..Default::default() };
-    for err in [sandquake_run::run(&dir.join("case6.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err(), sandquake_cli::check(&dir.join("case6.toml"), &[]).unwrap_err()] {
+    for err in [
+        sandquake_run::run(&dir.join("case6.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err(),
+        sandquake_cli::check(&dir.join("case6.toml"), &[]).unwrap_err(),
+    ] {
         match &err {
             Error::Case { key, message, .. } => assert!(key == "motion.file" && message.contains("missing.csv"), "{key}: {message}"),
             other => panic!("expected a case error naming motion.file, got {other:?}"),

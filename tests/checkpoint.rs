@@ -3,8 +3,8 @@
 //! checkpoint bytes of both), with a neighbour-list rebuild and a pore-network rebuild between
 //! the checkpoint and the end, saved and restored on 1 and 2 threads.
 
-use sandquake::generated_scene;
 use sandquake::case::{IntegratorName, NormalLaw, PoreSolverName};
+use sandquake::generated_scene;
 use sandquake::scene::SceneSpec;
 use sandquake::Simulation;
 
@@ -118,11 +118,19 @@ fn a_restored_large_scene_goes_on_bit_for_bit_through_the_parallel_paths() {
         let before = rebuilds(&reference);
         let expected = go_on(&mut reference, total);
         let after = rebuilds(&reference);
-        assert!(after.0 > before.0 && (after.1 > before.1 || reference.pores().is_none()), "{name}: rebuilds (neighbour list, pores) {before:?} at the checkpoint, {after:?} at the end");
+        assert!(
+            after.0 > before.0 && (after.1 > before.1 || reference.pores().is_none()),
+            "{name}: rebuilds (neighbour list, pores) {before:?} at the checkpoint, {after:?} at the end"
+        );
         let mut first = Simulation::new(&packing, spec.clone(), 2).unwrap();
         first.step(at).unwrap();
         let bytes = first.checkpoint().unwrap();
-        eprintln!("{name}: checkpoint of {} particles: {} bytes, {:.0} a particle", packing.position.len(), bytes.len(), bytes.len() as f64 / packing.position.len() as f64);
+        eprintln!(
+            "{name}: checkpoint of {} particles: {} bytes, {:.0} a particle",
+            packing.position.len(),
+            bytes.len(),
+            bytes.len() as f64 / packing.position.len() as f64
+        );
         let mut resumed = Simulation::restore(&bytes, 2).unwrap();
         drop(first);
         assert_eq!(go_on(&mut resumed, total), expected, "{name}: the series after the checkpoint differ");

@@ -3,8 +3,8 @@
 
 mod common;
 use common::*;
-use sandquake::simulation::Start;
 use sandquake::packing::Role;
+use sandquake::simulation::Start;
 use sandquake::{Simulation, Vec2};
 
 /// Two equal free disks approaching head-on at `v0` each; runs `steps` steps.
@@ -99,7 +99,6 @@ fn energy_ledger_books_friction_on_a_sliding_disk() {
     assert!(start_up.abs() < 1e-2 * e.dissipated);
 }
 
-
 /// A free grain in static water (no pore network), no gravity, in a shaken scene: the water
 /// accelerates with the ground, and its buoyancy (the Froude-Krylov force) gives the grain
 /// exactly (rho_w/rho) of the ground's velocity; the work booked for it is the grain's kinetic
@@ -107,11 +106,7 @@ fn energy_ledger_books_friction_on_a_sliding_disk() {
 #[test]
 fn shaken_static_water_carries_a_free_grain_with_its_displaced_mass() {
     let r = 1.0e-3;
-    let st = state(
-        vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, -0.05)],
-        vec![r, r],
-        vec![Role::Free, Role::Bottom],
-    );
+    let st = state(vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, -0.05)], vec![r, r], vec![Role::Free, Role::Bottom]);
     let run = |accelerates: bool| {
         let mut s = spec(linear(1.4e5), frictionless(), undamped(), 0.0, 1e-6);
         s.water = Some(sandquake::case::Water { density: 1000.0, accelerates_with_ground: accelerates, initial_relaxation: 0.0, network: None });
@@ -126,21 +121,11 @@ fn shaken_static_water_carries_a_free_grain_with_its_displaced_mass() {
     let fraction = 1000.0 / 2700.0;
     eprintln!("grain {:?}, ground {ground_velocity}", v);
     assert!(ground_velocity.abs() > 0.02, "the ground is moving");
-    assert!(
-        (v.x - fraction * ground_velocity).abs() < 1e-6 * ground_velocity.abs(),
-        "grain velocity {} vs {}",
-        v.x,
-        fraction * ground_velocity
-    );
+    assert!((v.x - fraction * ground_velocity).abs() < 1e-6 * ground_velocity.abs(), "grain velocity {} vs {}", v.x, fraction * ground_velocity);
     assert_eq!(v.y, 0.0);
     let e = sim.energy();
     report("shaken water", &sim);
-    assert!(
-        e.kinetic > 0.0 && (e.work_input - e.kinetic).abs() < 1e-6 * e.kinetic,
-        "work {} vs kinetic {}",
-        e.work_input,
-        e.kinetic
-    );
+    assert!(e.kinetic > 0.0 && (e.work_input - e.kinetic).abs() < 1e-6 * e.kinetic, "work {} vs kinetic {}", e.work_input, e.kinetic);
     let still = run(false);
     assert_eq!(still.world().particles.velocity[0], Vec2::zeros());
 }
@@ -227,7 +212,14 @@ fn oblique_impact_residual(dt: f64, ratio: f64, phase: f64) -> f64 {
 
 /// [`oblique_impact_residual`] with a given tangential law, tangential dashpot (N s/m) and
 /// integrator.
-fn oblique_impact_residual_with(dt: f64, ratio: f64, phase: f64, tangential: sandquake::case::TangentialLaw, eta_t: f64, integrator: sandquake::case::IntegratorName) -> f64 {
+fn oblique_impact_residual_with(
+    dt: f64,
+    ratio: f64,
+    phase: f64,
+    tangential: sandquake::case::TangentialLaw,
+    eta_t: f64,
+    integrator: sandquake::case::IntegratorName,
+) -> f64 {
     let mut sim = oblique_impact_scene(dt, ratio, phase, tangential, eta_t, integrator);
     // until the disk has left the floor (the last of the contact's spring energy goes as the
     // overlap closes at zero force, after the no-tension clamp)
@@ -276,7 +268,7 @@ fn ledger_books_the_ends_of_sticking_spells() {
         ("slipping at touch, then sticking", coulomb(3.5e4, 0.5), 0.2, VelocityVerletPredicted),
     ] {
         for phase in [0.37, 0.8] {
-            let residual = |dt| oblique_impact_residual_with(dt, 1.5, phase, law.clone(), eta_t, integrator);
+            let residual = |dt| oblique_impact_residual_with(dt, 1.5, phase, law, eta_t, integrator);
             let (coarse, fine) = (residual(8.0e-8), residual(4.0e-8));
             eprintln!("{label}, touching {phase} into a step: {coarse:e}, {fine:e}");
             assert!(coarse.abs() < 1.0e-5 && fine.abs() < 0.35 * coarse.abs(), "{label} at {phase}: {coarse:e}, {fine:e}");

@@ -20,7 +20,12 @@ fn the_small_grounds_start_in_equilibrium_and_the_loose_one_is_looser() {
         let bound = case.file.start.as_ref().expect("a ground case starts in equilibrium").unbalanced_force;
         let sim = sandquake_run::prepare::simulation(&case, &packing, 2).unwrap();
         let info = sim.info();
-        eprintln!("{name}: unbalanced force {:.3e} after {:.3} s of relaxation, porosity {:.4}", info.start_unbalanced_force, info.relaxed_for, sim.sample().porosity);
+        eprintln!(
+            "{name}: unbalanced force {:.3e} after {:.3} s of relaxation, porosity {:.4}",
+            info.start_unbalanced_force,
+            info.relaxed_for,
+            sim.sample().porosity
+        );
         assert!(info.start_unbalanced_force <= bound, "{name}: {:.3e}", info.start_unbalanced_force);
         // the time step is one the crowded grains are stable at (no dt warning)
         assert!(info.warnings.is_empty(), "{name}: {:?}", info.warnings);

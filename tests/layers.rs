@@ -4,10 +4,10 @@
 
 mod common;
 
-use sandquake::simulation::Start;
 use sandquake::case::StartSection;
 use sandquake::layers::LayerGrid;
 use sandquake::scene::SceneSpec;
+use sandquake::simulation::Start;
 use sandquake::Simulation;
 use std::f64::consts::PI;
 
@@ -92,8 +92,8 @@ fn at_a_balanced_start_each_layers_vertical_effective_stress_is_the_weight_of_th
     // at U = 0 on the balanced state; hydrostatic water carries the rest). This box is 15 grains
     // wide and its walls have gaps that grains rest in: at some heights the wall contacts take
     // up to a tenth of the weight above, and a layer 2.6 grains thick averages few force
-    // chains. Measured (2026-12-17): layers 1-2 within 1.5 % of the weight above, layers 0, 3
-    // and 4 within 6, 12 and 9 %. Tolerance: 15 % for every layer, 3 % for the middle two.
+    // chains (what the layers reached is in docs/notes/measurement-log.md, "Layer stresses at
+    // a balanced start"). Tolerance: 15 % for every layer, 3 % for the middle two.
     for (name, buoyancy) in [("case2", 0.0), ("case1", 1000.0 / 2700.0)] {
         let (sim, g) = balanced(name, buoyancy);
         let grid = LayerGrid::at_start(&sim, 5);

@@ -138,7 +138,8 @@ fn saturated_output_has_the_pore_datasets_and_a_closed_water_balance() {
 #[test]
 fn a_configured_block_grid_writes_one_column_per_block_and_the_blocks_tile_the_ground() {
     let (dir, out) = tmp("blocks.h5");
-    let text = std::fs::read_to_string(paper("case1.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper("packing.toml").display()));
+    let text =
+        std::fs::read_to_string(paper("case1.toml")).unwrap().replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper("packing.toml").display()));
     let case = dir.path().join("blocks.toml");
     std::fs::write(&case, text.replace("[output]\n", "[output]\nblocks = { rows = 4, columns = 3 } # twelve blocks\n")).unwrap();
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), until: Some(0.005), threads: 1, ..Default::default() };

@@ -40,13 +40,7 @@ fn dry_cases_reproduce_the_paper() {
     let c2 = run_case("case2");
     let c5 = run_case("case5");
     let c7 = run_case("case7");
-    eprintln!(
-        "porosity change: case 2 {:+.5} ({} samples), case 5 {:+.5}, case 7 {:+.5}",
-        c2.change(),
-        c2.samples,
-        c5.change(),
-        c7.change()
-    );
+    eprintln!("porosity change: case 2 {:+.5} ({} samples), case 5 {:+.5}, case 7 {:+.5}", c2.change(), c2.samples, c5.change(), c7.change());
     // Case 2 (dry, hysteretic, sine): the packing densifies. Margin: 1e-3 of porosity, about
     // ten times the sample-to-sample noise of the surface estimate at rest.
     assert!(c2.change() < -1e-3, "case 2 porosity should fall: {:+.5}", c2.change());

@@ -2,13 +2,13 @@
 
 mod common;
 use common::paper_case;
-use sandquake::simulation::Start;
+use sandquake::frame::FrameGeometry;
 use sandquake::packing::{PackingState, Role};
 use sandquake::particles::{Kind, MassModel, Particles};
 use sandquake::pore::network::OUTSIDE;
 use sandquake::pore::{PoreSettings, PoreStage};
-use sandquake::frame::FrameGeometry;
 use sandquake::scene::SceneSpec;
+use sandquake::simulation::Start;
 use sandquake::stage::ForceStage;
 use sandquake::world::{Kept, World};
 use sandquake::{generated_scene, Simulation, Vec2};
@@ -103,10 +103,12 @@ fn pore_areas_plus_sectors_equal_the_triangulated_area() {
         let expected: f64 = (0..p.len())
             .map(|i| {
                 let r2 = p.radius[i].powi(2);
-                let hull_edge = |x: Vec2| (0..h.len()).any(|k| {
-                    let (a, b) = (p.position[h[k]], p.position[h[(k + 1) % h.len()]]);
-                    ((b - a).perp(&(x - a))).abs() < 1e-12 * (b - a).norm_squared() && (x - a).dot(&(x - b)) < 0.0
-                });
+                let hull_edge = |x: Vec2| {
+                    (0..h.len()).any(|k| {
+                        let (a, b) = (p.position[h[k]], p.position[h[(k + 1) % h.len()]]);
+                        ((b - a).perp(&(x - a))).abs() < 1e-12 * (b - a).norm_squared() && (x - a).dot(&(x - b)) < 0.0
+                    })
+                };
                 match on_hull.get(&i) {
                     Some(theta) => 0.5 * theta * r2,
                     None if hull_edge(p.position[i]) => 0.5 * PI * r2,
@@ -136,8 +138,8 @@ fn pore_areas_plus_sectors_equal_the_triangulated_area() {
             }
             let [a, b, c] = v.map(|i| p.position[i as usize]);
             let r = v.map(|i| p.radius[i as usize].powi(2));
-            exact[k as usize] += 0.5 * (b - a).perp(&(c - a))
-                - 0.5 * (exact_corner(a, b, c) * r[0] + exact_corner(b, c, a) * r[1] + exact_corner(c, a, b) * r[2]);
+            exact[k as usize] +=
+                0.5 * (b - a).perp(&(c - a)) - 0.5 * (exact_corner(a, b, c) * r[0] + exact_corner(b, c, a) * r[1] + exact_corner(c, a, b) * r[2]);
         }
         for (k, (a, e)) in stage.area().iter().zip(&exact).enumerate() {
             assert!((a - e).abs() < 1e-12 * e.abs().max(1e-8), "seed {seed} pore {k}: tracked {a} vs exact {e}");

@@ -2,9 +2,9 @@
 
 mod common;
 use common::*;
-use sandquake::simulation::Start;
 use sandquake::case::PackingFile;
 use sandquake::packing::{initial_arrangement, Role};
+use sandquake::simulation::Start;
 use sandquake::{generated_scene, Error, Simulation, Vec2};
 
 fn paper_packing_spec() -> PackingFile {
@@ -159,7 +159,9 @@ fn saturated_numbers_do_not_depend_on_the_thread_count_through_rebuilds_and_impl
     // Both pore forces: Eq. 3's arcs with the gap work booked, and the energy gradient.
     use sandquake::case::{PoreForceName, PoreSolverName};
     let st = generated_scene::deposit(6000, 7);
-    for (solver, pore_force) in [(PoreSolverName::Explicit, PoreForceName::Arcs), (PoreSolverName::Implicit, PoreForceName::Arcs), (PoreSolverName::Explicit, PoreForceName::Gradient)] {
+    for (solver, pore_force) in
+        [(PoreSolverName::Explicit, PoreForceName::Arcs), (PoreSolverName::Implicit, PoreForceName::Arcs), (PoreSolverName::Explicit, PoreForceName::Gradient)]
+    {
         let run = |threads| {
             let mut spec = generated_scene::saturated_spec(true);
             spec.set_pore_solver(solver);

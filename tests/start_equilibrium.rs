@@ -74,7 +74,8 @@ fn carried_contact_histories_keep_the_relaxed_forces() {
     let mean = touching.iter().sum::<f64>() / touching.len() as f64;
     // by pair: the two neighbour lists, built at different moments, may differ by pairs within
     // the skin that do not touch
-    let now: std::collections::HashMap<[u32; 2], (f64, f64)> = v.pairs.iter().enumerate().map(|(k, p)| (*p, (v.normal_force[k], v.tangential_force[k]))).collect();
+    let now: std::collections::HashMap<[u32; 2], (f64, f64)> =
+        v.pairs.iter().enumerate().map(|(k, p)| (*p, (v.normal_force[k], v.tangential_force[k]))).collect();
     for k in 0..h.pairs.len() {
         if h.normal_force[k] == 0.0 && h.tangential_force[k] == 0.0 {
             continue;

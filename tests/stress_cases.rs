@@ -37,12 +37,15 @@ fn stable_or_refused_as_declared(f: &Path) -> Result<(), Failed> {
             assert!(p.position.iter().chain(&p.velocity).all(|v| v.x.is_finite() && v.y.is_finite()), "{name}");
             let overlap = sim.world().monitor.max_overlap_ratio_run;
             let residual = sim.energy_residual_relative();
-            eprintln!("{name}: stable, dt {:e} s, largest overlap {overlap:.2e} of the smaller radius, energy residual {residual:.2e} of the energy turned over", sim.dt());
+            eprintln!(
+                "{name}: stable, dt {:e} s, largest overlap {overlap:.2e} of the smaller radius, energy residual {residual:.2e} of the energy turned over",
+                sim.dt()
+            );
             assert!(overlap < 0.05, "{name}: overlap {overlap}");
             // The energy balance closes: kinetic + stored + dissipated against the work put
             // in, relative to the energy turned over (docs/accuracy.md, "Energy balance"):
             // every case, dry or saturated (with the water's work on the pores' open-gap
-            // segments booked), within 1.5e-3 over this window.
+            // segments booked), within 2.5e-3 over this window.
             let tolerance = 2.5e-3;
             assert!(residual.abs() < tolerance, "{name}: energy residual {residual:e} of the energy turned over (tolerance {tolerance})");
             if let Some(pores) = sim.pores() {

@@ -5,9 +5,9 @@
 
 mod common;
 
-use sandquake::simulation::Start;
 use sandquake::diagnostics::region;
 use sandquake::pore::PoreStage;
+use sandquake::simulation::Start;
 use sandquake::stage::ForceStage;
 use sandquake::world::{Kept, World};
 use sandquake::{Simulation, Vec2};
@@ -181,14 +181,25 @@ fn a_rigid_ground_drains_through_its_surface_as_terzaghis_consolidation() {
                 (0..=m)
                     .map(|j| {
                         let z = (row as f64 + j as f64 / m as f64) / rows as f64;
-                        let w = if j == 0 || j == m { 1.0 } else if j % 2 == 1 { 4.0 } else { 2.0 };
+                        let w = if j == 0 || j == m {
+                            1.0
+                        } else if j % 2 == 1 {
+                            4.0
+                        } else {
+                            2.0
+                        };
                         w * terzaghi_at(z, tv)
                     })
                     .sum::<f64>()
                     / (3.0 * m as f64)
             })
             .collect();
-        eprintln!("T = {tv:.3}: mean {mean:.4} (Terzaghi {:.4}); rows {:?}; Terzaghi {:?}", terzaghi_mean(tv), profile.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>(), expected.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>());
+        eprintln!(
+            "T = {tv:.3}: mean {mean:.4} (Terzaghi {:.4}); rows {:?}; Terzaghi {:?}",
+            terzaghi_mean(tv),
+            profile.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>(),
+            expected.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>()
+        );
         for row in 0..rows {
             csv.push(format!("{tv:e},{:e},{:e},{:e}", (row as f64 + 0.5) / rows as f64, profile[row], expected[row]));
         }
@@ -236,7 +247,13 @@ fn a_sealed_ground_keeps_its_water_and_changes_volume_only_as_the_water_compress
     for _ in 0..10 {
         sealed.step(steps / 10).unwrap();
         dry.step(steps / 10).unwrap();
-        csv.push(format!("{:e},{:e},{:e},{:e}", sealed.time(), interior(&layers_sealed, &sealed), interior(&layers_dry, &dry), (sealed.pores().unwrap().area().iter().sum::<f64>() - a0) / a0));
+        csv.push(format!(
+            "{:e},{:e},{:e},{:e}",
+            sealed.time(),
+            interior(&layers_sealed, &sealed),
+            interior(&layers_dry, &dry),
+            (sealed.pores().unwrap().area().iter().sum::<f64>() - a0) / a0
+        ));
         let p = sealed.pores().unwrap();
         // water: none flows, so all that ever leaves is what a rebuild hands to the outside
         // when a surface pore opens to it (or takes in when one closes); with that counted the
@@ -254,7 +271,11 @@ fn a_sealed_ground_keeps_its_water_and_changes_volume_only_as_the_water_compress
         assert!((a - a0).abs() <= bound * (1.0 + 1e-9) + 1e-12 * a0, "{:e} against {bound:e}", a - a0);
         largest_strain = largest_strain.max(((a - a0) / a0).abs());
     }
-    write_csv("undrained_cyclic", "# time (s), interior porosity sealed, interior porosity dry, sealed pore-area strain\ntime,sealed,dry,pore_area_strain", &csv);
+    write_csv(
+        "undrained_cyclic",
+        "# time (s), interior porosity sealed, interior porosity dry, sealed pore-area strain\ntime,sealed,dry,pore_area_strain",
+        &csv,
+    );
     let (n_sealed, n_dry) = (interior(&layers_sealed, &sealed), interior(&layers_dry, &dry));
     let umax = sealed.pores().unwrap().pressure().iter().fold(0.0f64, |m, u| m.max(u.abs()));
     eprintln!(

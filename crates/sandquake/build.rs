@@ -22,10 +22,8 @@ fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
     collect(&root.join("src"), &mut files);
-    let mut named: Vec<(String, PathBuf)> = files
-        .into_iter()
-        .map(|p| (p.strip_prefix(&root).expect("under the crate").to_string_lossy().replace('\\', "/"), p))
-        .collect();
+    let mut named: Vec<(String, PathBuf)> =
+        files.into_iter().map(|p| (p.strip_prefix(&root).expect("under the crate").to_string_lossy().replace('\\', "/"), p)).collect();
     named.sort();
     // XXH3-64 over each file's relative path, a zero byte and its contents, in path order
     let mut h = xxhash_rust::xxh3::Xxh3::new();

@@ -305,9 +305,19 @@ def test_overrides_change_the_case_as_if_the_file_said_so(paper):
     assert b["input_acceleration"] == pytest.approx(a["input_acceleration"] * 3.0 / 18.0, rel=1e-9)
     # a dict is an inline table: the case gets a 2 x 2 block grid
     assert a["block_porosity"].shape == (6,) and b["block_porosity"].shape == (4,)
-    # a string: Table 2's fixed step replaced by the automatic one, below it
-    auto = sandquake.Simulation.from_case(case, overrides={"simulation.dt": "auto"})
-    assert auto.dt < 1.0e-6 and base.dt == 1.0e-6
+
+
+def test_overrides_apply_to_a_scene_from_arrays_too():
+    # three 1 mm grains above a bottom row; a string: the automatic step instead of the fixed one
+    r = 1e-3
+    pos = np.array([[2 * r, 2.2 * r], [3.05 * r, 4.0 * r], [5.0 * r, 2.3 * r]] + [[2 * r * k, 0.0] for k in range(5)])
+    roles = np.array([0] * 3 + [2] * 5, dtype=np.uint8)
+    fixed = {"duration": 0.01, "dt": 1.0e-6}
+    assert sandquake.from_arrays(pos, np.full(8, r), roles, simulation=fixed).dt == 1.0e-6
+    auto = sandquake.from_arrays(pos, np.full(8, r), roles, simulation=fixed, overrides={"simulation.dt": "auto"})
+    assert 0.0 < auto.dt != 1.0e-6
+    with pytest.raises(sandquake.CaseError, match=r"^--set simulation\.duration=-1\.0"):
+        sandquake.from_arrays(pos, np.full(8, r), roles, overrides={"simulation.duration": -1.0})
 
 
 def test_a_refused_override_is_a_case_error_naming_it(paper):
@@ -370,17 +380,24 @@ def _advisory(seen):
 def test_warnings_arrive_as_user_warnings(paper, tmp_path):
     import warnings
 
-    # Table 2's dt = 1e-6 s is above the advisory limit of the paper packing's lightest grains
-    # among six neighbours (about 7e-7 s): kept, and warned of
-    with pytest.warns(UserWarning, match="advisory limit"):
-        sandquake.Simulation.from_case(paper / "case2.toml")
-    with pytest.warns(UserWarning, match="advisory limit"):
-        sandquake.run_case(paper / "case2.toml", tmp_path / "case2.h5", until=0.0005)
-    # the same step with the reason it is kept: no such warning
+    # case 2 keeps Table 2's dt = 1e-6 s above the advisory limit of the paper packing's
+    # lightest grains among six neighbours (about 7e-7 s), and says why (simulation.dt_reason):
+    # no warning. Without the reason the same step is kept, and warned of.
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
-        sandquake.Simulation.from_case(paper / "case2.toml", overrides={"simulation.dt_reason": "the paper's Table 2 step"})
+        sandquake.Simulation.from_case(paper / "case2.toml")
     assert _advisory(seen) == [], [str(w.message) for w in seen]
+    text = "".join(line for line in (paper / "case2.toml").read_text().splitlines(keepends=True) if not line.startswith("dt_reason"))
+    assert text.count("\ndt = 1.0e-6") == 1 and "dt_reason" not in text
+    with pytest.warns(UserWarning, match="advisory limit"):
+        sandquake.Simulation.from_toml(text, base_dir=paper)
+    # and from a run, the packing file given beside the case (a path is a string setting)
+    case = tmp_path / "no_reason.toml"
+    case.write_text(text)
+    with pytest.warns(UserWarning, match="advisory limit"):
+        sandquake.run_case(case, tmp_path / "no_reason.h5", until=0.0005, overrides={"packing.file": paper / "packing.toml"})
+    with results.open_result(tmp_path / "no_reason.h5", snapshots=False) as r:
+        assert r.attrs["status"] == "complete"
 
 
 def test_a_scene_from_arrays_warns_of_a_fixed_step_above_the_advisory_limit():

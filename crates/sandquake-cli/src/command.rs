@@ -1,10 +1,10 @@
 //! The `sandquake` command line: run TOML case files and write HDF5, check cases, benchmark the
 //! step.
 
-use clap::{Parser, Subcommand};
-use sandquake::case::{IntegratorName, PoreSolverName};
 use crate::console::Console;
 use crate::{bench, check, exit_code, run, BenchOptions, RunOptions};
+use clap::{Parser, Subcommand};
+use sandquake::case::{IntegratorName, PoreSolverName};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -221,31 +221,60 @@ where
         }
     };
     let result = match cli.command {
-        Command::Run { case, output, until, stepping: Stepping { threads, quiet, timings }, settings, estimate_error, estimate_window, vtk, checkpoint_interval } => {
-            settings.overrides().and_then(|overrides| {
-                let opts = RunOptions { output, until, threads, overrides, timings, estimate_error: estimate_error.then_some(estimate_window), checkpoint_interval };
-                match (run(&case, &opts, stop_flag(), &mut Console::new(quiet)), vtk) {
-                    (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
-                    (r, _) => r.map(|_| ()),
-                }
-            })
-        }
+        Command::Run {
+            case,
+            output,
+            until,
+            stepping: Stepping { threads, quiet, timings },
+            settings,
+            estimate_error,
+            estimate_window,
+            vtk,
+            checkpoint_interval,
+        } => settings.overrides().and_then(|overrides| {
+            let opts =
+                RunOptions { output, until, threads, overrides, timings, estimate_error: estimate_error.then_some(estimate_window), checkpoint_interval };
+            match (run(&case, &opts, stop_flag(), &mut Console::new(quiet)), vtk) {
+                (Ok(r), Some(dir)) => export_vtk(&r.output, &dir),
+                (r, _) => r.map(|_| ()),
+            }
+        }),
         Command::Resume { output, until, stepping: Stepping { threads, quiet, timings }, checkpoint_interval } => {
             crate::resume(&output, &crate::ResumeOptions { until, threads, timings, checkpoint_interval }, stop_flag(), &mut Console::new(quiet)).map(|_| ())
         }
         Command::Export { output, vtk } => export_vtk(&output, &vtk),
         Command::Check { case, settings } => settings.overrides().and_then(|o| check(&case, &o)).map(|text| print!("{text}")),
-        Command::Convergence { case, dt, integrators, reference_integrator, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, output } => {
-            (|| -> sandquake::Result<()> {
-                let knobs = crate::convergence::Knobs { dts: dt, integrators, pore_solvers, rebuild_intervals, flow_intervals, horizon, until, sample_interval, reference_integrator };
-                let (rows, table) = crate::convergence::convergence(&case, &knobs)?;
-                print!("{table}");
-                std::fs::write(&output, crate::convergence::to_csv(&rows))
-                    .map_err(|e| sandquake::Error::Output { path: output.display().to_string(), message: format!("cannot write: {e}") })?;
-                eprintln!("wrote {}", output.display());
-                Ok(())
-            })()
-        }
+        Command::Convergence {
+            case,
+            dt,
+            integrators,
+            reference_integrator,
+            pore_solvers,
+            rebuild_intervals,
+            flow_intervals,
+            horizon,
+            until,
+            sample_interval,
+            output,
+        } => (|| -> sandquake::Result<()> {
+            let knobs = crate::convergence::Knobs {
+                dts: dt,
+                integrators,
+                pore_solvers,
+                rebuild_intervals,
+                flow_intervals,
+                horizon,
+                until,
+                sample_interval,
+                reference_integrator,
+            };
+            let (rows, table) = crate::convergence::convergence(&case, &knobs)?;
+            print!("{table}");
+            std::fs::write(&output, crate::convergence::to_csv(&rows))
+                .map_err(|e| sandquake::Error::Output { path: output.display().to_string(), message: format!("cannot write: {e}") })?;
+            eprintln!("wrote {}", output.display());
+            Ok(())
+        })(),
         Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint, json } => {
             bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint })
                 .map(|r| println!("{}", if json { r.json() } else { r.line() }))
@@ -259,4 +288,3 @@ where
         }
     }
 }
-

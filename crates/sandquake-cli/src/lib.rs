@@ -5,8 +5,8 @@ pub mod command;
 pub mod console;
 
 use sandquake::case::Case;
-use sandquake::{generated_scene, Error, Simulation};
 use sandquake::timestep::LimitSource;
+use sandquake::{generated_scene, Error, Simulation};
 use sandquake_io::preflight;
 pub use sandquake_run::{convergence, resume, run, ResumeOptions, RunOptions, RunReport};
 use std::fmt::Write as _;
@@ -42,9 +42,11 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     for setting in &case.overrides {
         let _ = writeln!(o, "  --set        {} = {}", setting.key, setting.value);
     }
-    let _ = writeln!(o, "  packing      {} ({}{})", case.packing.packing.name, case.packing_path.display(), if settled_now { ", settled now" } else { ", cached" });
+    let _ =
+        writeln!(o, "  packing      {} ({}{})", case.packing.packing.name, case.packing_path.display(), if settled_now { ", settled now" } else { ", cached" });
     let _ = writeln!(o, "  particles    {} grains, {} laminar wall, {} moving with the ground", info.n_free, info.n_wall, info.n_ground);
-    let _ = writeln!(o, 
+    let _ = writeln!(
+        o,
         "  contact law  normal {} (k {:e} N/m, stiffest branch {:e}), tangential {}, damping {} (eta_n {}, eta_t {})",
         f.contact.normal.model(),
         f.contact.normal.stiffness(),
@@ -73,7 +75,11 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     }
     let _ = writeln!(o, "  walls        {:?}", f.frame.walls);
     let _ = writeln!(o, "  motion       {}", info.motion);
-    let _ = writeln!(o, "               peak ground displacement {:.3e} m, baseline correction peak {:.3e} m/s^2", info.motion_peak_displacement, info.motion_correction_peak);
+    let _ = writeln!(
+        o,
+        "               peak ground displacement {:.3e} m, baseline correction peak {:.3e} m/s^2",
+        info.motion_peak_displacement, info.motion_correction_peak
+    );
     let _ = writeln!(o, "  start        {}", match &f.start {
         Some(st) => format!(
             "relaxed {:.4} s under the case's law without shaking (bound {:e}); unbalanced force at t = 0: {:.3e}",
@@ -91,14 +97,16 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
         let mark = if l == &info.binding { "  <- binding" } else { "" };
         match l.source {
             LimitSource::Spring { stiffness, mass, damping } => {
-                let _ = writeln!(o, "    {:<78} k {stiffness:>9.3e} N/m  m {mass:>9.3e} kg  c {damping:>9.3e} N s/m  dt_max {:>9.3e} s{mark}", l.name, l.dt_max);
+                let _ =
+                    writeln!(o, "    {:<78} k {stiffness:>9.3e} N/m  m {mass:>9.3e} kg  c {damping:>9.3e} N s/m  dt_max {:>9.3e} s{mark}", l.name, l.dt_max);
             }
             LimitSource::Rate { rate } => {
                 let _ = writeln!(o, "    {:<78} rate {rate:>9.3e} 1/s {:>42} dt_max {:>9.3e} s{mark}", l.name, "", l.dt_max);
             }
         }
     }
-    let _ = writeln!(o, 
+    let _ = writeln!(
+        o,
         "  dt           {:e} s ({}; {:.2} of the binding limit)",
         info.dt,
         if case.dt_fixed().is_some() { "given" } else { "auto" },
@@ -109,7 +117,11 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     }
     let _ = writeln!(o, "  steps        {}", (f.simulation.duration / info.dt).round() as u64);
     let bytes = preflight::estimated_output_bytes(&case, f.simulation.duration);
-    let _ = writeln!(o, "  checkpoints  up to {} more (two of the whole state: written when interrupted, and with --checkpoint-interval)", preflight::human_bytes(preflight::estimated_checkpoint_bytes(&case)));
+    let _ = writeln!(
+        o,
+        "  checkpoints  up to {} more (two of the whole state: written when interrupted, and with --checkpoint-interval)",
+        preflight::human_bytes(preflight::estimated_checkpoint_bytes(&case))
+    );
     let out_dir = std::env::current_dir().unwrap_or_default();
     let _ = writeln!(
         o,
@@ -145,7 +157,11 @@ fn check_packing(path: &Path, text: &str) -> sandquake::Result<String> {
         "  grains       {} ({}), radii log-normal around {:e} m (sd of ln r {}), clipped to [{:e}, {:e}] m, seed {}",
         p.packing.particles, p.packing.name, p.packing.radius_median, p.packing.radius_log_sd, p.packing.radius_min, p.packing.radius_max, p.packing.seed
     );
-    let _ = writeln!(o, "  frame        {} bottom particles, {} per wall, radius {:e} m, wall spacing {:e} m", p.frame.bottom_particles, p.frame.wall_particles, p.frame.radius, p.frame.wall_spacing);
+    let _ = writeln!(
+        o,
+        "  frame        {} bottom particles, {} per wall, radius {:e} m, wall spacing {:e} m",
+        p.frame.bottom_particles, p.frame.wall_particles, p.frame.radius, p.frame.wall_spacing
+    );
     let s = &p.settle;
     let _ = writeln!(
         o,
@@ -153,7 +169,15 @@ fn check_packing(path: &Path, text: &str) -> sandquake::Result<String> {
         s.gravity, s.dt, s.normal_stiffness, s.tangential_stiffness, s.friction, s.rms_speed_threshold, s.min_time, s.max_time
     );
     let cache = sandquake_io::packing_cache::packing_cache_path(path, &p);
-    let _ = writeln!(o, "  settled      {}", if cache.exists() { format!("cached: {}", cache.display()) } else { format!("not yet: the first case run or checked on it settles it into {}", cache.display()) });
+    let _ = writeln!(
+        o,
+        "  settled      {}",
+        if cache.exists() {
+            format!("cached: {}", cache.display())
+        } else {
+            format!("not yet: the first case run or checked on it settles it into {}", cache.display())
+        }
+    );
     let _ = writeln!(o, "  (a packing file is the start cases name in `packing.file`; `sandquake check` a case to see its scene)");
     Ok(o)
 }

@@ -2,6 +2,7 @@
 //! and every snapshot, bit for bit (tests/checkpoint.rs has the state itself).
 //! - a run taken further by `resume --until` from the checkpoint at its end (dry and
 //!   saturated, resumed on another thread count);
+//!
 //! A run killed by SIGTERM mid-run and resumed by the binary: tests/signals.rs (a process of
 //! its own: a child spawned beside these tests would inherit their open HDF5 files' locks).
 

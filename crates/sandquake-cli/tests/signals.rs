@@ -68,4 +68,3 @@ fn a_run_killed_by_sigterm_resumes_to_the_numbers_of_the_run_made_at_once() {
     assert_eq!(status(&killed), "complete");
     assert_same_output(&whole, &killed);
 }
-

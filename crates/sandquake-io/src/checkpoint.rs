@@ -202,9 +202,9 @@ pub fn save_file(path: &Path, state: &[u8], step: u64, time: f64, duration: Opti
         .map_err(|e| write_err(&at, e))
         .and_then(|_| write(&file, &at, state, &[], step, time))
         .and_then(|_| match duration {
-            Some(d) => file.group(GROUP).and_then(|g| scalar_attr(&g, "duration", &d)).and_then(|_| file.flush()).map_err(|e| write_err(&at, e)),
-            None => Ok(()),
-        })?;
+        Some(d) => file.group(GROUP).and_then(|g| scalar_attr(&g, "duration", &d)).and_then(|_| file.flush()).map_err(|e| write_err(&at, e)),
+        None => Ok(()),
+    })?;
     drop(file);
     // (on an error above, the temporary file is removed when `tmp` drops)
     crate::persist(tmp, path)

@@ -91,13 +91,14 @@ pub(crate) fn beside(path: &std::path::Path) -> sandquake::Result<tempfile::Name
         use std::os::unix::fs::PermissionsExt;
         b.permissions(std::fs::Permissions::from_mode(0o644));
     }
-    b.tempfile_in(dir)
-        .map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot create a file beside it: {e}") })
+    b.tempfile_in(dir).map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot create a file beside it: {e}") })
 }
 
 /// Moves a [`beside`] file over `path`.
 pub(crate) fn persist(tmp: tempfile::NamedTempFile, path: &std::path::Path) -> sandquake::Result<()> {
-    tmp.persist(path).map(|_| ()).map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot move the written file into place: {}", e.error) })
+    tmp.persist(path)
+        .map(|_| ())
+        .map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot move the written file into place: {}", e.error) })
 }
 
 /// An HDF5 error reading `path` as the core's input error.

@@ -33,14 +33,14 @@ impl RunStatus {
     }
 }
 
-const SCALAR_SERIES: [&str; 7] =
-    ["time", "input_acceleration", "porosity", "kinetic_energy", "coordination_number", "mean_normal_force", "surface_height"];
+const SCALAR_SERIES: [&str; 7] = ["time", "input_acceleration", "porosity", "kinetic_energy", "coordination_number", "mean_normal_force", "surface_height"];
 const PORE_SERIES: [&str; 3] = ["total_water", "water_outflow", "max_excess_pore_pressure"];
 const BLOCK: usize = 256;
 
 /// The layer series, in the order of [`layer_columns`]: the skeleton's five, then the water's two
 /// (written when the run has pore pressure).
-const LAYER_SERIES: [&str; 7] = ["layer_sigma_v", "layer_sigma_h", "layer_shear", "layer_porosity", "layer_coordination", "layer_excess_pore_pressure", "layer_r_u"];
+const LAYER_SERIES: [&str; 7] =
+    ["layer_sigma_v", "layer_sigma_h", "layer_shear", "layer_porosity", "layer_coordination", "layer_excess_pore_pressure", "layer_r_u"];
 
 /// The layer series a run writes: the skeleton's, and the water's when it has pore pressure.
 fn layer_series(saturated: bool) -> &'static [&'static str] {
@@ -162,7 +162,10 @@ impl OutputWriter {
                 let ds = g.dataset(&name)?;
                 let mut shape = ds.shape();
                 if shape.first().is_some_and(|&n| n < rows) {
-                    return Err(hdf5::Error::from(format!("series `{name}` has {} rows, its checkpoint {rows}: the file was changed after the checkpoint", shape[0])));
+                    return Err(hdf5::Error::from(format!(
+                        "series `{name}` has {} rows, its checkpoint {rows}: the file was changed after the checkpoint",
+                        shape[0]
+                    )));
                 }
                 if let Some(n) = shape.first_mut() {
                     *n = rows;

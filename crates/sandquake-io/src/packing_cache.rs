@@ -84,8 +84,7 @@ pub fn load_or_settle(case: &Case, threads: usize, progress: impl FnMut(f64, f64
     }
     let state = sandquake::settle::settle(&case.packing, threads, progress)?;
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Error::Output { path: dir.display().to_string(), message: format!("cannot create cache directory: {e}") })?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::Output { path: dir.display().to_string(), message: format!("cannot create cache directory: {e}") })?;
     }
     let spec_toml = toml::to_string(&case.packing).unwrap_or_default();
     write_packing(&path, &state, &key, &spec_toml)?;

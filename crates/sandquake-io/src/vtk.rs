@@ -17,6 +17,9 @@ use sandquake::Error;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// A snapshot's pores: pressure, water, area, polygon vertices, polygon offsets.
+type PoreArrays = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<u32>, Vec<u32>);
+
 /// One snapshot as read from the output file.
 struct Snapshot {
     time: f64,
@@ -29,8 +32,7 @@ struct Snapshot {
     contact_j: Vec<u32>,
     normal_force: Vec<f64>,
     tangential_force: Vec<f64>,
-    /// (pressure, water, area, polygon vertices, polygon offsets)
-    pores: Option<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<u32>, Vec<u32>)>,
+    pores: Option<PoreArrays>,
 }
 
 fn read_snapshot(g: &hdf5::Group) -> hdf5::Result<Snapshot> {
@@ -90,8 +92,14 @@ impl std::fmt::Display for Exact {
 fn unstructured(s: &Snapshot, cells: &[(Vec<u32>, u8)], point_data: impl FnOnce(&mut String), cell_data: impl FnOnce(&mut String)) -> String {
     let n = s.radius.len();
     let mut o = String::new();
-    o.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(o, "<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray></FieldData>", Exact(s.time));
+    o.push_str(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n",
+    );
+    let _ = writeln!(
+        o,
+        "<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray></FieldData>",
+        Exact(s.time)
+    );
     let _ = writeln!(o, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">", cells.len());
     o.push_str("<PointData>\n");
     point_data(&mut o);
@@ -102,10 +110,16 @@ fn unstructured(s: &Snapshot, cells: &[(Vec<u32>, u8)], point_data: impl FnOnce(
     o.push_str("</Points>\n<Cells>\n");
     data_array(&mut o, "Int64", "connectivity", 1, cells.iter().flat_map(|(c, _)| c.iter().copied()));
     let mut end = 0usize;
-    data_array(&mut o, "Int64", "offsets", 1, cells.iter().map(|(c, _)| {
-        end += c.len();
-        end
-    }));
+    data_array(
+        &mut o,
+        "Int64",
+        "offsets",
+        1,
+        cells.iter().map(|(c, _)| {
+            end += c.len();
+            end
+        }),
+    );
     data_array(&mut o, "UInt8", "types", 1, cells.iter().map(|(_, t)| *t));
     o.push_str("</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     o
@@ -165,11 +179,16 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
             let polygons: Vec<(Vec<u32>, u8)> = offsets.windows(2).map(|w| (vertices[w[0] as usize..w[1] as usize].to_vec(), VTK_POLYGON)).collect();
             files.push((
                 "pores",
-                unstructured(&s, &polygons, |_| {}, |o| {
-                    data_array(o, "Float64", "pressure", 1, pressure.iter().map(|&v| Exact(v)));
-                    data_array(o, "Float64", "water", 1, water.iter().map(|&v| Exact(v)));
-                    data_array(o, "Float64", "area", 1, area.iter().map(|&v| Exact(v)));
-                }),
+                unstructured(
+                    &s,
+                    &polygons,
+                    |_| {},
+                    |o| {
+                        data_array(o, "Float64", "pressure", 1, pressure.iter().map(|&v| Exact(v)));
+                        data_array(o, "Float64", "water", 1, water.iter().map(|&v| Exact(v)));
+                        data_array(o, "Float64", "area", 1, area.iter().map(|&v| Exact(v)));
+                    },
+                ),
             ));
         }
         for (kind, text) in files {

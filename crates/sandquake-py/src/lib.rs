@@ -5,10 +5,10 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
-use pyo3::sync::PyOnceLock;
-use pyo3::types::PyType;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
+use pyo3::types::PyType;
 use sandquake::case::{parse_case_file_with, Case, Override};
 use sandquake::packing::{PackingState, Role};
 use sandquake::scene::SceneSpec;
@@ -20,7 +20,12 @@ create_exception!(_native, CaseError, SandquakeError, "A case file or setting is
 create_exception!(_native, UnstableError, SandquakeError, "A setting would make the explicit scheme unstable.");
 create_exception!(_native, BlowUpError, SandquakeError, "The run blew up; the message names step, time, particle and quantity.");
 create_exception!(_native, InputError, SandquakeError, "An input file could not be read.");
-create_exception!(_native, OutputError, SandquakeError, "An output file could not be written (the run's HDF5 output, a checkpoint, the packing cache, an export).");
+create_exception!(
+    _native,
+    OutputError,
+    SandquakeError,
+    "An output file could not be written (the run's HDF5 output, a checkpoint, the packing cache, an export)."
+);
 create_exception!(_native, RunInterrupted, SandquakeError, "The run was interrupted (Ctrl-C); what it wrote is kept.");
 create_exception!(_native, CheckpointError, SandquakeError, "A checkpoint cannot be resumed: the file has none, or it is torn, damaged or of another build.");
 
@@ -434,7 +439,15 @@ impl Simulation {
     /// comments; the first other line names the columns): `time_column` in s, and
     /// `acceleration_column` times `scale` in m/s^2 (9.81 for a record in g, 0.01 in gal).
     #[pyo3(signature = (path, time_column, acceleration_column, scale = 1.0, start = None, taper = 0.0))]
-    fn set_record_motion_csv(&mut self, path: PathBuf, time_column: &str, acceleration_column: &str, scale: f64, start: Option<f64>, taper: f64) -> PyResult<()> {
+    fn set_record_motion_csv(
+        &mut self,
+        path: PathBuf,
+        time_column: &str,
+        acceleration_column: &str,
+        scale: f64,
+        start: Option<f64>,
+        taper: f64,
+    ) -> PyResult<()> {
         if !(scale.is_finite() && scale != 0.0) {
             return Err(argument_error(format!("scale must be a finite, non-zero factor to m/s^2, got {scale}")));
         }
@@ -478,7 +491,15 @@ impl Simulation {
 
     fn __repr__(&self) -> String {
         let i = self.inner.info();
-        format!("Simulation({} grains, {} wall, {} ground; t = {:.6} s, dt = {:e} s; stages {})", i.n_free, i.n_wall, i.n_ground, self.inner.time(), self.inner.dt(), i.stages.join(" -> "))
+        format!(
+            "Simulation({} grains, {} wall, {} ground; t = {:.6} s, dt = {:e} s; stages {})",
+            i.n_free,
+            i.n_wall,
+            i.n_ground,
+            self.inner.time(),
+            self.inner.dt(),
+            i.stages.join(" -> ")
+        )
     }
 }
 
@@ -523,7 +544,15 @@ fn interruptible(
 /// interrupted, and raises KeyboardInterrupt; `resume_run` goes on.
 #[pyfunction]
 #[pyo3(signature = (path, output, until = None, threads = 1, checkpoint_interval = None, overrides = Vec::new()))]
-fn run_case(py: Python<'_>, path: PathBuf, output: PathBuf, until: Option<f64>, threads: usize, checkpoint_interval: Option<f64>, overrides: Vec<(String, String)>) -> PyResult<()> {
+fn run_case(
+    py: Python<'_>,
+    path: PathBuf,
+    output: PathBuf,
+    until: Option<f64>,
+    threads: usize,
+    checkpoint_interval: Option<f64>,
+    overrides: Vec<(String, String)>,
+) -> PyResult<()> {
     let overrides = parse_overrides(&overrides)?;
     let opts = sandquake_run::RunOptions { output: Some(output), until, threads, overrides, timings: false, estimate_error: None, checkpoint_interval };
     interruptible(py, move |stop, observer| sandquake_run::run(&path, &opts, stop, observer))

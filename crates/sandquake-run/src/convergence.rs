@@ -248,7 +248,17 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     let r = run(&reference)?;
     let (mean_r, n_grains) = grain_scale(&packing.packing);
     let u_scale = rms(r.pressure.iter().flat_map(|b| b.iter().copied())).max(1e-300);
-    let mut rows = vec![Row { knob: "reference", label: reference.label.clone(), dt: finest, steps: r.steps, wall_time_s: r.wall, position_error: 0.0, pressure_error: 0.0, porosity_error: 0.0, status: "ok".into() }];
+    let mut rows = vec![Row {
+        knob: "reference",
+        label: reference.label.clone(),
+        dt: finest,
+        steps: r.steps,
+        wall_time_s: r.wall,
+        position_error: 0.0,
+        pressure_error: 0.0,
+        porosity_error: 0.0,
+        status: "ok".into(),
+    }];
     for v in variants {
         if v.knob == "dt" && v.dt == finest && v.integrator == ref_integrator {
             continue; // that is the reference
@@ -257,20 +267,44 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
             Ok(t) => {
                 let (pos, pre, por) = errors(&t, &r, n_grains, mean_r);
                 let pre = if saturated { pre / u_scale } else { 0.0 };
-                rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: t.steps, wall_time_s: t.wall, position_error: pos, pressure_error: pre, porosity_error: por, status: "ok".into() });
+                rows.push(Row {
+                    knob: v.knob,
+                    label: v.label,
+                    dt: v.dt,
+                    steps: t.steps,
+                    wall_time_s: t.wall,
+                    position_error: pos,
+                    pressure_error: pre,
+                    porosity_error: por,
+                    status: "ok".into(),
+                });
             }
             Err(e @ (Error::Unstable(_) | Error::BlowUp { .. })) => {
                 let status = match e {
                     Error::Unstable(_) => "refused: above the stability limit",
                     _ => "blown up",
                 };
-                rows.push(Row { knob: v.knob, label: v.label, dt: v.dt, steps: 0, wall_time_s: 0.0, position_error: f64::NAN, pressure_error: f64::NAN, porosity_error: f64::NAN, status: status.into() });
+                rows.push(Row {
+                    knob: v.knob,
+                    label: v.label,
+                    dt: v.dt,
+                    steps: 0,
+                    wall_time_s: 0.0,
+                    position_error: f64::NAN,
+                    pressure_error: f64::NAN,
+                    porosity_error: f64::NAN,
+                    status: status.into(),
+                });
             }
             Err(e) => return Err(e),
         }
     }
     let mut table = String::new();
-    let _ = writeln!(table, "{:<17} {:<36} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}", "knob", "variant", "dt (s)", "steps", "wall (s)", "pos/r_mean", "pressure", "porosity");
+    let _ = writeln!(
+        table,
+        "{:<17} {:<36} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}",
+        "knob", "variant", "dt (s)", "steps", "wall (s)", "pos/r_mean", "pressure", "porosity"
+    );
     for row in &rows {
         let _ = write!(
             table,
@@ -286,7 +320,11 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from("knob,variant,dt_s,steps,wall_time_s,position_error_over_mean_radius,pressure_error_relative,porosity_error,status\n");
     for r in rows {
-        let _ = writeln!(s, "{},{},{:e},{},{},{:e},{:e},{:e},{}", r.knob, r.label, r.dt, r.steps, r.wall_time_s, r.position_error, r.pressure_error, r.porosity_error, r.status);
+        let _ = writeln!(
+            s,
+            "{},{},{:e},{},{},{:e},{:e},{:e},{}",
+            r.knob, r.label, r.dt, r.steps, r.wall_time_s, r.position_error, r.pressure_error, r.porosity_error, r.status
+        );
     }
     s
 }

@@ -95,7 +95,9 @@ fn positive_time(flag: &str, t: Option<f64>) -> sandquake::Result<Option<f64>> {
 /// surely a slip of the unit.
 fn checkpoint_steps(interval: Option<f64>, dt: f64) -> sandquake::Result<Option<u64>> {
     match interval {
-        Some(t) if t < dt => Err(Error::InvalidArgument(format!("--checkpoint-interval = {t} s is shorter than the time step dt = {dt:e} s: give an interval of simulated time, s"))),
+        Some(t) if t < dt => Err(Error::InvalidArgument(format!(
+            "--checkpoint-interval = {t} s is shorter than the time step dt = {dt:e} s: give an interval of simulated time, s"
+        ))),
         t => Ok(t.map(|t| RunPlan::every(t, dt))),
     }
 }
@@ -217,7 +219,13 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>, observer:
     let rows = rest_steps / plan.series_every + 1;
     let snapshots = rest_steps / plan.snapshot_every + 1;
     preflight::check_output_space(out, sandquake_io::checkpoint::rest_bytes(out, rows, snapshots, stored.state.len())?)?;
-    observer.note(&format!("resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s", out.display(), sim.time(), sim.steps(), plan.total as f64 * dt));
+    observer.note(&format!(
+        "resuming {} from its checkpoint at t = {:.6} s (step {}), to t = {:.6} s",
+        out.display(),
+        sim.time(),
+        sim.steps(),
+        plan.total as f64 * dt
+    ));
     if timings {
         sim.enable_timings();
     }
@@ -257,7 +265,13 @@ fn write_checkpoint(sim: &Simulation, writer: &mut OutputWriter, plan: &mut RunP
 /// checks the stop flag between intervals (an interrupted run writes a checkpoint and stops).
 /// Ends with the last snapshot and the end-of-run attributes written; returns the status, the
 /// error (a blow-up) and the run's wall time, s (with the time before its checkpoint).
-fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, stop: &AtomicBool, observer: &mut dyn Observer) -> sandquake::Result<(RunStatus, Option<Error>, f64)> {
+fn drive(
+    sim: &mut Simulation,
+    writer: &mut OutputWriter,
+    plan: &mut RunPlan,
+    stop: &AtomicBool,
+    observer: &mut dyn Observer,
+) -> sandquake::Result<(RunStatus, Option<Error>, f64)> {
     let total = plan.total;
     observer.stepping(sim.steps(), total);
     let started = Instant::now();
@@ -285,13 +299,13 @@ fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, st
             break;
         }
         let s = sim.steps();
-        if s % series_every == 0 || s == total {
+        if s.is_multiple_of(series_every) || s == total {
             push_sample(writer, sim, plan)?;
         }
-        if s % snap_every == 0 && s != total {
+        if s.is_multiple_of(snap_every) && s != total {
             writer.write_snapshot(sim)?;
         }
-        if plan.checkpoint_every.is_some_and(|c| s % c == 0) && s != total {
+        if plan.checkpoint_every.is_some_and(|c| s.is_multiple_of(c)) && s != total {
             write_checkpoint(sim, writer, plan, writer.rows(), writer.snapshots(), wall(&started))?;
         }
         observer.progress(s, sim.time());
@@ -303,8 +317,8 @@ fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, st
     // when the file already has one (a resumed run), so that no older state stays behind in a
     // finished file.
     if status == RunStatus::Complete && (plan.checkpoint_every.is_some() || writer.has_checkpoint()) {
-        let rows = writer.rows().saturating_sub(usize::from(total % series_every != 0));
-        let snapshots = writer.snapshots().saturating_sub(usize::from(total % snap_every != 0));
+        let rows = writer.rows().saturating_sub(usize::from(!total.is_multiple_of(series_every)));
+        let snapshots = writer.snapshots().saturating_sub(usize::from(!total.is_multiple_of(snap_every)));
         write_checkpoint(sim, writer, plan, rows, snapshots, wall(&started))?;
     }
     let wall = wall(&started);
@@ -314,7 +328,15 @@ fn drive(sim: &mut Simulation, writer: &mut OutputWriter, plan: &mut RunPlan, st
 }
 
 /// The end of `run` and `resume`: the summary, and the outcome as a report or an error.
-fn end_run(sim: &Simulation, status: RunStatus, error: Option<Error>, wall: f64, out: &Path, estimate: Option<&convergence::ErrorEstimate>, observer: &mut dyn Observer) -> sandquake::Result<RunReport> {
+fn end_run(
+    sim: &Simulation,
+    status: RunStatus,
+    error: Option<Error>,
+    wall: f64,
+    out: &Path,
+    estimate: Option<&convergence::ErrorEstimate>,
+    observer: &mut dyn Observer,
+) -> sandquake::Result<RunReport> {
     let steps = sim.steps();
     let n = sim.world().particles.len() as f64;
     observer.summary(&summary(sim, &status, wall, out, estimate));
@@ -356,7 +378,11 @@ fn summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, estimate
             p.rebuilds,
             p.water_balance_residual(),
             p.rebuild_exchange(),
-            if solves > 0 { format!(", implicit solver {:.1} CG iterations per solve, {unconverged} unconverged", iterations as f64 / solves as f64) } else { String::new() }
+            if solves > 0 {
+                format!(", implicit solver {:.1} CG iterations per solve, {unconverged} unconverged", iterations as f64 / solves as f64)
+            } else {
+                String::new()
+            }
         ));
     }
     if let Some(e) = estimate {
@@ -380,4 +406,3 @@ fn status_word(s: &RunStatus) -> &'static str {
         RunStatus::Running => "running",
     }
 }
-

@@ -9,10 +9,10 @@
 //! middle, 5-6 at the surface.
 
 use crate::case::BlockGrid;
+use crate::contact::ContactView;
+use crate::frame::FrameGeometry;
 use crate::geometry::disk_rectangle_area;
 use crate::particles::Particles;
-use crate::frame::FrameGeometry;
-use crate::contact::ContactView;
 
 /// The pore-water part of a sample.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -142,10 +142,7 @@ pub fn region_porosity(p: &Particles, regions: &[Region]) -> Vec<f64> {
 
 /// Kinetic energy (translation and rotation) of grains and wall particles, J.
 pub fn kinetic_energy(p: &Particles) -> f64 {
-    p.free()
-        .chain(p.walls())
-        .map(|i| 0.5 * p.mass[i] * p.velocity[i].norm_squared() + 0.5 * p.inertia[i] * p.angular_velocity[i].powi(2))
-        .sum()
+    p.free().chain(p.walls()).map(|i| 0.5 * p.mass[i] * p.velocity[i].norm_squared() + 0.5 * p.inertia[i] * p.angular_velocity[i].powi(2)).sum()
 }
 
 /// (coordination number, mean normal force) from a contact list.

@@ -18,15 +18,7 @@ pub enum Error {
 
     /// The run blew up: a non-finite value, a too-large overlap or a too-fast particle.
     #[error("run stopped at step {step} (t = {time:.9} s): particle {particle}: {quantity} = {value:.6e} (limit {limit:.6e}). {hint}")]
-    BlowUp {
-        step: u64,
-        time: f64,
-        particle: usize,
-        quantity: String,
-        value: f64,
-        limit: f64,
-        hint: String,
-    },
+    BlowUp { step: u64, time: f64, particle: usize, quantity: String, value: f64, limit: f64, hint: String },
 
     /// An input file (a case, a packing, an accelerogram, a run's output read back) could not
     /// be read.

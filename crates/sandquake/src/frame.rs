@@ -37,14 +37,11 @@ pub fn wall_chains(p: &Particles) -> Vec<WallChain> {
         }
         members.sort_by(|&a, &b| p.rest_position[a].y.total_cmp(&p.rest_position[b].y));
         let low = p.rest_position[members[0]];
-        let anchor = p
-            .ground()
-            .filter(|&g| p.kind[g] == Kind::Ground && p.rest_position[g].y < low.y)
-            .min_by(|&a, &b| {
-                let da = (p.rest_position[a] - low).norm();
-                let db = (p.rest_position[b] - low).norm();
-                da.total_cmp(&db)
-            });
+        let anchor = p.ground().filter(|&g| p.kind[g] == Kind::Ground && p.rest_position[g].y < low.y).min_by(|&a, &b| {
+            let da = (p.rest_position[a] - low).norm();
+            let db = (p.rest_position[b] - low).norm();
+            da.total_cmp(&db)
+        });
         if let Some(anchor) = anchor {
             chains.push(WallChain { anchor, members });
         }

@@ -153,7 +153,7 @@ impl Deposit {
                 s = side;
             }
             let phi0 = ((p.x - a.x) / big_r).clamp(-1.0, 1.0).asin() * s; // >= 0 along the roll
-            // First obstacle along the arc phi in [phi0, pi/2] (phi measured from the vertical, towards s).
+                                                                          // First obstacle along the arc phi in [phi0, pi/2] (phi measured from the vertical, towards s).
             let mut hit: Option<(f64, Support)> = None;
             let mut hit_rank = (usize::MAX, usize::MAX, usize::MAX);
             let wall_x = if s > 0.0 { self.right - r } else { self.left + r };

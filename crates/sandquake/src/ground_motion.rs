@@ -67,8 +67,7 @@ impl GroundMotion {
         let per_period = 256.0;
         let n = ((duration * frequency * per_period).ceil() as usize).max(16);
         let h = duration / n as f64;
-        let a: Vec<f64> =
-            (0..=n).map(|k| amplitude * (std::f64::consts::TAU * frequency * k as f64 * h).sin()).collect();
+        let a: Vec<f64> = (0..=n).map(|k| amplitude * (std::f64::consts::TAU * frequency * k as f64 * h).sin()).collect();
         let desc = format!("sine {amplitude} m/s^2, {frequency} Hz, {duration} s from {start} s, taper {taper} s");
         Self::from_samples(start, h, a, taper, desc)
     }
@@ -123,7 +122,8 @@ impl GroundMotion {
         if !(start.is_finite() && taper >= 0.0 && 2.0 * taper <= t1 - t0) {
             return Err(bad(format!("need a finite start (s) and 0 <= taper <= half the record's {} s, got start {start}, taper {taper}", t1 - t0)));
         }
-        let (h, samples) = resample(time, acceleration, 1.0, t0, t1).ok_or_else(|| bad("the record's times must increase strictly, and its finest spacing give at most 1e7 samples".into()))?;
+        let (h, samples) = resample(time, acceleration, 1.0, t0, t1)
+            .ok_or_else(|| bad("the record's times must increase strictly, and its finest spacing give at most 1e7 samples".into()))?;
         let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         Ok(Self::from_samples(start, h, samples, taper, format!("record of {} samples, {} s, peak {peak:.4} m/s^2, from {start} s", time.len(), t1 - t0)))
     }
@@ -149,8 +149,13 @@ impl GroundMotion {
                         format!("window [{}, {rec_end}] s is outside the record [{}, {}] s", m.record_start, t[0], t[t.len() - 1]),
                     ));
                 }
-                let (h_rec, mut samples) = resample(&t, &a, unit, m.record_start, rec_end)
-                    .ok_or_else(|| Error::case(case_name, "motion.file", "time column must increase strictly, and its finest spacing give at most 1e7 samples over the window".to_string()))?;
+                let (h_rec, mut samples) = resample(&t, &a, unit, m.record_start, rec_end).ok_or_else(|| {
+                    Error::case(
+                        case_name,
+                        "motion.file",
+                        "time column must increase strictly, and its finest spacing give at most 1e7 samples over the window".to_string(),
+                    )
+                })?;
                 let peak = samples.iter().fold(0.0f64, |s, v| s.max(v.abs()));
                 if let Some(p) = m.peak {
                     if peak == 0.0 {
@@ -253,9 +258,7 @@ pub fn read_csv_columns(path: &Path, time_col: &str, value_col: &str) -> Result<
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     let (_, header) = lines.next().ok_or_else(|| io("no header line".into()))?;
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let col = |name: &str| {
-        names.iter().position(|n| *n == name).ok_or_else(|| io(format!("no column `{name}`; columns are {names:?}")))
-    };
+    let col = |name: &str| names.iter().position(|n| *n == name).ok_or_else(|| io(format!("no column `{name}`; columns are {names:?}")));
     let (ct, cv) = (col(time_col)?, col(value_col)?);
     let (mut t, mut v) = (Vec::new(), Vec::new());
     for (lineno, line) in lines {

@@ -93,9 +93,7 @@ pub(crate) fn in_frame(grains: Vec<Vec2>, grain_radii: Vec<f64>, f: &FrameLayout
 
 /// Draws the grain radii: log-normal around the median, clipped.
 pub fn grain_radii(s: &PackingSection, rng: &mut SplitMix64) -> Vec<f64> {
-    (0..s.particles)
-        .map(|_| (s.radius_median * (s.radius_log_sd * rng.normal()).exp()).clamp(s.radius_min, s.radius_max))
-        .collect()
+    (0..s.particles).map(|_| (s.radius_median * (s.radius_log_sd * rng.normal()).exp()).clamp(s.radius_min, s.radius_max)).collect()
 }
 
 /// The loose initial arrangement: rows of grains with gaps and random horizontal offsets, from

@@ -3,9 +3,8 @@
 //! at most an order-free reduction (a logical and or or), so the cut changes no number.
 
 /// Particles from which the per-particle loops (integrator, reset, gravity, displacement
-/// checks) run in parallel. Measured with `sandquake bench --threads 2` (dry, 10,000 steps),
-/// against a threshold of 1,024: at N = 1,500 the split loops cost a quarter of the speed
-/// (2.0 against 2.6e7 particle-steps/s), and at N = 3,000 they break even.
+/// checks) run in parallel: below it, splitting costs more than it saves (the measurement is
+/// in `docs/notes/measurement-log.md`, "The parallel thresholds").
 pub const PARALLEL_PARTICLES: usize = 4096;
 
 /// Slices that can be cut at an index (an empty one stays empty: a loop that does not use an
@@ -52,13 +51,7 @@ cut_tuple!(A, B, C, D, E, F, G, H, I);
 /// pieces run in parallel (one piece: on this thread), their results combined by `join`. The
 /// pieces follow the thread count, so `work` must give the same numbers whatever the cut (each
 /// entry on its own) and `join` must not depend on the order (a logical and, say).
-pub fn for_each<S: Cut, R: Send>(
-    slices: S,
-    len: usize,
-    pieces: usize,
-    work: &(impl Fn(S, usize) -> R + Sync),
-    join: &(impl Fn(R, R) -> R + Sync),
-) -> R {
+pub fn for_each<S: Cut, R: Send>(slices: S, len: usize, pieces: usize, work: &(impl Fn(S, usize) -> R + Sync), join: &(impl Fn(R, R) -> R + Sync)) -> R {
     if pieces <= 1 || len < 2 {
         return work(slices, len);
     }

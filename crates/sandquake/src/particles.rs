@@ -82,13 +82,7 @@ pub struct Particles {
 
 impl Particles {
     /// Builds the arrays from per-particle data, which must already be sorted by kind.
-    pub fn new(
-        position: Vec<Vec2>,
-        radius: Vec<f64>,
-        kind: Vec<Kind>,
-        density: f64,
-        mass_model: MassModel,
-    ) -> crate::Result<Self> {
+    pub fn new(position: Vec<Vec2>, radius: Vec<f64>, kind: Vec<Kind>, density: f64, mass_model: MassModel) -> crate::Result<Self> {
         let n = position.len();
         if radius.len() != n || kind.len() != n {
             return Err(crate::Error::InvalidArgument(format!(
@@ -98,18 +92,12 @@ impl Particles {
             )));
         }
         if kind.windows(2).any(|w| w[0].code() > w[1].code()) {
-            return Err(crate::Error::InvalidArgument(
-                "particles must be sorted by kind: free, then wall, then ground".into(),
-            ));
+            return Err(crate::Error::InvalidArgument("particles must be sorted by kind: free, then wall, then ground".into()));
         }
         if let Some(i) = radius.iter().position(|r| !(r.is_finite() && *r > 0.0)) {
-            return Err(crate::Error::InvalidArgument(format!(
-                "radius of particle {i} is {}, must be a positive finite length in m",
-                radius[i]
-            )));
+            return Err(crate::Error::InvalidArgument(format!("radius of particle {i} is {}, must be a positive finite length in m", radius[i])));
         }
-        let (mass, inertia): (Vec<f64>, Vec<f64>) =
-            radius.iter().map(|&r| mass_model.mass_inertia(density, r)).unzip();
+        let (mass, inertia): (Vec<f64>, Vec<f64>) = radius.iter().map(|&r| mass_model.mass_inertia(density, r)).unzip();
         let n_free = kind.iter().filter(|k| **k == Kind::Free).count();
         let n_wall = kind.iter().filter(|k| **k == Kind::Wall).count();
         Ok(Self {

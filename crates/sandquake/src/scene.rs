@@ -4,20 +4,20 @@
 
 use crate::broad_phase::VerletBroadPhase;
 use crate::case::*;
+use crate::contact::ContactForces;
 use crate::contact::{build_contact_stage, LawSummary};
 use crate::error::{Error, Result};
 use crate::forces::{Gravity, GroundWork, WaterAcceleration};
+use crate::frame::FrameGeometry;
 use crate::frame::{wall_chains, WallShear};
 use crate::ground_motion::GroundMotion;
 use crate::integrator;
 use crate::packing::{PackingState, Role};
 use crate::particles::{Kind, Particles};
 use crate::pore::PoreStage;
-use crate::contact::ContactForces;
 use crate::step::{Shaking, Step};
-use crate::world::World;
-use crate::frame::FrameGeometry;
 use crate::timestep::{ChosenStep, StabilityLimit, StepSettings};
+use crate::world::World;
 
 /// What a scene carries from the scene its packing relaxed in: the frame's rest positions (a
 /// laminar wall's springs were loaded there), the wall particles' velocities and the contact

@@ -158,25 +158,29 @@ impl Step {
         names.0
     }
 
-    /// The stages that keep a ledger, in step order (what [`Step::forces`] and
-    /// [`Step::advance`] run them in: the energy sums follow it).
-    pub fn ledgers(&self) -> Vec<(&'static str, &dyn Ledger)> {
-        let mut v: Vec<(&'static str, &dyn Ledger)> = Vec::new();
-        if let Some(g) = &self.gravity {
-            v.push(("gravity", g));
+    /// The ledger of the stage named `stage` (a name of [`Self::stage_names`]), if it keeps
+    /// one.
+    pub fn ledger(&self, stage: &str) -> Option<&dyn Ledger> {
+        match stage {
+            "gravity" => self.gravity.as_ref().map(|g| g as &dyn Ledger),
+            "water_acceleration" => self.shaken_water.as_ref().map(|w| w as &dyn Ledger),
+            "contacts" => Some(self.contacts.as_ref() as &dyn Ledger),
+            "pore_water" => self.pores.as_ref().map(|p| p as &dyn Ledger),
+            "wall_shear" => self.walls.as_ref().map(|w| w as &dyn Ledger),
+            "ground_work" => self.shaking.as_ref().map(|s| &s.work as &dyn Ledger),
+            _ => None,
         }
-        if let Some(w) = &self.shaken_water {
-            v.push(("water_acceleration", w));
-        }
-        v.push(("contacts", &*self.contacts));
-        if let Some(p) = &self.pores {
-            v.push(("pore_water", p));
-        }
-        if let Some(w) = &self.walls {
-            v.push(("wall_shear", w));
-        }
-        if let Some(s) = &self.shaking {
-            v.push(("ground_work", &s.work));
+    }
+
+    /// The stages that keep a ledger, in the step's order `stages` (its
+    /// [`Self::stage_names`]), each once: the energy sums follow it, so the order is the one
+    /// the step is written in, not a second list.
+    pub fn ledgers<'a>(&'a self, stages: &[&'static str]) -> Vec<(&'static str, &'a dyn Ledger)> {
+        let mut v: Vec<(&'static str, &'a dyn Ledger)> = Vec::new();
+        for &name in stages {
+            if let Some(l) = self.ledger(name).filter(|_| !v.iter().any(|(n, _)| *n == name)) {
+                v.push((name, l));
+            }
         }
         v
     }

@@ -194,10 +194,7 @@ pub fn stability_limits(p: &Particles, law: &LawSummary, frame: &FrameSection, i
         integrator,
     ));
     if law.rotates && law.tangential_stiffness > 0.0 {
-        let m_t = free
-            .clone()
-            .map(|i| 1.0 / (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]))
-            .fold(f64::INFINITY, f64::min);
+        let m_t = free.clone().map(|i| 1.0 / (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i])).fold(f64::INFINITY, f64::min);
         limits.push(StabilityLimit::for_integrator(
             "tangential contact with rotation (contact-point mass of the lightest grains)",
             law.tangential_stiffness,

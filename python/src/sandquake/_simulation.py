@@ -37,8 +37,10 @@ class Simulation(metaclass=_SimulationType):
     `sandquake.from_arrays`, with keyword sections) and `Simulation.load`. `overrides` are
     settings given beside the case, {dotted key: value}, e.g. ``{"motion.amplitude": 3.0,
     "water.pore_solver": "implicit", "output.blocks": {"rows": 2, "columns": 2}}``: applied to
-    the case as if the file said so (a dict replaces the whole table), and checked by the same
-    schema and ranges; an error at one names it (a CaseError starting ``--set KEY=VALUE``).
+    the case as if the file said so, and checked by the same schema and ranges; an error at one
+    names it (a CaseError starting ``--set KEY=VALUE``). A key the file has is replaced, one it
+    lacks is added; a dict is an inline table, for a table the file does not have or has inline
+    (one it has under its own [header] is set key by key: ``"contact.normal.stiffness"``).
     Warnings of the preparation (a time step above an advisory limit, say) arrive as
     UserWarnings.
     """

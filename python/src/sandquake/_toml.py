@@ -36,8 +36,8 @@ def plain(value: Any) -> Any:
 
 def value_text(value: Any) -> str:
     """One setting's value as TOML value text on one line: `3.0`, `true`, `"sine"`, `[1, 2]`,
-    `{ model = "linear", stiffness = 10000.0 }` (a dict is an inline table, replacing the whole
-    table it sets). Raises TypeError for a value TOML cannot hold (None, an object)."""
+    `{ model = "linear", stiffness = 10000.0 }` (a dict is an inline table). Raises TypeError
+    for a value TOML cannot hold (None, an object)."""
     v = plain(value)
     if v is None:
         raise TypeError("None has no TOML value: leave the key out to keep the case's own")

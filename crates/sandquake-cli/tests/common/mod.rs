@@ -54,7 +54,6 @@ pub fn status(path: &Path) -> String {
     f.attr("status").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str().to_string()
 }
 
-
 /// Waits until the output a spawned run writes at `path` has grown past `bytes` (its first
 /// samples are in it); fails after two minutes.
 pub fn wait_for_output(path: &Path, bytes: u64) {

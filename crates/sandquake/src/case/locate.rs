@@ -202,11 +202,9 @@ fn key_with_value(t: &DeTable<'_>, value: &Literal<'_>) -> Option<(String, Range
 
 /// `model = "..."` or `type = "..."` of a table, as written.
 fn model_tag(t: &DeTable<'_>) -> Option<String> {
-    ["model", "type"].iter().find_map(|tag| {
-        t.iter()
-            .find(|(k, _)| k.get_ref().as_ref() == *tag)
-            .and_then(|(_, v)| v.get_ref().as_str().map(|s| format!("{tag} = \"{s}\"")))
-    })
+    ["model", "type"]
+        .iter()
+        .find_map(|tag| t.iter().find(|(k, _)| k.get_ref().as_ref() == *tag).and_then(|(_, v)| v.get_ref().as_str().map(|s| format!("{tag} = \"{s}\""))))
 }
 
 /// The first `name` in backticks after `prefix` in `message`.

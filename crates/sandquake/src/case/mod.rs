@@ -50,8 +50,8 @@ impl Case {
 
     /// Reads a case file from disk with `overrides` applied, and validates it.
     pub fn from_path_with(path: &Path, overrides: &[Override]) -> Result<Case> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Input { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| Error::Input { path: path.display().to_string(), message: format!("cannot read case file: {e}") })?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Case::from_toml_with(&text, &path.display().to_string(), &base, overrides)
     }
@@ -74,15 +74,22 @@ impl Case {
     fn read(text: &str, name: &str, base_dir: &Path) -> Result<Case> {
         let doc = Document::parse(text);
         let Parsed { file, checked } = parse_case_in(text, name, &doc)?;
-        let packing_ref = file
-            .packing
-            .as_ref()
-            .ok_or_else(|| doc.error_at(name, "packing.file", "is required: the packing file (TOML) the case starts from"))?;
+        let packing_ref =
+            file.packing.as_ref().ok_or_else(|| doc.error_at(name, "packing.file", "is required: the packing file (TOML) the case starts from"))?;
         let packing_path = base_dir.join(&packing_ref.file);
         let packing_text = std::fs::read_to_string(&packing_path)
             .map_err(|e| doc.error_at(name, "packing.file", format!("cannot read packing file {}: {e}", packing_path.display())))?;
         let packing = parse_packing_file(&packing_text, &packing_path.display().to_string())?;
-        Ok(Case { path: name.to_string(), base_dir: base_dir.to_path_buf(), text: text.to_string(), overrides: Vec::new(), file, checked, packing_path, packing })
+        Ok(Case {
+            path: name.to_string(),
+            base_dir: base_dir.to_path_buf(),
+            text: text.to_string(),
+            overrides: Vec::new(),
+            file,
+            checked,
+            packing_path,
+            packing,
+        })
     }
 
     /// The fixed time step, s (None for `dt = "auto"`).

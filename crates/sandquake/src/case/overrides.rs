@@ -42,7 +42,8 @@ impl Override {
         if value.contains('\n') {
             return Err(Self::refused(&name, "a value must be on one line"));
         }
-        let value = if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() { value.to_string() } else { toml::Value::String(value.to_string()).to_string() };
+        let value =
+            if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() { value.to_string() } else { toml::Value::String(value.to_string()).to_string() };
         Ok(Self { key: key.to_string(), value })
     }
 
@@ -171,14 +172,16 @@ impl Edited {
 
     /// The line index (0-based) just after the header `[a.b]` of table `path`.
     fn header_line(&self, path: &[&str]) -> Option<usize> {
-        self.text.lines().position(|l| {
-            let l = l.trim();
-            let Some(inner) = l.strip_prefix('[').filter(|r| !r.starts_with('[')) else { return false };
-            let Some(end) = inner.find(']') else { return false };
-            let names: Vec<&str> = inner[..end].split('.').map(str::trim).collect();
-            names == path && inner[end + 1..].trim().chars().next().is_none_or(|c| c == '#')
-        })
-        .map(|k| k + 1)
+        self.text
+            .lines()
+            .position(|l| {
+                let l = l.trim();
+                let Some(inner) = l.strip_prefix('[').filter(|r| !r.starts_with('[')) else { return false };
+                let Some(end) = inner.find(']') else { return false };
+                let names: Vec<&str> = inner[..end].split('.').map(str::trim).collect();
+                names == path && inner[end + 1..].trim().chars().next().is_none_or(|c| c == '#')
+            })
+            .map(|k| k + 1)
     }
 
     /// Replaces bytes `range` of the text with `with` (one line), keeping the line map.
@@ -267,7 +270,12 @@ mod tests {
     #[test]
     fn an_error_at_an_override_names_it_and_one_elsewhere_keeps_the_file_line() {
         let e = set(CASE, &["root_key=1", "motion.amplitude=-1"]);
-        let at_override = e.locate(Error::Case { file: "f.toml".into(), key: "motion.amplitude".into(), location: Some(crate::error::Location { line: 5, column: 1 }), message: "must be positive".into() });
+        let at_override = e.locate(Error::Case {
+            file: "f.toml".into(),
+            key: "motion.amplitude".into(),
+            location: Some(crate::error::Location { line: 5, column: 1 }),
+            message: "must be positive".into(),
+        });
         match at_override {
             Error::Case { file, location, .. } => {
                 assert_eq!(file, "--set motion.amplitude=-1");
@@ -278,7 +286,12 @@ mod tests {
         // "type" is line 3 of the file, line 4 of the edited text (root_key added on top)
         let line = e.text.lines().position(|l| l.starts_with("type")).unwrap() + 1;
         assert_eq!(line, 4);
-        match e.locate(Error::Case { file: "f.toml".into(), key: "motion.type".into(), location: Some(crate::error::Location { line, column: 1 }), message: "x".into() }) {
+        match e.locate(Error::Case {
+            file: "f.toml".into(),
+            key: "motion.type".into(),
+            location: Some(crate::error::Location { line, column: 1 }),
+            message: "x".into(),
+        }) {
             Error::Case { file, location, .. } => {
                 assert_eq!(file, "f.toml");
                 assert_eq!(location.map(|l| l.line), Some(3));

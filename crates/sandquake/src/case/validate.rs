@@ -6,8 +6,8 @@ use super::checked::{Checked, Material, PoreSettings, PoreSolver, StepSize, Wate
 use super::locate::Document;
 use super::packing_schema::*;
 use super::schema::*;
-use crate::particles::MassModel;
 use crate::error::{Error, Result};
+use crate::particles::MassModel;
 
 struct Check<'a> {
     file: &'a str,
@@ -130,7 +130,10 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<Checked> {
         c.range("start.unbalanced_force", st.unbalanced_force, 1e-9, 0.5, "a ratio of mean net force to mean contact force")?;
         c.positive("start.max_time", st.max_time, "s")?;
         if let Some(w) = water.filter(|w| w.network.is_some() && w.initial_relaxation > st.max_time) {
-            return Err(c.err("start.max_time", format!("must be at least water.initial_relaxation ({} s): the start relaxes that long at least", w.initial_relaxation)));
+            return Err(c.err(
+                "start.max_time",
+                format!("must be at least water.initial_relaxation ({} s): the start relaxes that long at least", w.initial_relaxation),
+            ));
         }
     }
     c.positive("output.series_interval", f.output.series_interval, "s")?;

@@ -1,7 +1,7 @@
 //! The factory: the contact stage a case's `[contact]` section asks for, one monomorphised
 //! [`ContactStage`] per combination of sub-models, and the law's summary for the time step.
 
-use super::damping::{Dashpot, DampingModel, Undamped};
+use super::damping::{DampingModel, Dashpot, Undamped};
 use super::forces::ContactForces;
 use super::law::ContactLaw;
 use super::normal::{BondedLinear, LinearSpring, NormalModel, WaltonBraun};
@@ -24,10 +24,7 @@ pub struct LawSummary {
 /// Builds the contact stage the case asks for: one monomorphised [`ContactStage`] per
 /// combination of sub-models.
 pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<dyn ContactForces>, LawSummary) {
-    fn finish<N: NormalModel, T: TangentialModel, D: DampingModel>(
-        law: ContactLaw<N, T, D>,
-        max_overlap_ratio: f64,
-    ) -> (Box<dyn ContactForces>, LawSummary) {
+    fn finish<N: NormalModel, T: TangentialModel, D: DampingModel>(law: ContactLaw<N, T, D>, max_overlap_ratio: f64) -> (Box<dyn ContactForces>, LawSummary) {
         let summary = LawSummary {
             normal_stiffness: law.normal.max_stiffness(),
             tangential_stiffness: law.tangential.stiffness(),
@@ -38,17 +35,10 @@ pub fn build_contact_stage(c: &ContactSection, max_overlap_ratio: f64) -> (Box<d
         };
         (Box::new(ContactStage::new(law, max_overlap_ratio)), summary)
     }
-    fn with_damping<N: NormalModel, T: TangentialModel>(
-        n: N,
-        t: T,
-        c: &ContactSection,
-        m: f64,
-    ) -> (Box<dyn ContactForces>, LawSummary) {
+    fn with_damping<N: NormalModel, T: TangentialModel>(n: N, t: T, c: &ContactSection, m: f64) -> (Box<dyn ContactForces>, LawSummary) {
         match c.damping {
             DampingLaw::None {} => finish(ContactLaw { normal: n, tangential: t, damping: Undamped }, m),
-            DampingLaw::Dashpot { normal, tangential } => {
-                finish(ContactLaw { normal: n, tangential: t, damping: Dashpot { normal, tangential } }, m)
-            }
+            DampingLaw::Dashpot { normal, tangential } => finish(ContactLaw { normal: n, tangential: t, damping: Dashpot { normal, tangential } }, m),
         }
     }
     fn with_tangential<N: NormalModel>(n: N, c: &ContactSection, m: f64) -> (Box<dyn ContactForces>, LawSummary) {

@@ -2,9 +2,9 @@
 //! the energy ledger: the kernel every monomorphised [`super::stage::ContactStage`] loops over.
 
 use super::damping::DampingModel;
+use super::law::ContactLaw;
 use super::normal::NormalModel;
 use super::tangential::TangentialModel;
-use super::law::ContactLaw;
 use crate::particles::Particles;
 use crate::world::Kept;
 use crate::Vec2;
@@ -154,7 +154,11 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
         // so in (0, 3/2], and (1/2, 3/2] as lambda dt goes to 0.
         let tau = (closed_for + 0.5) * dt;
         let lambda = law.damping.normal_coefficient() * (along_normal_inv_mass(p, i, n) + along_normal_inv_mass(p, j, n));
-        if lambda > 0.0 { -(-lambda * tau).exp_m1() / (lambda * dt) } else { closed_for + 0.5 }
+        if lambda > 0.0 {
+            -(-lambda * tau).exp_m1() / (lambda * dt)
+        } else {
+            closed_for + 0.5
+        }
     } else {
         1.0
     };
@@ -271,4 +275,3 @@ fn rebook(last: &mut DissipativeState, approach: f64, slip: f64, normal: f64, ta
     *dissipated -= 0.5 * (power(last.normal, last.tangential) - last.power) * dt;
     *last = DissipativeState { normal, tangential, power: power(normal, tangential) };
 }
-

@@ -14,6 +14,10 @@ use crate::error::{Error, Result};
 use crate::stage::{ForceStage, Ledger};
 use crate::world::{ContactWorld, Kept, World};
 
+/// The arrays of a previous neighbour list (histories, normal and tangential forces), kept for
+/// their memory.
+type Spare<NS, TS> = (Vec<PairHistory<NS, TS>>, Vec<f64>, Vec<f64>);
+
 /// The contact stage: owns the per-pair history (tangential spring, plastic overlap), keeps it
 /// across neighbour-list rebuilds, and adds the contact forces to the world.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -36,7 +40,7 @@ pub struct ContactStage<N: NormalModel, T: TangentialModel, D: DampingModel> {
     /// The arrays of the previous neighbour list, kept to reuse their memory at the next remap
     /// (cleared before use: not part of a checkpoint).
     #[serde(skip)]
-    spare: (Vec<PairHistory<N::State, T::State>>, Vec<f64>, Vec<f64>),
+    spare: Spare<N::State, T::State>,
     /// Overlap guard: largest allowed overlap / smaller radius.
     max_overlap_ratio: f64,
     /// Energy dissipated by the contacts so far, J (summed per pair, per tile in pair order,
@@ -329,7 +333,16 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
         let [i, j] = pairs[k];
         let (i, j) = (i as usize - first, j as usize);
         let l = k - start;
-        let pf = pair_kernel::<N, T, D, HALF>(law, input, pairs[k], &mut history[l], &mut normal_force[l], &mut tangential_force[l], &mut max_ratio, &mut dissipated);
+        let pf = pair_kernel::<N, T, D, HALF>(
+            law,
+            input,
+            pairs[k],
+            &mut history[l],
+            &mut normal_force[l],
+            &mut tangential_force[l],
+            &mut max_ratio,
+            &mut dissipated,
+        );
         if pf.touching {
             force[i] -= pf.force;
             if T::ROTATES {
@@ -361,11 +374,8 @@ mod tests {
 
     #[test]
     fn tangential_plastic_and_touching_history_follow_a_contact_across_rebuilds() {
-        let law = ContactLaw {
-            normal: WaltonBraun { loading: 1.0, unloading: 4.0 },
-            tangential: CoulombSpring { stiffness: 1.0, friction: 0.5 },
-            damping: Undamped,
-        };
+        let law =
+            ContactLaw { normal: WaltonBraun { loading: 1.0, unloading: 4.0 }, tangential: CoulombSpring { stiffness: 1.0, friction: 0.5 }, damping: Undamped };
         let mut stage = ContactStage::new(law, 0.1);
         stage.remap(&[[0, 1], [0, 2], [1, 3]]);
         for (h, (n, (t, touching))) in stage.history.iter_mut().zip([1.0, 2.0, 3.0].into_iter().zip([10.0, 20.0, 30.0].into_iter().zip([true, true, false]))) {

@@ -19,7 +19,17 @@ pub trait TangentialModel: Copy + Send + Sync + 'static + serde::Serialize + ser
     /// that booking stands for (the dashpot while sticking, the whole capped force while
     /// slipping), so the stage can book it again at the step's full velocity.
     #[allow(clippy::too_many_arguments)]
-    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, was_slipping: bool, state: &mut Self::State, dissipated: &mut f64) -> (f64, f64);
+    fn force(
+        &self,
+        slip_rate: f64,
+        spring_rate: f64,
+        damping: f64,
+        normal_force: f64,
+        dt: f64,
+        was_slipping: bool,
+        state: &mut Self::State,
+        dissipated: &mut f64,
+    ) -> (f64, f64);
     /// Whether the last evaluation slipped, from the tangential and normal force it gave (N):
     /// a slipping evaluation returns the cap itself, so the history needs no flag.
     #[inline(always)]
@@ -104,7 +114,17 @@ impl TangentialModel for CoulombSpring {
     const ROTATES: bool = true;
     const SLIPS: bool = true;
     #[inline(always)]
-    fn force(&self, slip_rate: f64, spring_rate: f64, damping: f64, normal_force: f64, dt: f64, was_slipping: bool, spring: &mut f64, dissipated: &mut f64) -> (f64, f64) {
+    fn force(
+        &self,
+        slip_rate: f64,
+        spring_rate: f64,
+        damping: f64,
+        normal_force: f64,
+        dt: f64,
+        was_slipping: bool,
+        spring: &mut f64,
+        dissipated: &mut f64,
+    ) -> (f64, f64) {
         let before = *spring;
         let stretched = before + spring_rate * dt;
         let trial = -self.stiffness * stretched - damping * slip_rate;

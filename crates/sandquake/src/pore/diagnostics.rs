@@ -34,10 +34,10 @@ impl PoreStage {
             .iter()
             .map(|r| {
                 let (mut num, mut den) = (0.0, 0.0);
-                for k in 0..self.topo.n_pores {
-                    if c[k].x >= r.x0 && c[k].x < r.x1 && c[k].y >= r.z0 && c[k].y < r.z1 {
-                        num += self.area[k] * self.pressure[k];
-                        den += self.area[k];
+                for ((c, a), u) in c.iter().zip(&self.area).zip(&self.pressure).take(self.topo.n_pores) {
+                    if c.x >= r.x0 && c.x < r.x1 && c.y >= r.z0 && c.y < r.z1 {
+                        num += a * u;
+                        den += a;
                     }
                 }
                 if den > 0.0 {

@@ -67,7 +67,14 @@ impl PoreStage {
             }
         }
         // PCG from x = 0 (r = b)
-        let (mut x, mut r, mut z, mut p, mut q, diag) = (std::mem::take(&mut sc.x), std::mem::take(&mut sc.r), std::mem::take(&mut sc.z), std::mem::take(&mut sc.p), std::mem::take(&mut sc.q), std::mem::take(&mut sc.diag));
+        let (mut x, mut r, mut z, mut p, mut q, diag) = (
+            std::mem::take(&mut sc.x),
+            std::mem::take(&mut sc.r),
+            std::mem::take(&mut sc.z),
+            std::mem::take(&mut sc.p),
+            std::mem::take(&mut sc.q),
+            std::mem::take(&mut sc.diag),
+        );
         let solved = pcg(|v, y| Self::apply(&sc, dt, v, y), &diag, [&mut x, &mut r, &mut z, &mut p, &mut q], tolerance, max_iterations);
         (sc.x, sc.r, sc.z, sc.p, sc.q, sc.diag) = (x, r, z, p, q, diag);
         // (a solve that meets the tolerance on its last allowed iteration counts as capped)

@@ -28,15 +28,15 @@
 //!
 //! A rebuild maps the old pressure field onto the new pores (see [`remap`]).
 
+mod darcy;
 pub mod diagnostics;
 pub mod faces;
 mod implicit;
+mod limits;
 pub mod network;
 mod pcg;
-pub mod seepage;
-mod darcy;
-mod limits;
 mod remap;
+pub mod seepage;
 pub mod triangulation;
 
 pub use crate::case::{PoreSettings, PoreSolver};
@@ -47,11 +47,12 @@ use crate::world::{Kept, World};
 use crate::Vec2;
 pub use darcy::{coupling_area, darcy_transfer};
 use faces::{FacePush, Faces};
-use pcg::ImplicitScratch;
 use network::{Topology, OUTSIDE};
+use pcg::ImplicitScratch;
 
-/// Internal faces from which a step's face advance runs in parallel.
-const PARALLEL_FACES: usize = 8192;
+/// Pores or internal faces from which the pore stage's per-pore and per-face loops run in
+/// parallel (below it, splitting costs more than it saves).
+const PARALLEL_PORE_ITEMS: usize = 8192;
 
 /// A pore triangle: its corners and its pore.
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
@@ -118,7 +119,6 @@ pub struct PoreStage {
     gap_power_last: f64,
 }
 
-
 impl PoreStage {
     /// Builds the network on the current positions, with W = A (zero excess pressure).
     pub fn new(settings: PoreSettings, p: &Particles) -> Self {
@@ -158,7 +158,7 @@ impl PoreStage {
         &self.settings
     }
     /// Faces between two pores of grains (the step's hot loop; the parallel advance runs from
-    /// `PARALLEL_FACES` = 8,192 of them).
+    /// `PARALLEL_PORE_ITEMS` = 8,192 of them).
     pub fn internal_faces(&self) -> usize {
         self.faces.internal
     }
@@ -219,8 +219,8 @@ impl PoreStage {
         if let Some(k) = pressure.iter().position(|u| !(u.is_finite() && *u < ew)) {
             return Err(crate::Error::InvalidArgument(format!("pore {k}: pressure must be finite and below E_w = {ew} N/m, got {}", pressure[k])));
         }
-        for k in 0..self.water.len() {
-            self.water[k] = self.area[k] / (1.0 - pressure[k] / ew);
+        for ((w, a), u) in self.water.iter_mut().zip(&self.area).zip(pressure) {
+            *w = a / (1.0 - u / ew);
         }
         let _ = self.update_pressure();
         Ok(())
@@ -239,7 +239,7 @@ impl PoreStage {
         crate::par::for_each(
             (&mut self.pressure[..], &self.water[..], &self.area[..]),
             n,
-            if n >= PARALLEL_FACES { threads } else { 1 },
+            if n >= PARALLEL_PORE_ITEMS { threads } else { 1 },
             &|(pressure, water, area), n| {
                 let mut ok = true;
                 for k in 0..n {
@@ -263,7 +263,8 @@ impl PoreStage {
             quantity: format!("water of pore {k} (m^2; its pressure {:e} N/m)", self.pressure[k]),
             value: self.water[k],
             limit: 0.0,
-            hint: "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed.".into(),
+            hint: "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed."
+                .into(),
         }
     }
 
@@ -275,7 +276,7 @@ impl PoreStage {
     fn update_areas(&mut self, p: &Particles, threads: usize) {
         self.area.copy_from_slice(&self.area_constant);
         let (f, area, o) = (&mut self.faces, &mut self.area, self.origin);
-        if threads > 1 && f.internal >= PARALLEL_FACES {
+        if threads > 1 && f.internal >= PARALLEL_PORE_ITEMS {
             let contribution = &mut self.contribution;
             contribution.resize(f.internal, 0.0); // every entry is written below
             f.advance_internal_in_parallel(p, o, contribution);
@@ -337,7 +338,7 @@ impl PoreStage {
             gap_force.iter_mut().for_each(|g| *g = Vec2::zeros());
         }
         let n = f.internal;
-        if threads > 1 && n >= PARALLEL_FACES {
+        if threads > 1 && n >= PARALLEL_PORE_ITEMS {
             // each face's force and transfer computed in parallel; then the forces added to the
             // grains and the transfers to the pores, each in face order (the same sums as one
             // thread), the two at once
@@ -450,8 +451,6 @@ impl PoreStage {
         darcy_transfer(1.0, k, coupling_area(&self.water, &self.area, a, b), 1.0) / self.settings.bulk_modulus
     }
 
-
-
     /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).
     fn move_water(&mut self) {
         let half_inv_ew = 0.5 / self.settings.bulk_modulus;
@@ -484,7 +483,6 @@ impl PoreStage {
     pub fn rebuild_energy(&self) -> f64 {
         self.rebuild_energy
     }
-
 }
 
 impl ForceStage for PoreStage {
@@ -498,7 +496,7 @@ impl PoreStage {
     /// Whether the network is large enough for its faces to run in parallel (and its
     /// geometry beside the contact stage).
     pub fn is_large(&self) -> bool {
-        self.faces.internal >= PARALLEL_FACES
+        self.faces.internal >= PARALLEL_PORE_ITEMS
     }
 
     /// [`Self::prepare`] on the world's particles, in its current step.
@@ -529,7 +527,7 @@ impl PoreStage {
     /// (Eqs. 8-11), explicit (every flux from this step's W, A and U) or implicit, every
     /// `flow_interval` steps with that many time steps.
     pub fn push_and_move_water(&mut self, world: &mut World) -> Result<()> {
-        let flow_step = world.step % self.settings.flow_interval == 0;
+        let flow_step = world.step.is_multiple_of(self.settings.flow_interval);
         let dt = world.dt * self.settings.flow_interval as f64;
         if flow_step && self.settings.solver == PoreSolver::Explicit {
             self.push_with_flow::<true>(&mut world.force, dt, world.threads)

@@ -87,6 +87,7 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable:
     let mut pore_of_root: HashMap<u32, u32> = HashMap::new();
     let mut triangle_pore = vec![OUTSIDE; nt];
     let mut pore_triangles = Vec::new();
+    #[allow(clippy::needless_range_loop)] // t is a triangle's id, written into the union-find too
     for t in 0..nt {
         let root = find(&mut parent, t as u32);
         if root == out_root {
@@ -126,14 +127,5 @@ pub fn build(tri: &Triangulation, p: &Particles, pore_gap: f64, frame_permeable:
         side_edge.push(se);
         side_reversed.push(sr);
     }
-    Topology {
-        triangles: tri.triangles.clone(),
-        triangle_pore,
-        n_pores: pore_of_root.len(),
-        pore_triangles,
-        side_edge,
-        side_reversed,
-        edges,
-        closed: !open,
-    }
+    Topology { triangles: tri.triangles.clone(), triangle_pore, n_pores: pore_of_root.len(), pore_triangles, side_edge, side_reversed, edges, closed: !open }
 }

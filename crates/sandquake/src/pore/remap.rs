@@ -82,10 +82,8 @@ impl PoreStage {
         let [v0, v1, v2] = v.map(|x| x as usize);
         let (a, b, c) = (p.position[v0], p.position[v1], p.position[v2]);
         let area = 0.5 * (b - a).perp(&(c - a));
-        let sectors = 0.5
-            * (exact_corner(a, b, c) * p.radius[v0].powi(2)
-                + exact_corner(b, c, a) * p.radius[v1].powi(2)
-                + exact_corner(c, a, b) * p.radius[v2].powi(2));
+        let sectors =
+            0.5 * (exact_corner(a, b, c) * p.radius[v0].powi(2) + exact_corner(b, c, a) * p.radius[v1].powi(2) + exact_corner(c, a, b) * p.radius[v2].powi(2));
         (area - sectors, (a + b + c) / 3.0)
     }
 
@@ -122,7 +120,6 @@ impl PoreStage {
         self.water = water;
     }
 }
-
 
 /// Point location in a (possibly slightly distorted) old triangulation, by a bucket grid.
 struct Locator {

@@ -59,7 +59,11 @@ impl PoreStage {
         let n = self.topo.n_pores;
         let s = &self.settings;
         if !(head.is_finite() && head != 0.0) || floor.len() != p.len() {
-            return Err(Error::InvalidArgument(format!("seepage: need a finite, non-zero head (got {head} N/m) and a floor mark per particle ({} for {})", floor.len(), p.len())));
+            return Err(Error::InvalidArgument(format!(
+                "seepage: need a finite, non-zero head (got {head} N/m) and a floor mark per particle ({} for {})",
+                floor.len(),
+                p.len()
+            )));
         }
         let mut held = vec![false; n];
         for t in &self.triangles {

@@ -211,17 +211,9 @@ pub fn regular_triangulation(centres: &[Vec2], radii: &[f64]) -> Triangulation {
         pts.push([x, y, x * x + y * y]);
     }
     let s = n as u32;
-    let mut b = Builder {
-        pts,
-        tri: vec![[s, s + 1, s + 2]],
-        nbr: vec![[NONE; 3]],
-        alive: vec![true],
-        free: Vec::new(),
-        last: 0,
-    };
+    let mut b = Builder { pts, tri: vec![[s, s + 1, s + 2]], nbr: vec![[NONE; 3]], alive: vec![true], free: Vec::new(), last: 0 };
     let mut order: Vec<u32> = (0..n as u32).collect();
-    let keys: Vec<u64> =
-        centres.iter().map(|c| hilbert((c.x - lo.x) / (span * 1.000001), (c.y - lo.y) / (span * 1.000001))).collect();
+    let keys: Vec<u64> = centres.iter().map(|c| hilbert((c.x - lo.x) / (span * 1.000001), (c.y - lo.y) / (span * 1.000001))).collect();
     order.sort_by_key(|&i| (keys[i as usize], i));
     let mut redundant = Vec::new();
     for &p in &order {
@@ -276,12 +268,7 @@ mod tests {
                 assert!(cross > 0.0, "counter-clockwise");
                 area += 0.5 * cross;
                 // orthocentre: solve power(a) = power(b) = power(d)
-                let m = nalgebra::Matrix2::new(
-                    2.0 * (c[b].x - c[a].x),
-                    2.0 * (c[b].y - c[a].y),
-                    2.0 * (c[d].x - c[a].x),
-                    2.0 * (c[d].y - c[a].y),
-                );
+                let m = nalgebra::Matrix2::new(2.0 * (c[b].x - c[a].x), 2.0 * (c[b].y - c[a].y), 2.0 * (c[d].x - c[a].x), 2.0 * (c[d].y - c[a].y));
                 let rhs = nalgebra::Vector2::new(
                     c[b].norm_squared() - r[b] * r[b] - c[a].norm_squared() + r[a] * r[a],
                     c[d].norm_squared() - r[d] * r[d] - c[a].norm_squared() + r[a] * r[a],

@@ -1,16 +1,20 @@
 //! The simulation: a world and its step, stepped in a thread pool, and the preparation phase
 //! a saturated scene starts from ([`start_state`]).
 
+pub mod ledger;
 pub mod prepare;
+pub mod sample;
 pub mod saved;
 
-use crate::ground_motion::GroundMotion;
-use crate::diagnostics::{self, SeriesSample};
-use crate::error::{Error, Result};
-use crate::packing::{PackingState, Role};
-use crate::forces::{GroundWork, WaterAcceleration};
-use crate::scene::{Carried, Scene, SceneInfo, SceneSpec};
+pub use ledger::Energy;
+
 use crate::contact::ContactView;
+use crate::diagnostics;
+use crate::error::{Error, Result};
+use crate::forces::{GroundWork, WaterAcceleration};
+use crate::ground_motion::GroundMotion;
+use crate::packing::PackingState;
+use crate::scene::{Carried, Scene, SceneInfo, SceneSpec};
 use crate::stage::{Direct, Timed};
 use crate::step::{Shaking, Step};
 use crate::world::World;
@@ -74,37 +78,12 @@ fn thread_pool(threads: usize) -> Result<Option<rayon::ThreadPool>> {
     if threads == 0 {
         return Ok(None);
     }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map(Some)
-        .map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map(Some).map_err(|e| Error::InvalidArgument(format!("cannot start {threads} threads: {e}")))
 }
 
 /// The threads `pool` has; rayon's global pool's without one.
 fn pool_threads(pool: &Option<rayon::ThreadPool>) -> usize {
     pool.as_ref().map(|p| p.current_num_threads()).unwrap_or_else(rayon::current_num_threads)
-}
-
-/// Energies of the scene, J (per metre of depth: the scene is 2D).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Energy {
-    /// Grains and wall particles, translation and rotation.
-    pub kinetic: f64,
-    /// Stored: contact springs, wall springs, gravity (buoyant weight), pore water.
-    pub potential: f64,
-    /// Dissipated since the start: contact dashpots, plastic flow and slip, wall dashpots,
-    /// Darcy flow (less what pore rebuilds added).
-    pub dissipated: f64,
-    /// Work done by the prescribed ground motion since the start.
-    pub work_input: f64,
-}
-
-impl Energy {
-    /// kinetic + potential + dissipated: what the work input must account for.
-    pub fn total(&self) -> f64 {
-        self.kinetic + self.potential + self.dissipated
-    }
 }
 
 impl Simulation {
@@ -300,52 +279,6 @@ impl Simulation {
         (p.free().map(|i| p.velocity[i].norm_squared()).sum::<f64>() / n as f64).sqrt()
     }
 
-    /// The energy ledger now.
-    pub fn energy(&self) -> Energy {
-        let ledgers = self.step.ledgers();
-        Energy {
-            kinetic: diagnostics::kinetic_energy(&self.world.particles),
-            potential: ledgers.iter().map(|(_, s)| s.potential_energy(&self.world)).sum(),
-            dissipated: ledgers.iter().map(|(_, s)| s.dissipated_energy()).sum(),
-            work_input: ledgers.iter().map(|(_, s)| s.work_input()).sum(),
-        }
-    }
-
-    /// The ledger per stage of the step: (name, potential, dissipated, work input), J.
-    pub fn energy_by_stage(&self) -> Vec<(&'static str, f64, f64, f64)> {
-        let ledgers = self.step.ledgers();
-        self.info
-            .stages
-            .iter()
-            .map(|&name| match ledgers.iter().find(|(n, _)| *n == name) {
-                Some((_, s)) => (name, s.potential_energy(&self.world), s.dissipated_energy(), s.work_input()),
-                None => (name, 0.0, 0.0, 0.0),
-            })
-            .collect()
-    }
-
-    /// Energy-balance residual, J: kinetic + potential + dissipated - work input, less the same
-    /// at the start. Zero for exact time integration; what is left is the integration error
-    /// of the step (and of the ledger's own quadrature), and a blow-up shows as a jump.
-    pub fn energy_residual(&self) -> f64 {
-        self.residual_of(&self.energy())
-    }
-
-    fn residual_of(&self, e: &Energy) -> f64 {
-        e.total() - e.work_input - self.initial_energy
-    }
-
-    /// [`Self::energy_residual`] relative to the energy turned over: the largest of the work
-    /// the ground has moved in and out (the integral of |power|), the dissipated energy, and
-    /// the initial kinetic + contact elastic energy (not the potential energy: gravity's zero
-    /// is arbitrary).
-    pub fn energy_residual_relative(&self) -> f64 {
-        let e = self.energy();
-        let turnover: f64 = self.step.ledgers().iter().map(|(_, s)| s.work_turnover()).sum();
-        let scale = turnover.max(e.dissipated.abs()).max(self.energy_scale);
-        self.residual_of(&e) / scale.max(f64::MIN_POSITIVE)
-    }
-
     /// The current state as a packing (for saving a settled state), with the roles the scene
     /// was built with.
     pub fn packing_state(&self) -> PackingState {
@@ -358,42 +291,6 @@ impl Simulation {
             role: self.info.roles.clone(),
         }
     }
-
-    /// Steady vertical seepage through the pore network as the grains stand
-    /// ([`crate::pore::PoreStage::steady_seepage`]): the bottom row's pores held at `head` N/m,
-    /// the surface open, over the ground (walls' inner faces, floor to free surface). Refused
-    /// in a scene without pore pressure.
-    pub fn seepage(&self, head: f64) -> Result<crate::pore::seepage::Seepage> {
-        let pores = self.pores().ok_or_else(|| crate::Error::InvalidArgument("seepage: the scene has no pore network (a dry scene, or water without pore pressure)".into()))?;
-        let p = &self.world.particles;
-        let region = diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
-        let floor: Vec<bool> = self.info.roles.iter().map(|&r| r == Role::Bottom).collect();
-        pores.steady_seepage(p, &floor, &region, head)
-    }
-
-    /// One time-series sample of the current state.
-    pub fn sample(&self) -> SeriesSample {
-        let p = &self.world.particles;
-        let region = diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
-        let (porosity, block_porosity) = diagnostics::porosity(p, &region, self.info.blocks);
-        let (coordination_number, mean_normal_force) = diagnostics::contact_statistics(&self.contacts(), p.free().len());
-        SeriesSample {
-            time: self.world.time,
-            input_acceleration: self.world.ground.acceleration,
-            porosity,
-            block_porosity,
-            kinetic_energy: diagnostics::kinetic_energy(p),
-            coordination_number,
-            mean_normal_force,
-            surface_height: region.z1,
-            pore: self.pores().map(|pores| diagnostics::PoreSample {
-                block_excess_pore_pressure: pores.block_pressure(p, &region, self.info.blocks),
-                total_water: pores.total_water(),
-                outflow: pores.outflow(),
-                max_excess_pore_pressure: pores.pressure().iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-            }),
-        }
-    }
 }
 
 #[cfg(test)]
@@ -402,15 +299,18 @@ mod tests {
     use crate::generated_scene;
 
     #[test]
-    fn the_ledger_sums_in_step_order() {
-        // Step::ledgers lists the energetic stages a second time; it must follow the order
-        // Step::advance runs them in (the energy sums, and so the outputs, depend on it)
-        for spec in [generated_scene::spec(true), generated_scene::saturated_spec(true)] {
+    fn every_stage_that_keeps_a_ledger_is_summed_once_in_step_order() {
+        // the ledgers are read off the step's own order: each energetic stage once, where the
+        // step runs it (the pore water's end-of-step booking is part of its stage)
+        let cases = [
+            (generated_scene::spec(true), vec!["gravity", "contacts", "wall_shear", "ground_work"]),
+            (generated_scene::saturated_spec(true), vec!["gravity", "contacts", "pore_water", "wall_shear", "ground_work"]),
+            (generated_scene::spec(false), vec!["gravity", "contacts", "wall_shear"]),
+        ];
+        for (spec, expected) in cases {
             let sim = Simulation::new(&generated_scene::deposit(300, 3), spec, 1).unwrap();
-            let ledger: Vec<&str> = sim.step.ledgers().iter().map(|(n, _)| *n).collect();
-            let in_step: Vec<&str> = sim.info.stages.iter().copied().filter(|n| ledger.contains(n)).collect();
-            assert_eq!(ledger, in_step);
-            assert!(ledger.contains(&"contacts") && ledger.contains(&"ground_work"), "{ledger:?}");
+            let ledger: Vec<&str> = sim.step.ledgers(&sim.info.stages).iter().map(|(n, _)| *n).collect();
+            assert_eq!(ledger, expected, "stages {:?}", sim.info.stages);
         }
     }
 }

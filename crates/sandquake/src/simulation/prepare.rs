@@ -43,7 +43,11 @@ impl<'a> Start<'a> {
                     }
                     sim.step(chunk)?;
                 }
-                let carried = Carried { rest_position: sim.world.particles.rest_position.clone(), wall_velocity: sim.world.particles.velocity.clone(), contacts: sim.step.contacts.history() };
+                let carried = Carried {
+                    rest_position: sim.world.particles.rest_position.clone(),
+                    wall_velocity: sim.world.particles.velocity.clone(),
+                    contacts: sim.step.contacts.history(),
+                };
                 Ok(Start { packing: Cow::Owned(sim.packing_state()), carried: Some(carried), relaxed_for: sim.time() })
             }
             None if min_time > 0.0 => {
@@ -66,4 +70,3 @@ fn relaxation_spec(spec: &SceneSpec) -> SceneSpec {
     s.start = None;
     s
 }
-

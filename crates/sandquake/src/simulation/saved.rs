@@ -57,7 +57,6 @@ pub struct Saved {
     pub accelerating_water: Option<f64>,
 }
 
-
 impl Simulation {
     /// The whole state, sealed ([`crate::checkpoint`]): [`Self::restore`] makes from it a
     /// simulation that goes on bit for bit as this one does.
@@ -94,7 +93,8 @@ impl Simulation {
         let mut input = unseal(bytes)?;
         read_cbor::<Head>(&mut input, "the checkpoint's head")?.check()?;
         let saved: Saved = read_cbor(&mut input, "the checkpoint's state")?;
-        let Saved { spec, mut info, mut world, shaking, broad_phase, gravity, shaken_water, pores, walls, initial_energy, energy_scale, accelerating_water } = saved;
+        let Saved { spec, mut info, mut world, shaking, broad_phase, gravity, shaken_water, pores, walls, initial_energy, energy_scale, accelerating_water } =
+            saved;
         // the stages behind trait objects: built for the spec's law and integrator, then given
         // their saved state
         let (mut contact_stage, law) = crate::contact::build_contact_stage(&spec.contact, spec.guard.max_overlap);
