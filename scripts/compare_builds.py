@@ -4,6 +4,12 @@ bit-identical: every /series dataset, every dataset of the last snapshot, and th
 attributes (steps, energy ledger, water balance; not wall times or the version string).
 
 Usage: python scripts/compare_builds.py OLD_BINARY NEW_BINARY [--until T] [--steps N] [--out DIR]
+       [--old-root DIR]
+
+`--old-root DIR` runs the old binary on DIR/cases (the old tree's case files: a build whose
+schema gained or lost a key reads its own files), the new one on this tree's; the cases are
+matched by their path under cases/. A snapshot's `kind` (builds before the role rename) is
+compared with the new build's `role`.
 
 A case runs for min(its duration, --until, --steps x its dt): the default keeps the whole
 comparison at a few minutes on 2 cores while every case crosses several pore and neighbour
@@ -78,10 +84,12 @@ def differences(a_path, b_path):
         ga, gb = a["snapshots"][last_a], b["snapshots"][last_b]
         if last_a != last_b:
             diffs.append(f"last snapshot {last_a} != {last_b}")
-        for name in sorted(set(ga) | set(gb)):
-            if name not in ga or name not in gb:
+        renamed = {"kind": "role"}  # the old name of a dataset -> the new
+        names_a = {renamed.get(n, n): n for n in ga}
+        for name in sorted(set(names_a) | set(gb)):
+            if name not in names_a or name not in gb:
                 diffs.append(f"snapshot/{name} only in one file")
-            elif not np.array_equal(ga[name][()], gb[name][()]):
+            elif not np.array_equal(ga[names_a[name]][()], gb[name][()]):
                 diffs.append(f"snapshot/{name} differs")
     return diffs
 
@@ -94,6 +102,7 @@ def main():
     ap.add_argument("--steps", type=int, default=100_000, help="cap on each run's steps")
     ap.add_argument("--out", default="/tmp/sandquake-compare")
     ap.add_argument("--reuse-old", action="store_true", help="keep the old binary's outputs from an earlier call")
+    ap.add_argument("--old-root", default=None, help="the old tree, whose cases/ the old binary runs (default: this tree's)")
     ap.add_argument("--allow-new-series", action="store_true", help="a series only the new build writes is not a difference (the old build's are all compared)")
     args = ap.parse_args()
     global args_new_series_ok
@@ -103,7 +112,8 @@ def main():
     failed = 0
     for case in cases():
         name = f"{case.parent.name}-{case.stem}"
-        dt = dt_of(args.old, case)
+        old_case = pathlib.Path(args.old_root) / case.relative_to(ROOT) if args.old_root else case
+        dt = dt_of(args.old, old_case)
         until = None
         if dt is not None:
             caps = [c for c in (args.until, args.steps * dt) if c is not None]
@@ -116,7 +126,7 @@ def main():
                 ra.returncode = int(ra.stderr.split("\n", 1)[0])
                 ra.stderr = ra.stderr.split("\n", 1)[1]
         else:
-            ra = run(args.old, case, until, old)
+            ra = run(args.old, old_case, until, old)
             if ra.returncode != 0:
                 (out / f"{name}.old.refused").write_text(f"{ra.returncode}\n{ra.stderr}")
         rb = run(args.new, case, until, out / f"{name}.new.h5")

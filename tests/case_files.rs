@@ -231,11 +231,11 @@ fn an_unwritable_output_is_refused_before_the_packing_is_settled() {
         let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, ..Default::default() };
         let err = sandquake_run::run(&dir.join("case2.toml"), &opts, Default::default(), &mut sandquake_run::Silent).unwrap_err();
         match &err {
-            sandquake::Error::Input { path, message } => {
+            sandquake::Error::Output { path, message } => {
                 assert_eq!(path, &out.display().to_string());
                 assert!(message.contains(want), "{message}");
             }
-            other => panic!("expected an I/O error naming the output, got {other:?}"),
+            other => panic!("expected an output error naming the output, got {other:?}"),
         }
     }
     // nothing was settled: no cache beside the packing
