@@ -25,7 +25,8 @@ def test_drainage_scan_variant_is_the_paper_case_with_its_settings_as_overrides(
     sim = sandquake.Simulation.from_case(case, overrides=overrides)
     assert sim.dt == 1.0e-6 and "pore_water" in sim.stages
     with pytest.raises(sandquake.CaseError, match=r"^--set water\.permeability_opn"):
-        sandquake.Simulation.from_case(*scan.variant("case3", {"water.permeability_opn": 1.0}))
+        misspelt_case, misspelt = scan.variant("case3", {"water.permeability_opn": 1.0})
+        sandquake.Simulation.from_case(misspelt_case, overrides=misspelt)
 
 
 def test_drainage_scan_high_pass_removes_a_constant_and_blanks_the_ends():
