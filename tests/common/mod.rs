@@ -1,6 +1,8 @@
 //! Small scenes built directly from arrays, for the physics tests.
 #![allow(dead_code)]
 
+pub mod pore;
+
 use sandquake::case::*;
 use sandquake::ground_motion::GroundMotion;
 use sandquake::packing::{PackingState, Role};

@@ -28,7 +28,7 @@ impl PoreStage {
     /// solved pressures (conservative whatever the residual).
     pub(super) fn implicit_flow(&mut self, dt: f64, tolerance: f64, max_iterations: usize) {
         let ew = self.settings.bulk_modulus;
-        let n = self.water.len();
+        let n = self.pores.water.len();
         let mut sc = std::mem::take(&mut self.implicit);
         sc.a.clear();
         sc.b.clear();
@@ -40,7 +40,7 @@ impl PoreStage {
         }
         // 1/s with s = dU/dW = E_w A / W^2
         sc.inv_s.clear();
-        sc.inv_s.extend((0..n).map(|k| self.water[k] * self.water[k] / (ew * self.area[k])));
+        sc.inv_s.extend((0..n).map(|k| self.pores.water[k] * self.pores.water[k] / (ew * self.pores.area[k])));
         sc.diag.clear();
         sc.diag.extend_from_slice(&sc.inv_s);
         for l in 0..sc.c.len() {
@@ -58,10 +58,10 @@ impl PoreStage {
         for l in 0..sc.c.len() {
             let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
             if b == OUTSIDE {
-                sc.r[a] -= c * self.pressure[a];
+                sc.r[a] -= c * self.pores.pressure[a];
             } else {
                 let b = b as usize;
-                let f = c * (self.pressure[a] - self.pressure[b]);
+                let f = c * (self.pores.pressure[a] - self.pores.pressure[b]);
                 sc.r[a] -= f;
                 sc.r[b] += f;
             }
@@ -85,19 +85,19 @@ impl PoreStage {
         sc.solves += 1;
         sc.iterations += iterations as u64;
         // fluxes of the new pressures U + dU
-        self.dwater.clear();
-        self.dwater.resize(n, 0.0);
+        self.scratch.dwater.clear();
+        self.scratch.dwater.resize(n, 0.0);
         for l in 0..sc.c.len() {
             let (a, b, c) = (sc.a[l] as usize, sc.b[l], dt * sc.c[l]);
             if b == OUTSIDE {
-                let q = c * (self.pressure[a] + sc.x[a]);
-                self.dwater[a] -= q;
-                self.outflow += q;
+                let q = c * (self.pores.pressure[a] + sc.x[a]);
+                self.scratch.dwater[a] -= q;
+                self.ledger.outflow += q;
             } else {
                 let b = b as usize;
-                let q = c * (self.pressure[a] + sc.x[a] - self.pressure[b] - sc.x[b]);
-                self.dwater[a] -= q;
-                self.dwater[b] += q;
+                let q = c * (self.pores.pressure[a] + sc.x[a] - self.pores.pressure[b] - sc.x[b]);
+                self.scratch.dwater[a] -= q;
+                self.scratch.dwater[b] += q;
             }
         }
         self.implicit = sc;

@@ -19,7 +19,7 @@ impl PoreStage {
         let mut k_w = vec![0.0; p.len()];
         let ew = self.settings.bulk_modulus;
         for ((v, pore), sv) in s {
-            let a = self.area[pore as usize];
+            let a = self.pores.area[pore as usize];
             if a > 0.0 {
                 k_w[v as usize] += ew * sv.norm_squared() / a;
             }
@@ -37,10 +37,10 @@ impl PoreStage {
     pub fn flow_rate_bound(&self) -> f64 {
         let mut d = vec![0.0; self.topo.n_pores];
         for (a, b, k) in self.links() {
-            let akl = coupling_area(&self.water, &self.area, a, b);
-            d[a as usize] += k * akl / self.area[a as usize];
+            let akl = coupling_area(&self.pores.water, &self.pores.area, a, b);
+            d[a as usize] += k * akl / self.pores.area[a as usize];
             if b != OUTSIDE {
-                d[b as usize] += k * akl / self.area[b as usize];
+                d[b as usize] += k * akl / self.pores.area[b as usize];
             }
         }
         d.into_iter().fold(0.0, f64::max)

@@ -75,21 +75,32 @@ pub struct PoreStage {
     origin: Vec2,
     /// Pore triangles thin enough to turn over before a displacement rebuild.
     watch: Vec<u32>,
-    /// Per pore: area A (m^2), water W (m^2), excess pressure U (N/m).
+    /// Per pore: its area, water and excess pressure.
+    pores: PoreWater,
+    /// Per step: what the step writes before it reads it.
+    scratch: StepScratch,
+    /// Implicit solver scratch and statistics.
+    implicit: ImplicitScratch,
+    /// Positions (ground frame) at the last rebuild.
+    reference: Vec<Vec2>,
+    steps_since_rebuild: u64,
+    inverted: bool,
+    pub rebuilds: u64,
+    /// The water's balance and energy.
+    ledger: WaterLedger,
+}
+
+/// Per pore: area A (m^2), water W (m^2), excess pressure U (N/m).
+#[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
+struct PoreWater {
     area: Vec<f64>,
     water: Vec<f64>,
     pressure: Vec<f64>,
-    /// Per internal face: its area contribution this step, m^2 (scratch of the parallel path).
-    #[serde(skip)]
-    contribution: Vec<f64>,
-    /// Per internal face: its pressure force and Darcy transfer this step (scratch of the
-    /// parallel path).
-    #[serde(skip)]
-    face_push: Vec<(FacePush, f64)>,
-    /// Water change of the current step, m^2 (scratch).
-    dwater: Vec<f64>,
-    /// Implicit solver scratch and statistics.
-    implicit: ImplicitScratch,
+}
+
+/// What the stage books of the water's balance and energy since the pores closed.
+#[derive(Debug, Default, Clone, Copy, serde::Serialize, serde::Deserialize)]
+struct WaterLedger {
     /// Water that has left through the outside (flow and rebuild exchange), m^2.
     outflow: f64,
     /// Of which exchanged at rebuilds, m^2.
@@ -102,21 +113,30 @@ pub struct PoreStage {
     rebuild_energy: f64,
     /// Water when the pores closed, m^2.
     initial_water: f64,
-    /// Positions (ground frame) at the last rebuild.
-    reference: Vec<Vec2>,
-    steps_since_rebuild: u64,
-    inverted: bool,
-    pub rebuilds: u64,
     /// Work of the water's pressure on the faces' gap segments, J (see `end_step`): the
     /// part of the water's energy change that Eq. 3 hands to no grain, booked with the
     /// dissipation (negative: energy Eq. 3's force puts into the grains beyond what the water
     /// gave up).
     gap_work: f64,
+    /// The gap-segment power at the last step's end, W (the trapezoid's other end).
+    gap_power_last: f64,
+}
+
+/// What a step writes before it reads it.
+#[derive(Default, serde::Serialize, serde::Deserialize)]
+struct StepScratch {
+    /// Per internal face: its area contribution this step, m^2 (the parallel path's).
+    #[serde(skip)]
+    contribution: Vec<f64>,
+    /// Per internal face: its pressure force and Darcy transfer this step (the parallel
+    /// path's).
+    #[serde(skip)]
+    face_push: Vec<(FacePush, f64)>,
+    /// Water change of the current step, m^2.
+    dwater: Vec<f64>,
     /// Per particle: the share of this step's pressure force that the faces' gap segments
     /// carry in the energy gradient and Eq. 3 leaves out, N (only with the gap-work booking).
     gap_force: Vec<Vec2>,
-    /// The gap-segment power at the last step's end, W (the trapezoid's other end).
-    gap_power_last: f64,
 }
 
 impl PoreStage {
@@ -130,25 +150,14 @@ impl PoreStage {
             area_constant: Vec::new(),
             origin: Vec2::zeros(),
             watch: Vec::new(),
-            area: Vec::new(),
-            water: Vec::new(),
-            pressure: Vec::new(),
-            dwater: Vec::new(),
-            contribution: Vec::new(),
-            face_push: Vec::new(),
+            pores: PoreWater::default(),
+            scratch: StepScratch { gap_force: vec![Vec2::zeros(); p.len()], ..StepScratch::default() },
             implicit: ImplicitScratch::default(),
-            outflow: 0.0,
-            rebuild_exchange: 0.0,
-            darcy_dissipation: 0.0,
-            rebuild_energy: 0.0,
-            initial_water: 0.0,
             reference: Vec::new(),
             steps_since_rebuild: 0,
             inverted: false,
             rebuilds: 0,
-            gap_work: 0.0,
-            gap_power_last: 0.0,
-            gap_force: vec![Vec2::zeros(); p.len()],
+            ledger: WaterLedger::default(),
         };
         s.rebuild(p, 0.0);
         s
@@ -167,59 +176,59 @@ impl PoreStage {
     }
     /// Pore areas A, m^2.
     pub fn area(&self) -> &[f64] {
-        &self.area
+        &self.pores.area
     }
     /// Pore water W, m^2.
     pub fn water(&self) -> &[f64] {
-        &self.water
+        &self.pores.water
     }
     /// Excess pore pressures U, N/m.
     pub fn pressure(&self) -> &[f64] {
-        &self.pressure
+        &self.pores.pressure
     }
     /// Total water in the pores, m^2.
     pub fn total_water(&self) -> f64 {
-        self.water.iter().sum()
+        self.pores.water.iter().sum()
     }
     /// Water that has left to the outside so far, m^2 (negative: came in), by flow and by
     /// rebuilds.
     pub fn outflow(&self) -> f64 {
-        self.outflow
+        self.ledger.outflow
     }
     /// Water balance residual: (water now + outflow - water at the start) / water at the start.
     /// Round-off only, by construction; a run reports it as its water-balance error.
     pub fn water_balance_residual(&self) -> f64 {
-        (self.total_water() + self.outflow - self.initial_water) / self.initial_water
+        (self.total_water() + self.ledger.outflow - self.ledger.initial_water) / self.ledger.initial_water
     }
 
     /// The part of [`Self::outflow`] exchanged at rebuilds of an open scene, m^2.
     pub fn rebuild_exchange(&self) -> f64 {
-        self.rebuild_exchange
+        self.ledger.rebuild_exchange
     }
 
     /// Sets the water of every pore, m^2.
     pub fn set_water(&mut self, water: &[f64]) -> Result<()> {
-        if water.len() != self.water.len() {
-            return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.water.len(), water.len())));
+        if water.len() != self.pores.water.len() {
+            return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.pores.water.len(), water.len())));
         }
         if let Some(k) = water.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
             return Err(crate::Error::InvalidArgument(format!("pore {k}: water must be a positive area in m^2, got {}", water[k])));
         }
-        self.water.copy_from_slice(water);
+        self.pores.water.copy_from_slice(water);
         let _ = self.update_pressure();
         Ok(())
     }
 
     /// Sets the excess pressure of every pore (N/m) by setting its water.
     pub fn set_pressure(&mut self, pressure: &[f64]) -> Result<()> {
-        if pressure.len() != self.water.len() {
-            return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.water.len(), pressure.len())));
+        if pressure.len() != self.pores.water.len() {
+            return Err(crate::Error::InvalidArgument(format!("{} pores, got {} values", self.pores.water.len(), pressure.len())));
         }
         let ew = self.settings.bulk_modulus;
         if let Some(k) = pressure.iter().position(|u| !(u.is_finite() && *u < ew)) {
             return Err(crate::Error::InvalidArgument(format!("pore {k}: pressure must be finite and below E_w = {ew} N/m, got {}", pressure[k])));
         }
-        for ((w, a), u) in self.water.iter_mut().zip(&self.area).zip(pressure) {
+        for ((w, a), u) in self.pores.water.iter_mut().zip(&self.pores.area).zip(pressure) {
             *w = a / (1.0 - u / ew);
         }
         let _ = self.update_pressure();
@@ -235,9 +244,9 @@ impl PoreStage {
     /// [`Self::update_pressure`], in parallel pieces on a large network with `threads` > 1.
     fn update_pressure_on(&mut self, threads: usize) -> bool {
         let ew = self.settings.bulk_modulus;
-        let n = self.pressure.len();
+        let n = self.pores.pressure.len();
         crate::par::for_each(
-            (&mut self.pressure[..], &self.water[..], &self.area[..]),
+            (&mut self.pores.pressure[..], &self.pores.water[..], &self.pores.area[..]),
             n,
             if n >= PARALLEL_PORE_ITEMS { threads } else { 1 },
             &|(pressure, water, area), n| {
@@ -255,13 +264,13 @@ impl PoreStage {
 
     /// The diagnosis when [`Self::update_pressure`] failed.
     fn pressure_error(&self, step: u64, time: f64) -> crate::Error {
-        let k = (0..self.water.len()).find(|&k| !(self.water[k] > 0.0 && self.pressure[k].is_finite())).unwrap_or(0);
+        let k = (0..self.pores.water.len()).find(|&k| !(self.pores.water[k] > 0.0 && self.pores.pressure[k].is_finite())).unwrap_or(0);
         crate::Error::BlowUp {
             step: step + 1,
             time,
             particle: self.triangles.iter().find(|t| t.pore as usize == k).map(|t| t.v[0] as usize).unwrap_or(0),
-            quantity: format!("water of pore {k} (m^2; its pressure {:e} N/m)", self.pressure[k]),
-            value: self.water[k],
+            quantity: format!("water of pore {k} (m^2; its pressure {:e} N/m)", self.pores.pressure[k]),
+            value: self.pores.water[k],
             limit: 0.0,
             hint: "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed."
                 .into(),
@@ -274,10 +283,10 @@ impl PoreStage {
     /// With `threads` > 1 on a large network the internal faces advance in parallel (each its
     /// own) and their contributions are then added in face order: the same sums as one thread.
     fn update_areas(&mut self, p: &Particles, threads: usize) {
-        self.area.copy_from_slice(&self.area_constant);
-        let (f, area, o) = (&mut self.faces, &mut self.area, self.origin);
+        self.pores.area.copy_from_slice(&self.area_constant);
+        let (f, area, o) = (&mut self.faces, &mut self.pores.area, self.origin);
         if threads > 1 && f.internal >= PARALLEL_PORE_ITEMS {
-            let contribution = &mut self.contribution;
+            let contribution = &mut self.scratch.contribution;
             contribution.resize(f.internal, 0.0); // every entry is written below
             f.advance_internal_in_parallel(p, o, contribution);
             for (c, &[l, r]) in contribution.iter().zip(&f.sides) {
@@ -327,13 +336,13 @@ impl PoreStage {
         let s = &self.settings;
         let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
         let dt_ew = dt / ew;
-        let (f, u, w, a) = (&self.faces, &self.pressure, &self.water, &self.area);
+        let (f, u, w, a) = (&self.faces, &self.pores.pressure, &self.pores.water, &self.pores.area);
         if FLOW {
-            self.dwater.clear();
-            self.dwater.resize(w.len(), 0.0);
+            self.scratch.dwater.clear();
+            self.scratch.dwater.resize(w.len(), 0.0);
         }
-        let dwater = &mut self.dwater;
-        let gap_force = &mut self.gap_force;
+        let dwater = &mut self.scratch.dwater;
+        let gap_force = &mut self.scratch.gap_force;
         if GAP {
             gap_force.iter_mut().for_each(|g| *g = Vec2::zeros());
         }
@@ -344,7 +353,7 @@ impl PoreStage {
             // thread), the two at once
             use rayon::prelude::*;
             const CHUNK: usize = 4096;
-            let out = &mut self.face_push;
+            let out = &mut self.scratch.face_push;
             out.resize(n, Default::default()); // every entry is written below
             out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
                 for (m, o) in out.iter_mut().enumerate() {
@@ -355,7 +364,7 @@ impl PoreStage {
                     *o = (f.face_push::<GAP, GRADIENT>(k, du), q);
                 }
             });
-            let out = &self.face_push;
+            let out = &self.scratch.face_push;
             rayon::join(
                 || {
                     for ((fp, _), &ends) in out.iter().zip(&f.ends) {
@@ -409,7 +418,7 @@ impl PoreStage {
             }
         }
         if FLOW {
-            self.outflow += outflow;
+            self.ledger.outflow += outflow;
             self.move_water();
         }
     }
@@ -448,40 +457,40 @@ impl PoreStage {
     /// [`OUTSIDE`]): K A_ab / E_w, the water it carries per second per unit pressure difference
     /// (Eqs. 8-10 at the current W and A).
     fn conductance(&self, a: u32, b: u32, k: f64) -> f64 {
-        darcy_transfer(1.0, k, coupling_area(&self.water, &self.area, a, b), 1.0) / self.settings.bulk_modulus
+        darcy_transfer(1.0, k, coupling_area(&self.pores.water, &self.pores.area, a, b), 1.0) / self.settings.bulk_modulus
     }
 
     /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).
     fn move_water(&mut self) {
         let half_inv_ew = 0.5 / self.settings.bulk_modulus;
         let mut dissipated = 0.0;
-        for ((w, d), u) in self.water.iter_mut().zip(&self.dwater).zip(&self.pressure) {
+        for ((w, d), u) in self.pores.water.iter_mut().zip(&self.scratch.dwater).zip(&self.pores.pressure) {
             dissipated -= u * (1.0 - u * half_inv_ew) * d;
             *w += d;
         }
-        self.darcy_dissipation += dissipated;
+        self.ledger.darcy_dissipation += dissipated;
     }
 
     /// Energy of the water, J: sum of 1/2 E_w (W - A)^2 / W.
     pub fn water_energy(&self) -> f64 {
         let ew = self.settings.bulk_modulus;
-        self.water.iter().zip(&self.area).map(|(w, a)| 0.5 * ew * (w - a) * (w - a) / w).sum()
+        self.pores.water.iter().zip(&self.pores.area).map(|(w, a)| 0.5 * ew * (w - a) * (w - a) / w).sum()
     }
 
     /// Energy dissipated by Darcy flow so far, J.
     pub fn darcy_dissipation(&self) -> f64 {
-        self.darcy_dissipation
+        self.ledger.darcy_dissipation
     }
 
     /// Work of the water on the faces' open-gap segments so far, J (see `gap_work`).
     pub fn gap_work(&self) -> f64 {
-        self.gap_work
+        self.ledger.gap_work
     }
 
     /// Energy the rebuild mapping has added to the water so far, J (booked in the energy
     /// balance as an exchange, like the water of `rebuild_exchange`).
     pub fn rebuild_energy(&self) -> f64 {
-        self.rebuild_energy
+        self.ledger.rebuild_energy
     }
 }
 
@@ -512,7 +521,7 @@ impl PoreStage {
         let moved = crate::world::moved_beyond(p, ground_displacement, &self.reference, self.settings.rebuild_displacement, threads);
         let valid = if self.inverted || self.steps_since_rebuild >= self.settings.rebuild_interval || moved {
             self.rebuild(p, ground_displacement);
-            self.water.iter().zip(&self.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
+            self.pores.water.iter().zip(&self.pores.pressure).all(|(w, u)| *w > 0.0 && u.is_finite())
         } else {
             self.update_areas(p, threads);
             self.update_pressure_on(threads)
@@ -555,9 +564,9 @@ impl PoreStage {
     /// next step's left end is the old field's: a one-step O(dt) term in the ledger.)
     pub fn end_step(&mut self, world: &World) {
         if self.settings.books_gap_work() {
-            let power: f64 = self.gap_force.iter().zip(&world.particles.velocity).map(|(g, v)| g.dot(v)).sum();
-            self.gap_work += 0.5 * world.dt * (self.gap_power_last + power);
-            self.gap_power_last = power;
+            let power: f64 = self.scratch.gap_force.iter().zip(&world.particles.velocity).map(|(g, v)| g.dot(v)).sum();
+            self.ledger.gap_work += 0.5 * world.dt * (self.ledger.gap_power_last + power);
+            self.ledger.gap_power_last = power;
         }
     }
 }
@@ -570,6 +579,6 @@ impl Ledger for PoreStage {
     /// Darcy dissipation less the energy the rebuilds added (so that the balance stays closed
     /// across a rebuild), plus the work on the gap segments that Eq. 3 gives to no grain.
     fn dissipated_energy(&self) -> f64 {
-        self.darcy_dissipation - self.rebuild_energy + self.gap_work
+        self.ledger.darcy_dissipation - self.ledger.rebuild_energy + self.ledger.gap_work
     }
 }

@@ -50,26 +50,26 @@ impl PoreStage {
         }
         // exact areas, and the constants that make the face sums equal them
         let n = self.topo.n_pores;
-        self.area = vec![0.0; n];
+        self.pores.area = vec![0.0; n];
         for t in &self.triangles {
-            self.area[t.pore as usize] += Self::triangle_void_area(p, t.v).0;
+            self.pores.area[t.pore as usize] += Self::triangle_void_area(p, t.v).0;
         }
         self.faces = Faces::build(&self.topo, p);
         self.origin = p.position.iter().sum::<Vec2>() / p.len().max(1) as f64;
-        self.area_constant = self.area.clone();
+        self.area_constant = self.pores.area.clone();
         for k in 0..self.faces.len() {
             self.faces.add_across(k, -self.faces.contribution(k, p, self.origin), &mut self.area_constant);
         }
         if self.rebuilds == 0 {
-            self.water = self.area.clone();
-            self.initial_water = self.water.iter().sum();
+            self.pores.water = self.pores.area.clone();
+            self.ledger.initial_water = self.pores.water.iter().sum();
         } else {
             self.map_water(&old_topo, p);
         }
-        self.pressure = vec![0.0; n];
+        self.pores.pressure = vec![0.0; n];
         let _ = self.update_pressure();
         if self.rebuilds > 0 {
-            self.rebuild_energy += self.water_energy() - energy_before;
+            self.ledger.rebuild_energy += self.water_energy() - energy_before;
         }
         crate::world::ground_frame_positions(p, ground_displacement, &mut self.reference);
         self.steps_since_rebuild = 0;
@@ -90,8 +90,8 @@ impl PoreStage {
     /// Maps the old pressures onto the new pores (see the module doc).
     pub(super) fn map_water(&mut self, old: &Topology, p: &Particles) {
         let ew = self.settings.bulk_modulus;
-        let old_pressure = std::mem::take(&mut self.pressure);
-        let old_water = std::mem::take(&mut self.water);
+        let old_pressure = std::mem::take(&mut self.pores.pressure);
+        let old_water = std::mem::take(&mut self.pores.water);
         let locator = Locator::new(old, p);
         let n = self.topo.n_pores;
         // area-weighted old pressure over each new pore's triangles (outside counts as U = 0)
@@ -103,21 +103,21 @@ impl PoreStage {
                 weighted[self.topo.triangle_pore[t as usize] as usize] += a * old_pressure[q as usize];
             }
         }
-        let mut water: Vec<f64> = (0..n).map(|k| self.area[k] / (1.0 - weighted[k] / self.area[k] / ew)).collect();
+        let mut water: Vec<f64> = (0..n).map(|k| self.pores.area[k] / (1.0 - weighted[k] / self.pores.area[k] / ew)).collect();
         let residual = old_water.iter().sum::<f64>() - water.iter().sum::<f64>();
         if old.is_closed() && self.topo.is_closed() {
             // Closed scene: the same water, spread in proportion to area (a uniform shift of
             // about E_w residual / total area, at the level of the sampling error).
-            let total: f64 = self.area.iter().sum();
-            for (w, a) in water.iter_mut().zip(&self.area) {
+            let total: f64 = self.pores.area.iter().sum();
+            for (w, a) in water.iter_mut().zip(&self.pores.area) {
                 *w += residual * a / total;
             }
         } else {
             // Open scene: the difference is exchanged with the outside reservoir, and booked.
-            self.outflow += residual;
-            self.rebuild_exchange += residual;
+            self.ledger.outflow += residual;
+            self.ledger.rebuild_exchange += residual;
         }
-        self.water = water;
+        self.pores.water = water;
     }
 }
 

@@ -147,7 +147,7 @@ impl PoreStage {
             if c.y < z0 || c.y >= z1 || c.x < region.x0 || c.x >= region.x1 {
                 continue;
             }
-            let w = self.area[k];
+            let w = self.pores.area[k];
             sw += w;
             sz += w * c.y;
             su += w * x[k];
@@ -168,7 +168,7 @@ impl PoreStage {
         let width = region.x1 - region.x0;
         let darcy_coefficient = 0.5 * (inflow + outflow) / width / -gradient;
         let ew = s.bulk_modulus;
-        let storage = (0..n).map(|k| self.water[k] * self.water[k] / (ew * self.area[k])).sum::<f64>() / region.area();
+        let storage = (0..n).map(|k| self.pores.water[k] * self.pores.water[k] / (ew * self.pores.area[k])).sum::<f64>() / region.area();
         Ok(Seepage {
             darcy_coefficient,
             inflow,
