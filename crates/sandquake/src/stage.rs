@@ -1,4 +1,4 @@
-//! What a stage is: a part of the energy ledger ([`Ledger`]), a force stage ([`ForceStage`]),
+//! What a stage is: a part of the energy ledger ([`Ledger`]; the scene's sums: [`Energy`]), a force stage ([`ForceStage`]),
 //! and how a step runs its stages ([`Runner`]: [`Direct`], [`Timed`], or only listed).
 
 use crate::error::Result;
@@ -24,6 +24,27 @@ pub trait Ledger {
     /// relative residual.
     fn work_turnover(&self) -> f64 {
         0.0
+    }
+}
+
+/// Energies of the scene, J (per metre of depth: the scene is 2D).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Energy {
+    /// Grains and wall particles, translation and rotation.
+    pub kinetic: f64,
+    /// Stored: contact springs, wall springs, gravity (buoyant weight), pore water.
+    pub potential: f64,
+    /// Dissipated since the start: contact dashpots, plastic flow and slip, wall dashpots,
+    /// Darcy flow (less what pore rebuilds added).
+    pub dissipated: f64,
+    /// Work done by the prescribed ground motion since the start.
+    pub work_input: f64,
+}
+
+impl Energy {
+    /// kinetic + potential + dissipated: what the work input must account for.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.potential + self.dissipated
     }
 }
 

@@ -3,28 +3,7 @@
 
 use super::Simulation;
 use crate::diagnostics;
-use crate::stage::Ledger;
-
-/// Energies of the scene, J (per metre of depth: the scene is 2D).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Energy {
-    /// Grains and wall particles, translation and rotation.
-    pub kinetic: f64,
-    /// Stored: contact springs, wall springs, gravity (buoyant weight), pore water.
-    pub potential: f64,
-    /// Dissipated since the start: contact dashpots, plastic flow and slip, wall dashpots,
-    /// Darcy flow (less what pore rebuilds added).
-    pub dissipated: f64,
-    /// Work done by the prescribed ground motion since the start.
-    pub work_input: f64,
-}
-
-impl Energy {
-    /// kinetic + potential + dissipated: what the work input must account for.
-    pub fn total(&self) -> f64 {
-        self.kinetic + self.potential + self.dissipated
-    }
-}
+use crate::stage::{Energy, Ledger};
 
 impl Simulation {
     /// The stages that keep a ledger, in step order.

@@ -6,7 +6,7 @@ pub mod prepare;
 pub mod sample;
 pub mod saved;
 
-pub use ledger::Energy;
+pub use crate::stage::Energy;
 
 use crate::contact::ContactView;
 use crate::diagnostics;
