@@ -5,7 +5,8 @@
 # Usage: scripts/ab_speed.sh OLD_BINARY NEW_BINARY [OLD_ROOT] [ROUNDS]
 #   OLD_ROOT: the old build's tree, whose cases/paper the old binary runs (default: this tree);
 #   ROUNDS: A B pairs per measurement (default 3).
-# Prints one line per run (build, what, rate or wall time) and the medians; needs h5py.
+# Prints one line per run (build, what, rate or wall time) and the medians; needs h5py (in
+# $PYTHON, default python3; the test command's .venv has it).
 # Run nothing else on the machine meanwhile (2 cores: a second job halves the numbers).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,6 +14,8 @@ old=$1
 new=$2
 old_root=${3:-.}
 rounds=${4:-3}
+py=${PYTHON:-python3}
+only=${ONLY:-bench239 bench20000 case1 case2}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -21,11 +24,11 @@ bench() { # binary particles steps -> particle-steps/s
 }
 case_wall() { # binary root case -> wall s
   "$1" run "$2/cases/paper/$3.toml" -q --threads 1 -o "$work/$3.h5" >/dev/null 2>&1
-  python3 -c 'import h5py,sys; print(h5py.File(sys.argv[1])["/"].attrs["wall_time_s"])' "$work/$3.h5"
+  "$py" -c 'import h5py,sys; print(h5py.File(sys.argv[1])["/"].attrs["wall_time_s"])' "$work/$3.h5"
 }
 
 declare -A results
-for what in bench239 bench20000 case1 case2; do
+for what in $only; do
   for r in $(seq "$rounds"); do
     for build in old new; do
       bin=$old; root=$old_root
@@ -41,7 +44,7 @@ for what in bench239 bench20000 case1 case2; do
   done
 done
 echo "medians (bench: particle-steps/s, higher is faster; cases: wall s, lower is faster):"
-for what in bench239 bench20000 case1 case2; do
+for what in $only; do
   python3 - "$what" ${results[old-$what]} -- ${results[new-$what]} <<'EOF'
 import statistics, sys
 what = sys.argv[1]

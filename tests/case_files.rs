@@ -297,3 +297,39 @@ fn a_missing_motion_record_is_refused_before_the_packing_is_settled() {
     assert!(!dir.join(".sandquake-cache").exists(), "the packing was settled before the motion was read");
     assert!(!dir.join("out.h5").exists());
 }
+
+/// `--set` on the shipped cases: a key set as if the file said so, the step switched either
+/// way, and an error at the setting naming it (not a line of the file).
+#[test]
+fn an_override_sets_a_key_switches_the_step_and_an_error_names_it() {
+    use sandquake::case::{Case, Override, StepSize};
+    let set = |s: &str| Override::parse(s).unwrap();
+    let dir = cases_dir();
+    let auto = Case::from_path_with(&dir.join("paper/case2.toml"), &[set("simulation.dt=auto")]).unwrap();
+    assert!(matches!(auto.checked.step, StepSize::Auto { safety } if safety == 0.5), "{:?}", auto.checked.step);
+    let fixed = Case::from_path_with(&dir.join("stress/real_sand_dry.toml"), &[set("simulation.dt=5e-7")]).unwrap();
+    assert_eq!(fixed.checked.step.fixed(), Some(5e-7));
+    let shaken = Case::from_path_with(&dir.join("paper/case2.toml"), &[set("motion.amplitude=3.0"), set("output.layers=2")]).unwrap();
+    assert!(matches!(shaken.file.motion, sandquake::case::MotionSection::Sine(ref s) if s.amplitude == 3.0));
+    assert_eq!(shaken.file.output.layers, 2);
+    assert_eq!(shaken.overrides.len(), 2);
+    match Case::from_path_with(&dir.join("paper/case2.toml"), &[set("motion.amplitude=-3")]) {
+        Err(sandquake::Error::Case { file, key, location, message }) => {
+            assert_eq!(file, "--set motion.amplitude=-3");
+            assert_eq!(key, "motion.amplitude");
+            assert_eq!(location, None);
+            assert!(message.contains(">= 0"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // an error elsewhere keeps the file's own line, though a setting added a line above it
+    let text = std::fs::read_to_string(dir.join("paper/case2.toml")).unwrap().replace("frequency = 50.0", "frequency = -50.0");
+    let line = text.lines().position(|l| l.starts_with("frequency")).unwrap() + 1;
+    match Case::from_toml_with(&text, "case2.toml", &dir.join("paper"), &[set("simulation.allow_unstable=false"), set("motion.start=0.0")]) {
+        Err(sandquake::Error::Case { file, key, location, .. }) => {
+            assert_eq!((file.as_str(), key.as_str()), ("case2.toml", "motion.frequency"));
+            assert_eq!(location.map(|l| l.line), Some(line), "the file's line of the key");
+        }
+        other => panic!("{other:?}"),
+    }
+}

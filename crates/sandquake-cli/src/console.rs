@@ -9,24 +9,34 @@ use std::time::Instant;
 /// The console's [`Observer`].
 pub struct Console {
     quiet: bool,
+    /// Show the packing's settling and nothing else (`check`, whose report has the rest).
+    settling_only: bool,
     bar: Option<ProgressBar>,
     last_settle_line: Instant,
 }
 
 impl Console {
     pub fn new(quiet: bool) -> Self {
-        Self { quiet, bar: None, last_settle_line: Instant::now() }
+        Self { quiet, settling_only: false, bar: None, last_settle_line: Instant::now() }
+    }
+
+    /// What `check` shows while it prepares: a packing's settling, which may take minutes.
+    pub fn settling_only() -> Self {
+        Self { quiet: false, settling_only: true, bar: None, last_settle_line: Instant::now() }
     }
 }
 
 impl Observer for Console {
     fn note(&mut self, line: &str) {
-        if !self.quiet {
+        if !self.quiet && !self.settling_only {
             eprintln!("{line}");
         }
     }
 
     fn warning(&mut self, line: &str) {
+        if self.settling_only {
+            return;
+        }
         match &self.bar {
             Some(bar) => bar.suspend(|| eprintln!("warning: {line}")),
             None => eprintln!("warning: {line}"),

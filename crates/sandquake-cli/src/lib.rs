@@ -34,8 +34,8 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     }
     let mut o = String::new();
     let case = Case::from_path_with(path, overrides)?;
-    // the report lists the warnings itself
-    let sandquake_run::Prepared { case, simulation: sim, settled_now, .. } = sandquake_run::prepare(case, 1, &mut sandquake_run::Silent)?;
+    // the report lists the warnings itself; the settling (minutes for a large packing) shows
+    let sandquake_run::Prepared { case, simulation: sim, settled_now, .. } = sandquake_run::prepare(case, 1, &mut console::Console::settling_only())?;
     let info = sim.info();
     let f = &case.file;
     let _ = writeln!(o, "case {}: ok", path.display());

@@ -141,10 +141,11 @@ fn read_latest(file: &hdf5::File) -> std::result::Result<Stored, Vec<String>> {
 /// `e`, from opening `path`, as the core's I/O error; a refused lock (another process has the
 /// file) as `locked`, which says who may hold it and what to do.
 pub(crate) fn open_error(path: &Path, e: hdf5::Error, locked: &str, for_writing: bool) -> Error {
-    if locked_by_another(path, for_writing) {
-        Error::Input { path: path.display().to_string(), message: locked.into() }
-    } else {
-        read_err(path, e)
+    match (locked_by_another(path, for_writing), for_writing) {
+        (true, false) => Error::Input { path: path.display().to_string(), message: locked.into() },
+        (true, true) => Error::Output { path: path.display().to_string(), message: locked.into() },
+        (false, false) => read_err(path, e),
+        (false, true) => write_err(path, e),
     }
 }
 

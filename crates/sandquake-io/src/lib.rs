@@ -22,12 +22,14 @@ static ON_IDLE: std::sync::OnceLock<fn()> = std::sync::OnceLock::new();
 pub struct Writing(());
 
 impl Writing {
-    /// Marks a write in progress until the guard is dropped; refused once the process is
-    /// closing (no write starts that would be cut off).
+    /// Marks a write in progress until the guard is dropped. Once the process is closing, a
+    /// write that would start from none in progress is refused (it would be cut off); one inside
+    /// a write in progress (a checkpoint's slot inside its whole write) goes on, so what was
+    /// begun is finished.
     pub fn start() -> sandquake::Result<Self> {
-        WRITES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let before = WRITES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         let w = Writing(());
-        if CLOSING.load(std::sync::atomic::Ordering::SeqCst) {
+        if before == 0 && CLOSING.load(std::sync::atomic::Ordering::SeqCst) {
             drop(w);
             return Err(sandquake::Error::Output { path: "(output)".into(), message: "not written: the process is closing after a second interrupt".into() });
         }
@@ -85,11 +87,11 @@ pub(crate) fn beside(path: &std::path::Path) -> sandquake::Result<tempfile::Name
     let prefix = format!(".{name}.");
     let mut b = tempfile::Builder::new();
     b.prefix(&prefix).suffix(".tmp");
-    // the mode a file written in place would have (tempfile's own is 0600)
+    // the mode a file created in place gets (0666 less the umask; tempfile's own is 0600)
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        b.permissions(std::fs::Permissions::from_mode(0o644));
+        b.permissions(std::fs::Permissions::from_mode(0o666));
     }
     b.tempfile_in(dir).map_err(|e| sandquake::Error::Output { path: path.display().to_string(), message: format!("cannot create a file beside it: {e}") })
 }
@@ -118,4 +120,36 @@ pub(crate) fn locked_by_another(path: &std::path::Path, exclusive: bool) -> bool
     let Ok(f) = std::fs::File::open(path) else { return false };
     let r = if exclusive { f.try_lock() } else { f.try_lock_shared() };
     matches!(r, Err(std::fs::TryLockError::WouldBlock))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    static IDLE: AtomicBool = AtomicBool::new(false);
+
+    fn mark_idle() {
+        IDLE.store(true, Ordering::SeqCst);
+    }
+
+    /// The only test of this binary: the gate is process-wide.
+    #[test]
+    fn closing_finishes_the_write_in_progress_with_its_inner_parts_then_refuses_new_ones() {
+        let whole = Writing::start().unwrap();
+        close_after_writes(mark_idle);
+        assert!(!IDLE.load(Ordering::SeqCst), "a write is in progress: not idle yet");
+        // a part of the write in progress (a checkpoint's slot inside its whole write) goes on
+        let part = Writing::start().expect("a write inside the one in progress is not refused");
+        drop(part);
+        assert!(!IDLE.load(Ordering::SeqCst), "the whole write is still in progress");
+        drop(whole);
+        assert!(IDLE.load(Ordering::SeqCst), "the last write out calls on_idle");
+        // a write that would start from none in progress is refused, by an output error
+        match Writing::start() {
+            Err(sandquake::Error::Output { message, .. }) => assert!(message.contains("closing"), "{message}"),
+            Err(e) => panic!("{e:?}"),
+            Ok(_) => panic!("a new write after closing must be refused"),
+        }
+    }
 }

@@ -102,7 +102,8 @@ fn parse_overrides(overrides: &[(String, String)]) -> PyResult<Vec<Override>> {
 fn warn_all(py: Python<'_>, lines: &[String]) -> PyResult<()> {
     for line in lines {
         let msg = std::ffi::CString::new(line.replace('\0', " ")).unwrap_or_default();
-        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+        // attributed to the caller of the package's function (the wrapper is one level down)
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 2)?;
     }
     Ok(())
 }
@@ -304,6 +305,12 @@ impl Simulation {
     fn roles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         let k: Vec<u8> = self.inner.info().roles.iter().map(|&r| r as u8).collect();
         frozen(PyArray1::from_vec(py, k))
+    }
+    /// The old name of `roles` (deprecated: it held roles, not the core's particle kinds).
+    #[getter]
+    fn kinds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<u8>>> {
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyDeprecationWarning>(), c"Simulation.kinds is Simulation.roles now", 1)?;
+        Ok(self.roles(py))
     }
     /// Forces of the last step, (N, 2) N.
     #[getter]
@@ -509,32 +516,60 @@ impl Simulation {
 /// KeyboardInterrupt is raised.
 fn interruptible(
     py: Python<'_>,
-    work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>, &mut sandquake_run::Warnings) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static,
+    work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>, &mut SharedWarnings) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static,
 ) -> PyResult<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    let run = std::thread::spawn(move || {
-        let mut warnings = sandquake_run::Warnings::default();
-        let r = work(flag, &mut warnings);
-        (r, warnings.0)
-    });
+    let warnings = SharedWarnings::default();
+    let mut observer = warnings.clone();
+    let run = std::thread::spawn(move || work(flag, &mut observer));
+    // a Ctrl-C, or a warning turned into an error (`-W error`), stops the run between two
+    // output intervals; the run's own error comes second
     let mut interrupt = None;
-    while !run.is_finished() {
+    let stop_with = |e: PyErr, interrupt: &mut Option<PyErr>| {
+        stop.store(true, Ordering::SeqCst);
+        interrupt.get_or_insert(e);
+    };
+    loop {
+        let finished = run.is_finished();
+        // the warnings as they come, not when the run ends
+        if let Err(e) = warn_all(py, &warnings.take()) {
+            stop_with(e, &mut interrupt);
+        }
+        if finished {
+            break;
+        }
         py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
         if interrupt.is_none() {
             if let Err(e) = py.check_signals() {
-                stop.store(true, Ordering::SeqCst);
-                interrupt = Some(e);
+                stop_with(e, &mut interrupt);
             }
         }
     }
-    let (result, warnings) = run.join().map_err(|_| PyRuntimeError::new_err("the run's thread panicked"))?;
-    warn_all(py, &warnings)?;
+    let result = run.join().map_err(|_| PyRuntimeError::new_err("the run's thread panicked"))?;
     match (interrupt, result) {
         (Some(e), _) => Err(e),
         (None, r) => r.map(|_| ()).map_err(to_py),
+    }
+}
+
+/// The warnings of a run on another thread, taken by the Python thread as they come.
+#[derive(Clone, Default)]
+struct SharedWarnings(std::sync::Arc<std::sync::Mutex<Vec<String>>>);
+
+impl SharedWarnings {
+    fn take(&self) -> Vec<String> {
+        self.0.lock().map(|mut w| std::mem::take(&mut *w)).unwrap_or_default()
+    }
+}
+
+impl sandquake_run::Observer for SharedWarnings {
+    fn warning(&mut self, line: &str) {
+        if let Ok(mut w) = self.0.lock() {
+            w.push(line.to_string());
+        }
     }
 }
 

@@ -219,7 +219,8 @@ pub fn convergence(path: &Path, knobs: &Knobs) -> Result<(Vec<Row>, String)> {
     // buoyant weight when saturated, or into equilibrium under the case's law with a `[start]`
     // section) at the case's own dt, so that the errors measure the shaking run only, not the
     // divergence of the relaxation run at different steps.
-    let crate::Prepared { case, start: packing, .. } = crate::prepare(Case::from_path(path)?, 1, &mut crate::Silent)?;
+    let case = Case::from_path(path)?;
+    let packing = crate::prepare::start(&case, 1, &mut crate::Silent)?.start;
     let until = knobs.until.unwrap_or(case.file.simulation.duration);
     let base_dt = case.dt_fixed().ok_or_else(|| Error::InvalidArgument("convergence needs a case with a fixed dt".into()))?;
     let mut variants = Vec::new();

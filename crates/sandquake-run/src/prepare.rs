@@ -22,16 +22,22 @@ pub struct Prepared {
     pub simulation: Simulation,
 }
 
+/// A case's settled packing and the start its preparation phase made (the first half of
+/// [`prepare`]: what a study of variants with time steps of their own starts from).
+pub struct Started {
+    pub packing: PackingState,
+    /// Whether the packing was settled now (not found in its cache).
+    pub settled_now: bool,
+    pub start: Start<'static>,
+    /// The case's scene spec, at the case's own settings.
+    pub spec: SceneSpec,
+}
+
 /// Prepares `case` on `threads` threads, reporting its steps to `observer`. The scene's inputs
 /// (a motion record) are read and checked before the packing is settled.
 pub fn prepare(case: Case, threads: usize, observer: &mut dyn Observer) -> Result<Prepared> {
-    observer.note(&format!("packing {} ({})", case.packing.packing.name, case.packing_path.display()));
-    let spec = SceneSpec::from_case(&case)?;
-    let (packing, built) = sandquake_io::load_or_settle(&case, threads, |t, rms| observer.settling(t, rms))?;
-    if built {
-        observer.note("  settled and cached");
-    }
-    let (start, simulation) = started(&packing, spec, threads)?;
+    let Started { packing, settled_now, start, spec } = start(&case, threads, observer)?;
+    let simulation = Simulation::new(&start, spec, threads)?;
     let info = simulation.info();
     if info.relaxed_for > 0.0 {
         observer.note(&format!("  relaxed {:.4} s before t = 0 (no shaking)", info.relaxed_for));
@@ -40,7 +46,20 @@ pub fn prepare(case: Case, threads: usize, observer: &mut dyn Observer) -> Resul
     for w in &info.warnings {
         observer.warning(w);
     }
-    Ok(Prepared { case, packing, settled_now: built, start, simulation })
+    Ok(Prepared { case, packing, settled_now, start, simulation })
+}
+
+/// The first half of [`prepare`]: the packing loaded (or settled and cached) and the start at
+/// t = 0 (relaxed, when the case says so), without the simulation at the case's own dt.
+pub fn start(case: &Case, threads: usize, observer: &mut dyn Observer) -> Result<Started> {
+    observer.note(&format!("packing {} ({})", case.packing.packing.name, case.packing_path.display()));
+    let spec = SceneSpec::from_case(case)?;
+    let (packing, settled_now) = sandquake_io::load_or_settle(case, threads, |t, rms| observer.settling(t, rms))?;
+    if settled_now {
+        observer.note("  settled and cached");
+    }
+    let start = Start::prepare(&packing, &spec, threads)?.into_owned();
+    Ok(Started { packing, settled_now, start, spec })
 }
 
 /// The start and the simulation of `case` from its settled `packing` (the second half of

@@ -66,7 +66,7 @@ impl Case {
     /// overridden key names the override.
     pub fn from_toml_with(text: &str, name: &str, base_dir: &Path, overrides: &[Override]) -> Result<Case> {
         let edited = overrides::Edited::apply(text, overrides)?;
-        let mut case = Case::read(&edited.text, name, base_dir).map_err(|e| edited.locate(e))?;
+        let mut case = Case::read(&edited.text, name, base_dir).map_err(|e| edited.locate_in(e, Some(name)))?;
         case.overrides = overrides.to_vec();
         Ok(case)
     }

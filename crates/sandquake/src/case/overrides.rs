@@ -42,8 +42,18 @@ impl Override {
         if value.contains('\n') {
             return Err(Self::refused(&name, "a value must be on one line"));
         }
-        let value =
-            if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() { value.to_string() } else { toml::Value::String(value.to_string()).to_string() };
+        let doc = format!("v = {value}");
+        let value = match DeTable::parse(&doc) {
+            Ok(t) => {
+                // one value and nothing after it (a comment would be carried into the file)
+                let end = t.get_ref().iter().next().map_or(doc.len(), |(_, v)| v.span().end);
+                if !doc[end..].trim().is_empty() {
+                    return Err(Self::refused(&name, "a value is one TOML value, with nothing after it (no comment)"));
+                }
+                value.to_string()
+            }
+            Err(_) => toml::Value::String(value.to_string()).to_string(),
+        };
         Ok(Self { key: key.to_string(), value })
     }
 
@@ -83,8 +93,14 @@ impl Edited {
     /// An error about the edited text as one about the file and its overrides: at an overridden
     /// key (or inside it) it names the override; elsewhere it gets the file's line.
     pub fn locate(&self, e: Error) -> Error {
+        self.locate_in(e, None)
+    }
+
+    /// [`Self::locate`] for the errors of the file named `name` only (an error in a file it
+    /// names, a packing file, is left as it is).
+    pub fn locate_in(&self, e: Error, name: Option<&str>) -> Error {
         match e {
-            Error::Case { file, key, location, message } => {
+            Error::Case { file, key, location, message } if name.is_none_or(|n| n == file) => {
                 if let Some(o) = self.overrides.iter().rev().find(|o| key == o.key || key.starts_with(&format!("{}.", o.key))) {
                     return Error::Case { file: o.name(), key, location: None, message };
                 }
@@ -304,6 +320,7 @@ mod tests {
     fn a_bare_word_is_a_string_and_a_malformed_setting_is_refused_by_name() {
         assert_eq!(Override::parse("motion.type=sine").unwrap().value, "\"sine\"");
         assert_eq!(Override::parse("motion.amplitude = 3.0").unwrap().value, "3.0");
+        assert!(Override::parse("motion.amplitude=3.0 # a note").is_err());
         for bad in ["motion.amplitude", "=3", "motion..x=1", "a b=1"] {
             match Override::parse(bad) {
                 Err(Error::Case { file, .. }) => assert!(file.starts_with("--set "), "{file}"),

@@ -69,13 +69,15 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<Checked> {
             if dt > s.duration {
                 return Err(c.err("simulation.dt", format!("{dt} s is longer than simulation.duration")));
             }
-            c.forbidden("simulation.dt_safety", &s.dt_safety, "with a fixed dt (it is the fraction of the limit dt = \"auto\" takes)")?;
+            if let Some(safety) = s.dt_safety {
+                // kept so that `--set simulation.dt=...` works on an automatic case; unused here
+                c.range("simulation.dt_safety", safety, 1e-3, 1.0, "a fraction of the critical step")?;
+            }
             StepSize::Fixed { dt, allow_unstable: s.allow_unstable, reason: s.dt_reason.clone() }
         }
         TimeStep::Auto => {
             let safety = s.dt_safety.unwrap_or(0.5);
             c.range("simulation.dt_safety", safety, 1e-3, 1.0, "a fraction of the critical step")?;
-            c.forbidden("simulation.dt_reason", &s.dt_reason, "with dt = \"auto\" (it stays below the advisory limit)")?;
             StepSize::Auto { safety }
         }
     };

@@ -25,10 +25,12 @@ pub(super) struct Tiles {
 }
 
 impl Tiles {
+    #[inline]
     pub(super) fn len(&self) -> usize {
         self.pair_start.len().saturating_sub(1)
     }
 
+    #[inline]
     pub(super) fn pairs_of(&self, u: usize) -> std::ops::Range<usize> {
         self.pair_start[u]..self.pair_start[u + 1]
     }
@@ -102,6 +104,7 @@ pub(super) struct TileSlices<'a, H> {
 
 impl<H> TileSlices<'_, H> {
     /// The first particle of these slices.
+    #[inline]
     pub(super) fn first_particle(&self) -> usize {
         self.first_tile * TILE
     }
