@@ -49,14 +49,14 @@ class Simulation(metaclass=_SimulationType):
         raise TypeError("make a Simulation with Simulation.from_case, from_toml, from_arrays or load")
 
     @staticmethod
-    def from_case(path: PathLike, *, threads: int = 1, overrides: Optional[Mapping[str, Any]] = None) -> "_native.Simulation":
+    def from_case(path: PathLike, threads: int = 1, *, overrides: Optional[Mapping[str, Any]] = None) -> "_native.Simulation":
         """The simulation of the case file `path`, with `overrides` applied; prepared (its
         packing settled, or read from the cache beside the case, and relaxed) on `threads`
         threads (0: all cores; the results do not depend on it)."""
         return _native.Simulation.from_case(path, threads, _toml.overrides(overrides))
 
     @staticmethod
-    def from_toml(text: str, base_dir: PathLike = ".", *, threads: int = 1, overrides: Optional[Mapping[str, Any]] = None) -> "_native.Simulation":
+    def from_toml(text: str, base_dir: PathLike = ".", threads: int = 1, *, overrides: Optional[Mapping[str, Any]] = None) -> "_native.Simulation":
         """The simulation of case text `text`, its relative paths (packing, motion record) taken
         from `base_dir`, with `overrides` applied; prepared on `threads` threads."""
         return _native.Simulation.from_toml(text, base_dir, threads, _toml.overrides(overrides))
@@ -68,8 +68,8 @@ class Simulation(metaclass=_SimulationType):
         roles,
         case_toml: str,
         base_dir: PathLike = ".",
-        *,
         threads: int = 1,
+        *,
         overrides: Optional[Mapping[str, Any]] = None,
     ) -> "_native.Simulation":
         """A simulation of particles given as arrays: positions (N, 2) m, radii (N,) m, roles
