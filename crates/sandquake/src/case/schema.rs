@@ -64,7 +64,7 @@ pub struct SimulationSection {
     /// Time step: seconds, or "auto" (the binding stability limit times `dt_safety`).
     pub dt: TimeStep,
     /// Fraction of the binding stability limit used when `dt = "auto"` (0.5 when not given;
-    /// refused with a fixed dt).
+    /// unused with a fixed dt).
     #[serde(default)]
     pub dt_safety: Option<f64>,
     /// Run even when a fixed `dt` exceeds a stability limit (a warning instead of a refusal).
