@@ -111,10 +111,10 @@ fn warn_all(py: Python<'_>, lines: &[String]) -> PyResult<()> {
 /// A case prepared by the one preparation path ([`sandquake_run::prepare`]), with the warnings
 /// it raised.
 fn prepared(case: Case, threads: usize) -> sandquake::Result<(Simulation, Vec<String>)> {
-    let mut warnings = sandquake_run::Warnings::default();
+    let warnings = sandquake_run::Warnings::default();
     let duration = case.file.simulation.duration;
-    let p = sandquake_run::prepare(case, threads, &mut warnings)?;
-    Ok((Simulation { inner: p.simulation, duration }, warnings.0))
+    let p = sandquake_run::prepare(case, threads, &mut warnings.clone())?;
+    Ok((Simulation { inner: p.simulation, duration }, warnings.take()))
 }
 
 /// A running scene.
@@ -516,13 +516,13 @@ impl Simulation {
 /// KeyboardInterrupt is raised.
 fn interruptible(
     py: Python<'_>,
-    work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>, &mut SharedWarnings) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static,
+    work: impl FnOnce(std::sync::Arc<std::sync::atomic::AtomicBool>, &mut sandquake_run::Warnings) -> sandquake::Result<sandquake_run::RunReport> + Send + 'static,
 ) -> PyResult<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    let warnings = SharedWarnings::default();
+    let warnings = sandquake_run::Warnings::default();
     let mut observer = warnings.clone();
     let run = std::thread::spawn(move || work(flag, &mut observer));
     // a Ctrl-C, or a warning turned into an error (`-W error`), stops the run between two
@@ -552,24 +552,6 @@ fn interruptible(
     match (interrupt, result) {
         (Some(e), _) => Err(e),
         (None, r) => r.map(|_| ()).map_err(to_py),
-    }
-}
-
-/// The warnings of a run on another thread, taken by the Python thread as they come.
-#[derive(Clone, Default)]
-struct SharedWarnings(std::sync::Arc<std::sync::Mutex<Vec<String>>>);
-
-impl SharedWarnings {
-    fn take(&self) -> Vec<String> {
-        self.0.lock().map(|mut w| std::mem::take(&mut *w)).unwrap_or_default()
-    }
-}
-
-impl sandquake_run::Observer for SharedWarnings {
-    fn warning(&mut self, line: &str) {
-        if let Ok(mut w) = self.0.lock() {
-            w.push(line.to_string());
-        }
     }
 }
 

@@ -32,13 +32,23 @@ pub struct Silent;
 
 impl Observer for Silent {}
 
-/// Keeps the warnings (for a caller that shows them after the run: Python's `warnings.warn`),
-/// shows nothing else.
+/// Keeps the warnings for the caller to show (Python's `warnings.warn`), shows nothing else.
+/// Its clones share one list, so a thread that waits for a run on another can take them as
+/// they come ([`Self::take`]).
 #[derive(Debug, Default, Clone)]
-pub struct Warnings(pub Vec<String>);
+pub struct Warnings(std::sync::Arc<std::sync::Mutex<Vec<String>>>);
+
+impl Warnings {
+    /// The warnings kept since the last take, in order.
+    pub fn take(&self) -> Vec<String> {
+        self.0.lock().map(|mut w| std::mem::take(&mut *w)).unwrap_or_default()
+    }
+}
 
 impl Observer for Warnings {
     fn warning(&mut self, line: &str) {
-        self.0.push(line.to_string());
+        if let Ok(mut w) = self.0.lock() {
+            w.push(line.to_string());
+        }
     }
 }

@@ -66,7 +66,7 @@ impl Case {
     /// overridden key names the override.
     pub fn from_toml_with(text: &str, name: &str, base_dir: &Path, overrides: &[Override]) -> Result<Case> {
         let edited = overrides::Edited::apply(text, overrides)?;
-        let mut case = Case::read(&edited.text, name, base_dir).map_err(|e| edited.locate_in(e, Some(name)))?;
+        let mut case = Case::read(&edited.text, name, base_dir).map_err(|e| edited.locate(e, name))?;
         case.overrides = overrides.to_vec();
         Ok(case)
     }
@@ -106,7 +106,7 @@ pub fn parse_case_file(text: &str, name: &str) -> Result<Parsed> {
 /// [`parse_case_file`] with `overrides` applied to the text first.
 pub fn parse_case_file_with(text: &str, name: &str, overrides: &[Override]) -> Result<Parsed> {
     let edited = overrides::Edited::apply(text, overrides)?;
-    parse_case_file(&edited.text, name).map_err(|e| edited.locate(e))
+    parse_case_file(&edited.text, name).map_err(|e| edited.locate(e, name))
 }
 
 fn parse_case_in(text: &str, name: &str, doc: &Document<'_>) -> Result<Parsed> {

@@ -90,17 +90,13 @@ impl Edited {
         Ok(e)
     }
 
-    /// An error about the edited text as one about the file and its overrides: at an overridden
-    /// key (or inside it) it names the override; elsewhere it gets the file's line.
-    pub fn locate(&self, e: Error) -> Error {
-        self.locate_in(e, None)
-    }
-
-    /// [`Self::locate`] for the errors of the file named `name` only (an error in a file it
-    /// names, a packing file, is left as it is).
-    pub fn locate_in(&self, e: Error, name: Option<&str>) -> Error {
+    /// An error about the edited text of the file named `name` as one about the file and its
+    /// overrides: at an overridden key (or inside it) it names the override; elsewhere it gets
+    /// the file's line. An error in another file (a packing file the case names) is left as it
+    /// is.
+    pub fn locate(&self, e: Error, name: &str) -> Error {
         match e {
-            Error::Case { file, key, location, message } if name.is_none_or(|n| n == file) => {
+            Error::Case { file, key, location, message } if file == name => {
                 if let Some(o) = self.overrides.iter().rev().find(|o| key == o.key || key.starts_with(&format!("{}.", o.key))) {
                     return Error::Case { file: o.name(), key, location: None, message };
                 }
@@ -286,12 +282,15 @@ mod tests {
     #[test]
     fn an_error_at_an_override_names_it_and_one_elsewhere_keeps_the_file_line() {
         let e = set(CASE, &["root_key=1", "motion.amplitude=-1"]);
-        let at_override = e.locate(Error::Case {
-            file: "f.toml".into(),
-            key: "motion.amplitude".into(),
-            location: Some(crate::error::Location { line: 5, column: 1 }),
-            message: "must be positive".into(),
-        });
+        let at_override = e.locate(
+            Error::Case {
+                file: "f.toml".into(),
+                key: "motion.amplitude".into(),
+                location: Some(crate::error::Location { line: 5, column: 1 }),
+                message: "must be positive".into(),
+            },
+            "f.toml",
+        );
         match at_override {
             Error::Case { file, location, .. } => {
                 assert_eq!(file, "--set motion.amplitude=-1");
@@ -302,12 +301,10 @@ mod tests {
         // "type" is line 3 of the file, line 4 of the edited text (root_key added on top)
         let line = e.text.lines().position(|l| l.starts_with("type")).unwrap() + 1;
         assert_eq!(line, 4);
-        match e.locate(Error::Case {
-            file: "f.toml".into(),
-            key: "motion.type".into(),
-            location: Some(crate::error::Location { line, column: 1 }),
-            message: "x".into(),
-        }) {
+        match e.locate(
+            Error::Case { file: "f.toml".into(), key: "motion.type".into(), location: Some(crate::error::Location { line, column: 1 }), message: "x".into() },
+            "f.toml",
+        ) {
             Error::Case { file, location, .. } => {
                 assert_eq!(file, "f.toml");
                 assert_eq!(location.map(|l| l.line), Some(3));

@@ -88,16 +88,6 @@ pub enum TimeStep {
     Fixed(f64),
 }
 
-impl TimeStep {
-    /// The fixed step, s (None for "auto").
-    pub fn fixed(self) -> Option<f64> {
-        match self {
-            TimeStep::Auto => None,
-            TimeStep::Fixed(dt) => Some(dt),
-        }
-    }
-}
-
 impl<'de> Deserialize<'de> for TimeStep {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct V;
