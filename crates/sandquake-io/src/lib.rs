@@ -75,14 +75,19 @@ pub(crate) fn string_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5
     scalar_attr(loc, name, &v)
 }
 
+/// The directory a file at `path` is written into (`.` for a bare file name).
+pub(crate) fn directory_of(path: &std::path::Path) -> &std::path::Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    }
+}
+
 /// A temporary file beside `path` (same directory, so the final rename stays on one file
 /// system), named after it: written whole, then moved over `path` ([`persist`]), so that `path`
 /// is always a whole file or what it was before.
 pub(crate) fn beside(path: &std::path::Path) -> sandquake::Result<tempfile::NamedTempFile> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => std::path::Path::new("."),
-    };
+    let dir = directory_of(path);
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("sandquake");
     let prefix = format!(".{name}.");
     let mut b = tempfile::Builder::new();

@@ -14,10 +14,7 @@ pub fn check_output_path(out: &Path) -> sandquake::Result<()> {
     if out.is_dir() {
         return Err(io("is a directory: give -o the path of the HDF5 file to write".into()));
     }
-    let dir = match out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
+    let dir = crate::directory_of(out);
     if !dir.is_dir() {
         return Err(io(format!("the output directory {} does not exist: create it first, or give -o a path in an existing directory", dir.display())));
     }
@@ -96,10 +93,7 @@ pub fn free_bytes(dir: &Path) -> Option<u64> {
 
 /// Refuses a run whose output would not fit on the disk it goes to (with 10 % to spare).
 pub fn check_output_space(out: &Path, bytes: u64) -> sandquake::Result<()> {
-    let dir = match out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
+    let dir = crate::directory_of(out);
     match free_bytes(dir) {
         Some(free) if (bytes as f64) * 1.1 > free as f64 => Err(Error::Output {
             path: out.display().to_string(),
