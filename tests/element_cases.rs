@@ -150,3 +150,32 @@ fn a_second_run_of_the_same_sample_takes_it_from_the_cache_and_gives_the_same_se
     let (_, notes) = series("d.h5", looser);
     assert!(notes.iter().any(|n| n.contains("making the sample")), "{notes:?}");
 }
+
+#[test]
+fn a_small_drained_biaxial_holds_its_lateral_stress_and_reports_its_friction_angle() {
+    // the shipped loose biaxial case made small: 300 grains to 2 % axial strain
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element/biaxial_loose.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("biaxial.h5");
+    let overrides = vec![set("sample.grains", "300"), set("test.max_strain", "0.02")];
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides, ..Default::default() };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let attr = |k: &str| -> f64 { f.attr(k).unwrap().read_scalar().unwrap() };
+    let strain: Vec<f64> = f.dataset("series/cell_strain").unwrap().read_raw().unwrap();
+    let area: Vec<f64> = f.dataset("series/cell_volume").unwrap().read_raw().unwrap();
+    let rows = area.len();
+    // the axial strain went to 2 %; drained: the area changed
+    let axial = strain[3 * (rows - 1) + 1] - strain[1];
+    assert!((0.02..0.0201).contains(&axial), "axial strain {axial}");
+    assert!((area[rows - 1] - area[0]).abs() > 1e-4 * area[0]);
+    // the servo held the lateral stress: no bias above 2 %, a mean deviation below 15 % (the
+    // small sample's stick-slip; measured 0.4 % and 6 %)
+    assert!(attr("lateral_error_mean").abs() < 0.02, "bias {}", attr("lateral_error_mean"));
+    assert!(attr("lateral_error_mean_abs") < 0.15, "mean deviation {}", attr("lateral_error_mean_abs"));
+    // a frictional assembly mobilises a friction angle between its grains' sliding and 45 degrees
+    let peak = attr("peak_friction_angle");
+    assert!((5.0..45.0).contains(&peak), "peak friction angle {peak}");
+    assert!((0.0..45.0).contains(&attr("critical_friction_angle")), "end friction angle {}", attr("critical_friction_angle"));
+}

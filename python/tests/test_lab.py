@@ -47,3 +47,28 @@ def test_read_refuses_a_file_that_is_not_an_element_test(tmp_path):
         f.attrs["kind"] = "ground"
     with pytest.raises(ValueError, match="not an element test"):
         lab.read(p)
+
+
+BIAXIAL = ROOT / "cases" / "element" / "biaxial_loose.toml"
+
+
+def test_biaxial_gives_the_friction_angle_and_the_volumetric_strain():
+    t = lab.biaxial(BIAXIAL, overrides={"sample.grains": 300, "test.max_strain": 0.02})
+    for column in ["eps_a", "eps_v", "t", "p", "phi"]:
+        assert column in t.columns
+    assert t["eps_a"].iloc[0] == 0.0 and 0.02 <= t["eps_a"].iloc[-1] < 0.0201
+    # the table's angle is the run's: the peak of the series
+    assert abs(t["phi"].max() - t.attrs["peak_friction_angle"]) < 1e-9
+    assert abs(t.attrs["lateral_error_mean"]) < 0.02
+
+
+def test_a_sample_is_made_at_a_target_relative_density():
+    small = {"sample.grains": 300}
+    e_min, e_max = lab.void_ratio_limits(CSS, overrides=small)
+    assert e_min < e_max
+    t = lab.sample_at_relative_density(CSS, 0.5, e_min, e_max, tolerance=0.05, max_trials=6, overrides=small)
+    assert t.attrs["reached"], t
+    # the chosen trial's Dr is its own e's, by the definition
+    assert abs(t.attrs["relative_density"] - (e_max - t.attrs["void_ratio"]) / (e_max - e_min)) < 1e-12
+    assert abs(t.attrs["relative_density"] - 0.5) <= 0.05
+    assert 0.0 < t.attrs["preparation_friction"] < 1.0

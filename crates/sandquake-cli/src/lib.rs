@@ -203,6 +203,13 @@ fn check_element(path: &Path, text: &str, overrides: &[sandquake::case::Override
                 inertial(shear_rate)
             );
         }
+        TestSection::Biaxial { axial_rate, max_strain, servo_time, integral_time, max_lateral_rate, critical_window } => {
+            let _ = writeln!(
+                o,
+                "  test         drained biaxial compression at {axial_rate} 1/s axial (inertial number {:.2e} at p0) to {max_strain} axial strain, the lateral stress held by a servo of {servo_time} s, integral {integral_time} s, lateral rates up to {max_lateral_rate} 1/s; the critical state over the last {critical_window} of the strain",
+                inertial(axial_rate)
+            );
+        }
     }
     let _ = writeln!(o, "  dt           {:.4e} s (binding limit {:.4e} s: {})", chosen.dt, chosen.binding.dt_max, chosen.binding.name);
     for w in &chosen.warnings {

@@ -52,6 +52,18 @@ pub fn write_element_run(path: &Path, case: &ElementCase, run: &ElementRun, step
         f64_attr(&file, "max_inertial_number", o.max_inertial_number)?;
         u64_attr(&file, "fewest_steps_per_half_cycle", o.fewest_steps_per_half_cycle)?;
         string_attr(&file, "stopped", &o.stopped)?;
+        if let Some(b) = &o.biaxial {
+            f64_attr(&file, "lateral_stress", b.lateral_stress)?;
+            f64_attr(&file, "lateral_error_mean", b.lateral_error_mean)?;
+            f64_attr(&file, "lateral_error_mean_abs", b.lateral_error_mean_abs)?;
+            f64_attr(&file, "peak_friction_angle", b.peak_friction_angle)?;
+            f64_attr(&file, "peak_strain", b.peak_strain)?;
+            f64_attr(&file, "critical_friction_angle", b.critical_friction_angle)?;
+            f64_attr(&file, "critical_void_ratio", b.critical_void_ratio)?;
+            f64_attr(&file, "critical_mean_stress", b.critical_mean_stress)?;
+            f64_attr(&file, "critical_dilatancy", b.critical_dilatancy)?;
+            f64_attr(&file, "max_dilatancy_angle", b.max_dilatancy_angle)?;
+        }
         let g = file.create_group("series")?;
         let s = &run.samples;
         let col = |f: &dyn Fn(&sandquake::element::CellSample) -> f64| Array1::from(s.iter().map(f).collect::<Vec<_>>());

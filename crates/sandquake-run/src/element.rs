@@ -59,8 +59,8 @@ pub fn run_element(
         if started.elapsed().as_secs_f64() - last > 5.0 {
             last = started.elapsed().as_secs_f64();
             observer.note(&format!(
-                "t = {:.4} s: stress ({:.4e}, {:.4e}, {:.4e}) N/m, shear strain {:.3e}, e {:.4}, I {:.1e}",
-                s.time, s.stress[0], s.stress[1], s.stress[2], s.strain[2], s.void_ratio, s.inertial_number
+                "t = {:.4} s: stress (sxx, syy, tau) ({:.4e}, {:.4e}, {:.4e}) N/m, strain ({:.3e}, {:.3e}, {:.3e}), e {:.4}, I {:.1e}",
+                s.time, s.stress[0], s.stress[1], s.stress[2], s.strain[0], s.strain[1], s.strain[2], s.void_ratio, s.inertial_number
             ));
         }
     };
@@ -75,7 +75,11 @@ pub fn run_element(
             "sample: e = {:.4} at p = {:.4e} N/m (preparation friction {}), coordination {:.2}, unbalanced force {:.1e}",
             run.prepared.void_ratio, run.prepared.mean_stress, run.prepared.preparation_friction, run.prepared.coordination, run.prepared.unbalanced_force
         ),
-        format!("test: {} after {:.2} cycles; largest inertial number {:.2e}", o.stopped, o.cycles, o.max_inertial_number),
+        if o.biaxial.is_some() {
+            format!("test: {}; largest inertial number {:.2e}", o.stopped, o.max_inertial_number)
+        } else {
+            format!("test: {} after {:.2} cycles; largest inertial number {:.2e}", o.stopped, o.cycles, o.max_inertial_number)
+        },
     ];
     if o.cycles > 0.0 {
         lines.push(format!("cycles to r_u: {}, to the shear strain: {}", fmt(o.cycles_to_ru), fmt(o.cycles_to_strain)));
@@ -83,6 +87,30 @@ pub fn run_element(
             observer.warning(&format!(
                 "a half cycle took {} steps only: faster than the grains relax; raise test.half_period or lower test.shear_rate",
                 o.fewest_steps_per_half_cycle
+            ));
+        }
+    }
+    if let Some(b) = &o.biaxial {
+        lines.push(format!(
+            "peak friction angle {:.1} deg at {:.2} % axial strain; at the end (critical state?) {:.1} deg, e {:.4}, p {:.4e} N/m, d eps_v / d eps_a {:+.3}; largest dilatancy angle {:.1} deg",
+            b.peak_friction_angle,
+            100.0 * b.peak_strain,
+            b.critical_friction_angle,
+            b.critical_void_ratio,
+            b.critical_mean_stress,
+            b.critical_dilatancy,
+            b.max_dilatancy_angle
+        ));
+        lines.push(format!(
+            "lateral stress {:.4e} N/m held with a bias of {:+.2} % and a mean deviation of {:.2} %",
+            b.lateral_stress,
+            100.0 * b.lateral_error_mean,
+            100.0 * b.lateral_error_mean_abs
+        ));
+        if b.critical_dilatancy.abs() > 0.05 {
+            observer.warning(&format!(
+                "the volume still changes at the end (d eps_v / d eps_a = {:+.3}): not yet a critical state; raise test.max_strain",
+                b.critical_dilatancy
             ));
         }
     }

@@ -24,8 +24,10 @@ from ._simulation import run_case
 def read(path: "str | os.PathLike[str]"):
     """The series of an element test's output file as a pandas table (columns ``time``, ``sxx``,
     ``syy``, ``tau``, ``eps_xx``, ``eps_yy``, ``gamma``, ``area``, ``void_ratio``,
-    ``coordination``, ``unbalanced_force``, ``inertial_number``, and for a cyclic simple shear
-    ``r_u`` = 1 - syy / sigma'_v0), its attributes in ``.attrs``."""
+    ``coordination``, ``unbalanced_force``, ``inertial_number``, ``p`` = (sxx + syy) / 2; for a
+    biaxial compression ``eps_a`` and ``eps_v`` (from the test's start, compression positive),
+    ``t`` = (syy - sxx) / 2 and the mobilised friction angle ``phi`` (degrees, sin phi = t / p);
+    otherwise ``r_u`` = 1 - syy / sigma'_v0), its attributes in ``.attrs``."""
     import pandas as pd
 
     with h5py.File(path, "r") as f:
@@ -50,6 +52,15 @@ def read(path: "str | os.PathLike[str]"):
             }
         )
         attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items() if k != "case_toml"}
+    table["p"] = 0.5 * (table["sxx"] + table["syy"])
+    if "lateral_stress" in attrs:
+        # a biaxial compression: s1 the axial syy, s3 the lateral sxx
+        table["eps_a"] = table["eps_yy"] - table["eps_yy"].iloc[0]
+        table["eps_v"] = table["eps_xx"] + table["eps_yy"] - table["eps_xx"].iloc[0] - table["eps_yy"].iloc[0]
+        table["t"] = 0.5 * (table["syy"] - table["sxx"])
+        table["phi"] = np.degrees(np.arcsin(np.clip(table["t"] / table["p"], -1.0, 1.0)))
+        table.attrs.update(attrs)
+        return table
     sigma_v0 = attrs.get("sigma_v0")
     if sigma_v0:
         table["r_u"] = 1.0 - table["syy"] / sigma_v0
@@ -81,6 +92,17 @@ def cyclic_simple_shear(case: "str | os.PathLike[str]", csr: Optional[float] = N
     return run(case, output, threads, overrides=o)
 
 
+def biaxial(case: "str | os.PathLike[str]", output=None, threads: int = 1, *, overrides: Optional[Mapping[str, Any]] = None):
+    """Drained biaxial compression: the case (a ``test.model = "biaxial"`` file), its lateral
+    stress held at the sample's. ``table.attrs`` holds ``peak_friction_angle`` and
+    ``peak_strain``, ``critical_friction_angle``, ``critical_void_ratio``,
+    ``critical_mean_stress`` and ``critical_dilatancy`` (the slope of eps_v against eps_a over
+    the critical window: near zero at a critical state), ``max_dilatancy_angle`` (degrees), and
+    how well the servo held the lateral stress: ``lateral_error_mean`` and
+    ``lateral_error_mean_abs`` (fractions of ``lateral_stress``)."""
+    return run(case, output, threads, overrides=overrides)
+
+
 def isotropic_compression(case: "str | os.PathLike[str]", output=None, threads: int = 1, *, overrides: Optional[Mapping[str, Any]] = None):
     """The sample alone: the case's gas compressed isotropically to ``sample.stress``
     (``test.model = "isotropic"`` is set); ``table.attrs`` holds ``void_ratio_prepared``,
@@ -95,3 +117,86 @@ def isotropic_compression(case: "str | os.PathLike[str]", output=None, threads: 
         with open(path, "w", encoding="utf-8") as f:
             f.write(_toml.dumps(text))
         return run(path, output, threads, overrides=overrides)
+
+
+def void_ratio_limits(case: "str | os.PathLike[str]", threads: int = 1, *, loosest_friction: float = 1.0, overrides: Optional[Mapping[str, Any]] = None):
+    """The model sand's (e_min, e_max) by the stated procedures: the case's gas compressed
+    isotropically to ``sample.stress`` without friction (the densest random packing of its
+    grains) and with ``loosest_friction`` (1.0: twice the paper's 0.5; more changes e by less
+    than the sample's own scatter). Each sample is cached beside the case."""
+    e = []
+    for mu in (0.0, loosest_friction):
+        o = {**dict(overrides or {}), "sample.preparation_friction": mu}
+        e.append(isotropic_compression(case, threads=threads, overrides=o).attrs["void_ratio_prepared"])
+    return e[0], e[1]
+
+
+def sample_at_relative_density(
+    case: "str | os.PathLike[str]",
+    relative_density: float,
+    e_min: Optional[float] = None,
+    e_max: Optional[float] = None,
+    tolerance: float = 0.02,
+    max_trials: int = 8,
+    threads: int = 1,
+    *,
+    overrides: Optional[Mapping[str, Any]] = None,
+):
+    """The preparation friction whose sample has Dr = (e_max - e) / (e_max - e_min) within
+    ``tolerance`` of ``relative_density`` (a fraction), and the trials that found it, as a
+    pandas table (``preparation_friction``, ``void_ratio``, ``relative_density``).
+
+    e_min and e_max are :func:`void_ratio_limits` when not given. The search is a regula falsi
+    (Illinois) on log10(friction + 0.01) between the frictions 0 and 1, the two limits' own
+    samples: e falls steeply at low friction, so the logarithm makes Dr nearly linear in the
+    variable. Each trial is an isotropic compression (cached beside the case). ``attrs`` holds
+    the chosen ``preparation_friction``, its ``void_ratio`` and ``relative_density``, and
+    ``reached`` (False when ``max_trials`` ran out: the nearest trial is chosen; a sample's e
+    scatters with its random gas, so a tolerance finer than that scatter may not be met)."""
+    import pandas as pd
+
+    if e_min is None or e_max is None:
+        e_min, e_max = void_ratio_limits(case, threads, overrides=overrides)
+    if not e_max > e_min:
+        raise ValueError(f"e_max {e_max} must exceed e_min {e_min}")
+    trials = []
+
+    def dr_of(x):
+        mu = round(10.0**x - 0.01, 6)
+        o = {**dict(overrides or {}), "sample.preparation_friction": max(mu, 0.0)}
+        e = isotropic_compression(case, threads=threads, overrides=o).attrs["void_ratio_prepared"]
+        dr = (e_max - e) / (e_max - e_min)
+        trials.append({"preparation_friction": max(mu, 0.0), "void_ratio": e, "relative_density": dr})
+        return dr - relative_density
+
+    lo, hi = -2.0, np.log10(1.01)
+    f_lo, f_hi = dr_of(lo), dr_of(hi)
+    side = 0
+    while len(trials) < max_trials and min(abs(t["relative_density"] - relative_density) for t in trials) > tolerance:
+        if f_lo * f_hi > 0:
+            break  # not bracketed: the target lies outside the two limits' samples
+        x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f = dr_of(x)
+        if f * f_hi > 0:
+            hi, f_hi = x, f
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+        else:
+            lo, f_lo = x, f
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+    table = pd.DataFrame(trials)
+    best = table.iloc[(table["relative_density"] - relative_density).abs().argmin()]
+    table.attrs.update(
+        {
+            "preparation_friction": float(best["preparation_friction"]),
+            "void_ratio": float(best["void_ratio"]),
+            "relative_density": float(best["relative_density"]),
+            "reached": bool(abs(best["relative_density"] - relative_density) <= tolerance),
+            "e_min": e_min,
+            "e_max": e_max,
+        }
+    )
+    return table

@@ -127,6 +127,26 @@ pub enum TestSection {
         #[serde(default = "default_strain")]
         stop_strain: f64,
     },
+    /// Drained biaxial compression: the axial (y) strain at `axial_rate`, the lateral (x)
+    /// stress held at the sample's own sxx by a proportional-integral servo, the shear held.
+    Biaxial {
+        /// The axial compression rate, 1/s.
+        axial_rate: f64,
+        /// Stop at this axial (natural) strain.
+        max_strain: f64,
+        /// The lateral servo's time constant, s (see `cell::Drive::Stress`).
+        servo_time: f64,
+        /// The lateral servo's integral time, s.
+        integral_time: f64,
+        /// The lateral strain rate's cap, 1/s.
+        max_lateral_rate: f64,
+        /// The critical state is the mean over the last this fraction of `max_strain`.
+        #[serde(default = "default_critical_window")]
+        critical_window: f64,
+    },
+}
+fn default_critical_window() -> f64 {
+    0.25
 }
 fn default_ru() -> f64 {
     0.95
@@ -220,6 +240,14 @@ fn checked(f: &ElementCaseFile, file: &str, doc: &Document<'_>) -> Result<(StepS
             c.range("test.max_cycles", max_cycles, 0.25, 1e5, "a number of cycles")?;
             c.range("test.stop_ru", stop_ru, 0.0, 1.0, "an excess pore-pressure ratio")?;
             c.range("test.stop_strain", stop_strain, 1e-5, 1.0, "a shear strain")?;
+        }
+        TestSection::Biaxial { axial_rate, max_strain, servo_time, integral_time, max_lateral_rate, critical_window } => {
+            c.positive("test.axial_rate", axial_rate, "1/s")?;
+            c.range("test.max_strain", max_strain, 1e-4, 0.6, "an axial natural strain")?;
+            c.positive("test.servo_time", servo_time, "s")?;
+            c.positive("test.integral_time", integral_time, "s")?;
+            c.positive("test.max_lateral_rate", max_lateral_rate, "1/s")?;
+            c.range("test.critical_window", critical_window, 0.01, 1.0, "a fraction of max_strain")?;
         }
     }
     guard_and_skin(&c, &f.broad_phase, &f.guard)?;

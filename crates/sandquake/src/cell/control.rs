@@ -25,6 +25,15 @@ pub enum Drive {
     /// `time`, never faster: the servo cannot overshoot by its own gain. Both normal components
     /// driven so strain equally: an isotropic compression.
     MeanStress { target: f64, time: f64, max_rate: f64 },
+    /// A normal component strained at the rate that holds its own stress at `target` (N/m)
+    /// while the others load: a proportional-integral servo. The proportional part is the
+    /// stress error over the component's affine stiffness and the time constant `time` (s), as
+    /// [`Drive::MeanStress`]; the integral part adds that rate's time integral over
+    /// `integral_time` (s), so a steady loading of the other axes (which needs a steady strain
+    /// rate of this one) leaves no steady error, where the proportional part alone lags by
+    /// K_aff `time` (rate). The sum is capped at `max_rate` (1/s), and the integral is not
+    /// accumulated while the cap binds (no wind-up).
+    Stress { target: f64, time: f64, integral_time: f64, max_rate: f64 },
     /// Stress-amplitude cycles (a shear component): its direction reversed whenever the stress
     /// reaches +`amplitude` or -`amplitude` (N/m), each half cycle strained at the rate that
     /// spans the last half cycle's strain in `half_period` (s), capped at `rate` (1/s): a
@@ -55,6 +64,8 @@ pub struct CellControl {
     pub steps_since: [u64; 3],
     /// Time of the last reversal or of the last doubling of a cycled component's rate, s.
     pub paced_at: [f64; 3],
+    /// A stress servo's integral part, a strain rate (1/s).
+    pub integral: [f64; 3],
 }
 
 impl CellControl {
@@ -68,12 +79,14 @@ impl CellControl {
             fewest_steps: [u64::MAX; 3],
             steps_since: [0; 3],
             paced_at: [0.0; 3],
+            integral: [0.0; 3],
         }
     }
 
     /// The strain rates (compression positive, shear gamma dot), 1/s, for the next step from
-    /// the last stress `stress` and the strains so far `strain` at time `time` (s).
-    pub fn rates(&mut self, stress: &CellStress, strain: [f64; 3], time: f64) -> [f64; 3] {
+    /// the last stress `stress` and the strains so far `strain` at time `time` (s), for a step
+    /// of `dt` (s).
+    pub fn rates(&mut self, stress: &CellStress, strain: [f64; 3], time: f64, dt: f64) -> [f64; 3] {
         let measured = stress.components();
         let mut rates = [0.0; 3];
         for a in 0..3 {
@@ -86,6 +99,15 @@ impl CellControl {
                 }
                 // a compression too low compresses (rate > 0); a shear stress too low shears on
                 Drive::MeanStress { target, time, max_rate } => servo(target - stress.mean(), stress.bulk_stiffness, time, max_rate),
+                Drive::Stress { target, time, integral_time, max_rate } => {
+                    let proportional = servo(target - measured[a], stress.stiffness[a], time, max_rate);
+                    let rate = proportional + self.integral[a];
+                    if rate.abs() < max_rate {
+                        // the integral of the proportional rate over integral_time
+                        self.integral[a] += proportional * dt / integral_time;
+                    }
+                    rate.clamp(-max_rate, max_rate)
+                }
                 Drive::Cycles { amplitude, rate, half_period } => {
                     let s = measured[a];
                     if self.cycle_rate[a] == 0.0 {

@@ -185,7 +185,7 @@ impl ElementTest {
     /// One step (see the module doc).
     fn advance(&mut self) -> Result<()> {
         let dt = self.world.dt;
-        self.state.rates = self.state.control.rates(&self.state.stress, self.state.strain, self.world.time);
+        self.state.rates = self.state.control.rates(&self.state.stress, self.state.strain, self.world.time, dt);
         let gradient = velocity_gradient(self.state.rates);
         let before = self.state.stress.contact_moment;
         self.integrator.open(&mut self.world);

@@ -34,6 +34,111 @@ pub struct ElementOutcome {
     pub steps: u64,
     /// Cyclic simple shear: the fewest steps a half cycle took (u64::MAX: none completed).
     pub fewest_steps_per_half_cycle: u64,
+    /// Drained biaxial compression: what its series shows.
+    pub biaxial: Option<BiaxialOutcome>,
+}
+
+/// What a drained biaxial compression shows (2D: sin phi = (s1 - s3) / (s1 + s3), the
+/// volumetric strain eps_v = eps_1 + eps_3, compression positive).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+pub struct BiaxialOutcome {
+    /// The lateral stress held, N/m (the sample's sxx at the start).
+    pub lateral_stress: f64,
+    /// The lateral stress's error over the test as a fraction of it, over every step: its
+    /// mean (the bias) and its mean magnitude.
+    pub lateral_error_mean: f64,
+    pub lateral_error_mean_abs: f64,
+    /// The largest mobilised friction angle, degrees (of its running mean over an axial strain
+    /// of `DILATANCY_SPAN`), and the axial strain where it was.
+    pub peak_friction_angle: f64,
+    pub peak_strain: f64,
+    /// Over the last `critical_window` of the strain: the mean mobilised friction angle
+    /// (degrees), void ratio, mean stress (N/m), and the volumetric strain's slope against the
+    /// axial strain (zero at a critical state: it says how near the test came to one).
+    pub critical_friction_angle: f64,
+    pub critical_void_ratio: f64,
+    pub critical_mean_stress: f64,
+    pub critical_dilatancy: f64,
+    /// The largest dilatancy angle, degrees: sin psi = -D / (2 - D) with D = d eps_v / d eps_1,
+    /// the slope between series samples an axial strain of `DILATANCY_SPAN` apart.
+    pub max_dilatancy_angle: f64,
+}
+
+/// The axial strain over which the dilatancy's slope is taken and the friction angle's peak
+/// averaged (a shorter span sees the sample's stick-slip, not its dilatancy or its peak).
+pub const DILATANCY_SPAN: f64 = 0.01;
+
+/// The mobilised friction angle (degrees) of a biaxial sample's (sxx, syy): sin phi =
+/// (s1 - s3) / (s1 + s3) with s1 the axial syy and s3 the lateral sxx.
+pub fn friction_angle(stress: [f64; 3]) -> f64 {
+    let (s3, s1) = (stress[0], stress[1]);
+    if s1 + s3 > 0.0 {
+        ((s1 - s3) / (s1 + s3)).clamp(-1.0, 1.0).asin().to_degrees()
+    } else {
+        f64::NAN
+    }
+}
+
+/// What the series `samples` of a biaxial test that began at the strain `start` show, with
+/// the critical state over the last `window` of `max_strain`.
+pub fn biaxial_outcome(samples: &[CellSample], start: [f64; 3], window: f64, max_strain: f64) -> BiaxialOutcome {
+    let axial = |s: &CellSample| s.strain[1] - start[1];
+    let volumetric = |s: &CellSample| s.strain[0] + s.strain[1] - start[0] - start[1];
+    let mut o = BiaxialOutcome { peak_friction_angle: f64::NAN, max_dilatancy_angle: f64::NAN, ..Default::default() };
+    // the peak of the angle's running mean over DILATANCY_SPAN of axial strain: the peak of
+    // the samples themselves is the largest of the stick-slip's fluctuations
+    let phi: Vec<f64> = samples.iter().map(|s| friction_angle(s.stress)).collect();
+    let (mut first, mut last, mut sum) = (0, 0, 0.0);
+    for s in samples {
+        while last < samples.len() && axial(&samples[last]) <= axial(s) + 0.5 * DILATANCY_SPAN {
+            sum += phi[last];
+            last += 1;
+        }
+        while axial(&samples[first]) < axial(s) - 0.5 * DILATANCY_SPAN {
+            sum -= phi[first];
+            first += 1;
+        }
+        let mean = sum / (last - first) as f64;
+        if !(mean <= o.peak_friction_angle) {
+            o.peak_friction_angle = mean;
+            o.peak_strain = axial(s);
+        }
+    }
+    // the slope of eps_v against eps_1 between samples DILATANCY_SPAN apart
+    let mut j = 0;
+    for (i, s) in samples.iter().enumerate() {
+        while j + 1 < i && axial(s) - axial(&samples[j + 1]) >= DILATANCY_SPAN {
+            j += 1;
+        }
+        let d1 = axial(s) - axial(&samples[j]);
+        if d1 >= DILATANCY_SPAN {
+            let dilatancy = (volumetric(s) - volumetric(&samples[j])) / d1;
+            let psi = (-dilatancy / (2.0 - dilatancy)).clamp(-1.0, 1.0).asin().to_degrees();
+            if !(psi <= o.max_dilatancy_angle) {
+                o.max_dilatancy_angle = psi;
+            }
+        }
+    }
+    let from = (1.0 - window) * max_strain;
+    let last: Vec<&CellSample> = samples.iter().filter(|s| axial(s) >= from).collect();
+    let n = last.len() as f64;
+    if last.len() >= 2 {
+        o.critical_friction_angle = last.iter().map(|s| friction_angle(s.stress)).sum::<f64>() / n;
+        o.critical_void_ratio = last.iter().map(|s| s.void_ratio).sum::<f64>() / n;
+        o.critical_mean_stress = last.iter().map(|s| 0.5 * (s.stress[0] + s.stress[1])).sum::<f64>() / n;
+        // the least-squares slope of eps_v against eps_1
+        let mx = last.iter().map(|s| axial(s)).sum::<f64>() / n;
+        let my = last.iter().map(|s| volumetric(s)).sum::<f64>() / n;
+        let sxy: f64 = last.iter().map(|s| (axial(s) - mx) * (volumetric(s) - my)).sum();
+        let sxx: f64 = last.iter().map(|s| (axial(s) - mx).powi(2)).sum();
+        o.critical_dilatancy = sxy / sxx;
+    } else {
+        o.critical_friction_angle = f64::NAN;
+        o.critical_void_ratio = f64::NAN;
+        o.critical_mean_stress = f64::NAN;
+        o.critical_dilatancy = f64::NAN;
+    }
+    o
 }
 
 /// A finished element run.
@@ -141,6 +246,7 @@ pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, p
         stopped: String::new(),
         steps: 0,
         fewest_steps_per_half_cycle: u64::MAX,
+        biaxial: None,
     };
     let mut samples = vec![start];
     progress(&start);
@@ -189,6 +295,37 @@ pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, p
                     break;
                 }
             }
+        }
+        TestSection::Biaxial { axial_rate, max_strain, servo_time, integral_time, max_lateral_rate, critical_window } => {
+            let lateral = start.stress[0];
+            let strain0 = start.strain;
+            let servo = Drive::Stress { target: lateral, time: servo_time, integral_time, max_rate: max_lateral_rate };
+            test.set_control(CellControl::new([servo, Drive::Rate(axial_rate), Drive::Held]));
+            let (mut error_sum, mut error_abs, mut count) = (0.0, 0.0, 0u64);
+            loop {
+                let mut done = false;
+                test.step_until(every, |t| {
+                    let e = t.stress().components()[0] / lateral - 1.0;
+                    error_sum += e;
+                    error_abs += e.abs();
+                    count += 1;
+                    outcome.max_inertial_number = outcome.max_inertial_number.max(t.inertial_number());
+                    done = t.strain()[1] - strain0[1] >= max_strain;
+                    done
+                })?;
+                let sample = test.sample();
+                progress(&sample);
+                samples.push(sample);
+                if done {
+                    break;
+                }
+            }
+            let mut b = biaxial_outcome(&samples, strain0, critical_window, max_strain);
+            b.lateral_stress = lateral;
+            b.lateral_error_mean = error_sum / count.max(1) as f64;
+            b.lateral_error_mean_abs = error_abs / count.max(1) as f64;
+            outcome.biaxial = Some(b);
+            outcome.stopped = format!("the axial strain reached {max_strain}");
         }
     }
     outcome.steps = test.world().step;

@@ -290,3 +290,173 @@ fn compression_trace() {
         }
     }
 }
+
+/// A drained biaxial compression's course (printed; run by hand): how well the lateral servo
+/// holds its stress while the axial strain goes on.
+#[test]
+#[ignore]
+fn biaxial_trace() {
+    let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
+    let (servo, integral, rate, mu) = (env("SERVO", 2.0e-3), env("INTEGRAL", 2.0e-2), env("RATE", 0.2), env("MU", 0.5));
+    let n = env("GRAINS", 300.0) as usize;
+    let compression = Compression { stress: 0.6, servo_time: 2.0e-3, max_rate: 20.0, tolerance: 0.01, unbalanced_force: 1.0e-3, max_time: 5.0 };
+    let (mut test, prepared) = prepare(&small_gas(n, 2026), 2700.0, MassModel::Sphere, &ground_law(), mu, &compression, 1, None).unwrap();
+    println!("{prepared:?}");
+    let target = test.stress().components()[0];
+    let lateral = Drive::Stress { target, time: servo, integral_time: integral, max_rate: 20.0 };
+    test.set_control(CellControl::new([lateral, Drive::Rate(rate), Drive::Held]));
+    let start = std::time::Instant::now();
+    let mut worst: f64 = 0.0;
+    let strain0 = test.strain();
+    while test.strain()[1] - strain0[1] < env("STRAIN", 0.2) {
+        let (mut sum, mut sum_abs, mut count) = (0.0, 0.0, 0.0);
+        test.step_until((0.0025 / rate / test.dt()) as u64, |t| {
+            let e = (t.stress().components()[0] - target) / target;
+            sum += e;
+            sum_abs += e.abs();
+            count += 1.0;
+            false
+        })
+        .unwrap();
+        let s = test.sample();
+        let err = sum / count;
+        worst = worst.max(sum_abs / count);
+        print!("mean |err| {:.2e} ", sum_abs / count);
+        let sin_phi = (s.stress[1] - s.stress[0]) / (s.stress[1] + s.stress[0]);
+        println!(
+            "eps_a {:.4} sxx err {:+.2e} syy {:.4e} phi {:.1} eps_v {:+.4} e {:.4} z {:.2} I {:.1e} rate_x {:+.2e} ({:.0} s)",
+            s.strain[1] - strain0[1],
+            err,
+            s.stress[1],
+            sin_phi.asin().to_degrees(),
+            s.strain[0] + s.strain[1] - strain0[0] - strain0[1],
+            s.void_ratio,
+            s.coordination,
+            s.inertial_number,
+            test.state.rates[0],
+            start.elapsed().as_secs_f64()
+        );
+    }
+    println!("worst window mean |lateral error| {worst:.2e}");
+}
+
+/// A triangular lattice of equal disks at spacing `a` (m), radius `r`, `nx` by `ny` (even)
+/// rows, and its cell.
+fn triangular_lattice(nx: usize, ny: usize, a: f64, r: f64) -> (Particles, Matrix2<f64>) {
+    let row = a * 3f64.sqrt() / 2.0;
+    let mut pos = Vec::new();
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let shift = if iy % 2 == 0 { 0.25 } else { 0.75 };
+            pos.push(Vec2::new((ix as f64 + shift) * a, (iy as f64 + 0.5) * row));
+        }
+    }
+    let p = Particles::new(pos, vec![r; nx * ny], vec![Kind::Free; nx * ny], 2650.0, MassModel::Sphere).unwrap();
+    (p, Matrix2::new(nx as f64 * a, 0.0, 0.0, ny as f64 * row))
+}
+
+/// The stress (N/m, compression positive) of a triangular lattice of linear springs
+/// (stiffness k, N/m) mapped by F: each grain has three bonds F a (1, 0), F a (1/2, sqrt 3 / 2),
+/// F a (-1/2, sqrt 3 / 2) of force k (2r - |b|), over an area a^2 (sqrt 3 / 2) det F.
+fn triangular_stress(a: f64, r: f64, k: f64, f: Matrix2<f64>) -> Matrix2<f64> {
+    let h = 3f64.sqrt() / 2.0;
+    let mut s = Matrix2::zeros();
+    for e in [Vec2::new(a, 0.0), Vec2::new(0.5 * a, h * a), Vec2::new(-0.5 * a, h * a)] {
+        let b = f * e;
+        let n = b / b.norm();
+        s += n * (k * (2.0 * r - b.norm())) * b.transpose();
+    }
+    s / (a * a * h * f.determinant())
+}
+
+#[test]
+fn the_stress_servo_holds_the_lateral_stress_of_an_elastic_lattice_under_axial_loading() {
+    // a triangular lattice of linear springs deforms affinely (every grain is a centre of
+    // symmetry); loaded along y at a constant rate with sxx held by the servo, its lateral
+    // stretch must be the one that gives the held stress at the axial stretch, found here by
+    // bisection on the lattice's analytic stress
+    let (a, r, k) = (1.99e-3, 1.0e-3, 1.0e5);
+    let mut s = spec(NormalLaw::Linear { stiffness: k }, TangentialLaw::None {}, DampingLaw::Dashpot { normal: 0.0, tangential: 0.0 }, 2.0e-7);
+    s.skin = 2.0e-4;
+    let (p, h0) = triangular_lattice(8, 8, a, r);
+    let mut test = ElementTest::new(p, h0, s, CellControl::new([Drive::Held; 3]), 1).unwrap();
+    let target = test.stress().components()[0];
+    assert!((target - triangular_stress(a, r, k, Matrix2::identity())[(0, 0)]).abs() < 1e-9 * target);
+    let servo = Drive::Stress { target, time: 2.0e-5, integral_time: 5.0e-4, max_rate: 5.0 };
+    // 0.2 % axial strain at 0.5 / s, then held
+    test.set_control(CellControl::new([servo, Drive::Rate(0.5), Drive::Held]));
+    test.step(20_000).unwrap();
+    let ramp_error = test.stress().components()[0] / target - 1.0;
+    test.set_control(CellControl::new([servo, Drive::Held, Drive::Held]));
+    test.step(50_000).unwrap();
+    let held_error = test.stress().components()[0] / target - 1.0;
+    let f = test.cell().h * h0.try_inverse().unwrap();
+    let sxx = |fxx: f64| triangular_stress(a, r, k, Matrix2::new(fxx, 0.0, 0.0, f[(1, 1)]))[(0, 0)];
+    let (mut lo, mut hi) = (1.0, 1.01);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if sxx(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let lateral = 1.0 - 0.5 * (lo + hi);
+    let axial = 1.0 - f[(1, 1)];
+    assert!((axial - 0.002).abs() < 1e-5, "axial strain {axial}");
+    // the proportional part alone lags here by K_aff time (lateral rate), 5.1e-4 of the
+    // stress (measured); the integral part takes that away (1.3e-7 measured)
+    assert!(ramp_error.abs() < 1e-5, "the lateral stress's error while the axis loads: {ramp_error:e}");
+    assert!(held_error.abs() < 1e-8, "the lateral stress's error once held: {held_error:e}");
+    assert!(((1.0 - f[(0, 0)]) - lateral).abs() < 1e-6 * lateral.abs(), "lateral strain {} against {lateral}", 1.0 - f[(0, 0)]);
+    // a triangular lattice of central springs is isotropic with Poisson's ratio 1/3 (2D) but
+    // for the prestress's share
+    assert!((-lateral / axial - 1.0 / 3.0).abs() < 0.05, "Poisson's ratio {}", -lateral / axial);
+}
+
+#[test]
+fn biaxial_outcome_reads_the_peak_the_critical_state_and_the_dilatancy() {
+    // a made-up series: phi rises to 30 degrees at 3 %, holds to 5 % and falls to 20 from 10 %;
+    // the sample contracts 0.5 % to 2 %, dilates at d eps_v / d eps_1 = -0.4 to 10 %, then
+    // holds its volume
+    let sample = |ea: f64| {
+        let phi: f64 = if ea < 0.03 {
+            30.0 * ea / 0.03
+        } else if ea < 0.05 {
+            30.0
+        } else if ea < 0.1 {
+            30.0 - 10.0 * (ea - 0.05) / 0.05
+        } else {
+            20.0
+        };
+        let s3 = 1.0;
+        let sin = phi.to_radians().sin();
+        let s1 = s3 * (1.0 + sin) / (1.0 - sin);
+        let ev = if ea < 0.02 {
+            0.25 * ea
+        } else if ea < 0.1 {
+            0.005 - 0.4 * (ea - 0.02)
+        } else {
+            0.005 - 0.4 * 0.08
+        };
+        CellSample {
+            time: ea,
+            stress: [s3, s1, 0.0],
+            strain: [0.1 + ev - ea, 0.2 + ea, 0.0],
+            area: 1.0,
+            void_ratio: 0.2 + ev,
+            coordination: 3.0,
+            unbalanced_force: 0.0,
+            inertial_number: 0.0,
+        }
+    };
+    let samples: Vec<CellSample> = (0..=2000).map(|k| sample(k as f64 * 1e-4)).collect();
+    let o = super::run::biaxial_outcome(&samples, [0.1, 0.2, 0.0], 0.25, 0.2);
+    // the running mean over 1 % of strain is 30 degrees where the window lies in the plateau
+    assert!((o.peak_friction_angle - 30.0).abs() < 1e-9 && (0.035..=0.045).contains(&o.peak_strain), "{o:?}");
+    assert!((o.critical_friction_angle - 20.0).abs() < 1e-9, "{o:?}");
+    assert!(o.critical_dilatancy.abs() < 1e-9, "{o:?}");
+    let psi = (0.4f64 / 2.4).asin().to_degrees();
+    assert!((o.max_dilatancy_angle - psi).abs() < 1e-6, "{} against {psi}", o.max_dilatancy_angle);
+    assert!((o.critical_mean_stress - 0.5 * (1.0 + samples[2000].stress[1])).abs() < 1e-9);
+}
