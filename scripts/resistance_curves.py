@@ -10,7 +10,7 @@ e_min the frictionless preparation's and e_max the preparation at friction 1.0 (
 the fit CSR = a N^-b over the liquefied tests (N to 3 % strain) with b's 95 % interval; CRR at 15
 cycles. Each sample is made once (the run's sample cache) and reused for its CSRs.
 
-    .venv/bin/python scripts/resistance_curves.py [--grains 1000] [--out docs/element/resistance.csv]
+    .venv/bin/python scripts/resistance_curves.py [--grains 1000] [--drs 0.4,0.6,0.8] [--out docs/element/resistance.csv]
 """
 
 import argparse
@@ -72,13 +72,26 @@ def main():
     ap.add_argument("--binary", default=str(ROOT / "target" / "release" / "sandquake"))
     ap.add_argument("--grains", type=int, default=1000)
     ap.add_argument("--frictions", default="0.0,0.1,0.3,1.0", help="preparation frictions, comma separated")
+    ap.add_argument("--drs", default=None, help="target relative densities (fractions, comma separated): each sample's preparation friction is found by sandquake.lab.sample_at_relative_density within --dr-tolerance, in place of --frictions")
+    ap.add_argument("--dr-tolerance", type=float, default=0.02)
     ap.add_argument("--csrs", default="0.33,0.22,0.15,0.1,0.07,0.045,0.03,0.02", help="CSRs tried in this order (from the highest down)")
     ap.add_argument("--max-cycles", type=float, default=30.0)
     ap.add_argument("--out", default=str(ROOT / "docs" / "element" / "resistance.csv"))
     a = ap.parse_args()
     rows = []
+    frictions = [float(m) for m in a.frictions.split(",")]
+    limits = None
+    if a.drs:
+        small = {"sample.grains": a.grains}
+        limits = lab.void_ratio_limits(CASE, overrides=small)
+        print(f"e_min {limits[0]:.5f}, e_max {limits[1]:.5f}", flush=True)
+        frictions = []
+        for dr in [float(x) for x in a.drs.split(",")]:
+            t = lab.sample_at_relative_density(CASE, dr, *limits, tolerance=a.dr_tolerance, overrides=small)
+            print(f"Dr {dr}: trials\n{t.to_string()}\nchosen friction {t.attrs['preparation_friction']} (Dr {t.attrs['relative_density']:.3f}, reached {t.attrs['reached']})", flush=True)
+            frictions.append(t.attrs["preparation_friction"])
     with tempfile.TemporaryDirectory() as d:
-        for mu in [float(m) for m in a.frictions.split(",")]:
+        for mu in frictions:
             for csr in [float(c) for c in a.csrs.split(",")]:
                 r = run(a.binary, a.grains, mu, csr, a.max_cycles, pathlib.Path(d) / "t.h5")
                 row = {
@@ -97,7 +110,7 @@ def main():
                 if not (math.isfinite(row["cycles_to_strain"]) or math.isfinite(row["cycles_to_ru"])):
                     break
     e = {r["preparation_friction"]: r["void_ratio"] for r in rows}
-    e_min, e_max = e.get(0.0), e.get(1.0)
+    e_min, e_max = limits if limits else (e.get(0.0), e.get(1.0))
     out = pathlib.Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", newline="") as f:

@@ -139,6 +139,39 @@ fn a_second_run_of_the_same_sample_takes_it_from_the_cache_and_gives_the_same_se
     let (steps, run): (u64, u64) = (f.attr("steps").unwrap().read_scalar().unwrap(), f.attr("steps_run").unwrap().read_scalar().unwrap());
     assert!(run > 0 && run < steps, "{run} steps run of {steps}");
     assert_eq!(first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), again.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    // interrupted (the flag set from another thread while the test runs), a run leaves the
+    // series so far and a checkpoint; resumed on two threads, it is the uninterrupted run's,
+    // bit for bit
+    let mut longer = small();
+    longer.push(set("test.max_cycles", "4.0"));
+    let (whole, _) = series("e0.h5", longer.clone());
+    let out = dir.path().join("e.h5");
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides: longer, ..Default::default() };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let timer = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        flag.store(true, std::sync::atomic::Ordering::SeqCst);
+    });
+    let err = sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap_err();
+    timer.join().unwrap();
+    assert!(matches!(err, Error::Interrupted { .. }), "{err}");
+    {
+        let f = hdf5::File::open(&out).unwrap();
+        let status: hdf5::types::VarLenUnicode = f.attr("status").unwrap().read_scalar().unwrap();
+        assert_eq!(status.as_str(), "interrupted");
+        let part: Vec<f64> = f.dataset("series/cell_stress").unwrap().read_raw().unwrap();
+        assert!(part.len() < whole.len(), "interrupted before the end: {} of {} values", part.len(), whole.len());
+        assert_eq!(part.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), whole[..part.len()].iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    }
+    let resume = sandquake_run::ResumeOptions { threads: 2, ..Default::default() };
+    sandquake_run::resume(&out, &resume, std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)), &mut sandquake_run::Silent).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let status: hdf5::types::VarLenUnicode = f.attr("status").unwrap().read_scalar().unwrap();
+    assert_eq!(status.as_str(), "finished");
+    let resumed: Vec<f64> = f.dataset("series/cell_stress").unwrap().read_raw().unwrap();
+    assert_eq!(resumed.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), whole.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert!(f.dataset("checkpoint/element").is_err(), "a finished run keeps no checkpoint");
     // another CSR is another test on the same sample: from the cache too
     let mut other = small();
     other.push(set("test.csr", "0.1"));

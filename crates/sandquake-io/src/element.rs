@@ -10,8 +10,18 @@ use sandquake::element::run::ElementRun;
 use std::path::Path;
 
 /// Writes the run's output to `path`: `steps_run` steps in `wall_time_s` s of wall time (a
-/// sample from the cache took its preparation's steps before).
-pub fn write_element_run(path: &Path, case: &ElementCase, run: &ElementRun, steps_run: u64, wall_time_s: f64) -> sandquake::Result<()> {
+/// sample from the cache took its preparation's steps before). With `checkpoint` (the run was
+/// interrupted: [`sandquake::element::run::RunCheckpoint`] sealed) the file's `status` is "interrupted", its series
+/// and final state are where the run stopped, and `/checkpoint/element` holds what `sandquake
+/// resume` goes on from.
+pub fn write_element_run(
+    path: &Path,
+    case: &ElementCase,
+    run: &ElementRun,
+    steps_run: u64,
+    wall_time_s: f64,
+    checkpoint: Option<&[u8]>,
+) -> sandquake::Result<()> {
     let _writing = crate::Writing::start()?;
     let tmp = beside(path)?;
     let e = |err| write_err(path, err);
@@ -22,7 +32,7 @@ pub fn write_element_run(path: &Path, case: &ElementCase, run: &ElementRun, step
         string_attr(&file, "case_overrides", &overrides.join("\n"))?;
         string_attr(&file, "sandquake_version", sandquake::VERSION)?;
         string_attr(&file, "kind", "element_test")?;
-        string_attr(&file, "status", "finished")?;
+        string_attr(&file, "status", if checkpoint.is_some() { "interrupted" } else { "finished" })?;
         let t = &run.test;
         let w = t.world();
         f64_attr(&file, "dt", t.dt())?;
@@ -94,6 +104,9 @@ pub fn write_element_run(path: &Path, case: &ElementCase, run: &ElementRun, step
             .create("contact_image")?;
         f.new_dataset_builder().with_data(&Array1::from(v.normal_force.to_vec())).create("normal_force")?;
         f.new_dataset_builder().with_data(&Array1::from(v.tangential_force.to_vec())).create("tangential_force")?;
+        if let Some(bytes) = checkpoint {
+            file.create_group("checkpoint")?.new_dataset_builder().with_data(&Array1::from(bytes.to_vec())).create("element")?;
+        }
         file.flush()
     })()
     .map_err(e)?;
@@ -107,8 +120,7 @@ pub fn write_element_run(path: &Path, case: &ElementCase, run: &ElementRun, step
 pub fn sample_cache_path(case_path: &Path, case: &ElementCase) -> std::path::PathBuf {
     let text = sandquake::element::run::sample_key_text(case);
     let key = sandquake::codec::checksum(format!("{}\n{text}", sandquake::SOURCE_HASH).as_bytes());
-    let stem = case_path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
-    crate::directory_of(case_path).join(".sandquake-cache").join(format!("sample-{stem}-{key:016x}.cbor"))
+    crate::directory_of(case_path).join(".sandquake-cache").join(format!("sample-{key:016x}.cbor"))
 }
 
 /// The cached sample at `path`, on `threads` threads; none when there is none or it cannot be
@@ -130,4 +142,28 @@ pub fn store_sample(path: &Path, test: &sandquake::element::ElementTest, prepare
     let tmp = beside(path)?;
     std::fs::write(tmp.path(), bytes).map_err(|e| write_err(path, e))?;
     persist(tmp, path)
+}
+
+/// Whether the HDF5 file at `path` is an element test's output (its `kind` attribute).
+pub fn is_element_output(path: &Path) -> bool {
+    let Ok(file) = hdf5::File::open(path) else { return false };
+    file.attr("kind").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map(|k| k.as_str() == "element_test").unwrap_or(false)
+}
+
+/// The case text (`case_toml`, overrides applied) and the checkpoint of the interrupted element
+/// run whose output is `path`.
+pub fn read_element_checkpoint(path: &Path) -> sandquake::Result<(String, sandquake::element::run::RunCheckpoint)> {
+    let e = |err: hdf5::Error| sandquake::Error::Checkpoint(format!("{}: {err}", path.display()));
+    let file = hdf5::File::open(path).map_err(e)?;
+    let text: hdf5::types::VarLenUnicode = file.attr("case_toml").and_then(|a| a.read_scalar()).map_err(e)?;
+    let Ok(data) = file.dataset("checkpoint/element") else {
+        return Err(sandquake::Error::Checkpoint(format!(
+            "{}: no checkpoint in the file: the element test ran to its end (an interrupted one keeps a checkpoint to resume from)",
+            path.display()
+        )));
+    };
+    let bytes: Vec<u8> = data.read_raw().map_err(e)?;
+    let inner = sandquake::codec::unseal(&bytes)?;
+    let checkpoint: sandquake::element::run::RunCheckpoint = sandquake::codec::from_cbor(inner, "an element run's checkpoint")?;
+    Ok((text.as_str().to_string(), checkpoint))
 }

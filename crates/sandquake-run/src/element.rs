@@ -1,7 +1,7 @@
 //! Running an element-test case (`cases/element/`): the sample, the test, the output file.
 
 use crate::{Observer, RunOptions, RunReport};
-use sandquake::element::run::{prepare_case, run_test, ElementRun};
+use sandquake::element::run::{begin_test, continue_test, prepare_case, ElementRun, TestProgress};
 use sandquake::Error;
 use sandquake_io::preflight;
 use std::path::Path;
@@ -10,8 +10,10 @@ use std::time::Instant;
 /// Runs the element case at `path` and writes its output. Refused before any work: a bad case,
 /// an option an element test does not take (`--until`, the error estimate, checkpoints: the
 /// test runs to its own end and is written whole), an output that cannot be written.
-/// Interrupted (`stop` set) it stops within a series interval (`output.series_interval`) and
-/// writes nothing: the output and the sample cache are left as they were.
+/// Interrupted (`stop` set) while the sample is made, it writes nothing (the output and the
+/// sample cache are left as they were); during the test, it stops within a series interval
+/// (`output.series_interval`) and writes the output so far with a checkpoint, which
+/// [`resume_element`] goes on from.
 pub fn run_element(
     path: &Path,
     text: &str,
@@ -38,7 +40,7 @@ pub fn run_element(
     // the sample: from the cache when a case with the same sample settings made it before
     let cache = sandquake_io::element::sample_cache_path(path, &case);
     // the steps the state had taken before this run (a cached sample's preparation)
-    let (test, prepared, steps_before) = match sandquake_io::element::load_sample(&cache, opts.threads) {
+    let (mut test, prepared, steps_before) = match sandquake_io::element::load_sample(&cache, opts.threads) {
         Some((mut test, prepared)) => {
             observer.note(&format!("sample from the cache {}", cache.display()));
             test.stop_on(stop.clone());
@@ -54,8 +56,48 @@ pub fn run_element(
             (test, prepared, 0)
         }
     };
+    let mut progress = begin_test(&case, &mut test);
+    go_on(&out, &case, test, prepared, &mut progress, steps_before, 0.0, started, observer)
+}
+
+/// Goes on with the element run whose output `out` an interrupted run wrote, from its
+/// checkpoint, on `threads` threads, to the test's end: the same numbers as a run never
+/// stopped, bit for bit. The output is rewritten whole.
+pub fn resume_element(
+    out: &Path,
+    threads: usize,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    observer: &mut dyn Observer,
+) -> sandquake::Result<(RunReport, ElementRun)> {
+    let (text, checkpoint) = sandquake_io::element::read_element_checkpoint(out)?;
+    let case = sandquake::case::element::parse_element_case(&text, &format!("{} (case_toml)", out.display()), &[])?;
+    let mut test = sandquake::element::ElementTest::restore(&checkpoint.test, threads)?;
+    test.stop_on(stop);
+    observer.note(&format!("resuming {} from its checkpoint at t = {:.6} s (step {})", out.display(), test.time(), test.world().step));
+    let mut progress = checkpoint.progress;
+    // the steps this run takes count from the checkpoint's, and the wall time goes on from its
+    let steps_before = test.world().step - checkpoint.steps_run;
+    go_on(out, &case, test, checkpoint.prepared, &mut progress, steps_before, checkpoint.wall_time_s, Instant::now(), observer)
+}
+
+/// Runs the test from `progress` to its end and writes the output; interrupted, writes the
+/// output so far with a checkpoint. `steps_before` are the state's steps that this run did not
+/// take (a cached sample's preparation), `wall_before` the wall time of the run before a
+/// resume, s.
+#[allow(clippy::too_many_arguments)]
+fn go_on(
+    out: &Path,
+    case: &sandquake::case::element::ElementCase,
+    mut test: sandquake::element::ElementTest,
+    prepared: sandquake::element::sample::Prepared,
+    progress: &mut TestProgress,
+    steps_before: u64,
+    wall_before: f64,
+    started: Instant,
+    observer: &mut dyn Observer,
+) -> sandquake::Result<(RunReport, ElementRun)> {
     let mut last = 0.0;
-    let mut progress = |s: &sandquake::element::CellSample| {
+    let mut observe = |s: &sandquake::element::CellSample| {
         if started.elapsed().as_secs_f64() - last > 5.0 {
             last = started.elapsed().as_secs_f64();
             observer.note(&format!(
@@ -64,10 +106,28 @@ pub fn run_element(
             ));
         }
     };
-    let run = run_test(&case, test, prepared, &mut progress)?;
-    let wall = started.elapsed().as_secs_f64();
-    let steps = run.test.world().step - steps_before;
-    sandquake_io::element::write_element_run(&out, &case, &run, steps, wall)?;
+    let result = continue_test(case, &mut test, progress, &mut observe);
+    let wall = wall_before + started.elapsed().as_secs_f64();
+    let steps = test.world().step - steps_before;
+    let interrupted = matches!(result, Err(Error::Interrupted { .. }));
+    result.or_else(|e| if interrupted { Ok(()) } else { Err(e) })?;
+    let checkpoint = if interrupted {
+        let c = sandquake::element::run::RunCheckpoint { prepared, progress: progress.clone(), test: test.checkpoint()?, steps_run: steps, wall_time_s: wall };
+        Some(sandquake::codec::seal(sandquake::codec::to_cbor(&c)?))
+    } else {
+        None
+    };
+    let run = ElementRun { prepared, samples: progress.samples.clone(), outcome: progress.outcome.clone(), test };
+    sandquake_io::element::write_element_run(out, case, &run, steps, wall, checkpoint.as_deref())?;
+    if interrupted {
+        observer.note(&format!(
+            "interrupted at t = {:.6} s: {} holds the series so far and a checkpoint; `sandquake resume {}` goes on",
+            run.test.time(),
+            out.display(),
+            out.display()
+        ));
+        return Err(Error::Interrupted { step: run.test.world().step, time: run.test.time() });
+    }
     let o = &run.outcome;
     let fmt = |n: Option<f64>| n.map(|n| format!("{n:.2}")).unwrap_or_else(|| "not reached".into());
     let mut lines = vec![
@@ -123,5 +183,5 @@ pub fn run_element(
     let rate = run.test.world().particles.len() as f64 * steps as f64 / wall.max(1e-9);
     lines.push(format!("wrote {} ({steps} steps, {wall:.1} s, {rate:.3e} particle-steps/s)", out.display()));
     observer.summary(&lines);
-    Ok((RunReport { output: out, steps, wall_time_s: wall, particle_steps_per_s: rate }, run))
+    Ok((RunReport { output: out.to_path_buf(), steps, wall_time_s: wall, particle_steps_per_s: rate }, run))
 }

@@ -193,6 +193,16 @@ pub struct ResumeOptions {
 /// its end (or `until`) as if never stopped: the same numbers, bit for bit.
 pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>, observer: &mut dyn Observer) -> sandquake::Result<RunReport> {
     let ResumeOptions { until, threads, timings, checkpoint_interval } = opts.clone();
+    if sandquake_io::element::is_element_output(out) {
+        let refused = [("--until", until.is_some()), ("--checkpoint-interval", checkpoint_interval.is_some()), ("--timings", timings)];
+        if let Some((flag, _)) = refused.iter().find(|(_, given)| *given) {
+            return Err(Error::InvalidArgument(format!(
+                "{flag} does not apply to an element test ({}): it goes on to the end its [test] section sets",
+                out.display()
+            )));
+        }
+        return element::resume_element(out, threads, stop, observer).map(|(report, _)| report);
+    }
     let checkpoint_interval = positive_time("--checkpoint-interval", checkpoint_interval)?;
     let until = positive_time("--until", until)?;
     let stored = sandquake_io::checkpoint::read_file(out)?;

@@ -112,11 +112,15 @@ def isotropic_compression(case: "str | os.PathLike[str]", output=None, threads: 
     with open(case, "rb") as f:
         text = _toml.tomllib.load(f)
     text["test"] = {"model": "isotropic"}
-    with tempfile.TemporaryDirectory() as d:
-        path = os.path.join(d, os.path.basename(os.fspath(case)))
-        with open(path, "w", encoding="utf-8") as f:
+    # the case with its test replaced, written beside the case so that it shares the case's
+    # sample cache (keyed by the sample's sections, not the file)
+    fd, path = tempfile.mkstemp(prefix=".isotropic-", suffix=".toml", dir=os.path.dirname(os.path.abspath(case)))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(_toml.dumps(text))
         return run(path, output, threads, overrides=overrides)
+    finally:
+        os.remove(path)
 
 
 def void_ratio_limits(case: "str | os.PathLike[str]", threads: int = 1, *, loosest_friction: float = 1.0, overrides: Optional[Mapping[str, Any]] = None):

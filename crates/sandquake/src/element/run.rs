@@ -229,38 +229,92 @@ pub fn run_case(case: &ElementCase, threads: usize, progress: &mut dyn FnMut(&Ce
     run_test(case, test, prepared, progress)
 }
 
-/// Runs the case's test on its sample `test` (made by [`prepare_case`], or restored from a
-/// checkpoint of one), calling `progress` with each series sample.
-pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, progress: &mut dyn FnMut(&CellSample)) -> Result<ElementRun> {
-    let f = &case.file;
+/// A test under way: what it has found so far, and what a resumed run needs to go on (the
+/// rest is the [`ElementTest`]'s own checkpoint).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TestProgress {
+    pub outcome: ElementOutcome,
+    /// The series so far, the test's start first.
+    pub samples: Vec<CellSample>,
+    /// Biaxial: the lateral stress's relative error summed over the steps so far, its
+    /// magnitude summed, and the steps.
+    error_sum: f64,
+    error_abs: f64,
+    error_steps: u64,
+    /// Whether the test has ended.
+    pub done: bool,
+}
+
+impl TestProgress {
+    fn start(&self) -> &CellSample {
+        &self.samples[0]
+    }
+}
+
+/// What an interrupted element run's `/checkpoint/element` holds (CBOR, sealed): the sample's
+/// preparation, the test's progress, the test's own checkpoint, and the steps and wall time
+/// of the run so far.
+#[derive(Serialize, Deserialize)]
+pub struct RunCheckpoint {
+    pub prepared: Prepared,
+    pub progress: TestProgress,
+    pub test: Vec<u8>,
+    pub steps_run: u64,
+    pub wall_time_s: f64,
+}
+
+/// Sets the case's loading on the sample `test` and records its start.
+pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
     let start = test.sample();
-    let sigma_v0 = start.stress[1];
-    let gamma0 = start.strain[2];
-    let mut outcome = ElementOutcome {
-        sigma_v0,
+    let outcome = ElementOutcome {
+        sigma_v0: start.stress[1],
         void_ratio: start.void_ratio,
         cycles_to_ru: None,
         cycles_to_strain: None,
         cycles: 0.0,
         max_inertial_number: 0.0,
         stopped: String::new(),
-        steps: 0,
+        steps: test.world().step,
         fewest_steps_per_half_cycle: u64::MAX,
         biaxial: None,
     };
-    let mut samples = vec![start];
-    progress(&start);
-    let every = ((f.output.series_interval / test.dt()).round() as u64).max(1);
-    match f.test {
-        TestSection::Isotropic {} => outcome.stopped = "the sample is the test".into(),
-        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, max_cycles, stop_ru, stop_strain } => {
-            let amplitude = csr * sigma_v0;
+    let mut done = false;
+    match case.file.test {
+        TestSection::Isotropic {} => done = true,
+        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, .. } => {
+            let amplitude = csr * start.stress[1];
             test.set_control(CellControl::new([Drive::Held, Drive::Held, Drive::Cycles { amplitude, rate: shear_rate, half_period }]));
-            // steps a sample interval at a time (one entry into the thread pool each), each step
-            // checked for the criteria
-            loop {
+        }
+        TestSection::Biaxial { axial_rate, servo_time, integral_time, max_lateral_rate, .. } => {
+            let servo = Drive::Stress { target: start.stress[0], time: servo_time, integral_time, max_rate: max_lateral_rate };
+            test.set_control(CellControl::new([servo, Drive::Rate(axial_rate), Drive::Held]));
+        }
+    }
+    let mut progress = TestProgress { outcome, samples: vec![start], error_sum: 0.0, error_abs: 0.0, error_steps: 0, done };
+    if done {
+        progress.outcome.stopped = "the sample is the test".into();
+    }
+    progress
+}
+
+/// Goes on with the test begun by [`begin_test`] (or restored with its progress) to its end,
+/// a series interval at a time, calling `observe` with each series sample. Interrupted (the
+/// test's stop flag), it returns [`crate::Error::Interrupted`] between two intervals, with
+/// `progress` and `test` at the same step: a checkpoint of both goes on bit for bit.
+pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut TestProgress, observe: &mut dyn FnMut(&CellSample)) -> Result<()> {
+    let f = &case.file;
+    let every = ((f.output.series_interval / test.dt()).round() as u64).max(1);
+    let start = *progress.start();
+    while !progress.done {
+        match f.test {
+            TestSection::Isotropic {} => progress.done = true,
+            TestSection::CyclicSimpleShear { csr, max_cycles, stop_ru, stop_strain, .. } => {
+                let (sigma_v0, gamma0) = (start.stress[1], start.strain[2]);
+                let amplitude = csr * sigma_v0;
+                let outcome = &mut progress.outcome;
                 let mut done = None;
                 let mut n = 0.0;
+                // each step checked for the criteria
                 test.step_until(every, |t| {
                     let s = t.stress().components();
                     n = cycles(t.control(), s[2], amplitude);
@@ -285,49 +339,55 @@ pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, p
                     };
                     done.is_some()
                 })?;
-                let sample = test.sample();
-                progress(&sample);
-                samples.push(sample);
+                outcome.cycles = n;
                 if let Some(why) = done {
-                    outcome.cycles = n;
                     outcome.fewest_steps_per_half_cycle = test.control().fewest_steps[2];
                     outcome.stopped = why;
-                    break;
+                    progress.done = true;
                 }
             }
-        }
-        TestSection::Biaxial { axial_rate, max_strain, servo_time, integral_time, max_lateral_rate, critical_window } => {
-            let lateral = start.stress[0];
-            let strain0 = start.strain;
-            let servo = Drive::Stress { target: lateral, time: servo_time, integral_time, max_rate: max_lateral_rate };
-            test.set_control(CellControl::new([servo, Drive::Rate(axial_rate), Drive::Held]));
-            let (mut error_sum, mut error_abs, mut count) = (0.0, 0.0, 0u64);
-            loop {
+            TestSection::Biaxial { max_strain, critical_window, .. } => {
+                let lateral = start.stress[0];
+                let strain0 = start.strain;
+                let (outcome, sums) = (&mut progress.outcome, (&mut progress.error_sum, &mut progress.error_abs, &mut progress.error_steps));
                 let mut done = false;
                 test.step_until(every, |t| {
                     let e = t.stress().components()[0] / lateral - 1.0;
-                    error_sum += e;
-                    error_abs += e.abs();
-                    count += 1;
+                    *sums.0 += e;
+                    *sums.1 += e.abs();
+                    *sums.2 += 1;
                     outcome.max_inertial_number = outcome.max_inertial_number.max(t.inertial_number());
                     done = t.strain()[1] - strain0[1] >= max_strain;
                     done
                 })?;
-                let sample = test.sample();
-                progress(&sample);
-                samples.push(sample);
                 if done {
+                    progress.done = true;
+                    let sample = test.sample();
+                    progress.samples.push(sample);
+                    observe(&sample);
+                    let mut b = biaxial_outcome(&progress.samples, strain0, critical_window, max_strain);
+                    b.lateral_stress = lateral;
+                    b.lateral_error_mean = progress.error_sum / progress.error_steps.max(1) as f64;
+                    b.lateral_error_mean_abs = progress.error_abs / progress.error_steps.max(1) as f64;
+                    progress.outcome.biaxial = Some(b);
+                    progress.outcome.stopped = format!("the axial strain reached {max_strain}");
                     break;
                 }
             }
-            let mut b = biaxial_outcome(&samples, strain0, critical_window, max_strain);
-            b.lateral_stress = lateral;
-            b.lateral_error_mean = error_sum / count.max(1) as f64;
-            b.lateral_error_mean_abs = error_abs / count.max(1) as f64;
-            outcome.biaxial = Some(b);
-            outcome.stopped = format!("the axial strain reached {max_strain}");
         }
+        let sample = test.sample();
+        progress.samples.push(sample);
+        observe(&sample);
     }
-    outcome.steps = test.world().step;
-    Ok(ElementRun { prepared, samples, outcome, test })
+    progress.outcome.steps = test.world().step;
+    Ok(())
+}
+
+/// Runs the case's test on its sample `test` (made by [`prepare_case`], or restored from a
+/// checkpoint of one), calling `observe` with each series sample.
+pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, observe: &mut dyn FnMut(&CellSample)) -> Result<ElementRun> {
+    let mut progress = begin_test(case, &mut test);
+    observe(&progress.samples[0]);
+    continue_test(case, &mut test, &mut progress, observe)?;
+    Ok(ElementRun { prepared, samples: progress.samples, outcome: progress.outcome, test })
 }
