@@ -212,3 +212,39 @@ fn a_small_drained_biaxial_holds_its_lateral_stress_and_reports_its_friction_ang
     assert!((5.0..45.0).contains(&peak), "peak friction angle {peak}");
     assert!((0.0..45.0).contains(&attr("critical_friction_angle")), "end friction angle {}", attr("critical_friction_angle"));
 }
+
+#[test]
+fn a_small_sealed_cyclic_simple_shear_holds_the_total_vertical_stress_and_writes_the_water_pressure() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element/css_sealed.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sealed.h5");
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides: small(), ..Default::default() };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let stress: Vec<f64> = f.dataset("series/cell_stress").unwrap().read_raw().unwrap();
+    let u: Vec<f64> = f.dataset("series/pore_pressure").unwrap().read_raw().unwrap();
+    let area: Vec<f64> = f.dataset("series/cell_volume").unwrap().read_raw().unwrap();
+    let sigma_v0: f64 = f.attr("sigma_v0").unwrap().read_scalar().unwrap();
+    let modulus: f64 = f.attr("water_modulus").unwrap().read_scalar().unwrap();
+    assert_eq!(modulus, 2.2e9 * 2.0e-3);
+    // the total vertical stress, grains' plus water's, held at sigma'_v0 by the servo: within
+    // 1 % at the median row (measured 0.16 %) and within 2 % until the grains first lose half
+    // of it (after, the liquefied sample's jumps of stress as it jams and unjams outrun the
+    // servo: 13 % at one row, measured)
+    let mut errors: Vec<f64> = (0..u.len()).map(|r| ((stress[3 * r + 1] + u[r]) / sigma_v0 - 1.0).abs()).collect();
+    for (r, e) in errors.iter().enumerate().take_while(|(r, _)| stress[3 * r + 1] >= 0.5 * sigma_v0) {
+        assert!(*e < 0.02, "row {r}: the total vertical stress is off by {e}");
+    }
+    errors.sort_by(f64::total_cmp);
+    assert!(errors[errors.len() / 2] < 0.01, "median error {}", errors[errors.len() / 2]);
+    // the water took load, and the volume changed by what compressed it: u = M (V0 - V) / V0
+    let umax = u.iter().cloned().fold(0.0, f64::max);
+    assert!(umax > 0.1 * sigma_v0, "largest pore pressure {umax}");
+    let e0: f64 = f.attr("void_ratio_prepared").unwrap().read_scalar().unwrap();
+    let void0 = area[0] * e0 / (1.0 + e0);
+    for (r, u) in u.iter().enumerate() {
+        let expected = modulus * (area[0] - area[r]) / void0;
+        assert!((u - expected).abs() <= 1e-6 * sigma_v0 + 1e-6 * u.abs(), "row {r}: u {u} against M dV / V0 {expected}");
+    }
+}

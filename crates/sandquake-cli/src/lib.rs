@@ -196,10 +196,18 @@ fn check_element(path: &Path, text: &str, overrides: &[sandquake::case::Override
         TestSection::Isotropic {} => {
             let _ = writeln!(o, "  test         the isotropic compression alone");
         }
-        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, max_cycles, stop_ru, stop_strain } => {
+        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, max_cycles, stop_ru, stop_strain, undrained } => {
+            let route = match undrained {
+                sandquake::case::element::Undrained::ConstantVolume {} => "at constant volume".to_string(),
+                sandquake::case::element::Undrained::Sealed { bulk_modulus, thickness, .. } => format!(
+                    "undrained by water sealed in the void (K_w t = {bulk_modulus:.3e} Pa x {thickness} m = {:.3e} N/m, {:.2e} x k_n; the vertical total stress held)",
+                    bulk_modulus * thickness,
+                    bulk_modulus * thickness / f.contact.normal.stiffness()
+                ),
+            };
             let _ = writeln!(
                 o,
-                "  test         cyclic simple shear at constant volume, CSR {csr}, half cycles of {half_period} s at shear rates up to {shear_rate} 1/s (inertial number {:.2e} at p0), to r_u {stop_ru} and {stop_strain} shear strain or {max_cycles} cycles",
+                "  test         cyclic simple shear {route}, CSR {csr}, half cycles of {half_period} s at shear rates up to {shear_rate} 1/s (inertial number {:.2e} at p0), to r_u {stop_ru} and {stop_strain} shear strain or {max_cycles} cycles",
                 inertial(shear_rate)
             );
         }

@@ -88,6 +88,10 @@ pub fn write_element_run(
         g.new_dataset_builder().with_data(&col(&|x| x.coordination)).create("coordination")?;
         g.new_dataset_builder().with_data(&col(&|x| x.unbalanced_force)).create("unbalanced_force")?;
         g.new_dataset_builder().with_data(&col(&|x| x.inertial_number)).create("inertial_number")?;
+        if let Some(water) = t.water() {
+            g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
+            f64_attr(&file, "water_modulus", water.modulus)?;
+        }
         // the final state: the grains, the cell's edges (columns), the contacts
         let f = file.create_group("final")?;
         let pos = Array2::from_shape_vec((w.particles.len(), 2), w.particles.position.iter().flat_map(|x| [x.x, x.y]).collect()).expect("two columns");

@@ -27,7 +27,8 @@ def read(path: "str | os.PathLike[str]"):
     ``coordination``, ``unbalanced_force``, ``inertial_number``, ``p`` = (sxx + syy) / 2; for a
     biaxial compression ``eps_a`` and ``eps_v`` (from the test's start, compression positive),
     ``t`` = (syy - sxx) / 2 and the mobilised friction angle ``phi`` (degrees, sin phi = t / p);
-    otherwise ``r_u`` = 1 - syy / sigma'_v0), its attributes in ``.attrs``."""
+    otherwise ``r_u`` = 1 - syy / sigma'_v0; with sealed water its pressure ``u``, N/m), its
+    attributes in ``.attrs``."""
     import pandas as pd
 
     with h5py.File(path, "r") as f:
@@ -51,6 +52,8 @@ def read(path: "str | os.PathLike[str]"):
                 "inertial_number": np.asarray(s["inertial_number"]),
             }
         )
+        if "pore_pressure" in s:
+            table["u"] = np.asarray(s["pore_pressure"])
         attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items() if k != "case_toml"}
     table["p"] = 0.5 * (table["sxx"] + table["syy"])
     if "lateral_stress" in attrs:

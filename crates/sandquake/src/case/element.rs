@@ -126,6 +126,10 @@ pub enum TestSection {
         /// ... or a single-amplitude shear strain at or above this.
         #[serde(default = "default_strain")]
         stop_strain: f64,
+        /// How the sample is kept undrained (`[test.undrained]`; constant volume when not
+        /// given).
+        #[serde(default)]
+        undrained: Undrained,
     },
     /// Drained biaxial compression: the axial (y) strain at `axial_rate`, the lateral (x)
     /// stress held at the sample's own sxx by a proportional-integral servo, the shear held.
@@ -145,6 +149,25 @@ pub enum TestSection {
         critical_window: f64,
     },
 }
+/// The two routes to an undrained cyclic simple shear, by `model`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Undrained {
+    /// The cell's area held (Dyvik et al. 1987: undrained when grains and water are
+    /// incompressible); the vertical stress's drop is the pore pressure.
+    ConstantVolume {},
+    /// Water sealed in the void at one pressure, of bulk modulus `bulk_modulus` (Pa) over the
+    /// 2D cell's `thickness` (m); the lateral strain held, the vertical total stress (grains'
+    /// plus water's) held at sigma'_v0 by a servo (`servo_time`, `integral_time`, s;
+    /// `max_rate`, 1/s; see `cell::Drive::Stress`): the volume changes as the water compresses.
+    Sealed { bulk_modulus: f64, thickness: f64, servo_time: f64, integral_time: f64, max_rate: f64 },
+}
+impl Default for Undrained {
+    fn default() -> Self {
+        Undrained::ConstantVolume {}
+    }
+}
+
 fn default_critical_window() -> f64 {
     0.25
 }
@@ -233,13 +256,20 @@ fn checked(f: &ElementCaseFile, file: &str, doc: &Document<'_>) -> Result<(StepS
     c.positive("sample.max_time", g.max_time, "s")?;
     match f.test {
         TestSection::Isotropic {} => {}
-        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, max_cycles, stop_ru, stop_strain } => {
+        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, max_cycles, stop_ru, stop_strain, undrained } => {
             c.range("test.csr", csr, 1e-4, 2.0, "a cyclic stress ratio")?;
             c.positive("test.shear_rate", shear_rate, "1/s")?;
             c.positive("test.half_period", half_period, "s")?;
             c.range("test.max_cycles", max_cycles, 0.25, 1e5, "a number of cycles")?;
             c.range("test.stop_ru", stop_ru, 0.0, 1.0, "an excess pore-pressure ratio")?;
             c.range("test.stop_strain", stop_strain, 1e-5, 1.0, "a shear strain")?;
+            if let Undrained::Sealed { bulk_modulus, thickness, servo_time, integral_time, max_rate } = undrained {
+                c.positive("test.undrained.bulk_modulus", bulk_modulus, "Pa (water: 2.2e9)")?;
+                c.positive("test.undrained.thickness", thickness, "m (the 2D cell's thickness)")?;
+                c.positive("test.undrained.servo_time", servo_time, "s")?;
+                c.positive("test.undrained.integral_time", integral_time, "s")?;
+                c.positive("test.undrained.max_rate", max_rate, "1/s")?;
+            }
         }
         TestSection::Biaxial { axial_rate, max_strain, servo_time, integral_time, max_lateral_rate, critical_window } => {
             c.positive("test.axial_rate", axial_rate, "1/s")?;

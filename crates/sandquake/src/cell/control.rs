@@ -25,8 +25,9 @@ pub enum Drive {
     /// `time`, never faster: the servo cannot overshoot by its own gain. Both normal components
     /// driven so strain equally: an isotropic compression.
     MeanStress { target: f64, time: f64, max_rate: f64 },
-    /// A normal component strained at the rate that holds its own stress at `target` (N/m)
-    /// while the others load: a proportional-integral servo. The proportional part is the
+    /// A normal component strained at the rate that holds its own total stress (the grains'
+    /// and any sealed water's) at `target` (N/m) while the others load: a
+    /// proportional-integral servo. The proportional part is the
     /// stress error over the component's affine stiffness and the time constant `time` (s), as
     /// [`Drive::MeanStress`]; the integral part adds that rate's time integral over
     /// `integral_time` (s), so a steady loading of the other axes (which needs a steady strain
@@ -87,7 +88,8 @@ impl CellControl {
     /// the last stress `stress` and the strains so far `strain` at time `time` (s), for a step
     /// of `dt` (s).
     pub fn rates(&mut self, stress: &CellStress, strain: [f64; 3], time: f64, dt: f64) -> [f64; 3] {
-        let measured = stress.components();
+        // a boundary holds the total stress: the grains' and the water's
+        let measured = stress.total_components();
         let mut rates = [0.0; 3];
         for a in 0..3 {
             rates[a] = match self.drives[a] {

@@ -23,6 +23,9 @@ pub struct CellStress {
     pub bulk_stiffness: f64,
     /// Contacts carrying force.
     pub contacts: usize,
+    /// The excess pressure of sealed water filling the cell's void, N/m (2D; compression
+    /// positive; 0 without water): it adds to the normal stresses a boundary servo holds.
+    pub pore_pressure: f64,
 }
 
 impl CellStress {
@@ -37,6 +40,13 @@ impl CellStress {
     pub fn components(&self) -> [f64; 3] {
         let s = self.total();
         [s[(0, 0)], s[(1, 1)], -0.5 * (s[(0, 1)] + s[(1, 0)])]
+    }
+
+    /// (sxx, syy, tau) of the total stress, N/m: [`Self::components`] (the grains' effective
+    /// stress) plus the pore pressure on the normal stresses.
+    pub fn total_components(&self) -> [f64; 3] {
+        let [sxx, syy, tau] = self.components();
+        [sxx + self.pore_pressure, syy + self.pore_pressure, tau]
     }
 
     /// Mean stress p = (sxx + syy) / 2, N/m.
@@ -88,5 +98,5 @@ pub fn measure(world: &World, view: ContactView<'_>, normal_stiffness: f64, tang
     }
     let area = cell.area();
     let bulk_stiffness = 0.5 * (stiffness[0] + stiffness[1] + 2.0 * cross) / area;
-    CellStress { contact_moment: contact, kinetic_moment: kinetic, area, stiffness: stiffness.map(|s| s / area), bulk_stiffness, contacts }
+    CellStress { contact_moment: contact, kinetic_moment: kinetic, area, stiffness: stiffness.map(|s| s / area), bulk_stiffness, contacts, pore_pressure: 0.0 }
 }

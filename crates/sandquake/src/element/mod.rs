@@ -69,6 +69,8 @@ pub struct CellSample {
     /// The inertial number of the fastest strain rate at the mean stress (see
     /// [`ElementTest::inertial_number`]).
     pub inertial_number: f64,
+    /// The sealed water's excess pressure, N/m (0 without water; see [`SealedWater`]).
+    pub pore_pressure: f64,
 }
 
 /// Grains in a periodic cell under a loading program.
@@ -105,6 +107,23 @@ struct CellState {
     initial_energy: f64,
     /// The step and time the current dt began at: time = that time + steps since x dt.
     clock: (u64, f64),
+    /// Sealed water filling the void, if any.
+    water: Option<SealedWater>,
+}
+
+/// Water sealed in the cell's void at one pressure (a sample whose water cannot leave and
+/// flows freely within it): its excess pressure u = modulus (void_area - void) / void_area, N/m,
+/// from the void's area (the cell's minus the grains': grains incompressible). A uniform
+/// pressure pushes no grain (its force on a whole disk is zero); it adds to the normal stresses
+/// a boundary holds. Its energy, u^2 void_area / (2 modulus), is the work the cell did on it
+/// and is not in the grains' ledger.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SealedWater {
+    /// The water's bulk modulus times the thickness the 2D cell stands for, N/m (a 3D
+    /// modulus in Pa times m).
+    pub modulus: f64,
+    /// The void's area at zero excess pressure, m^2.
+    pub void_area: f64,
 }
 
 /// What the grains' sizes and masses make (they do not change during a test).
@@ -154,6 +173,7 @@ impl ElementTest {
             work: 0.0,
             initial_energy: 0.0,
             clock: (0, 0.0),
+            water: None,
         };
         let mut test = Self { world, contacts, integrator, state, law, grains, pool, stop: None };
         test.install(|t| t.forces())?;
@@ -179,7 +199,35 @@ impl ElementTest {
         self.world.torque.iter_mut().for_each(|t| *t = 0.0);
         self.contacts.add_contact_forces(self.world.contact_world(), self.integrator.kept())?;
         self.state.stress = measure(&self.world, self.contacts.view(), self.law.normal_stiffness, self.law.tangential_stiffness);
+        self.add_water();
         Ok(())
+    }
+
+    /// The sealed water's pressure on the current void, and its affine stiffness (a normal
+    /// strain eps shrinks the void by area eps: du = modulus area / void_area eps), into the
+    /// stress.
+    fn add_water(&mut self) {
+        if let Some(w) = self.state.water {
+            let area = self.cell().area();
+            let void = area - self.grains.solid_area;
+            let s = &mut self.state.stress;
+            s.pore_pressure = w.modulus * (w.void_area - void) / w.void_area;
+            s.stiffness[0] += w.modulus * area / w.void_area;
+            s.stiffness[1] += w.modulus * area / w.void_area;
+        }
+    }
+
+    /// Seals water of `modulus` (N/m: a bulk modulus, Pa, times the 2D cell's thickness, m) in
+    /// the void as it is now, at zero excess pressure; `None` takes it out.
+    pub fn seal_water(&mut self, modulus: Option<f64>) {
+        self.state.water = modulus.map(|modulus| SealedWater { modulus, void_area: self.cell().area() - self.grains.solid_area });
+        self.state.stress.pore_pressure = 0.0;
+        self.add_water();
+    }
+
+    /// The sealed water, if any.
+    pub fn water(&self) -> Option<&SealedWater> {
+        self.state.water.as_ref()
     }
 
     /// One step (see the module doc).
@@ -356,6 +404,7 @@ impl ElementTest {
             coordination: self.coordination(),
             unbalanced_force: self.unbalanced_force(),
             inertial_number: self.inertial_number(),
+            pore_pressure: self.state.stress.pore_pressure,
         }
     }
 

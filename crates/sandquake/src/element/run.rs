@@ -3,7 +3,7 @@
 
 use super::sample::{prepare, Compression, GasSpec, Prepared};
 use super::{CellSample, CellSpec, ElementTest};
-use crate::case::element::{ElementCase, TestSection};
+use crate::case::element::{ElementCase, TestSection, Undrained};
 use crate::cell::{CellControl, Drive};
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
@@ -281,9 +281,17 @@ pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
     let mut done = false;
     match case.file.test {
         TestSection::Isotropic {} => done = true,
-        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, .. } => {
+        TestSection::CyclicSimpleShear { csr, shear_rate, half_period, undrained, .. } => {
             let amplitude = csr * start.stress[1];
-            test.set_control(CellControl::new([Drive::Held, Drive::Held, Drive::Cycles { amplitude, rate: shear_rate, half_period }]));
+            let cycles = Drive::Cycles { amplitude, rate: shear_rate, half_period };
+            match undrained {
+                Undrained::ConstantVolume {} => test.set_control(CellControl::new([Drive::Held, Drive::Held, cycles])),
+                Undrained::Sealed { bulk_modulus, thickness, servo_time, integral_time, max_rate } => {
+                    test.seal_water(Some(bulk_modulus * thickness));
+                    let vertical = Drive::Stress { target: start.stress[1], time: servo_time, integral_time, max_rate };
+                    test.set_control(CellControl::new([Drive::Held, vertical, cycles]));
+                }
+            }
         }
         TestSection::Biaxial { axial_rate, servo_time, integral_time, max_lateral_rate, .. } => {
             let servo = Drive::Stress { target: start.stress[0], time: servo_time, integral_time, max_rate: max_lateral_rate };

@@ -448,6 +448,7 @@ fn biaxial_outcome_reads_the_peak_the_critical_state_and_the_dilatancy() {
             coordination: 3.0,
             unbalanced_force: 0.0,
             inertial_number: 0.0,
+            pore_pressure: 0.0,
         }
     };
     let samples: Vec<CellSample> = (0..=2000).map(|k| sample(k as f64 * 1e-4)).collect();
@@ -459,4 +460,46 @@ fn biaxial_outcome_reads_the_peak_the_critical_state_and_the_dilatancy() {
     let psi = (0.4f64 / 2.4).asin().to_degrees();
     assert!((o.max_dilatancy_angle - psi).abs() < 1e-6, "{} against {psi}", o.max_dilatancy_angle);
     assert!((o.critical_mean_stress - 0.5 * (1.0 + samples[2000].stress[1])).abs() < 1e-9);
+}
+
+#[test]
+fn sealed_water_takes_skemptons_share_of_an_isotropic_load() {
+    // Skempton (1954): an undrained isotropic increment of total stress d sigma splits into
+    // du = B d sigma with B = 1 / (1 + n K / M), K the skeleton's drained bulk modulus, n the
+    // porosity, M the water's modulus (grains incompressible). The skeleton is a triangular
+    // lattice of linear springs (elastic: a random packing creeps under a held stress, so its K
+    // depends on when it is read); K is measured by the same increment drained, and M chosen
+    // to make B about 1/2 and then 0.9.
+    let (a, r, k) = (1.99e-3, 1.0e-3, 1.0e5);
+    let mut s = spec(NormalLaw::Linear { stiffness: k }, TangentialLaw::None {}, DampingLaw::Dashpot { normal: 0.5, tangential: 0.0 }, 2.0e-7);
+    s.skin = 2.0e-4;
+    let (p, h0) = triangular_lattice(8, 8, a, r);
+    let lattice = ElementTest::new(p, h0, s, CellControl::new([Drive::Held; 3]), 1).unwrap();
+    let bytes = lattice.checkpoint().unwrap();
+    let load = |modulus: Option<f64>| {
+        let mut t = ElementTest::restore(&bytes, 1).unwrap();
+        t.seal_water(modulus);
+        let s0 = t.stress().components();
+        let (a0, d) = (t.cell().area(), 0.01 * t.stress().mean());
+        let servo = |target: f64| Drive::Stress { target, time: 2.0e-5, integral_time: 5.0e-4, max_rate: 1.0 };
+        t.set_control(CellControl::new([servo(s0[0] + d), servo(s0[1] + d), Drive::Held]));
+        t.step(50_000).unwrap();
+        let s = t.stress();
+        let dp = s.mean() - 0.5 * (s0[0] + s0[1]);
+        let total = 0.5 * (s.total_components()[0] + s.total_components()[1]) - 0.5 * (s0[0] + s0[1]);
+        (dp, s.pore_pressure, 1.0 - t.cell().area() / a0, total / d, t.void_ratio())
+    };
+    let (dp, u, ev, reached, e) = load(None);
+    assert_eq!(u, 0.0);
+    assert!((reached - 1.0).abs() < 1e-6, "drained: the increment reached {reached}");
+    let bulk = dp / ev;
+    let porosity = e / (1.0 + e);
+    for share in [1.0, 9.0] {
+        let modulus = share * porosity * bulk;
+        let (dp, u, _, reached, _) = load(Some(modulus));
+        assert!((reached - 1.0).abs() < 1e-6, "undrained: the increment reached {reached}");
+        let b = u / (u + dp);
+        let expected = 1.0 / (1.0 + porosity * bulk / modulus);
+        assert!((b - expected).abs() < 1e-3 * expected, "B = {b}, Skempton's {expected} (K {bulk:e} N/m, n {porosity})");
+    }
 }
