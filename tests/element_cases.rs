@@ -248,3 +248,52 @@ fn a_small_sealed_cyclic_simple_shear_holds_the_total_vertical_stress_and_writes
         assert!((u - expected).abs() <= 1e-6 * sigma_v0 + 1e-6 * u.abs(), "row {r}: u {u} against M dV / V0 {expected}");
     }
 }
+
+/// The numbers of the DataArray `name` in a VTU file's text.
+fn vtu_array(text: &str, name: &str) -> Vec<f64> {
+    let start = text.find(&format!("Name=\"{name}\"")).unwrap_or_else(|| panic!("no {name}"));
+    let open = start + text[start..].find('>').unwrap() + 1;
+    let close = open + text[open..].find('<').unwrap();
+    text[open..close].split_whitespace().map(|v| v.parse().unwrap()).collect()
+}
+
+#[test]
+fn element_snapshots_carry_the_cell_and_export_draws_it_with_the_images_contacts_reach() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("css.h5");
+    let mut overrides = small();
+    overrides.push(set("output.snapshot_interval", "2e-3"));
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides, ..Default::default() };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    sandquake_run::run(&css_loose(), &opts, stop, &mut sandquake_run::Silent).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let snaps = f.group("snapshots").unwrap().member_names().unwrap();
+    assert!(snaps.len() >= 2, "{snaps:?}");
+    let cell: Vec<f64> = f.dataset("snapshots/000000/cell").unwrap().read_raw().unwrap();
+    assert_eq!(cell.len(), 4);
+    drop(f);
+    let vtk = dir.path().join("vtk");
+    let written = sandquake_io::vtk::export(&out, &vtk).unwrap();
+    assert!(written.iter().any(|p| p.ends_with("cell.pvd")), "{written:?}");
+    // the last snapshot: every force-carrying contact is drawn between touching disks, so its
+    // line is no longer than the two radii (the image of j where the pair is across a face)
+    let last = snaps.last().unwrap();
+    let particles = std::fs::read_to_string(vtk.join(format!("particles_{last}.vtu"))).unwrap();
+    let contacts = std::fs::read_to_string(vtk.join(format!("contacts_{last}.vtu"))).unwrap();
+    let points = vtu_array(&contacts, "Points");
+    let radius = vtu_array(&particles, "radius");
+    let image = vtu_array(&particles, "image");
+    assert!(radius.len() > 300 && image.iter().filter(|m| **m == 1.0).count() == radius.len() - 300, "300 grains and their images");
+    let conn = vtu_array(&contacts, "connectivity");
+    let normal = vtu_array(&contacts, "normal_force");
+    let mut across = 0;
+    for (k, ends) in conn.chunks(2).enumerate() {
+        let (i, j) = (ends[0] as usize, ends[1] as usize);
+        across += usize::from(image[j] == 1.0);
+        if normal[k] > 0.0 {
+            let d = ((points[3 * i] - points[3 * j]).powi(2) + (points[3 * i + 1] - points[3 * j + 1]).powi(2)).sqrt();
+            assert!(d <= radius[i] + radius[j], "contact {k}: drawn {d} m long, radii {} + {}", radius[i], radius[j]);
+        }
+    }
+    assert!(across > 0, "some contacts reach across a face");
+}

@@ -108,6 +108,30 @@ pub fn write_element_run(
             .create("contact_image")?;
         f.new_dataset_builder().with_data(&Array1::from(v.normal_force.to_vec())).create("normal_force")?;
         f.new_dataset_builder().with_data(&Array1::from(v.tangential_force.to_vec())).create("tangential_force")?;
+        // the snapshots, named and laid out as a ground run's (docs/output.md), with the cell
+        if !run.snapshots.is_empty() {
+            let g = file.create_group("snapshots")?;
+            for (k, snap) in run.snapshots.iter().enumerate() {
+                let s = g.create_group(&format!("{k:06}"))?;
+                crate::f64_attr(&s, "time", snap.time)?;
+                let n = snap.position.len();
+                let two = |v: &[[f64; 2]]| Array2::from_shape_vec((v.len(), 2), v.iter().flatten().copied().collect()).expect("two columns");
+                s.new_dataset_builder().with_data(&two(&snap.position)).create("position")?;
+                s.new_dataset_builder().with_data(&two(&snap.velocity)).create("velocity")?;
+                s.new_dataset_builder().with_data(&Array1::from(snap.angular_velocity.clone())).create("angular_velocity")?;
+                s.new_dataset_builder().with_data(&Array1::from(w.particles.radius.clone())).create("radius")?;
+                s.new_dataset_builder().with_data(&Array1::from(vec![0u8; n])).create("role")?;
+                s.new_dataset_builder().with_data(&Array2::from_shape_vec((2, 2), snap.cell.to_vec()).expect("2 x 2")).create("cell")?;
+                s.new_dataset_builder().with_data(&Array1::from(snap.contact_i.clone())).create("contact_i")?;
+                s.new_dataset_builder().with_data(&Array1::from(snap.contact_j.clone())).create("contact_j")?;
+                let images =
+                    Array2::from_shape_vec((snap.contact_image.len(), 2), snap.contact_image.iter().flat_map(|m| [m[0] as i32, m[1] as i32]).collect())
+                        .expect("2");
+                s.new_dataset_builder().with_data(&images).create("contact_image")?;
+                s.new_dataset_builder().with_data(&Array1::from(snap.normal_force.clone())).create("normal_force")?;
+                s.new_dataset_builder().with_data(&Array1::from(snap.tangential_force.clone())).create("tangential_force")?;
+            }
+        }
         if let Some(bytes) = checkpoint {
             file.create_group("checkpoint")?.new_dataset_builder().with_data(&Array1::from(bytes.to_vec())).create("element")?;
         }

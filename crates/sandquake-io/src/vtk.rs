@@ -10,6 +10,10 @@
 //! - `pores_NNNNNN.vtu` (saturated runs): a polygon per pore through its corner particles'
 //!   centres, with `pressure` (excess, N/m), `water` and `area` (m^2).
 //!
+//! - `cell_NNNNNN.vtu` (element tests): the periodic cell as a polygon. Their particle files
+//!   carry the images of the grains that reach across a face as points of their own (`image`
+//!   1, `id` the grain's), and a contact to an image of j is drawn to that image.
+//!
 //! The points of every file are the particle centres, so the three overlay exactly.
 
 use ndarray::Array2;
@@ -33,6 +37,91 @@ struct Snapshot {
     normal_force: Vec<f64>,
     tangential_force: Vec<f64>,
     pores: Option<PoreArrays>,
+    /// An element test's cell (edges as columns) and each contact's image of j.
+    cell: Option<Array2<f64>>,
+    contact_image: Option<Array2<i32>>,
+    /// Each point's particle in the file, and whether the point is a periodic image.
+    id: Vec<usize>,
+    image: Vec<u8>,
+}
+
+impl Snapshot {
+    /// An element test's snapshot with the images of the grains that reach across a face of
+    /// the cell (each drawn a second time, `image` 1, beside the cell's opposite face) and
+    /// every contact drawn to the image of j it touches.
+    fn with_images(mut self) -> Self {
+        let (Some(h), Some(images)) = (self.cell.clone(), self.contact_image.clone()) else { return self };
+        let n = self.radius.len();
+        let (h11, h12, h22) = (h[[0, 0]], h[[0, 1]], h[[1, 1]]);
+        let reduced = |x: f64, y: f64| ((x - h12 * y / h22) / h11, y / h22);
+        let mut points: Vec<(usize, [i32; 2])> = (0..n).map(|i| (i, [0, 0])).collect();
+        let mut index = std::collections::HashMap::new();
+        for i in 0..n {
+            let (sx, sy) = reduced(self.position[[i, 0]], self.position[[i, 1]]);
+            let (rx, ry) = (self.radius[i] / h11, self.radius[i] / h22);
+            for a in -1..=1 {
+                for b in -1..=1 {
+                    let (x, y) = (sx + a as f64, sy + b as f64);
+                    if (a, b) != (0, 0) && x > -rx && x < 1.0 + rx && y > -ry && y < 1.0 + ry {
+                        index.insert((i, [a, b]), points.len());
+                        points.push((i, [a, b]));
+                    }
+                }
+            }
+        }
+        for k in 0..self.contact_j.len() {
+            let m = [images[[k, 0]], images[[k, 1]]];
+            if m != [0, 0] {
+                let j = self.contact_j[k] as usize;
+                let at = *index.entry((j, m)).or_insert_with(|| {
+                    points.push((j, m));
+                    points.len() - 1
+                });
+                self.contact_j[k] = at as u32;
+            }
+        }
+        let shift = |m: [i32; 2]| [m[0] as f64 * h11 + m[1] as f64 * h12, m[1] as f64 * h22];
+        let mut position = Array2::zeros((points.len(), 2));
+        let mut velocity = Array2::zeros((points.len(), 2));
+        for (p, &(i, m)) in points.iter().enumerate() {
+            let d = shift(m);
+            position[[p, 0]] = self.position[[i, 0]] + d[0];
+            position[[p, 1]] = self.position[[i, 1]] + d[1];
+            velocity[[p, 0]] = self.velocity[[i, 0]];
+            velocity[[p, 1]] = self.velocity[[i, 1]];
+        }
+        self.angular_velocity = points.iter().map(|&(i, _)| self.angular_velocity[i]).collect();
+        self.radius = points.iter().map(|&(i, _)| self.radius[i]).collect();
+        self.role = points.iter().map(|&(i, _)| self.role[i]).collect();
+        self.image = points.iter().map(|&(_, m)| u8::from(m != [0, 0])).collect();
+        self.id = points.iter().map(|&(i, _)| i).collect();
+        self.position = position;
+        self.velocity = velocity;
+        self
+    }
+
+    /// The cell as a snapshot of its four corners (for one polygon).
+    fn cell_outline(&self) -> Option<Snapshot> {
+        let h = self.cell.as_ref()?;
+        let corners = [[0.0, 0.0], [h[[0, 0]], h[[1, 0]]], [h[[0, 0]] + h[[0, 1]], h[[1, 0]] + h[[1, 1]]], [h[[0, 1]], h[[1, 1]]]];
+        Some(Snapshot {
+            time: self.time,
+            position: Array2::from_shape_vec((4, 2), corners.iter().flatten().copied().collect()).expect("4 x 2"),
+            velocity: Array2::zeros((4, 2)),
+            angular_velocity: vec![0.0; 4],
+            radius: vec![0.0; 4],
+            role: vec![0; 4],
+            contact_i: Vec::new(),
+            contact_j: Vec::new(),
+            normal_force: Vec::new(),
+            tangential_force: Vec::new(),
+            pores: None,
+            cell: None,
+            contact_image: None,
+            id: (0..4).collect(),
+            image: vec![0; 4],
+        })
+    }
 }
 
 fn read_snapshot(g: &hdf5::Group) -> hdf5::Result<Snapshot> {
@@ -60,6 +149,15 @@ fn read_snapshot(g: &hdf5::Group) -> hdf5::Result<Snapshot> {
         normal_force: g.dataset("normal_force")?.read_raw()?,
         tangential_force: g.dataset("tangential_force")?.read_raw()?,
         pores,
+        cell: if g.link_exists("cell") { Some(g.dataset("cell")?.read_2d()?) } else { None },
+        contact_image: if g.link_exists("contact_image") { Some(g.dataset("contact_image")?.read_2d()?) } else { None },
+        id: Vec::new(),
+        image: Vec::new(),
+    })
+    .map(|mut s: Snapshot| {
+        s.id = (0..s.radius.len()).collect();
+        s.image = vec![0; s.radius.len()];
+        s.with_images()
     })
 }
 
@@ -142,7 +240,8 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
         return Err(io(h5, "the file has no snapshots to export".into()));
     }
     std::fs::create_dir_all(dir).map_err(|e| out(dir, format!("cannot create the VTK directory: {e}")))?;
-    let mut collections: Vec<(&str, Vec<(f64, String)>)> = vec![("particles", Vec::new()), ("contacts", Vec::new()), ("pores", Vec::new())];
+    let mut collections: Vec<(&str, Vec<(f64, String)>)> =
+        vec![("particles", Vec::new()), ("contacts", Vec::new()), ("pores", Vec::new()), ("cell", Vec::new())];
     for name in &names {
         let g = snaps.group(name).map_err(|e| io(h5, e.to_string()))?;
         let s = read_snapshot(&g).map_err(|e| io(h5, format!("snapshot {name}: {e}")))?;
@@ -155,7 +254,10 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
                 data_array(o, "Float64", "velocity", 3, (0..n).flat_map(|i| [Exact(s.velocity[[i, 0]]), Exact(s.velocity[[i, 1]]), Exact(0.0)]));
                 data_array(o, "Float64", "angular_velocity", 1, s.angular_velocity.iter().map(|&v| Exact(v)));
                 data_array(o, "UInt8", "role", 1, s.role.iter());
-                data_array(o, "Int64", "id", 1, 0..n);
+                data_array(o, "Int64", "id", 1, s.id.iter());
+                if s.cell.is_some() {
+                    data_array(o, "UInt8", "image", 1, s.image.iter());
+                }
             },
             |_| {},
         );
@@ -175,6 +277,9 @@ pub fn export(h5: &Path, dir: &Path) -> sandquake::Result<Vec<PathBuf>> {
             },
         );
         let mut files = vec![("particles", particles), ("contacts", contacts)];
+        if let Some(outline) = s.cell_outline() {
+            files.push(("cell", unstructured(&outline, &[(vec![0, 1, 2, 3], VTK_POLYGON)], |_| {}, |_| {})));
+        }
         if let Some((pressure, water, area, vertices, offsets)) = &s.pores {
             let polygons: Vec<(Vec<u32>, u8)> = offsets.windows(2).map(|w| (vertices[w[0] as usize..w[1] as usize].to_vec(), VTK_POLYGON)).collect();
             files.push((

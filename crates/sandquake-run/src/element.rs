@@ -117,7 +117,7 @@ fn go_on(
     } else {
         None
     };
-    let run = ElementRun { prepared, samples: progress.samples.clone(), outcome: progress.outcome.clone(), test };
+    let run = ElementRun { prepared, samples: progress.samples.clone(), snapshots: progress.snapshots.clone(), outcome: progress.outcome.clone(), test };
     sandquake_io::element::write_element_run(out, case, &run, steps, wall, checkpoint.as_deref())?;
     if interrupted {
         observer.note(&format!(

@@ -183,10 +183,13 @@ fn default_strain() -> f64 {
 pub struct ElementOutput {
     /// s between series samples.
     pub series_interval: f64,
+    /// s between snapshots of the grains, the cell and the contacts (the nearest whole number
+    /// of series intervals); none when not given: the final state only.
+    pub snapshot_interval: Option<f64>,
 }
 impl Default for ElementOutput {
     fn default() -> Self {
-        Self { series_interval: 1.0e-3 }
+        Self { series_interval: 1.0e-3, snapshot_interval: None }
     }
 }
 
@@ -282,6 +285,9 @@ fn checked(f: &ElementCaseFile, file: &str, doc: &Document<'_>) -> Result<(StepS
     }
     guard_and_skin(&c, &f.broad_phase, &f.guard)?;
     c.positive("output.series_interval", f.output.series_interval, "s")?;
+    if let Some(t) = f.output.snapshot_interval {
+        c.range("output.snapshot_interval", t, f.output.series_interval, 1e9, "a time in s, at least output.series_interval,")?;
+    }
     Ok((step, mass))
 }
 

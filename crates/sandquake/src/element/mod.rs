@@ -73,6 +73,29 @@ pub struct CellSample {
     pub pore_pressure: f64,
 }
 
+/// The grains, the cell and the contacts at one time (the radii do not change: the final
+/// state has them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellSnapshot {
+    /// s.
+    pub time: f64,
+    /// Grain centres, m (in the cell at its last rebuild: a grain may be up to a skin outside).
+    pub position: Vec<[f64; 2]>,
+    /// Velocity fluctuations about the cell's flow, m/s.
+    pub velocity: Vec<[f64; 2]>,
+    /// rad/s.
+    pub angular_velocity: Vec<f64>,
+    /// The cell's edges as columns, row-major (h11, h12, h21, h22), m.
+    pub cell: [f64; 4],
+    /// The contact stage's pairs (j's image `contact_image`: j at x_j + h image), and their
+    /// forces, N (zero for a listed pair not touching).
+    pub contact_i: Vec<u32>,
+    pub contact_j: Vec<u32>,
+    pub contact_image: Vec<[i8; 2]>,
+    pub normal_force: Vec<f64>,
+    pub tangential_force: Vec<f64>,
+}
+
 /// Grains in a periodic cell under a loading program.
 pub struct ElementTest {
     world: World,
@@ -405,6 +428,25 @@ impl ElementTest {
             unbalanced_force: self.unbalanced_force(),
             inertial_number: self.inertial_number(),
             pore_pressure: self.state.stress.pore_pressure,
+        }
+    }
+
+    /// A snapshot of the grains, the cell and the contacts now.
+    pub fn snapshot(&self) -> CellSnapshot {
+        let p = &self.world.particles;
+        let v = self.contacts.view();
+        let h = self.cell().h;
+        CellSnapshot {
+            time: self.world.time,
+            position: p.position.iter().map(|x| [x.x, x.y]).collect(),
+            velocity: p.velocity.iter().map(|x| [x.x, x.y]).collect(),
+            angular_velocity: p.angular_velocity.clone(),
+            cell: [h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]],
+            contact_i: v.pairs.iter().map(|q| q[0]).collect(),
+            contact_j: v.pairs.iter().map(|q| q[1]).collect(),
+            contact_image: v.images.to_vec(),
+            normal_force: v.normal_force.to_vec(),
+            tangential_force: v.tangential_force.to_vec(),
         }
     }
 

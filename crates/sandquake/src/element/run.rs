@@ -2,7 +2,7 @@
 //! liquefaction found.
 
 use super::sample::{prepare, Compression, GasSpec, Prepared};
-use super::{CellSample, CellSpec, ElementTest};
+use super::{CellSample, CellSnapshot, CellSpec, ElementTest};
 use crate::case::element::{ElementCase, TestSection, Undrained};
 use crate::cell::{CellControl, Drive};
 use crate::error::Result;
@@ -145,6 +145,7 @@ pub fn biaxial_outcome(samples: &[CellSample], start: [f64; 3], window: f64, max
 pub struct ElementRun {
     pub prepared: Prepared,
     pub samples: Vec<CellSample>,
+    pub snapshots: Vec<CellSnapshot>,
     pub outcome: ElementOutcome,
     pub test: ElementTest,
 }
@@ -236,6 +237,8 @@ pub struct TestProgress {
     pub outcome: ElementOutcome,
     /// The series so far, the test's start first.
     pub samples: Vec<CellSample>,
+    /// The snapshots so far (with `output.snapshot_interval`), the test's start first.
+    pub snapshots: Vec<CellSnapshot>,
     /// Biaxial: the lateral stress's relative error summed over the steps so far, its
     /// magnitude summed, and the steps.
     error_sum: f64,
@@ -298,7 +301,8 @@ pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
             test.set_control(CellControl::new([servo, Drive::Rate(axial_rate), Drive::Held]));
         }
     }
-    let mut progress = TestProgress { outcome, samples: vec![start], error_sum: 0.0, error_abs: 0.0, error_steps: 0, done };
+    let snapshots = if case.file.output.snapshot_interval.is_some() { vec![test.snapshot()] } else { Vec::new() };
+    let mut progress = TestProgress { outcome, samples: vec![start], snapshots, error_sum: 0.0, error_abs: 0.0, error_steps: 0, done };
     if done {
         progress.outcome.stopped = "the sample is the test".into();
     }
@@ -312,7 +316,16 @@ pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
 pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut TestProgress, observe: &mut dyn FnMut(&CellSample)) -> Result<()> {
     let f = &case.file;
     let every = ((f.output.series_interval / test.dt()).round() as u64).max(1);
+    let snapshot_every = f.output.snapshot_interval.map(|t| ((t / f.output.series_interval).round() as usize).max(1));
     let start = *progress.start();
+    let push = |progress: &mut TestProgress, test: &ElementTest, observe: &mut dyn FnMut(&CellSample)| {
+        let sample = test.sample();
+        progress.samples.push(sample);
+        if snapshot_every.is_some_and(|k| (progress.samples.len() - 1) % k == 0) {
+            progress.snapshots.push(test.snapshot());
+        }
+        observe(&sample);
+    };
     while !progress.done {
         match f.test {
             TestSection::Isotropic {} => progress.done = true,
@@ -370,9 +383,7 @@ pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut 
                 })?;
                 if done {
                     progress.done = true;
-                    let sample = test.sample();
-                    progress.samples.push(sample);
-                    observe(&sample);
+                    push(progress, test, observe);
                     let mut b = biaxial_outcome(&progress.samples, strain0, critical_window, max_strain);
                     b.lateral_stress = lateral;
                     b.lateral_error_mean = progress.error_sum / progress.error_steps.max(1) as f64;
@@ -383,9 +394,7 @@ pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut 
                 }
             }
         }
-        let sample = test.sample();
-        progress.samples.push(sample);
-        observe(&sample);
+        push(progress, test, observe);
     }
     progress.outcome.steps = test.world().step;
     Ok(())
@@ -397,5 +406,5 @@ pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, o
     let mut progress = begin_test(case, &mut test);
     observe(&progress.samples[0]);
     continue_test(case, &mut test, &mut progress, observe)?;
-    Ok(ElementRun { prepared, samples: progress.samples, outcome: progress.outcome, test })
+    Ok(ElementRun { prepared, samples: progress.samples, snapshots: progress.snapshots, outcome: progress.outcome, test })
 }

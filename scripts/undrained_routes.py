@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""The two routes to an undrained cyclic simple shear, side by side: constant volume
+(cases/element/css_loose.toml) and water sealed in the void (cases/element/css_sealed.toml) with
+the water's modulus from real water down to softer ones, on one sample and one CSR.
+
+Both start from the same cached sample. Per route: the cycles to r_u >= 0.95 and to 3 % shear
+strain, the volumetric strain the water allowed, Skempton's B estimated from the first loading
+(the water's share of the total vertical stress's change would be B for an isotropic load; here
+the drop of the grains' stress is all taken by the water as the total is held), and the largest
+difference of r_u = 1 - sigma'_v / sigma'_v0 from the constant-volume test's at the same time
+before either liquefies.
+
+    .venv/bin/python scripts/undrained_routes.py [--binary B] [--grains 1000] [--friction 0.1] [--csr 0.15]
+"""
+
+import argparse
+import csv
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+import sandquake.lab as lab
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def run(binary, case, sets, out):
+    args = [binary, "run", str(case), "-q", "--threads", "1", "-o", str(out)]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={v}"]
+    r = subprocess.run(args, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)}: {r.stderr}")
+    return lab.read(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--binary", default=str(ROOT / "target" / "release" / "sandquake"))
+    ap.add_argument("--grains", type=int, default=1000)
+    ap.add_argument("--friction", type=float, default=0.1, help="preparation friction of the sample")
+    ap.add_argument("--csr", type=float, default=0.15)
+    ap.add_argument("--max-cycles", type=float, default=20.0)
+    ap.add_argument("--moduli", default="2.2e9,2.2e7,2.2e6", help="water bulk moduli, Pa (over the case's 2 mm thickness)")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "element" / "undrained_routes.csv"))
+    a = ap.parse_args()
+    common = {"sample.grains": a.grains, "sample.preparation_friction": a.friction, "test.csr": a.csr, "test.max_cycles": a.max_cycles}
+    rows, series = [], {}
+    with tempfile.TemporaryDirectory() as d:
+        cv = run(a.binary, ROOT / "cases" / "element" / "css_loose.toml", common, pathlib.Path(d) / "cv.h5")
+        series["constant volume"] = cv
+        for m in [float(x) for x in a.moduli.split(",")]:
+            series[f"sealed, K_w {m:.1e} Pa"] = run(a.binary, ROOT / "cases" / "element" / "css_sealed.toml", {**common, "test.undrained.bulk_modulus": m}, pathlib.Path(d) / "s.h5")
+    t_cv = cv["time"].to_numpy()
+    for name, t in series.items():
+        at = t.attrs
+        # before either liquefies: the first time r_u reaches 0.95 in either
+        def first(table):
+            hit = np.nonzero(table["r_u"].to_numpy() >= 0.95)[0]
+            return table["time"].iloc[hit[0]] if len(hit) else table["time"].iloc[-1]
+
+        end = min(first(t), first(cv))
+        times = t_cv[t_cv <= end]
+        diff = np.abs(np.interp(times, t["time"], t["r_u"]) - np.interp(times, cv["time"], cv["r_u"])).max() if len(times) else float("nan")
+        ev = 1.0 - t["area"].to_numpy() / t["area"].iloc[0]
+        row = {
+            "route": name,
+            "void_ratio": at["void_ratio_prepared"],
+            "sigma_v0": at["sigma_v0"],
+            "water_modulus_2d": at.get("water_modulus", float("nan")),
+            "cycles_to_ru": at["cycles_to_ru"],
+            "cycles_to_strain": at["cycles_to_strain"],
+            "largest_volumetric_strain": float(np.abs(ev).max()),
+            "largest_ru_difference_before_liquefaction": float(diff),
+            "wall_time_s": at["wall_time_s"],
+        }
+        rows.append(row)
+        print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()), flush=True)
+    out = pathlib.Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\nwrote {out}")
+    print("| route | K_w t (N/m) | cycles to r_u 0.95 | cycles to 3 % | largest volumetric strain | largest r_u difference before liquefaction |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['route']} | {r['water_modulus_2d']:.2e} | {r['cycles_to_ru']:.2f} | {r['cycles_to_strain']:.2f} | {r['largest_volumetric_strain']:.2e} | {r['largest_ru_difference_before_liquefaction']:.3f} |")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
