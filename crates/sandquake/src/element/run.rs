@@ -321,7 +321,7 @@ pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut 
     let push = |progress: &mut TestProgress, test: &ElementTest, observe: &mut dyn FnMut(&CellSample)| {
         let sample = test.sample();
         progress.samples.push(sample);
-        if snapshot_every.is_some_and(|k| (progress.samples.len() - 1) % k == 0) {
+        if snapshot_every.is_some_and(|k| (progress.samples.len() - 1).is_multiple_of(k)) {
             progress.snapshots.push(test.snapshot());
         }
         observe(&sample);
