@@ -74,6 +74,7 @@ def main():
     ap.add_argument("--frictions", default="0.0,0.1,0.3,1.0", help="preparation frictions, comma separated")
     ap.add_argument("--drs", default=None, help="target relative densities (fractions, comma separated): each sample's preparation friction is found by sandquake.lab.sample_at_relative_density within --dr-tolerance, in place of --frictions")
     ap.add_argument("--dr-tolerance", type=float, default=0.02)
+    ap.add_argument("--e-limits", default=None, help="e_min,e_max measured before (by sandquake.lab.void_ratio_limits at the same grains), in place of measuring them again")
     ap.add_argument("--csrs", default="0.33,0.22,0.15,0.1,0.07,0.045,0.03,0.02", help="CSRs tried in this order (from the highest down)")
     ap.add_argument("--max-cycles", type=float, default=30.0)
     ap.add_argument("--out", default=str(ROOT / "docs" / "element" / "resistance.csv"))
@@ -83,7 +84,7 @@ def main():
     limits = None
     if a.drs:
         small = {"sample.grains": a.grains}
-        limits = lab.void_ratio_limits(CASE, overrides=small)
+        limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else lab.void_ratio_limits(CASE, overrides=small)
         print(f"e_min {limits[0]:.5f}, e_max {limits[1]:.5f}", flush=True)
         frictions = []
         for dr in [float(x) for x in a.drs.split(",")]:
