@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 import pytest
 
 pd = pytest.importorskip("pandas")
@@ -57,8 +59,10 @@ def test_biaxial_gives_the_friction_angle_and_the_volumetric_strain():
     for column in ["eps_a", "eps_v", "t", "p", "phi"]:
         assert column in t.columns
     assert t["eps_a"].iloc[0] == 0.0 and 0.02 <= t["eps_a"].iloc[-1] < 0.0201
-    # the table's angle is the run's: the peak of the series
-    assert abs(t["phi"].max() - t.attrs["peak_friction_angle"]) < 1e-9
+    # the run's peak is the largest running mean of the table's angle over 1 % of axial strain
+    ea, phi = t["eps_a"].to_numpy(), t["phi"].to_numpy()
+    means = [phi[np.abs(ea - x) <= 0.005].mean() for x in ea]
+    assert abs(max(means) - t.attrs["peak_friction_angle"]) < 1e-6
     assert abs(t.attrs["lateral_error_mean"]) < 0.02
 
 
