@@ -181,12 +181,16 @@ fn check_element(path: &Path, text: &str, overrides: &[sandquake::case::Override
     let _ = writeln!(o, "  preparation  isotropic compression to p0 = {:e} N/m with friction {}, then the test law", g.stress, g.preparation_friction);
     let _ = writeln!(
         o,
-        "  contact law  normal {} (k {:e} N/m, stiffest branch {:e}), tangential {}, damping {}; k_n / p0 = {:.3e} (the contacts' stiffness over the stress: the larger, the stiffer the sand)",
+        "  contact law  normal {} (k {:e} N/m, stiffest branch {:e}), tangential {}, damping {}, rolling {}; k_n / p0 = {:.3e} (the contacts' stiffness over the stress: the larger, the stiffer the sand)",
         f.contact.normal.model(),
         f.contact.normal.stiffness(),
         law.normal_stiffness,
         f.contact.tangential.model(),
         f.contact.damping.model(),
+        match f.contact.rolling {
+            sandquake::case::RollingLaw::None {} => "none".to_string(),
+            sandquake::case::RollingLaw::ElasticPlastic { friction, damping_ratio } => format!("elastic-plastic (mu_r {friction}, eta_r {damping_ratio})"),
+        },
         f.contact.normal.stiffness() / g.stress
     );
     let rho = particles.mass.iter().sum::<f64>() / particles.radius.iter().map(|r| std::f64::consts::PI * r * r).sum::<f64>();
