@@ -13,15 +13,13 @@ line e_c = Gamma - lambda log10 p_c through the end states of every test.
 """
 
 import argparse
-import csv
 import pathlib
-import subprocess
 import sys
 import tempfile
 
 import numpy as np
 
-import sandquake.lab as lab
+from element_runs import run, show, write_csv
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -39,33 +37,20 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         for kind in a.kinds.split(","):
             for p0 in [float(s) for s in a.stresses.split(",")]:
-                out = pathlib.Path(d) / "b.h5"
-                args = [a.binary, "run", str(ROOT / "cases" / "element" / f"biaxial_{kind}.toml"), "-q", "--threads", "1", "-o", str(out)]
-                args += ["--set", f"sample.grains={a.grains}", "--set", f"sample.stress={p0}"]
-                r = subprocess.run(args, capture_output=True, text=True)
-                if r.returncode != 0:
-                    raise RuntimeError(f"{' '.join(args)}: {r.stderr}")
-                t = lab.read(out)
+                case = ROOT / "cases" / "element" / f"biaxial_{kind}.toml"
+                t = run(a.binary, case, {"sample.grains": a.grains, "sample.stress": p0}, pathlib.Path(d) / "b.h5")
                 at = t.attrs
                 row = {"sample": kind, "p0": p0, "e0": at["void_ratio_prepared"]}
                 for k in ["peak_friction_angle", "peak_strain", "critical_friction_angle", "critical_void_ratio", "critical_mean_stress", "critical_dilatancy", "max_dilatancy_angle", "lateral_error_mean", "lateral_error_mean_abs", "max_inertial_number", "wall_time_s"]:
                     row[k] = at[k]
                 rows.append(row)
-                print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()), flush=True)
+                show(row)
                 step = max(1, len(t) // 400)
                 for _, s in t.iloc[::step].iterrows():
                     series.append({"sample": kind, "p0": p0, "eps_a": s["eps_a"], "eps_v": s["eps_v"], "phi": s["phi"], "p": s["p"], "void_ratio": s["void_ratio"]})
-    out = pathlib.Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
-    with open(a.series, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(series[0].keys()))
-        w.writeheader()
-        w.writerows(series)
-    print(f"\nwrote {out} and {a.series}")
+    write_csv(a.out, rows)
+    write_csv(a.series, series)
+    print(f"\nwrote {a.out} and {a.series}")
     print("| sample | p0 (N/m) | e0 | peak phi (deg) at eps_a | phi at 15-20 % (deg) | d eps_v / d eps_a there | e there | p there (N/m) | largest psi (deg) | servo bias, mean deviation |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:

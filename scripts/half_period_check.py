@@ -9,11 +9,10 @@ liquefaction change with it, the loading is too fast for the grains to relax.
 
 import argparse
 import pathlib
-import subprocess
 import sys
 import tempfile
 
-import sandquake.lab as lab
+from element_runs import run
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -31,14 +30,8 @@ def main():
     print("|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as d:
         for hp in [float(x) for x in a.half_periods.split(",")]:
-            out = pathlib.Path(d) / "h.h5"
-            args = [a.binary, "run", str(ROOT / "cases" / "element" / "css_loose.toml"), "-q", "--threads", "1", "-o", str(out)]
-            for k, v in {"sample.grains": a.grains, "sample.preparation_friction": a.friction, "test.csr": a.csr, "test.max_cycles": a.max_cycles, "test.half_period": hp}.items():
-                args += ["--set", f"{k}={v}"]
-            r = subprocess.run(args, capture_output=True, text=True)
-            if r.returncode != 0:
-                raise RuntimeError(f"{' '.join(args)}: {r.stderr}")
-            at = lab.read(out).attrs
+            sets = {"sample.grains": a.grains, "sample.preparation_friction": a.friction, "test.csr": a.csr, "test.max_cycles": a.max_cycles, "test.half_period": hp}
+            at = run(a.binary, ROOT / "cases" / "element" / "css_loose.toml", sets, pathlib.Path(d) / "h.h5").attrs
             print(f"| {hp} | {at['cycles_to_ru']:.2f} | {at['cycles_to_strain']:.2f} | {at['fewest_steps_per_half_cycle']} | {at['max_inertial_number']:.2e} | {at['wall_time_s']:.0f} |", flush=True)
 
 

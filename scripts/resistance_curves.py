@@ -17,12 +17,12 @@ import argparse
 import csv
 import math
 import pathlib
-import subprocess
 import sys
 import tempfile
 
 import numpy as np
 
+import element_runs
 import sandquake.lab as lab
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -30,19 +30,8 @@ CASE = ROOT / "cases" / "element" / "css_loose.toml"
 
 
 def run(binary, grains, mu, csr, max_cycles, out):
-    sets = {
-        "sample.grains": grains,
-        "sample.preparation_friction": mu,
-        "test.csr": csr,
-        "test.max_cycles": float(max_cycles),
-    }
-    args = [binary, "run", str(CASE), "-q", "--threads", "1", "-o", str(out)]
-    for k, v in sets.items():
-        args += ["--set", f"{k}={v}"]
-    r = subprocess.run(args, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"{' '.join(args)}: {r.stderr}")
-    return lab.read(out).attrs
+    sets = {"sample.grains": grains, "sample.preparation_friction": mu, "test.csr": csr, "test.max_cycles": float(max_cycles)}
+    return element_runs.run(binary, CASE, sets, out).attrs
 
 
 def fit(rows):

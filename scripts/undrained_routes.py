@@ -14,27 +14,15 @@ before either liquefies.
 """
 
 import argparse
-import csv
 import pathlib
-import subprocess
 import sys
 import tempfile
 
 import numpy as np
 
-import sandquake.lab as lab
+from element_runs import run, show, write_csv
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def run(binary, case, sets, out):
-    args = [binary, "run", str(case), "-q", "--threads", "1", "-o", str(out)]
-    for k, v in sets.items():
-        args += ["--set", f"{k}={v}"]
-    r = subprocess.run(args, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"{' '.join(args)}: {r.stderr}")
-    return lab.read(out)
 
 
 def main():
@@ -78,14 +66,9 @@ def main():
             "wall_time_s": at["wall_time_s"],
         }
         rows.append(row)
-        print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()), flush=True)
-    out = pathlib.Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"\nwrote {out}")
+        show(row)
+    write_csv(a.out, rows)
+    print(f"\nwrote {a.out}")
     print("| route | K_w t (N/m) | cycles to r_u 0.95 | cycles to 3 % | largest volumetric strain | largest r_u difference before liquefaction |")
     print("|---|---|---|---|---|---|")
     for r in rows:
