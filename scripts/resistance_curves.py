@@ -34,9 +34,10 @@ def run(binary, grains, mu, csr, max_cycles, out):
     return element_runs.run(binary, CASE, sets, out).attrs
 
 
-def fit(rows):
-    """log CSR = log a - b log N over rows with a finite N; returns (a, b, b_lo, b_hi, n)."""
-    pts = [(r["cycles_to_strain"], r["csr"]) for r in rows if math.isfinite(r["cycles_to_strain"]) and r["cycles_to_strain"] >= 0.5]
+def fit(rows, key="cycles_to_strain"):
+    """log CSR = log a - b log N over rows with a finite N (the cycles to the criterion `key`);
+    returns (a, b, b_lo, b_hi, n)."""
+    pts = [(r[key], r["csr"]) for r in rows if math.isfinite(r[key]) and r[key] >= 0.5]
     if len(pts) < 3:
         return None
     x = np.log([p[0] for p in pts])
@@ -111,17 +112,18 @@ def main():
             w.writerow({**r, "relative_density": dr})
     print(f"\nwrote {out}")
     print(f"e_min {e_min}, e_max {e_max}")
-    print("| preparation friction | e | Dr | a | b (95 % interval) | CRR15 | tests fitted |")
-    print("|---|---|---|---|---|---|---|")
+    print("| preparation friction | e | Dr | criterion | a | b (95 % interval) | CRR15 | tests fitted |")
+    print("|---|---|---|---|---|---|---|---|")
     for mu in sorted(e):
         rs = [r for r in rows if r["preparation_friction"] == mu]
         dr = (e_max - e[mu]) / (e_max - e_min) if e_min is not None and e_max is not None and e_max > e_min else float("nan")
-        fitted = fit(rs)
-        if fitted:
-            aa, b, lo, hi, n = fitted
-            print(f"| {mu} | {e[mu]:.4f} | {dr:.2f} | {aa:.3f} | {b:.2f} ({lo:.2f} to {hi:.2f}) | {aa * 15 ** -b:.3f} | {n} |")
-        else:
-            print(f"| {mu} | {e[mu]:.4f} | {dr:.2f} | - | fewer than 3 liquefied tests | - | - |")
+        for key, name in [("cycles_to_ru", "r_u 0.95"), ("cycles_to_strain", "3 % strain")]:
+            fitted = fit(rs, key)
+            if fitted:
+                aa, b, lo, hi, n = fitted
+                print(f"| {mu} | {e[mu]:.4f} | {dr:.2f} | {name} | {aa:.3f} | {b:.2f} ({lo:.2f} to {hi:.2f}) | {aa * 15 ** -b:.3f} | {n} |")
+            else:
+                print(f"| {mu} | {e[mu]:.4f} | {dr:.2f} | {name} | - | fewer than 3 tests reached it in at least half a cycle | - | - |")
 
 
 if __name__ == "__main__":
