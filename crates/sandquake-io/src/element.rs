@@ -92,44 +92,20 @@ pub fn write_element_run(
             g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
             f64_attr(&file, "water_modulus", water.modulus)?;
         }
-        // the final state: the grains, the cell's edges (columns), the contacts
-        let f = file.create_group("final")?;
-        let pos = Array2::from_shape_vec((w.particles.len(), 2), w.particles.position.iter().flat_map(|x| [x.x, x.y]).collect()).expect("two columns");
-        f.new_dataset_builder().with_data(&pos).create("position")?;
-        f.new_dataset_builder().with_data(&Array1::from(w.particles.radius.clone())).create("radius")?;
-        let h = t.cell().h;
-        f.new_dataset_builder().with_data(&Array2::from_shape_vec((2, 2), vec![h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]]).expect("2 x 2")).create("cell")?;
-        let v = t.contacts();
-        f.new_dataset_builder().with_data(&Array1::from(v.pairs.iter().map(|p| p[0]).collect::<Vec<_>>())).create("contact_i")?;
-        f.new_dataset_builder().with_data(&Array1::from(v.pairs.iter().map(|p| p[1]).collect::<Vec<_>>())).create("contact_j")?;
-        let images = v.images;
-        f.new_dataset_builder()
-            .with_data(&Array2::from_shape_vec((images.len(), 2), images.iter().flat_map(|m| [m[0] as i32, m[1] as i32]).collect()).expect("2"))
-            .create("contact_image")?;
-        f.new_dataset_builder().with_data(&Array1::from(v.normal_force.to_vec())).create("normal_force")?;
-        f.new_dataset_builder().with_data(&Array1::from(v.tangential_force.to_vec())).create("tangential_force")?;
-        // the snapshots, named and laid out as a ground run's (docs/output.md), with the cell
+        // the final state: the grains, the cell's edges (columns), the contacts; the snapshots
+        // the same, with the grains' velocities, named and laid out as a ground run's
+        // (docs/output.md)
+        let radius = &w.particles.radius;
+        write_state(&file.create_group("final")?, &t.snapshot(), radius)?;
         if !run.snapshots.is_empty() {
             let g = file.create_group("snapshots")?;
             for (k, snap) in run.snapshots.iter().enumerate() {
                 let s = g.create_group(&format!("{k:06}"))?;
                 crate::f64_attr(&s, "time", snap.time)?;
-                let n = snap.position.len();
-                let two = |v: &[[f64; 2]]| Array2::from_shape_vec((v.len(), 2), v.iter().flatten().copied().collect()).expect("two columns");
-                s.new_dataset_builder().with_data(&two(&snap.position)).create("position")?;
-                s.new_dataset_builder().with_data(&two(&snap.velocity)).create("velocity")?;
+                write_state(&s, snap, radius)?;
+                s.new_dataset_builder().with_data(&two_columns(&snap.velocity)).create("velocity")?;
                 s.new_dataset_builder().with_data(&Array1::from(snap.angular_velocity.clone())).create("angular_velocity")?;
-                s.new_dataset_builder().with_data(&Array1::from(w.particles.radius.clone())).create("radius")?;
-                s.new_dataset_builder().with_data(&Array1::from(vec![0u8; n])).create("role")?;
-                s.new_dataset_builder().with_data(&Array2::from_shape_vec((2, 2), snap.cell.to_vec()).expect("2 x 2")).create("cell")?;
-                s.new_dataset_builder().with_data(&Array1::from(snap.contact_i.clone())).create("contact_i")?;
-                s.new_dataset_builder().with_data(&Array1::from(snap.contact_j.clone())).create("contact_j")?;
-                let images =
-                    Array2::from_shape_vec((snap.contact_image.len(), 2), snap.contact_image.iter().flat_map(|m| [m[0] as i32, m[1] as i32]).collect())
-                        .expect("2");
-                s.new_dataset_builder().with_data(&images).create("contact_image")?;
-                s.new_dataset_builder().with_data(&Array1::from(snap.normal_force.clone())).create("normal_force")?;
-                s.new_dataset_builder().with_data(&Array1::from(snap.tangential_force.clone())).create("tangential_force")?;
+                s.new_dataset_builder().with_data(&Array1::from(vec![0u8; radius.len()])).create("role")?;
             }
         }
         if let Some(bytes) = checkpoint {
@@ -140,6 +116,27 @@ pub fn write_element_run(
     .map_err(e)?;
     drop(file);
     persist(tmp, path)
+}
+
+/// N x 2 rows of `v`.
+fn two_columns(v: &[[f64; 2]]) -> Array2<f64> {
+    Array2::from_shape_vec((v.len(), 2), v.iter().flatten().copied().collect()).expect("two columns")
+}
+
+/// Writes into `g` the grains of `snap` (`position`, and `radius`, m), its cell (`cell`, the
+/// edges as columns, m) and its contacts (`contact_i`, `contact_j`, `contact_image` in cell
+/// periods, `normal_force`, `tangential_force`, N).
+fn write_state(g: &hdf5::Group, snap: &sandquake::element::CellSnapshot, radius: &[f64]) -> hdf5::Result<()> {
+    g.new_dataset_builder().with_data(&two_columns(&snap.position)).create("position")?;
+    g.new_dataset_builder().with_data(&Array1::from(radius.to_vec())).create("radius")?;
+    g.new_dataset_builder().with_data(&Array2::from_shape_vec((2, 2), snap.cell.to_vec()).expect("2 x 2")).create("cell")?;
+    g.new_dataset_builder().with_data(&Array1::from(snap.contact_i.clone())).create("contact_i")?;
+    g.new_dataset_builder().with_data(&Array1::from(snap.contact_j.clone())).create("contact_j")?;
+    let images = snap.contact_image.iter().flat_map(|m| [m[0] as i32, m[1] as i32]).collect();
+    g.new_dataset_builder().with_data(&Array2::from_shape_vec((snap.contact_image.len(), 2), images).expect("2")).create("contact_image")?;
+    g.new_dataset_builder().with_data(&Array1::from(snap.normal_force.clone())).create("normal_force")?;
+    g.new_dataset_builder().with_data(&Array1::from(snap.tangential_force.clone())).create("tangential_force")?;
+    Ok(())
 }
 
 /// Where the prepared sample of the element case at `case_path` is cached: next to the case in

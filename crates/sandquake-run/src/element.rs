@@ -56,8 +56,8 @@ pub fn run_element(
             (test, prepared, 0)
         }
     };
-    let mut progress = begin_test(&case, &mut test);
-    go_on(&out, &case, test, prepared, &mut progress, steps_before, 0.0, started, observer)
+    let progress = begin_test(&case, &mut test);
+    go_on(&out, &case, test, prepared, progress, steps_before, 0.0, started, observer)
 }
 
 /// Goes on with the element run whose output `out` an interrupted run wrote, from its
@@ -74,10 +74,9 @@ pub fn resume_element(
     let mut test = sandquake::element::ElementTest::restore(&checkpoint.test, threads)?;
     test.stop_on(stop);
     observer.note(&format!("resuming {} from its checkpoint at t = {:.6} s (step {})", out.display(), test.time(), test.world().step));
-    let mut progress = checkpoint.progress;
     // the steps this run takes count from the checkpoint's, and the wall time goes on from its
     let steps_before = test.world().step - checkpoint.steps_run;
-    go_on(out, &case, test, checkpoint.prepared, &mut progress, steps_before, checkpoint.wall_time_s, Instant::now(), observer)
+    go_on(out, &case, test, checkpoint.prepared, checkpoint.progress, steps_before, checkpoint.wall_time_s, Instant::now(), observer)
 }
 
 /// Runs the test from `progress` to its end and writes the output; interrupted, writes the
@@ -90,7 +89,7 @@ fn go_on(
     case: &sandquake::case::element::ElementCase,
     mut test: sandquake::element::ElementTest,
     prepared: sandquake::element::sample::Prepared,
-    progress: &mut TestProgress,
+    mut progress: TestProgress,
     steps_before: u64,
     wall_before: f64,
     started: Instant,
@@ -106,18 +105,18 @@ fn go_on(
             ));
         }
     };
-    let result = continue_test(case, &mut test, progress, &mut observe);
+    let result = continue_test(case, &mut test, &mut progress, &mut observe);
     let wall = wall_before + started.elapsed().as_secs_f64();
     let steps = test.world().step - steps_before;
     let interrupted = matches!(result, Err(Error::Interrupted { .. }));
     result.or_else(|e| if interrupted { Ok(()) } else { Err(e) })?;
-    let checkpoint = if interrupted {
-        let c = sandquake::element::run::RunCheckpoint { prepared, progress: progress.clone(), test: test.checkpoint()?, steps_run: steps, wall_time_s: wall };
-        Some(sandquake::codec::seal(sandquake::codec::to_cbor(&c)?))
+    let (checkpoint, progress) = if interrupted {
+        let c = sandquake::element::run::RunCheckpoint { prepared, progress, test: test.checkpoint()?, steps_run: steps, wall_time_s: wall };
+        (Some(sandquake::codec::seal(sandquake::codec::to_cbor(&c)?)), c.progress)
     } else {
-        None
+        (None, progress)
     };
-    let run = ElementRun { prepared, samples: progress.samples.clone(), snapshots: progress.snapshots.clone(), outcome: progress.outcome.clone(), test };
+    let run = ElementRun { prepared, samples: progress.samples, snapshots: progress.snapshots, outcome: progress.outcome, test };
     sandquake_io::element::write_element_run(out, case, &run, steps, wall, checkpoint.as_deref())?;
     if interrupted {
         observer.note(&format!(

@@ -367,34 +367,29 @@ pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut 
                     progress.done = true;
                 }
             }
-            TestSection::Biaxial { max_strain, critical_window, .. } => {
-                let lateral = start.stress[0];
-                let strain0 = start.strain;
-                let (outcome, sums) = (&mut progress.outcome, (&mut progress.error_sum, &mut progress.error_abs, &mut progress.error_steps));
-                let mut done = false;
-                test.step_until(every, |t| {
+            TestSection::Biaxial { max_strain, .. } => {
+                let (lateral, strain0) = (start.stress[0], start.strain);
+                let p = &mut *progress;
+                (_, p.done) = test.step_until(every, |t| {
                     let e = t.stress().components()[0] / lateral - 1.0;
-                    *sums.0 += e;
-                    *sums.1 += e.abs();
-                    *sums.2 += 1;
-                    outcome.max_inertial_number = outcome.max_inertial_number.max(t.inertial_number());
-                    done = t.strain()[1] - strain0[1] >= max_strain;
-                    done
+                    p.error_sum += e;
+                    p.error_abs += e.abs();
+                    p.error_steps += 1;
+                    p.outcome.max_inertial_number = p.outcome.max_inertial_number.max(t.inertial_number());
+                    t.strain()[1] - strain0[1] >= max_strain
                 })?;
-                if done {
-                    progress.done = true;
-                    push(progress, test, observe);
-                    let mut b = biaxial_outcome(&progress.samples, strain0, critical_window, max_strain);
-                    b.lateral_stress = lateral;
-                    b.lateral_error_mean = progress.error_sum / progress.error_steps.max(1) as f64;
-                    b.lateral_error_mean_abs = progress.error_abs / progress.error_steps.max(1) as f64;
-                    progress.outcome.biaxial = Some(b);
-                    progress.outcome.stopped = format!("the axial strain reached {max_strain}");
-                    break;
-                }
             }
         }
         push(progress, test, observe);
+    }
+    if let TestSection::Biaxial { max_strain, critical_window, .. } = f.test {
+        // what the whole series shows, the last sample in it
+        let mut b = biaxial_outcome(&progress.samples, start.strain, critical_window, max_strain);
+        b.lateral_stress = start.stress[0];
+        b.lateral_error_mean = progress.error_sum / progress.error_steps.max(1) as f64;
+        b.lateral_error_mean_abs = progress.error_abs / progress.error_steps.max(1) as f64;
+        progress.outcome.biaxial = Some(b);
+        progress.outcome.stopped = format!("the axial strain reached {max_strain}");
     }
     progress.outcome.steps = test.world().step;
     Ok(())

@@ -369,6 +369,15 @@ fn triangular_stress(a: f64, r: f64, k: f64, f: Matrix2<f64>) -> Matrix2<f64> {
     s / (a * a * h * f.determinant())
 }
 
+/// An 8 x 8 triangular lattice at spacing `a` of disks of radius `r` (m) joined by linear
+/// springs `k` (N/m) with normal dashpots `c` (N s/m), no friction, held; and its cell.
+fn spring_lattice(a: f64, r: f64, k: f64, c: f64) -> (ElementTest, Matrix2<f64>) {
+    let mut s = spec(NormalLaw::Linear { stiffness: k }, TangentialLaw::None {}, DampingLaw::Dashpot { normal: c, tangential: 0.0 }, 2.0e-7);
+    s.skin = 2.0e-4;
+    let (p, h0) = triangular_lattice(8, 8, a, r);
+    (ElementTest::new(p, h0, s, CellControl::new([Drive::Held; 3]), 1).unwrap(), h0)
+}
+
 #[test]
 fn the_stress_servo_holds_the_lateral_stress_of_an_elastic_lattice_under_axial_loading() {
     // a triangular lattice of linear springs deforms affinely (every grain is a centre of
@@ -376,10 +385,7 @@ fn the_stress_servo_holds_the_lateral_stress_of_an_elastic_lattice_under_axial_l
     // stretch must be the one that gives the held stress at the axial stretch, found here by
     // bisection on the lattice's analytic stress
     let (a, r, k) = (1.99e-3, 1.0e-3, 1.0e5);
-    let mut s = spec(NormalLaw::Linear { stiffness: k }, TangentialLaw::None {}, DampingLaw::Dashpot { normal: 0.0, tangential: 0.0 }, 2.0e-7);
-    s.skin = 2.0e-4;
-    let (p, h0) = triangular_lattice(8, 8, a, r);
-    let mut test = ElementTest::new(p, h0, s, CellControl::new([Drive::Held; 3]), 1).unwrap();
+    let (mut test, h0) = spring_lattice(a, r, k, 0.0);
     let target = test.stress().components()[0];
     assert!((target - triangular_stress(a, r, k, Matrix2::identity())[(0, 0)]).abs() < 1e-9 * target);
     let servo = Drive::Stress { target, time: 2.0e-5, integral_time: 5.0e-4, max_rate: 5.0 };
@@ -470,11 +476,7 @@ fn sealed_water_takes_skemptons_share_of_an_isotropic_load() {
     // lattice of linear springs (elastic: a random packing creeps under a held stress, so its K
     // depends on when it is read); K is measured by the same increment drained, and M chosen
     // to make B about 1/2 and then 0.9.
-    let (a, r, k) = (1.99e-3, 1.0e-3, 1.0e5);
-    let mut s = spec(NormalLaw::Linear { stiffness: k }, TangentialLaw::None {}, DampingLaw::Dashpot { normal: 0.5, tangential: 0.0 }, 2.0e-7);
-    s.skin = 2.0e-4;
-    let (p, h0) = triangular_lattice(8, 8, a, r);
-    let lattice = ElementTest::new(p, h0, s, CellControl::new([Drive::Held; 3]), 1).unwrap();
+    let (lattice, _) = spring_lattice(1.99e-3, 1.0e-3, 1.0e5, 0.5);
     let bytes = lattice.checkpoint().unwrap();
     let load = |modulus: Option<f64>| {
         let mut t = ElementTest::restore(&bytes, 1).unwrap();
