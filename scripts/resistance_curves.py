@@ -10,7 +10,7 @@ e_min the frictionless preparation's and e_max the preparation at friction 1.0 (
 the fit CSR = a N^-b over the liquefied tests (N to 3 % strain) with b's 95 % interval; CRR at 15
 cycles. Each sample is made once (the run's sample cache) and reused for its CSRs.
 
-    .venv/bin/python scripts/resistance_curves.py [--grains 1000] [--drs 0.4,0.6,0.8] [--out docs/element/resistance.csv]
+    .venv/bin/python scripts/resistance_curves.py [--grains 1000] [--drs 0.4,0.6,0.8] [--out docs/element/resistance.csv] [--set KEY=VALUE ...]
 """
 
 import argparse
@@ -19,6 +19,7 @@ import math
 import pathlib
 import sys
 import tempfile
+import tomllib
 
 import numpy as np
 
@@ -29,9 +30,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "element" / "css_loose.toml"
 
 
-def run(binary, grains, mu, csr, max_cycles, out):
-    sets = {"sample.grains": grains, "sample.preparation_friction": mu, "test.csr": csr, "test.max_cycles": float(max_cycles)}
+def run(binary, grains, mu, csr, max_cycles, out, extra=None):
+    sets = {**(extra or {}), "sample.grains": grains, "sample.preparation_friction": mu, "test.csr": csr, "test.max_cycles": float(max_cycles)}
     return element_runs.run(binary, CASE, sets, out).attrs
+
+
+def toml_value(text):
+    """A `--set` value as TOML reads it (a number stays a number), or else the bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
 
 
 def fit(rows, key="cycles_to_strain"):
@@ -68,12 +77,14 @@ def main():
     ap.add_argument("--csrs", default="0.33,0.22,0.15,0.1,0.07,0.045,0.03,0.02", help="CSRs tried in this order (from the highest down)")
     ap.add_argument("--max-cycles", type=float, default=30.0)
     ap.add_argument("--out", default=str(ROOT / "docs" / "element" / "resistance.csv"))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a case setting for the samples, the e limits and the tests alike (repeatable), e.g. contact.rolling.friction=0.1")
     a = ap.parse_args()
+    extra = {k: toml_value(v) for k, v in (kv.split("=", 1) for kv in a.set)}
     rows = []
     frictions = [float(m) for m in a.frictions.split(",")]
     limits = None
     if a.drs:
-        small = {"sample.grains": a.grains}
+        small = {**extra, "sample.grains": a.grains}
         limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else lab.void_ratio_limits(CASE, overrides=small)
         print(f"e_min {limits[0]:.5f}, e_max {limits[1]:.5f}", flush=True)
         frictions = []
@@ -84,7 +95,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         for mu in frictions:
             for csr in [float(c) for c in a.csrs.split(",")]:
-                r = run(a.binary, a.grains, mu, csr, a.max_cycles, pathlib.Path(d) / "t.h5")
+                r = run(a.binary, a.grains, mu, csr, a.max_cycles, pathlib.Path(d) / "t.h5", extra)
                 row = {
                     "preparation_friction": mu,
                     "csr": csr,

@@ -208,6 +208,11 @@ fn check_element(path: &Path, text: &str, overrides: &[sandquake::case::Override
                     bulk_modulus * thickness,
                     bulk_modulus * thickness / f.contact.normal.stiffness()
                 ),
+                sandquake::case::element::Undrained::Network { bulk_modulus, thickness, permeability_open, permeability_contact, pore_gap, .. } => format!(
+                    "undrained by the pore network sealed in the cell (E_w = K_w t = {bulk_modulus:.3e} Pa x {thickness} m = {:.3e} N/m, {:.2e} x k_n; k1 {permeability_open} 1/s, k2 {permeability_contact} 1/s, l_m {pore_gap} m; the vertical total stress held; dt chosen again with the water's limits once sealed)",
+                    bulk_modulus * thickness,
+                    bulk_modulus * thickness / f.contact.normal.stiffness()
+                ),
             };
             let _ = writeln!(
                 o,

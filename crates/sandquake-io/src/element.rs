@@ -92,6 +92,15 @@ pub fn write_element_run(
             g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
             f64_attr(&file, "water_modulus", water.modulus)?;
         }
+        if let Some(net) = t.network() {
+            // the pores' void-weighted mean excess pressure
+            g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
+            f64_attr(&file, "water_modulus", net.settings().bulk_modulus)?;
+            u64_attr(&file, "network_pores", net.pores() as u64)?;
+            u64_attr(&file, "network_rebuilds", net.rebuilds)?;
+            f64_attr(&file, "network_water_change", net.water_change())?;
+            f64_attr(&file, "network_darcy_dissipation", net.darcy_dissipation())?;
+        }
         // the final state: the grains, the cell's edges (columns), the contacts; the snapshots
         // the same, with the grains' velocities, named and laid out as a ground run's
         // (docs/output.md)

@@ -56,7 +56,7 @@ pub fn run_element(
             (test, prepared, 0)
         }
     };
-    let progress = begin_test(&case, &mut test);
+    let progress = begin_test(&case, &mut test)?;
     go_on(&out, &case, test, prepared, progress, steps_before, 0.0, started, observer)
 }
 

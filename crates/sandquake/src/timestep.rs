@@ -258,12 +258,15 @@ impl ChosenStep {
     /// (the safety fraction of the binding limit, and below the advisory one), or the fixed one,
     /// refused above the binding limit unless `allow_unstable`.
     pub fn choose(p: &Particles, law: &LawSummary, pores: Option<&PoreStage>, s: &StepSettings<'_>) -> Result<Self> {
+        Self::choose_with(p, law, pores.map(|pores| pore_limits(pores, p)).unwrap_or_default(), s)
+    }
+
+    /// [`Self::choose`] with the pore water's limits `water` (none without water).
+    pub fn choose_with(p: &Particles, law: &LawSummary, water: Vec<StabilityLimit>, s: &StepSettings<'_>) -> Result<Self> {
         let mut limits = stability_limits(p, law, s.frame, s.integrator);
         // the limits that depend on the integrator (contacts, walls); the pore water's come after
         let integrator_limits = limits.len();
-        if let Some(pores) = pores {
-            limits.extend(pore_limits(pores, p));
-        }
+        limits.extend(water);
         let Some(bind) = binding(&limits).cloned() else {
             return Err(Error::InvalidArgument("the scene has no stability limit (no free grain)".into()));
         };

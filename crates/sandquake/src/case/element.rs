@@ -161,6 +161,45 @@ pub enum Undrained {
     /// plus water's) held at sigma'_v0 by a servo (`servo_time`, `integral_time`, s;
     /// `max_rate`, 1/s; see `cell::Drive::Stress`): the volume changes as the water compresses.
     Sealed { bulk_modulus: f64, thickness: f64, servo_time: f64, integral_time: f64, max_rate: f64 },
+    /// The grounds' pore network in the cell, sealed (`cell::pores`): water of bulk modulus
+    /// `bulk_modulus` (Pa) over the 2D cell's `thickness` (m) in each pore, Darcy flow between
+    /// them (k1 `permeability_open`, k2 `permeability_contact`, 1/s, within `contact_gap` of
+    /// touching, m), no boundary across a gap wider than `pore_gap` (m), rebuilt every
+    /// `rebuild_interval` steps or once a grain has moved `rebuild_displacement` (m); the
+    /// vertical total stress held as `Sealed`'s.
+    Network {
+        bulk_modulus: f64,
+        thickness: f64,
+        permeability_open: f64,
+        permeability_contact: f64,
+        contact_gap: f64,
+        pore_gap: f64,
+        rebuild_interval: u64,
+        rebuild_displacement: f64,
+        servo_time: f64,
+        integral_time: f64,
+        max_rate: f64,
+    },
+}
+
+impl Undrained {
+    /// The pore network's settings (`Network` only).
+    pub fn network(&self) -> Option<crate::cell::NetworkSettings> {
+        match *self {
+            Undrained::Network { bulk_modulus, thickness, permeability_open, permeability_contact, contact_gap, pore_gap, rebuild_interval, rebuild_displacement, .. } => {
+                Some(crate::cell::NetworkSettings {
+                    bulk_modulus: bulk_modulus * thickness,
+                    permeability_open,
+                    permeability_contact,
+                    contact_gap,
+                    pore_gap,
+                    rebuild_interval,
+                    rebuild_displacement,
+                })
+            }
+            _ => None,
+        }
+    }
 }
 impl Default for Undrained {
     fn default() -> Self {
@@ -266,12 +305,26 @@ fn checked(f: &ElementCaseFile, file: &str, doc: &Document<'_>) -> Result<(StepS
             c.range("test.max_cycles", max_cycles, 0.25, 1e5, "a number of cycles")?;
             c.range("test.stop_ru", stop_ru, 0.0, 1.0, "an excess pore-pressure ratio")?;
             c.range("test.stop_strain", stop_strain, 1e-5, 1.0, "a shear strain")?;
-            if let Undrained::Sealed { bulk_modulus, thickness, servo_time, integral_time, max_rate } = undrained {
-                c.positive("test.undrained.bulk_modulus", bulk_modulus, "Pa (water: 2.2e9)")?;
-                c.positive("test.undrained.thickness", thickness, "m (the 2D cell's thickness)")?;
-                c.positive("test.undrained.servo_time", servo_time, "s")?;
-                c.positive("test.undrained.integral_time", integral_time, "s")?;
-                c.positive("test.undrained.max_rate", max_rate, "1/s")?;
+            match undrained {
+                Undrained::ConstantVolume {} => {}
+                Undrained::Sealed { bulk_modulus, thickness, servo_time, integral_time, max_rate }
+                | Undrained::Network { bulk_modulus, thickness, servo_time, integral_time, max_rate, .. } => {
+                    c.positive("test.undrained.bulk_modulus", bulk_modulus, "Pa (water: 2.2e9)")?;
+                    c.positive("test.undrained.thickness", thickness, "m (the 2D cell's thickness)")?;
+                    c.positive("test.undrained.servo_time", servo_time, "s")?;
+                    c.positive("test.undrained.integral_time", integral_time, "s")?;
+                    c.positive("test.undrained.max_rate", max_rate, "1/s")?;
+                }
+            }
+            if let Undrained::Network { permeability_open, permeability_contact, contact_gap, pore_gap, rebuild_interval, rebuild_displacement, .. } = undrained {
+                c.positive("test.undrained.permeability_open", permeability_open, "1/s (k1)")?;
+                c.range("test.undrained.permeability_contact", permeability_contact, 0.0, 1e12, "a permeability in 1/s (k2)")?;
+                c.range("test.undrained.contact_gap", contact_gap, 0.0, g.radius_max, "a gap in m (epsilon_m), below the largest radius")?;
+                c.positive("test.undrained.pore_gap", pore_gap, "m (l_m)")?;
+                if rebuild_interval == 0 {
+                    return Err(c.err("test.undrained.rebuild_interval", "must be a number of steps, at least 1, got 0".into()));
+                }
+                c.positive("test.undrained.rebuild_displacement", rebuild_displacement, "m")?;
             }
         }
         TestSection::Biaxial { axial_rate, max_strain, servo_time, integral_time, max_lateral_rate, critical_window } => {

@@ -26,6 +26,10 @@ pub struct CellStress {
     /// The excess pressure of sealed water filling the cell's void, N/m (2D; compression
     /// positive; 0 without water): it adds to the normal stresses a boundary servo holds.
     pub pore_pressure: f64,
+    /// The stress of a sealed pore network's water times the area, N m (compression positive,
+    /// as `contact_moment`; zero without one: see `cell::pores`).
+    #[serde(default)]
+    pub water_moment: Matrix2<f64>,
 }
 
 impl CellStress {
@@ -43,10 +47,12 @@ impl CellStress {
     }
 
     /// (sxx, syy, tau) of the total stress, N/m: [`Self::components`] (the grains' effective
-    /// stress) plus the pore pressure on the normal stresses.
+    /// stress) plus the sealed water's pressure on the normal stresses and a pore network's
+    /// water stress.
     pub fn total_components(&self) -> [f64; 3] {
         let [sxx, syy, tau] = self.components();
-        [sxx + self.pore_pressure, syy + self.pore_pressure, tau]
+        let w = self.water_moment / self.area;
+        [sxx + self.pore_pressure + w[(0, 0)], syy + self.pore_pressure + w[(1, 1)], tau - 0.5 * (w[(0, 1)] + w[(1, 0)])]
     }
 
     /// Mean stress p = (sxx + syy) / 2, N/m.
@@ -98,5 +104,5 @@ pub fn measure(world: &World, view: ContactView<'_>, normal_stiffness: f64, tang
     }
     let area = cell.area();
     let bulk_stiffness = 0.5 * (stiffness[0] + stiffness[1] + 2.0 * cross) / area;
-    CellStress { contact_moment: contact, kinetic_moment: kinetic, area, stiffness: stiffness.map(|s| s / area), bulk_stiffness, contacts, pore_pressure: 0.0 }
+    CellStress { contact_moment: contact, kinetic_moment: kinetic, area, stiffness: stiffness.map(|s| s / area), bulk_stiffness, contacts, pore_pressure: 0.0, water_moment: Matrix2::zeros() }
 }

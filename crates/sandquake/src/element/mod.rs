@@ -23,13 +23,13 @@ pub mod sample;
 use crate::case::checked::StepSize;
 use crate::case::{ContactSection, FrameSection, IntegratorName};
 use crate::cell::stress::{measure, CellStress};
-use crate::cell::{control::velocity_gradient, CellControl, PeriodicBroadPhase};
+use crate::cell::{control::velocity_gradient, CellControl, CellPores, NetworkSettings, PeriodicBroadPhase};
 use crate::contact::{build_contact_stage, ContactForces, ContactView, LawSummary};
 use crate::error::{Error, Result};
 use crate::integrator::Integrator;
 use crate::particles::Particles;
 use crate::simulation::{pool_threads, thread_pool};
-use crate::timestep::{ChosenStep, StepSettings};
+use crate::timestep::{ChosenStep, StabilityLimit, StepSettings};
 use crate::world::{PeriodicCell, World};
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
@@ -132,6 +132,9 @@ struct CellState {
     clock: (u64, f64),
     /// Sealed water filling the void, if any.
     water: Option<SealedWater>,
+    /// A sealed pore network, if any.
+    #[serde(default)]
+    network: Option<CellPores>,
 }
 
 /// Water sealed in the cell's void at one pressure (a sample whose water cannot leave and
@@ -197,9 +200,10 @@ impl ElementTest {
             initial_energy: 0.0,
             clock: (0, 0.0),
             water: None,
+            network: None,
         };
         let mut test = Self { world, contacts, integrator, state, law, grains, pool, stop: None };
-        test.install(|t| t.forces())?;
+        test.install(|t| t.forces(None))?;
         test.state.initial_energy = test.energy_total();
         Ok(test)
     }
@@ -215,15 +219,60 @@ impl ElementTest {
         }
     }
 
-    /// The forces at the current positions and the stress they make.
-    fn forces(&mut self) -> Result<()> {
+    /// The forces at the current positions and the stress they make. `step_map` is the cell's
+    /// map of the step that led here (a pore network follows the grains and moves its water);
+    /// `None` evaluates the state as it is.
+    fn forces(&mut self, step_map: Option<Matrix2<f64>>) -> Result<()> {
         self.state.broad_phase.update(&mut self.world)?;
         self.world.force.iter_mut().for_each(|f| *f = crate::Vec2::zeros());
         self.world.torque.iter_mut().for_each(|t| *t = 0.0);
         self.contacts.add_contact_forces(self.world.contact_world(), self.integrator.kept())?;
         self.state.stress = measure(&self.world, self.contacts.view(), self.law.normal_stiffness, self.law.tangential_stiffness);
         self.add_water();
+        self.add_network(step_map)?;
         Ok(())
+    }
+
+    /// A sealed pore network's forces on the grains and its water's stress, with the water's
+    /// affine stiffness (as sealed water's, [`Self::add_water`]) for the servo.
+    fn add_network(&mut self, step_map: Option<Matrix2<f64>>) -> Result<()> {
+        let Some(net) = self.state.network.as_mut() else { return Ok(()) };
+        let h = self.world.cell.as_ref().expect("an element test has a cell").h;
+        match step_map {
+            Some(map) => net.step(&self.world.particles.position, h, map, self.world.dt, &mut self.world.force),
+            None => net.evaluate(&mut self.world.force),
+        }
+        .map_err(|e| Error::InvalidArgument(format!("at step {} (t = {:.6e} s): {e}", self.world.step, self.world.time)))?;
+        let s = &mut self.state.stress;
+        s.water_moment = net.moment();
+        let stiffness = net.settings().bulk_modulus * s.area / net.void_area();
+        s.stiffness[0] += stiffness;
+        s.stiffness[1] += stiffness;
+        Ok(())
+    }
+
+    /// Seals the water of a pore network (`settings`) in the void as it is now, at zero excess
+    /// pressure, and chooses the step again with the water's limits (its stiffness on the
+    /// grains, the explicit flow's rate): a fixed step above them is refused.
+    pub fn seal_network(&mut self, settings: NetworkSettings) -> Result<()> {
+        let h = self.cell().h;
+        let net = CellPores::seal(settings, &self.world.particles.position, &self.world.particles.radius, h)?;
+        let p = &self.world.particles;
+        let k = net.grain_stiffness();
+        let mut limits = Vec::new();
+        if let Some(i) = (0..p.len()).filter(|&i| k[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k[a]).total_cmp(&(p.mass[b] / k[b]))) {
+            limits.push(StabilityLimit::new(format!("the pore network's water stiffness on grain {i} (E_w sum |dA/dx|^2 / W over its pores)"), k[i], p.mass[i], 0.0));
+        }
+        limits.push(StabilityLimit::rate("the pore network's explicit flow (its largest pore relaxation rate)", net.flow_rate_bound()));
+        self.state.network = Some(net);
+        let step = self.state.spec.step.clone();
+        self.choose_step(step, limits)?;
+        self.install(|t| t.forces(None))
+    }
+
+    /// The sealed pore network, if any.
+    pub fn network(&self) -> Option<&CellPores> {
+        self.state.network.as_ref()
     }
 
     /// The sealed water's pressure on the current void, and its affine stiffness (a normal
@@ -258,7 +307,7 @@ impl ElementTest {
         let dt = self.world.dt;
         self.state.rates = self.state.control.rates(&self.state.stress, self.state.strain, self.world.time, dt);
         let gradient = velocity_gradient(self.state.rates);
-        let before = self.state.stress.contact_moment;
+        let before = self.state.stress.contact_moment + self.state.stress.water_moment;
         self.integrator.open(&mut self.world);
         let map = Matrix2::identity() + gradient * dt;
         let cell = self.world.cell.as_mut().expect("an element test has a cell");
@@ -267,10 +316,11 @@ impl ElementTest {
         for x in self.world.particles.position.iter_mut() {
             *x = map * *x;
         }
-        self.forces()?;
+        self.forces(Some(map))?;
         self.integrator.close(&mut self.world)?;
-        // the work on the contacts: -(sum f (x) d) : L dt, at the mean of the step's two ends
-        let moment = 0.5 * (before + self.state.stress.contact_moment);
+        // the work on the contacts and the network's water: -(sum f (x) d + water's) : L dt, at
+        // the mean of the step's two ends
+        let moment = 0.5 * (before + self.state.stress.contact_moment + self.state.stress.water_moment);
         self.state.work -= moment.component_mul(&gradient).sum() * dt;
         for a in 0..3 {
             self.state.strain[a] += self.state.rates[a] * dt;
@@ -357,10 +407,18 @@ impl ElementTest {
     /// Changes the time step to `step` (chosen against the stability limits again, so an
     /// unstable one is refused as at the start); the state goes on from this step.
     pub fn set_time_step(&mut self, step: StepSize) -> Result<()> {
-        let chosen = ChosenStep::choose(
+        if self.state.network.is_some() {
+            return Err(Error::InvalidArgument("the time step of a test with a pore network is chosen when it is sealed".into()));
+        }
+        self.choose_step(step, Vec::new())
+    }
+
+    /// [`Self::set_time_step`] with the water's limits `water`.
+    fn choose_step(&mut self, step: StepSize, water: Vec<StabilityLimit>) -> Result<()> {
+        let chosen = ChosenStep::choose_with(
             &self.world.particles,
             &self.law,
-            None,
+            water,
             &StepSettings { step: &step, integrator: self.state.spec.integrator, frame: &FrameSection::default() },
         )?;
         self.integrator =
@@ -382,7 +440,7 @@ impl ElementTest {
         self.contacts = stage;
         self.law = law;
         self.state.spec.contact = contact.clone();
-        self.install(|t| t.forces())?;
+        self.install(|t| t.forces(None))?;
         self.state.initial_energy -= dissipated;
         Ok(())
     }
@@ -427,7 +485,10 @@ impl ElementTest {
             coordination: self.coordination(),
             unbalanced_force: self.unbalanced_force(),
             inertial_number: self.inertial_number(),
-            pore_pressure: self.state.stress.pore_pressure,
+            pore_pressure: match self.state.network.as_ref() {
+                Some(net) => net.mean_pressure(),
+                None => self.state.stress.pore_pressure,
+            },
         }
     }
 
@@ -471,10 +532,12 @@ impl ElementTest {
     }
 
     fn energy_total(&self) -> f64 {
-        self.kinetic_energy() + self.stored_energy() + self.dissipated_energy()
+        let water = self.state.network.as_ref().map_or(0.0, |n| n.energy() + n.darcy_dissipation() - n.rebuild_energy());
+        self.kinetic_energy() + self.stored_energy() + self.dissipated_energy() + water
     }
 
-    /// The ledger's error: kinetic + stored + dissipated - work - the total at the start, J.
+    /// The ledger's error: kinetic + stored + dissipated (+ a pore network's water energy and
+    /// Darcy dissipation, less what its rebuilds added) - work - the total at the start, J.
     pub fn energy_error(&self) -> f64 {
         self.energy_total() - self.state.work - self.state.initial_energy
     }

@@ -266,8 +266,9 @@ pub struct RunCheckpoint {
     pub wall_time_s: f64,
 }
 
-/// Sets the case's loading on the sample `test` and records its start.
-pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
+/// Sets the case's loading on the sample `test` and records its start (refused when a pore
+/// network cannot be sealed in it or its water needs a smaller fixed step).
+pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> Result<TestProgress> {
     let start = test.sample();
     let outcome = ElementOutcome {
         sigma_v0: start.stress[1],
@@ -294,6 +295,11 @@ pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
                     let vertical = Drive::Stress { target: start.stress[1], time: servo_time, integral_time, max_rate };
                     test.set_control(CellControl::new([Drive::Held, vertical, cycles]));
                 }
+                Undrained::Network { servo_time, integral_time, max_rate, .. } => {
+                    test.seal_network(undrained.network().expect("a network's settings"))?;
+                    let vertical = Drive::Stress { target: start.stress[1], time: servo_time, integral_time, max_rate };
+                    test.set_control(CellControl::new([Drive::Held, vertical, cycles]));
+                }
             }
         }
         TestSection::Biaxial { axial_rate, servo_time, integral_time, max_lateral_rate, .. } => {
@@ -306,7 +312,7 @@ pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> TestProgress {
     if done {
         progress.outcome.stopped = "the sample is the test".into();
     }
-    progress
+    Ok(progress)
 }
 
 /// Goes on with the test begun by [`begin_test`] (or restored with its progress) to its end,
@@ -398,7 +404,7 @@ pub fn continue_test(case: &ElementCase, test: &mut ElementTest, progress: &mut 
 /// Runs the case's test on its sample `test` (made by [`prepare_case`], or restored from a
 /// checkpoint of one), calling `observe` with each series sample.
 pub fn run_test(case: &ElementCase, mut test: ElementTest, prepared: Prepared, observe: &mut dyn FnMut(&CellSample)) -> Result<ElementRun> {
-    let mut progress = begin_test(case, &mut test);
+    let mut progress = begin_test(case, &mut test)?;
     observe(&progress.samples[0]);
     continue_test(case, &mut test, &mut progress, observe)?;
     Ok(ElementRun { prepared, samples: progress.samples, snapshots: progress.snapshots, outcome: progress.outcome, test })

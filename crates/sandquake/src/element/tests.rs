@@ -476,11 +476,17 @@ fn sealed_water_takes_skemptons_share_of_an_isotropic_load() {
     // lattice of linear springs (elastic: a random packing creeps under a held stress, so its K
     // depends on when it is read); K is measured by the same increment drained, and M chosen
     // to make B about 1/2 and then 0.9.
+    //
+    // The same with the pore network sealed in the cell, E_w = M: its pores are the lattice's
+    // identical triangles, so its pressure is uniform and B the same.
     let (lattice, _) = spring_lattice(1.99e-3, 1.0e-3, 1.0e5, 0.5);
     let bytes = lattice.checkpoint().unwrap();
-    let load = |modulus: Option<f64>| {
+    let load_by = |modulus: Option<f64>, network: bool| {
         let mut t = ElementTest::restore(&bytes, 1).unwrap();
-        t.seal_water(modulus);
+        match (modulus, network) {
+            (Some(m), true) => t.seal_network(network_settings(m)).unwrap(),
+            _ => t.seal_water(modulus),
+        }
         let s0 = t.stress().components();
         let (a0, d) = (t.cell().area(), 0.01 * t.stress().mean());
         let servo = |target: f64| Drive::Stress { target, time: 2.0e-5, integral_time: 5.0e-4, max_rate: 1.0 };
@@ -489,8 +495,9 @@ fn sealed_water_takes_skemptons_share_of_an_isotropic_load() {
         let s = t.stress();
         let dp = s.mean() - 0.5 * (s0[0] + s0[1]);
         let total = 0.5 * (s.total_components()[0] + s.total_components()[1]) - 0.5 * (s0[0] + s0[1]);
-        (dp, s.pore_pressure, 1.0 - t.cell().area() / a0, total / d, t.void_ratio())
+        (dp, t.sample().pore_pressure, 1.0 - t.cell().area() / a0, total / d, t.void_ratio())
     };
+    let load = |modulus: Option<f64>| load_by(modulus, false);
     let (dp, u, ev, reached, e) = load(None);
     assert_eq!(u, 0.0);
     assert!((reached - 1.0).abs() < 1e-6, "drained: the increment reached {reached}");
@@ -503,5 +510,78 @@ fn sealed_water_takes_skemptons_share_of_an_isotropic_load() {
         let b = u / (u + dp);
         let expected = 1.0 / (1.0 + porosity * bulk / modulus);
         assert!((b - expected).abs() < 1e-3 * expected, "B = {b}, Skempton's {expected} (K {bulk:e} N/m, n {porosity})");
+        let (dp, u, _, reached, _) = load_by(Some(modulus), true);
+        assert!((reached - 1.0).abs() < 1e-6, "the network: the increment reached {reached}");
+        let b = u / (u + dp);
+        assert!((b - expected).abs() < 1e-3 * expected, "the network: B = {b}, Skempton's {expected} (K {bulk:e} N/m, n {porosity})");
     }
+}
+
+/// The grounds' pore settings (Table 3's permeabilities, their gaps) with E_w `modulus` (N/m).
+fn network_settings(modulus: f64) -> NetworkSettings {
+    NetworkSettings {
+        bulk_modulus: modulus,
+        permeability_open: 1.0e3,
+        permeability_contact: 1.0e2,
+        contact_gap: 2.0e-5,
+        pore_gap: 5.0e-4,
+        rebuild_interval: 1000,
+        rebuild_displacement: 1.0e-4,
+    }
+}
+
+#[test]
+fn the_ledger_closes_with_a_sealed_pore_network_and_converges_with_dt() {
+    // the cycle of the ledger test above with the paper's water (E_w 2.4e3 N/m) in a pore
+    // network sealed in the cell: the water's energy, its Darcy dissipation and the cell's work
+    // on it join the grains' ledger; first order (each flow update's dissipation is booked at
+    // its start). Measured: 7.4e-10 J at a quarter of the stable step, 3.8e-10 J at an eighth,
+    // of a work of 5.7e-4 J
+    let compression = Compression { stress: 1.0, servo_time: 2.0e-3, max_rate: 20.0, tolerance: 0.01, unbalanced_force: 1.0e-3, max_time: 2.0 };
+    let (test, _) = prepare(&small_gas(300, 5), 2700.0, MassModel::Sphere, &ground_law(), 0.5, &compression, 1, None).unwrap();
+    let compressed = test.checkpoint().unwrap();
+    let cycle = |safety: f64| {
+        let mut t = ElementTest::restore(&compressed, 1).unwrap();
+        t.set_time_step(StepSize::Auto { safety }).unwrap();
+        t.seal_network(network_settings(2.4e3)).unwrap();
+        let (error, work) = (t.energy_error(), t.cell_work());
+        t.set_control(CellControl::new([Drive::Held, Drive::Held, Drive::Sine { amplitude: 0.01, period: 0.05 }]));
+        t.step((0.05 / t.dt()).round() as u64).unwrap();
+        let net = t.network().unwrap();
+        assert!(net.darcy_dissipation() > 0.0 && net.water_change().abs() < 1e-12 * net.total_water(), "{} {}", net.darcy_dissipation(), net.water_change());
+        // at constant volume the void and the water are constant in total: the pressures are
+        // local, of both signs
+        let largest = net.pressure().iter().fold(0.0f64, |a, u| a.max(u.abs()));
+        assert!(largest > 1e-3, "the pores took load: largest |U| {largest:e} N/m");
+        (t.energy_error() - error, t.cell_work() - work)
+    };
+    let (coarse, work) = cycle(0.25);
+    let (fine, _) = cycle(0.125);
+    assert!(coarse.abs() < 1e-3 * work, "ledger error {coarse:e} against the cycle's work {work:e}");
+    assert!(fine.abs() < 0.6 * coarse.abs(), "the error converges: {coarse:e} at dt, {fine:e} at dt / 2 (of the work {work:e})");
+}
+
+#[test]
+fn a_sealed_pore_network_resumes_from_a_checkpoint_bit_for_bit_on_any_thread_count() {
+    // through rebuilds (every 200 steps here) and the wraps and flips of the broad phase
+    let mut one = cyclic_test(300, 1);
+    let settings = NetworkSettings { rebuild_interval: 200, ..network_settings(4.4e4) };
+    one.seal_network(settings).unwrap();
+    let mut two = ElementTest::restore(&one.checkpoint().unwrap(), 2).unwrap();
+    one.step(500).unwrap();
+    two.step(500).unwrap();
+    let mut resumed = ElementTest::restore(&one.checkpoint().unwrap(), 2).unwrap();
+    one.step(700).unwrap();
+    two.step(700).unwrap();
+    resumed.step(700).unwrap();
+    let bits = |t: &ElementTest| {
+        let mut b: Vec<u64> = t.world().particles.position.iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits()]).collect();
+        b.extend(t.network().unwrap().pressure().iter().map(|u| u.to_bits()));
+        b
+    };
+    assert!(one.network().unwrap().rebuilds >= 6, "rebuilt {} times", one.network().unwrap().rebuilds);
+    assert_eq!(bits(&one), bits(&two));
+    assert_eq!(bits(&one), bits(&resumed));
+    assert_eq!(one.stress(), resumed.stress());
+    assert_eq!(one.energy_error().to_bits(), resumed.energy_error().to_bits());
 }

@@ -254,7 +254,7 @@ fn advance_face(ends: [u32; 2], reach: f64, half_r2_diff: f64, angle: &mut f64, 
 /// the normalised cross product by its series (exact to round-off below 1e-3 rad), atan2
 /// beyond. No division.
 #[inline(always)]
-fn rotation_angle(prev: Vec2, now: Vec2, inv_now: f64) -> f64 {
+pub(crate) fn rotation_angle(prev: Vec2, now: Vec2, inv_now: f64) -> f64 {
     let sine = prev.perp(&now) * inv_now;
     // (a rotation near pi in one step is impossible: the guard stops any particle crossing a
     // tenth of its radius per step)

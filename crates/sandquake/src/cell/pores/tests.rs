@@ -1,0 +1,196 @@
+use super::*;
+use crate::rng::SplitMix64;
+
+fn settings(ew: f64) -> NetworkSettings {
+    NetworkSettings {
+        bulk_modulus: ew,
+        permeability_open: 1.0e3,
+        permeability_contact: 1.0e2,
+        contact_gap: 2.0e-5,
+        pore_gap: 5.0e-4,
+        rebuild_interval: 1000,
+        rebuild_displacement: 1.0e-4,
+    }
+}
+
+/// `n` disks of radius 0.8-1.25 mm placed at random without overlap at solid fraction `phi`
+/// (at most 0.45: random sequential placement jams near 0.55) in a sheared cell (so the faces
+/// the triangles cross are not the axes), some of them outside it by up to a fifth of the cell
+/// (as a grain is between wraps).
+fn gas(n: usize, phi: f64, seed: u64) -> (Vec<Vec2>, Vec<f64>, Matrix2<f64>) {
+    let mut rng = SplitMix64::new(seed);
+    let r: Vec<f64> = (0..n).map(|_| (1.0e-3 * (0.15 * rng.normal()).exp()).clamp(0.8e-3, 1.25e-3)).collect();
+    let area: f64 = r.iter().map(|r| std::f64::consts::PI * r * r).sum::<f64>() / phi;
+    let l = area.sqrt();
+    let h = Matrix2::new(l, 0.3 * l, 0.0, l);
+    let inv = h.try_inverse().unwrap();
+    let mut x: Vec<Vec2> = Vec::new();
+    for i in 0..n {
+        'place: loop {
+            let s = Vec2::new(rng.uniform() * 1.4 - 0.2, rng.uniform() * 1.4 - 0.2);
+            let p = h * s;
+            for (j, q) in x.iter().enumerate() {
+                let d = inv * (p - q);
+                let d = h * Vec2::new(d.x - d.x.round(), d.y - d.y.round());
+                if d.norm() < r[i] + r[j] + 1e-6 {
+                    continue 'place;
+                }
+            }
+            x.push(p);
+            break;
+        }
+    }
+    (x, r, h)
+}
+
+/// A denser state: a 16 x 16 triangular lattice of spacing 2.2 mm, each disk of radius 0.8-1.0
+/// mm moved by up to 0.04 mm each way (no two overlap), the whole moved across the cell's
+/// faces: solid fraction about 0.6, gaps of 0.1-0.6 mm, so pores of one to a few triangles.
+fn jittered_lattice(seed: u64) -> (Vec<Vec2>, Vec<f64>, Matrix2<f64>) {
+    let mut rng = SplitMix64::new(seed);
+    let (n, a) = (16usize, 2.2e-3);
+    let h = Matrix2::new(n as f64 * a, 0.0, 0.0, n as f64 * a * 3f64.sqrt() / 2.0);
+    let (mut x, mut r) = (Vec::new(), Vec::new());
+    for j in 0..n {
+        for i in 0..n {
+            let p = Vec2::new((i as f64 + 0.5 * (j % 2) as f64) * a, j as f64 * a * 3f64.sqrt() / 2.0);
+            let jitter = Vec2::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 0.08e-3;
+            x.push(p + jitter + Vec2::new(-0.13, 0.21).component_mul(&h.diagonal()));
+            r.push(0.8e-3 + 0.2e-3 * rng.uniform());
+        }
+    }
+    (x, r, h)
+}
+
+#[test]
+fn the_periodic_network_tiles_the_cell_and_its_void_is_the_cells_less_the_grains() {
+    for (seed, phi) in [(1, 0.45), (2, 0.6)] {
+        let (x, r, h) = if phi < 0.5 { gas(300, phi, seed) } else { jittered_lattice(seed) };
+        let net = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+        assert_eq!(net.triangles(), 2 * x.len(), "a torus: twice as many triangles as grains");
+        let cell = h.determinant();
+        let grains: f64 = r.iter().map(|r| std::f64::consts::PI * r * r).sum();
+        let polygon: f64 = net.polygon.iter().sum();
+        assert!((polygon - cell).abs() < 1e-12 * cell, "phi {phi}: triangles cover {polygon:e} of {cell:e} m^2");
+        assert!((net.void_area() - (cell - grains)).abs() < 1e-11 * cell, "phi {phi}: void {:e}, cell less grains {:e}", net.void_area(), cell - grains);
+        // the same grains moved by a lattice vector and through a face make the same network
+        let shifted: Vec<Vec2> = x.iter().map(|p| p + h * Vec2::new(0.37, -0.61)).collect();
+        let other = CellPores::seal(settings(2.4e3), &shifted, &r, h).unwrap();
+        assert_eq!((other.pores(), other.faces()), (net.pores(), net.faces()), "phi {phi}");
+        let mut a = net.area.clone();
+        let mut b = other.area.clone();
+        a.sort_by(f64::total_cmp);
+        b.sort_by(f64::total_cmp);
+        for (a, b) in a.iter().zip(&b) {
+            assert!((a - b).abs() < 1e-12 * cell, "pore areas {a:e} and {b:e}");
+        }
+        assert!(net.pores() > 10 && net.pores() < net.triangles());
+    }
+}
+
+/// The water's energy of `net` with its positions moved by `moved` and its basis by `basis`
+/// (the topology kept).
+fn energy_at(net: &CellPores, moved: impl Fn(&mut Vec<Vec2>, &mut Matrix2<f64>)) -> f64 {
+    let mut n = net.clone();
+    moved(&mut n.position, &mut n.basis);
+    n.advance_edges();
+    n.measure();
+    n.energy()
+}
+
+#[test]
+fn the_waters_forces_and_stress_are_minus_its_energys_gradient() {
+    // the gradient force and the stress against central differences of the water's energy at
+    // fixed topology: each grain moved by +-delta along x and y, the whole cell (grains and
+    // lattice) strained by +-delta along each of the four components
+    let (x, r, h) = jittered_lattice(7);
+    let mut net = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+    // uneven water: pressures of both signs, up to a tenth of E_w
+    let mut rng = SplitMix64::new(11);
+    for w in net.water.iter_mut() {
+        *w *= 1.0 + 0.1 * (rng.uniform() - 0.5);
+    }
+    let mut force = vec![Vec2::zeros(); x.len()];
+    net.evaluate(&mut force).unwrap();
+    let delta = 1.0e-9;
+    let scale = force.iter().fold(0.0f64, |a, f| a.max(f.norm()));
+    for i in (0..x.len()).step_by(7) {
+        for axis in 0..2 {
+            let e = |sign: f64| {
+                energy_at(&net, |p, _| {
+                    p[i][axis] += sign * delta;
+                })
+            };
+            let numeric = -(e(1.0) - e(-1.0)) / (2.0 * delta);
+            assert!((force[i][axis] - numeric).abs() < 1e-5 * scale, "grain {i} axis {axis}: force {:e}, -dE/dx {numeric:e}", force[i][axis]);
+        }
+    }
+    let area = h.determinant();
+    let stress = net.moment() / area;
+    let level = stress.norm();
+    for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+        let e = |sign: f64| {
+            energy_at(&net, |p, basis| {
+                let mut map = Matrix2::identity();
+                map[(a, b)] += sign * delta / 1e-3;
+                for y in p.iter_mut() {
+                    *y = map * *y;
+                }
+                *basis = map * *basis;
+            })
+        };
+        // compression positive: sigma = -(1 / V) dE / d eps
+        let numeric = -(e(1.0) - e(-1.0)) / (2.0 * delta / 1e-3) / area;
+        assert!((stress[(a, b)] - numeric).abs() < 1e-5 * level, "stress ({a}, {b}): {:e}, -dE/d eps / V {numeric:e}", stress[(a, b)]);
+    }
+    // a uniform pressure is that pressure on the diagonal, and pushes no grain
+    let u = 37.0;
+    let ew = net.settings.bulk_modulus;
+    for (w, a) in net.water.iter_mut().zip(&net.area) {
+        *w = a / (1.0 - u / ew);
+    }
+    let mut force = vec![Vec2::zeros(); x.len()];
+    net.evaluate(&mut force).unwrap();
+    let s = net.moment() / area;
+    assert!((s - Matrix2::identity() * u).norm() < 1e-9 * u, "{s}");
+    let f = force.iter().fold(0.0f64, |a, f| a.max(f.norm()));
+    assert!(f < 1e-12 * u * 1e-3, "largest force {f:e} N under a uniform pressure");
+}
+
+#[test]
+fn sealed_flow_keeps_the_water_levels_the_pressures_and_books_its_dissipation_to_first_order() {
+    // at rest, Darcy flow between the pores levels an uneven field to the one pressure the
+    // water and the void make together, the total water kept to round-off; the dissipation
+    // booked (each update's -mu dW at its start) is what the water's energy lost, to first order
+    // in the step
+    let (x, r, h) = jittered_lattice(5);
+    let mut sealed = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+    let mut rng = SplitMix64::new(3);
+    for w in sealed.water.iter_mut() {
+        *w *= 1.0 + 0.05 * (rng.uniform() - 0.5);
+    }
+    let mut force = vec![Vec2::zeros(); x.len()];
+    sealed.evaluate(&mut force).unwrap();
+    let rate = sealed.flow_rate_bound();
+    let relax = |fraction: f64, steps: usize| {
+        let mut net = sealed.clone();
+        let total = net.total_water();
+        let e0 = net.energy();
+        for _ in 0..steps {
+            net.flow(fraction / rate);
+            net.update_pressure().unwrap();
+        }
+        let ew = net.settings.bulk_modulus;
+        let common = ew * (1.0 - net.void_area() / total);
+        let spread = net.pressure.iter().fold(0.0f64, |a, u| a.max((u - common).abs()));
+        assert!(spread < 1e-6 * ew, "pressures within {spread:e} N/m of the common {common:e}");
+        assert!((net.total_water() - total).abs() < 1e-14 * total * net.pores() as f64);
+        let lost = e0 - net.energy();
+        (net.darcy_dissipation() - lost) / lost
+    };
+    let coarse = relax(0.2, 20_000);
+    let fine = relax(0.05, 80_000);
+    assert!(fine.abs() < 0.03, "dissipation off by {fine:e} of the energy lost at a twentieth of the explicit limit");
+    let order = (coarse / fine).log2() / 2.0;
+    assert!((order - 1.0).abs() < 0.2, "first order: the error falls {:.2}-fold for a 4-fold smaller step ({coarse:e}, {fine:e})", coarse / fine);
+}
