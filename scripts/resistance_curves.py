@@ -82,7 +82,7 @@ def main():
     extra = {k: toml_value(v) for k, v in (kv.split("=", 1) for kv in a.set)}
     rows = []
     frictions = [float(m) for m in a.frictions.split(",")]
-    limits = None
+    limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else None
     if a.drs:
         small = {**extra, "sample.grains": a.grains}
         limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else lab.void_ratio_limits(CASE, overrides=small)

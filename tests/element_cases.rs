@@ -249,6 +249,43 @@ fn a_small_sealed_cyclic_simple_shear_holds_the_total_vertical_stress_and_writes
     }
 }
 
+#[test]
+fn a_small_network_cyclic_simple_shear_holds_the_total_vertical_stress_and_keeps_its_water() {
+    // css_network.toml at 300 grains, one cycle of 2 ms half cycles, with real water
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element/css_network.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("network.h5");
+    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides: small(), ..Default::default() };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let attr = |k: &str| -> f64 { f.attr(k).unwrap().read_scalar().unwrap() };
+    let stress: Vec<f64> = f.dataset("series/cell_stress").unwrap().read_raw().unwrap();
+    let water: Vec<f64> = f.dataset("series/water_stress").unwrap().read_raw().unwrap();
+    let u: Vec<f64> = f.dataset("series/pore_pressure").unwrap().read_raw().unwrap();
+    let sigma_v0 = attr("sigma_v0");
+    assert_eq!(attr("water_modulus"), 2.2e9 * 2.0e-3);
+    // the step is the water's: its stiffness on the grains is above the contacts'
+    assert!(attr("dt") < 0.5 * 6.9e-7, "dt {}", attr("dt"));
+    let pores: u64 = f.attr("network_pores").unwrap().read_scalar().unwrap();
+    let rebuilds: u64 = f.attr("network_rebuilds").unwrap().read_scalar().unwrap();
+    assert!(pores > 100 && rebuilds > 1, "{pores} pores, {rebuilds} rebuilds");
+    // sealed: the water is the same to round-off
+    assert!(attr("network_water_change").abs() < 1e-15, "water change {} m^2", attr("network_water_change"));
+    // the total vertical stress (the grains' and the water's) held at sigma'_v0 by the servo
+    let rows = u.len();
+    let mut errors: Vec<f64> = (0..rows).map(|r| ((stress[3 * r + 1] + water[3 * r + 1]) / sigma_v0 - 1.0).abs()).collect();
+    for (r, e) in errors.iter().enumerate().take_while(|(r, _)| stress[3 * r + 1] >= 0.5 * sigma_v0) {
+        assert!(*e < 0.02, "row {r}: the total vertical stress is off by {e}");
+    }
+    errors.sort_by(f64::total_cmp);
+    assert!(errors[rows / 2] < 0.01, "median error {}", errors[rows / 2]);
+    // the water took the load the grains lost (its stress is not its mean pressure: the pores'
+    // pressures differ, and the stress weighs each by its polygon, the mean by its void)
+    let last = rows - 1;
+    assert!(u[last] > 0.02 * sigma_v0 && water[3 * last + 1] > 0.02 * sigma_v0, "mean pore pressure {}, water's vertical stress {} at the end", u[last], water[3 * last + 1]);
+}
+
 /// The numbers of the DataArray `name` in a VTU file's text.
 fn vtu_array(text: &str, name: &str) -> Vec<f64> {
     let start = text.find(&format!("Name=\"{name}\"")).unwrap_or_else(|| panic!("no {name}"));

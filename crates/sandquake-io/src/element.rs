@@ -95,6 +95,8 @@ pub fn write_element_run(
         if let Some(net) = t.network() {
             // the pores' void-weighted mean excess pressure
             g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
+            // the water's stress: the total stress is cell_stress plus this
+            g.new_dataset_builder().with_data(&mat(&|x| x.water_stress)).create("water_stress")?;
             f64_attr(&file, "water_modulus", net.settings().bulk_modulus)?;
             u64_attr(&file, "network_pores", net.pores() as u64)?;
             u64_attr(&file, "network_rebuilds", net.rebuilds)?;

@@ -69,8 +69,13 @@ pub struct CellSample {
     /// The inertial number of the fastest strain rate at the mean stress (see
     /// [`ElementTest::inertial_number`]).
     pub inertial_number: f64,
-    /// The sealed water's excess pressure, N/m (0 without water; see [`SealedWater`]).
+    /// The sealed water's excess pressure, N/m (0 without water; see [`SealedWater`]); with a
+    /// pore network, its pores' void-weighted mean.
     pub pore_pressure: f64,
+    /// A pore network's water stress (sxx, syy, tau) as `stress`'s, N/m (zero without one): the
+    /// total stress is `stress` plus this.
+    #[serde(default)]
+    pub water_stress: [f64; 3],
 }
 
 /// The grains, the cell and the contacts at one time (the radii do not change: the final
@@ -488,6 +493,10 @@ impl ElementTest {
             pore_pressure: match self.state.network.as_ref() {
                 Some(net) => net.mean_pressure(),
                 None => self.state.stress.pore_pressure,
+            },
+            water_stress: {
+                let w = self.state.stress.water_moment / self.state.stress.area;
+                [w[(0, 0)], w[(1, 1)], -0.5 * (w[(0, 1)] + w[(1, 0)])]
             },
         }
     }

@@ -455,6 +455,7 @@ fn biaxial_outcome_reads_the_peak_the_critical_state_and_the_dilatancy() {
             unbalanced_force: 0.0,
             inertial_number: 0.0,
             pore_pressure: 0.0,
+            water_stress: [0.0; 3],
         }
     };
     let samples: Vec<CellSample> = (0..=2000).map(|k| sample(k as f64 * 1e-4)).collect();
