@@ -30,8 +30,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "element" / "css_loose.toml"
 
 
-def run(binary, grains, mu, csr, max_cycles, out, extra=None):
+def run(binary, grains, mu, csr, max_cycles, out, extra=None, seed=None):
     sets = {**(extra or {}), "sample.grains": grains, "sample.preparation_friction": mu, "test.csr": csr, "test.max_cycles": float(max_cycles)}
+    if seed is not None:
+        sets["sample.seed"] = seed
     return element_runs.run(binary, CASE, sets, out).attrs
 
 
@@ -73,6 +75,7 @@ def main():
     ap.add_argument("--frictions", default="0.0,0.1,0.3,1.0", help="preparation frictions, comma separated")
     ap.add_argument("--drs", default=None, help="target relative densities (fractions, comma separated): each sample's preparation friction is found by sandquake.lab.sample_at_relative_density within --dr-tolerance, in place of --frictions")
     ap.add_argument("--dr-tolerance", type=float, default=0.02)
+    ap.add_argument("--seeds", type=int, default=0, help="with --drs: gases tried again at the nearest friction when the search misses the tolerance (sandquake.lab.sample_at_relative_density's seeds)")
     ap.add_argument("--e-limits", default=None, help="e_min,e_max measured before (by sandquake.lab.void_ratio_limits at the same grains), in place of measuring them again")
     ap.add_argument("--csrs", default="0.33,0.22,0.15,0.1,0.07,0.045,0.03,0.02", help="CSRs tried in this order (from the highest down)")
     ap.add_argument("--max-cycles", type=float, default=30.0)
@@ -81,23 +84,24 @@ def main():
     a = ap.parse_args()
     extra = {k: toml_value(v) for k, v in (kv.split("=", 1) for kv in a.set)}
     rows = []
-    frictions = [float(m) for m in a.frictions.split(",")]
+    samples = [(float(m), None) for m in a.frictions.split(",")]
     limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else None
     if a.drs:
         small = {**extra, "sample.grains": a.grains}
         limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else lab.void_ratio_limits(CASE, overrides=small)
         print(f"e_min {limits[0]:.5f}, e_max {limits[1]:.5f}", flush=True)
-        frictions = []
+        samples = []
         for dr in [float(x) for x in a.drs.split(",")]:
-            t = lab.sample_at_relative_density(CASE, dr, *limits, tolerance=a.dr_tolerance, overrides=small)
-            print(f"Dr {dr}: trials\n{t.to_string()}\nchosen friction {t.attrs['preparation_friction']} (Dr {t.attrs['relative_density']:.3f}, reached {t.attrs['reached']})", flush=True)
-            frictions.append(t.attrs["preparation_friction"])
+            t = lab.sample_at_relative_density(CASE, dr, *limits, tolerance=a.dr_tolerance, seeds=a.seeds, overrides=small)
+            print(f"Dr {dr}: trials\n{t.to_string()}\nchosen friction {t.attrs['preparation_friction']}, seed {t.attrs['seed']} (Dr {t.attrs['relative_density']:.3f}, reached {t.attrs['reached']})", flush=True)
+            samples.append((t.attrs["preparation_friction"], t.attrs["seed"]))
     with tempfile.TemporaryDirectory() as d:
-        for mu in frictions:
+        for mu, seed in samples:
             for csr in [float(c) for c in a.csrs.split(",")]:
-                r = run(a.binary, a.grains, mu, csr, a.max_cycles, pathlib.Path(d) / "t.h5", extra)
+                r = run(a.binary, a.grains, mu, csr, a.max_cycles, pathlib.Path(d) / "t.h5", extra, seed)
                 row = {
                     "preparation_friction": mu,
+                    "seed": seed if seed is not None else "case",
                     "csr": csr,
                     "void_ratio": r["void_ratio_prepared"],
                     "sigma_v0": r["sigma_v0"],
@@ -111,8 +115,8 @@ def main():
                 print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()), flush=True)
                 if not (math.isfinite(row["cycles_to_strain"]) or math.isfinite(row["cycles_to_ru"])):
                     break
-    e = {r["preparation_friction"]: r["void_ratio"] for r in rows}
-    e_min, e_max = limits if limits else (e.get(0.0), e.get(1.0))
+    e = {(r["preparation_friction"], r["seed"]): r["void_ratio"] for r in rows}
+    e_min, e_max = limits if limits else (e.get((0.0, "case")), e.get((1.0, "case")))
     out = pathlib.Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", newline="") as f:
@@ -123,18 +127,18 @@ def main():
             w.writerow({**r, "relative_density": dr})
     print(f"\nwrote {out}")
     print(f"e_min {e_min}, e_max {e_max}")
-    print("| preparation friction | e | Dr | criterion | a | b (95 % interval) | CRR15 | tests fitted |")
+    print("| preparation friction, seed | e | Dr | criterion | a | b (95 % interval) | CRR15 | tests fitted |")
     print("|---|---|---|---|---|---|---|---|")
-    for mu in sorted(e):
-        rs = [r for r in rows if r["preparation_friction"] == mu]
+    for mu in sorted(e, key=str):
+        rs = [r for r in rows if (r["preparation_friction"], r["seed"]) == mu]
         dr = (e_max - e[mu]) / (e_max - e_min) if e_min is not None and e_max is not None and e_max > e_min else float("nan")
         for key, name in [("cycles_to_ru", "r_u 0.95"), ("cycles_to_strain", "3 % strain")]:
             fitted = fit(rs, key)
             if fitted:
                 aa, b, lo, hi, n = fitted
-                print(f"| {mu} | {e[mu]:.4f} | {dr:.2f} | {name} | {aa:.3f} | {b:.2f} ({lo:.2f} to {hi:.2f}) | {aa * 15 ** -b:.3f} | {n} |")
+                print(f"| {mu[0]}, {mu[1]} | {e[mu]:.4f} | {dr:.2f} | {name} | {aa:.3f} | {b:.2f} ({lo:.2f} to {hi:.2f}) | {aa * 15 ** -b:.3f} | {n} |")
             else:
-                print(f"| {mu} | {e[mu]:.4f} | {dr:.2f} | {name} | - | fewer than 3 tests reached it in at least half a cycle | - | - |")
+                print(f"| {mu[0]}, {mu[1]} | {e[mu]:.4f} | {dr:.2f} | {name} | - | fewer than 3 tests reached it in at least half a cycle | - | - |")
 
 
 if __name__ == "__main__":

@@ -76,3 +76,31 @@ def test_a_sample_is_made_at_a_target_relative_density():
     assert abs(t.attrs["relative_density"] - (e_max - t.attrs["void_ratio"]) / (e_max - e_min)) < 1e-12
     assert abs(t.attrs["relative_density"] - 0.5) <= 0.05
     assert 0.0 < t.attrs["preparation_friction"] < 1.0
+
+
+def test_a_density_the_friction_search_misses_is_tried_again_on_new_gases():
+    # three friction trials cannot reach Dr 0.5 within 0.005 (e scatters more than that with the
+    # gas); the search then makes the nearest trial's friction again on the next gases, in
+    # order, until one is within the tolerance or the seeds run out, and keeps the nearest
+    small = {"sample.grains": 300}
+    e_min, e_max = lab.void_ratio_limits(CSS, overrides=small)
+    t = lab.sample_at_relative_density(CSS, 0.5, e_min, e_max, tolerance=0.005, max_trials=3, seeds=3, overrides=small)
+    base = int(t["seed"].iloc[0])
+    friction_trials = t.iloc[:3]
+    assert (friction_trials["seed"] == base).all()
+    again = t.iloc[3:]
+    assert 1 <= len(again) <= 3, t
+    nearest = friction_trials.iloc[(friction_trials["relative_density"] - 0.5).abs().argmin()]
+    assert (again["preparation_friction"] == nearest["preparation_friction"]).all()
+    assert list(again["seed"]) == list(range(base + 1, base + 1 + len(again)))
+    # the gases differ: their samples' e are not all the same
+    assert again["void_ratio"].nunique() == len(again) or len(again) == 1
+    off = (t["relative_density"] - 0.5).abs()
+    assert t.attrs["relative_density"] == t["relative_density"].iloc[off.argmin()]
+    assert t.attrs["seed"] == int(t["seed"].iloc[off.argmin()])
+    assert t.attrs["reached"] == (off.min() <= 0.005)
+    # the search stopped at the first gas within the tolerance, or ran out
+    if t.attrs["reached"]:
+        assert off.iloc[-1] <= 0.005
+    else:
+        assert len(again) == 3

@@ -147,6 +147,7 @@ def sample_at_relative_density(
     max_trials: int = 8,
     threads: int = 1,
     *,
+    seeds: int = 0,
     overrides: Optional[Mapping[str, Any]] = None,
 ):
     """The preparation friction whose sample has Dr = (e_max - e) / (e_max - e_min) within
@@ -159,7 +160,14 @@ def sample_at_relative_density(
     variable. Each trial is an isotropic compression (cached beside the case). ``attrs`` holds
     the chosen ``preparation_friction``, its ``void_ratio`` and ``relative_density``, and
     ``reached`` (False when ``max_trials`` ran out: the nearest trial is chosen; a sample's e
-    scatters with its random gas, so a tolerance finer than that scatter may not be met)."""
+    scatters with its random gas, so a tolerance finer than that scatter may not be met).
+
+    e is not smooth in the friction: near the loose end two frictions 6e-6 apart gave Dr 0.34 and
+    0.47 (docs/element-tests.md), the jammed packing changing with the path. With ``seeds`` > 0,
+    when the search has not reached the tolerance, the nearest trial's friction is tried again
+    on the next ``seeds`` random gases (``sample.seed`` + 1, + 2, ...) until one is within it: the
+    laboratory's way (a specimen off its target density is made again). The table's ``seed``
+    column says which gas each trial had; ``attrs["seed"]`` the chosen one's."""
     import pandas as pd
 
     if e_min is None or e_max is None:
@@ -167,14 +175,20 @@ def sample_at_relative_density(
     if not e_max > e_min:
         raise ValueError(f"e_max {e_max} must exceed e_min {e_min}")
     trials = []
+    from . import _toml
 
-    def dr_of(x):
-        mu = round(10.0**x - 0.01, 6)
-        o = {**dict(overrides or {}), "sample.preparation_friction": max(mu, 0.0)}
+    with open(case, "rb") as f:
+        base_seed = int(dict(overrides or {}).get("sample.seed", _toml.tomllib.load(f)["sample"]["seed"]))
+
+    def trial(mu, seed):
+        o = {**dict(overrides or {}), "sample.preparation_friction": mu, "sample.seed": seed}
         e = isotropic_compression(case, threads=threads, overrides=o).attrs["void_ratio_prepared"]
         dr = (e_max - e) / (e_max - e_min)
-        trials.append({"preparation_friction": max(mu, 0.0), "void_ratio": e, "relative_density": dr})
+        trials.append({"preparation_friction": mu, "seed": seed, "void_ratio": e, "relative_density": dr})
         return dr - relative_density
+
+    def dr_of(x):
+        return trial(max(round(10.0**x - 0.01, 6), 0.0), base_seed)
 
     lo, hi = -2.0, np.log10(1.01)
     f_lo, f_hi = dr_of(lo), dr_of(hi)
@@ -194,11 +208,21 @@ def sample_at_relative_density(
             if side == -1:
                 f_hi *= 0.5
             side = -1
+    def off():
+        return min(abs(t["relative_density"] - relative_density) for t in trials)
+
+    if off() > tolerance and seeds > 0:
+        mu = min(trials, key=lambda t: abs(t["relative_density"] - relative_density))["preparation_friction"]
+        for k in range(1, seeds + 1):
+            trial(mu, base_seed + k)
+            if off() <= tolerance:
+                break
     table = pd.DataFrame(trials)
     best = table.iloc[(table["relative_density"] - relative_density).abs().argmin()]
     table.attrs.update(
         {
             "preparation_friction": float(best["preparation_friction"]),
+            "seed": int(best["seed"]),
             "void_ratio": float(best["void_ratio"]),
             "relative_density": float(best["relative_density"]),
             "reached": bool(abs(best["relative_density"] - relative_density) <= tolerance),

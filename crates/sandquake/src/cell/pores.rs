@@ -126,6 +126,8 @@ pub struct CellPores {
     rebuild_energy: f64,
     /// The water when sealed, m^2.
     initial_water: f64,
+    /// At the last rebuild: the new triangles found in the old network, and all of them.
+    pub mapped_triangles: (u64, u64),
 }
 
 /// Side s of a triangle (corner s to corner s + 1) and the corner before s.
@@ -168,6 +170,7 @@ impl CellPores {
             darcy_dissipation: 0.0,
             rebuild_energy: 0.0,
             initial_water: 0.0,
+            mapped_triangles: (0, 0),
         };
         s.build(position, h)?;
         s.measure();
@@ -622,35 +625,68 @@ impl CellPores {
     }
 
     /// Rebuilds on the grains at `x` in the cell `h`, mapping the water (see the module doc).
+    /// The old triangles and edges are found by their grains and images, the images carried
+    /// into the new basis (the cell's edges now, which a flip may have changed: the old basis
+    /// is the new one times an integer matrix) and to the grains' new positions (wrapped into
+    /// the cell: each moved by a lattice vector).
     fn rebuild(&mut self, x: &[Vec2], h: Matrix2<f64>) -> Result<()> {
         let energy_before = self.energy();
         let water_before = self.total_water();
-        // the old pressure of each triangle (by its grains and images relative to its first
-        // corner) and of each edge's two sides
         let old_pressure = std::mem::take(&mut self.pressure);
-        let mut by_triangle: HashMap<[(u32, Image); 3], f64> = HashMap::new();
-        let mut by_edge: HashMap<(u32, u32, Image), (f64, u32)> = HashMap::new();
+        let old_basis = self.basis;
+        let old_position = self.position.clone();
+        let old_triangles: Vec<([u32; 3], [Image; 3], f64)> =
+            (0..self.triangle_corners.len()).map(|t| (self.triangle_corners[t], self.triangle_images[t], old_pressure[self.triangle_pore[t] as usize])).collect();
+        let mut old_edges: Vec<([u32; 2], Image, f64)> = Vec::new();
         for t in 0..self.triangle_corners.len() {
-            let u = old_pressure[self.triangle_pore[t] as usize];
-            by_triangle.insert(relative_key(self.triangle_corners[t], self.triangle_images[t]), u);
-            let e = &self.triangle_edge[t];
-            for &edge in e {
-                let ee = edge as usize;
-                let entry = by_edge.entry((self.edge_ends[ee][0], self.edge_ends[ee][1], self.edge_image[ee])).or_insert((0.0, 0));
-                entry.0 += u;
-                entry.1 += 1;
+            for &e in &self.triangle_edge[t] {
+                let e = e as usize;
+                old_edges.push((self.edge_ends[e], self.edge_image[e], old_pressure[self.triangle_pore[t] as usize]));
             }
         }
         self.build(x, h)?;
+        let inverse = h.try_inverse().unwrap_or_else(Matrix2::identity);
+        let change = (inverse * old_basis).map(f64::round);
+        // each grain's old position is its new one plus h times this
+        let moved: Vec<Image> = old_position
+            .iter()
+            .zip(&self.position)
+            .map(|(old, new)| {
+                let s = inverse * (old - new);
+                [s.x.round() as i32, s.y.round() as i32]
+            })
+            .collect();
+        let carry = |g: u32, im: Image| {
+            let v = change * Vec2::new(im[0] as f64, im[1] as f64);
+            let w = moved[g as usize];
+            [v.x as i32 + w[0], v.y as i32 + w[1]]
+        };
+        let mut by_triangle: HashMap<[(u32, Image); 3], f64> = HashMap::new();
+        for (corners, images, u) in old_triangles {
+            let carried = [0, 1, 2].map(|c| carry(corners[c], images[c]));
+            by_triangle.insert(relative_key(corners, carried), u);
+        }
+        let mut by_edge: HashMap<(u32, u32, Image), (f64, u32)> = HashMap::new();
+        for ([i, j], image, u) in old_edges {
+            // j at i's image plus `image`: carried, relative to i's carried position
+            let (ci, cj) = (carry(i, [0, 0]), carry(j, image));
+            let entry = by_edge.entry((i, j, [cj[0] - ci[0], cj[1] - ci[1]])).or_insert((0.0, 0));
+            entry.0 += u;
+            entry.1 += 1;
+        }
         self.advance_edges();
         self.measure();
+        let mut matched = 0u64;
         let ew = self.settings.bulk_modulus;
         let np = self.area.len();
         let mut weighted = vec![0.0; np];
         let mut weight = vec![0.0; np];
         for t in 0..self.triangle_corners.len() {
             let u = match by_triangle.get(&relative_key(self.triangle_corners[t], self.triangle_images[t])) {
-                Some(&u) => u,
+                Some(&u) => {
+                    matched += 1;
+                    u
+                }
                 None => {
                     let (mut sum, mut count) = (0.0, 0u32);
                     for &edge in &self.triangle_edge[t] {
@@ -687,6 +723,7 @@ impl CellPores {
         self.pressure = vec![0.0; np];
         self.update_pressure()?;
         self.rebuild_energy += self.energy() - energy_before;
+        self.mapped_triangles = (matched, self.triangle_corners.len() as u64);
         Ok(())
     }
 

@@ -18,11 +18,16 @@ fn settings(ew: f64) -> NetworkSettings {
 /// the triangles cross are not the axes), some of them outside it by up to a fifth of the cell
 /// (as a grain is between wraps).
 fn gas(n: usize, phi: f64, seed: u64) -> (Vec<Vec2>, Vec<f64>, Matrix2<f64>) {
+    tilted_gas(n, phi, seed, 0.3)
+}
+
+/// [`gas`] in a cell whose top is moved by `tilt` of its width.
+fn tilted_gas(n: usize, phi: f64, seed: u64, tilt: f64) -> (Vec<Vec2>, Vec<f64>, Matrix2<f64>) {
     let mut rng = SplitMix64::new(seed);
     let r: Vec<f64> = (0..n).map(|_| (1.0e-3 * (0.15 * rng.normal()).exp()).clamp(0.8e-3, 1.25e-3)).collect();
     let area: f64 = r.iter().map(|r| std::f64::consts::PI * r * r).sum::<f64>() / phi;
     let l = area.sqrt();
-    let h = Matrix2::new(l, 0.3 * l, 0.0, l);
+    let h = Matrix2::new(l, tilt * l, 0.0, l);
     let inv = h.try_inverse().unwrap();
     let mut x: Vec<Vec2> = Vec::new();
     for i in 0..n {
@@ -193,4 +198,57 @@ fn sealed_flow_keeps_the_water_levels_the_pressures_and_books_its_dissipation_to
     assert!(fine.abs() < 0.03, "dissipation off by {fine:e} of the energy lost at a twentieth of the explicit limit");
     let order = (coarse / fine).log2() / 2.0;
     assert!((order - 1.0).abs() < 0.2, "first order: the error falls {:.2}-fold for a 4-fold smaller step ({coarse:e}, {fine:e})", coarse / fine);
+}
+
+#[test]
+fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pressures() {
+    // a cell tilted by 0.49 of its width, sheared by 0.02 more: the broad phase flips it (its
+    // top edge less its bottom one) and wraps the grains into it; the rebuild must find the
+    // triangles the small shear left as they were, their images in the new basis, and give
+    // them their old pores' pressures
+    let (x, r, h) = tilted_gas(300, 0.45, 9, 0.49);
+    let mut net = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+    let mut rng = SplitMix64::new(4);
+    for w in net.water.iter_mut() {
+        *w *= 1.0 + 0.05 * (rng.uniform() - 0.5);
+    }
+    let mut force = vec![Vec2::zeros(); x.len()];
+    net.evaluate(&mut force).unwrap();
+    let old: HashMap<[(u32, Image); 3], f64> = (0..net.triangles())
+        .map(|t| (relative_key(net.triangle_corners[t], net.triangle_images[t]), net.pressure[net.triangle_pore[t] as usize]))
+        .collect();
+    let water = net.total_water();
+    let map = Matrix2::new(1.0, 0.02, 0.0, 1.0);
+    let sheared = map * h;
+    let flipped = Matrix2::from_columns(&[sheared.column(0).into_owned(), sheared.column(1) - sheared.column(0)]);
+    let inv = flipped.try_inverse().unwrap();
+    let wrapped: Vec<Vec2> = x
+        .iter()
+        .map(|p| {
+            let q = map * p;
+            let s = inv * q;
+            q - flipped * Vec2::new(s.x.floor(), s.y.floor())
+        })
+        .collect();
+    assert!(wrapped.iter().zip(&x).filter(|(a, b)| (*a - map * *b).norm() > 1e-9).count() > 30, "grains wrapped");
+    net.follow(&wrapped, flipped, map);
+    net.advance_edges();
+    net.measure();
+    net.rebuild(&wrapped, flipped).unwrap();
+    let (found, total) = net.mapped_triangles;
+    assert!(found as f64 >= 0.9 * total as f64, "{found} of {total} triangles found");
+    assert!((net.total_water() - water).abs() < 1e-14 * water * net.pores() as f64);
+    // a new pore made of found triangles of one old pore has that pore's pressure (to the
+    // uniform shift that keeps the water, E_w times the mapping's relative error)
+    let mut same = 0;
+    let shift = net.settings.bulk_modulus * 1e-3;
+    for k in 0..net.pores() {
+        let members: Vec<usize> = (0..net.triangles()).filter(|&t| net.triangle_pore[t] as usize == k).collect();
+        let olds: Vec<f64> = members.iter().filter_map(|&t| old.get(&relative_key(net.triangle_corners[t], net.triangle_images[t])).copied()).collect();
+        if olds.len() == members.len() && olds.iter().all(|u| *u == olds[0]) {
+            assert!((net.pressure[k] - olds[0]).abs() < shift, "pore {k}: {} against its old {}", net.pressure[k], olds[0]);
+            same += 1;
+        }
+    }
+    assert!(same as f64 > 0.5 * net.pores() as f64, "{same} of {} pores kept whole", net.pores());
 }
