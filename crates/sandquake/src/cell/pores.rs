@@ -78,8 +78,9 @@ type Image = [i32; 2];
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CellPores {
     settings: NetworkSettings,
-    /// Radii of the grains, m.
+    /// Radii (m) and masses (kg) of the grains.
     radius: Vec<f64>,
+    mass: Vec<f64>,
     /// Per grain: its network position, m.
     position: Vec<Vec2>,
     /// The lattice basis the images refer to (columns), m.
@@ -136,11 +137,12 @@ const PREV: [usize; 3] = [2, 0, 1];
 
 impl CellPores {
     /// Seals water at zero excess pressure in the pores of the grains at `position` (m, radii
-    /// `radius`, m) in the cell of edges `h` (m).
-    pub fn seal(settings: NetworkSettings, position: &[Vec2], radius: &[f64], h: Matrix2<f64>) -> Result<Self> {
+    /// `radius`, m, masses `mass`, kg) in the cell of edges `h` (m).
+    pub fn seal(settings: NetworkSettings, position: &[Vec2], radius: &[f64], mass: &[f64], h: Matrix2<f64>) -> Result<Self> {
         let mut s = Self {
             settings,
             radius: radius.to_vec(),
+            mass: mass.to_vec(),
             position: Vec::new(),
             basis: h,
             reference: Vec::new(),
@@ -533,6 +535,15 @@ impl CellPores {
         self.measure();
         if self.needs_rebuild() {
             self.rebuild(x, h)?;
+            // new pores may be smaller, so stiffer on their grains: the step is checked again
+            for limit in self.limits() {
+                if dt > limit.dt_max {
+                    return Err(Error::Unstable(format!(
+                        "after rebuild {} of the pore network, {} allows dt <= {:.4e} s, and dt is {dt:.4e} s: run with a smaller step (simulation.dt, or dt = \"auto\" with a smaller dt_safety)",
+                        self.rebuilds, limit.name, limit.dt_max
+                    )));
+                }
+            }
         }
         self.update_pressure()?;
         self.push(force);
@@ -624,12 +635,31 @@ impl CellPores {
         }
     }
 
+    /// The water's stability limits on the step: its stiffness on the grain it holds hardest
+    /// (E_w sum over its pores of |dA/dx|^2 / W, against the grain's mass) and the explicit
+    /// flow's largest pore relaxation rate.
+    pub fn limits(&self) -> Vec<crate::timestep::StabilityLimit> {
+        use crate::timestep::StabilityLimit;
+        let k = self.grain_stiffness();
+        let m = &self.mass;
+        let mut limits = Vec::new();
+        if let Some(i) = (0..k.len()).filter(|&i| k[i] > 0.0).min_by(|&a, &b| (m[a] / k[a]).total_cmp(&(m[b] / k[b]))) {
+            limits.push(StabilityLimit::new(format!("the pore network's water stiffness on grain {i} (E_w sum |dA/dx|^2 / W over its pores)"), k[i], m[i], 0.0));
+        }
+        limits.push(StabilityLimit::rate("the pore network's explicit flow (its largest pore relaxation rate)", self.flow_rate_bound()));
+        limits
+    }
+
     /// Rebuilds on the grains at `x` in the cell `h`, mapping the water (see the module doc).
     /// The old triangles and edges are found by their grains and images, the images carried
     /// into the new basis (the cell's edges now, which a flip may have changed: the old basis
     /// is the new one times an integer matrix) and to the grains' new positions (wrapped into
     /// the cell: each moved by a lattice vector).
+    /// On an error (a network that cannot be built) the network is left unusable: the test
+    /// ends there.
     fn rebuild(&mut self, x: &[Vec2], h: Matrix2<f64>) -> Result<()> {
+        // the pressures of the water and areas now (the last step's are before its flow)
+        self.update_pressure()?;
         let energy_before = self.energy();
         let water_before = self.total_water();
         let old_pressure = std::mem::take(&mut self.pressure);

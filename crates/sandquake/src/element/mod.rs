@@ -260,19 +260,14 @@ impl ElementTest {
     /// pressure, and chooses the step again with the water's limits (its stiffness on the
     /// grains, the explicit flow's rate): a fixed step above them is refused.
     pub fn seal_network(&mut self, settings: NetworkSettings) -> Result<()> {
-        let h = self.cell().h;
-        let net = CellPores::seal(settings, &self.world.particles.position, &self.world.particles.radius, h)?;
-        let p = &self.world.particles;
-        let k = net.grain_stiffness();
-        let mut limits = Vec::new();
-        if let Some(i) = (0..p.len()).filter(|&i| k[i] > 0.0).min_by(|&a, &b| (p.mass[a] / k[a]).total_cmp(&(p.mass[b] / k[b]))) {
-            limits.push(StabilityLimit::new(format!("the pore network's water stiffness on grain {i} (E_w sum |dA/dx|^2 / W over its pores)"), k[i], p.mass[i], 0.0));
-        }
-        limits.push(StabilityLimit::rate("the pore network's explicit flow (its largest pore relaxation rate)", net.flow_rate_bound()));
-        self.state.network = Some(net);
+        let (h, p) = (self.cell().h, &self.world.particles);
+        let net = CellPores::seal(settings, &p.position, &p.radius, &p.mass, h)?;
         let step = self.state.spec.step.clone();
-        self.choose_step(step, limits)?;
-        self.install(|t| t.forces(None))
+        // refused before anything changes
+        self.choose_step(step, net.limits())?;
+        self.state.network = Some(net);
+        // zero pressure: no force; the water's stress and stiffness join the stress
+        self.add_network(None)
     }
 
     /// The sealed pore network, if any.

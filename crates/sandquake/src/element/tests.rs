@@ -586,3 +586,17 @@ fn a_sealed_pore_network_resumes_from_a_checkpoint_bit_for_bit_on_any_thread_cou
     assert_eq!(one.stress(), resumed.stress());
     assert_eq!(one.energy_error().to_bits(), resumed.energy_error().to_bits());
 }
+
+#[test]
+fn a_pore_network_too_stiff_for_a_fixed_step_is_refused_and_leaves_the_test_as_it_was() {
+    // the lattice's fixed step (2e-7 s) against water 1e4 times the springs: refused with the
+    // limit named, the test unsealed and its step unchanged; a softer water is then sealed
+    let (mut t, _) = spring_lattice(1.99e-3, 1.0e-3, 1.0e5, 0.5);
+    let dt = t.dt();
+    let err = t.seal_network(network_settings(1.0e9)).unwrap_err().to_string();
+    assert!(err.contains("water stiffness on grain") && err.contains("dt"), "{err}");
+    assert!(t.network().is_none());
+    assert_eq!(t.dt(), dt);
+    t.seal_network(network_settings(1.0e4)).unwrap();
+    assert!(t.network().is_some() && t.dt() == dt);
+}

@@ -1,6 +1,11 @@
 use super::*;
 use crate::rng::SplitMix64;
 
+/// The masses of quartz disks of radius `r` as spheres, kg.
+fn masses(r: &[f64]) -> Vec<f64> {
+    r.iter().map(|r| 2700.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r).collect()
+}
+
 fn settings(ew: f64) -> NetworkSettings {
     NetworkSettings {
         bulk_modulus: ew,
@@ -71,7 +76,7 @@ fn jittered_lattice(seed: u64) -> (Vec<Vec2>, Vec<f64>, Matrix2<f64>) {
 fn the_periodic_network_tiles_the_cell_and_its_void_is_the_cells_less_the_grains() {
     for (seed, phi) in [(1, 0.45), (2, 0.6)] {
         let (x, r, h) = if phi < 0.5 { gas(300, phi, seed) } else { jittered_lattice(seed) };
-        let net = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+        let net = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
         assert_eq!(net.triangles(), 2 * x.len(), "a torus: twice as many triangles as grains");
         let cell = h.determinant();
         let grains: f64 = r.iter().map(|r| std::f64::consts::PI * r * r).sum();
@@ -80,7 +85,7 @@ fn the_periodic_network_tiles_the_cell_and_its_void_is_the_cells_less_the_grains
         assert!((net.void_area() - (cell - grains)).abs() < 1e-11 * cell, "phi {phi}: void {:e}, cell less grains {:e}", net.void_area(), cell - grains);
         // the same grains moved by a lattice vector and through a face make the same network
         let shifted: Vec<Vec2> = x.iter().map(|p| p + h * Vec2::new(0.37, -0.61)).collect();
-        let other = CellPores::seal(settings(2.4e3), &shifted, &r, h).unwrap();
+        let other = CellPores::seal(settings(2.4e3), &shifted, &r, &masses(&r), h).unwrap();
         assert_eq!((other.pores(), other.faces()), (net.pores(), net.faces()), "phi {phi}");
         let mut a = net.area.clone();
         let mut b = other.area.clone();
@@ -109,7 +114,7 @@ fn the_waters_forces_and_stress_are_minus_its_energys_gradient() {
     // fixed topology: each grain moved by +-delta along x and y, the whole cell (grains and
     // lattice) strained by +-delta along each of the four components
     let (x, r, h) = jittered_lattice(7);
-    let mut net = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+    let mut net = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
     // uneven water: pressures of both signs, up to a tenth of E_w
     let mut rng = SplitMix64::new(11);
     for w in net.water.iter_mut() {
@@ -169,7 +174,7 @@ fn sealed_flow_keeps_the_water_levels_the_pressures_and_books_its_dissipation_to
     // booked (each update's -mu dW at its start) is what the water's energy lost, to first order
     // in the step
     let (x, r, h) = jittered_lattice(5);
-    let mut sealed = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+    let mut sealed = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
     let mut rng = SplitMix64::new(3);
     for w in sealed.water.iter_mut() {
         *w *= 1.0 + 0.05 * (rng.uniform() - 0.5);
@@ -207,16 +212,13 @@ fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pres
     // triangles the small shear left as they were, their images in the new basis, and give
     // them their old pores' pressures
     let (x, r, h) = tilted_gas(300, 0.45, 9, 0.49);
-    let mut net = CellPores::seal(settings(2.4e3), &x, &r, h).unwrap();
+    let mut net = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
     let mut rng = SplitMix64::new(4);
     for w in net.water.iter_mut() {
         *w *= 1.0 + 0.05 * (rng.uniform() - 0.5);
     }
     let mut force = vec![Vec2::zeros(); x.len()];
     net.evaluate(&mut force).unwrap();
-    let old: HashMap<[(u32, Image); 3], f64> = (0..net.triangles())
-        .map(|t| (relative_key(net.triangle_corners[t], net.triangle_images[t]), net.pressure[net.triangle_pore[t] as usize]))
-        .collect();
     let water = net.total_water();
     let map = Matrix2::new(1.0, 0.02, 0.0, 1.0);
     let sheared = map * h;
@@ -234,8 +236,33 @@ fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pres
     net.follow(&wrapped, flipped, map);
     net.advance_edges();
     net.measure();
+    // the pressures the rebuild maps: the sheared state's, before the new triangulation
+    net.update_pressure().unwrap();
+    // each triangle by its three grains and its centroid's place (m), found again by geometry:
+    // the same grains, centroids a lattice vector apart
+    let centroid = |n: &CellPores, t: usize| {
+        (0..3).map(|c| n.position[n.triangle_corners[t][c] as usize] + n.basis * Vec2::new(n.triangle_images[t][c][0] as f64, n.triangle_images[t][c][1] as f64)).sum::<Vec2>() / 3.0
+    };
+    let grains = |n: &CellPores, t: usize| {
+        let mut g = n.triangle_corners[t];
+        g.sort_unstable();
+        g
+    };
+    let mut old: HashMap<[u32; 3], Vec<(Vec2, f64)>> = HashMap::new();
+    for t in 0..net.triangles() {
+        old.entry(grains(&net, t)).or_default().push((centroid(&net, t), net.pressure[net.triangle_pore[t] as usize]));
+    }
     net.rebuild(&wrapped, flipped).unwrap();
+    let old_pressure = |t: usize| {
+        let c = centroid(&net, t);
+        old.get(&grains(&net, t))?.iter().find(|(o, _)| {
+            let s = inv * (c - o);
+            (s.x - s.x.round()).abs() < 1e-9 && (s.y - s.y.round()).abs() < 1e-9
+        }).map(|&(_, u)| u)
+    };
     let (found, total) = net.mapped_triangles;
+    let present = (0..net.triangles()).filter(|&t| old_pressure(t).is_some()).count();
+    assert_eq!(found as usize, present, "the rebuild found {found} of the {present} triangles that are still there (of {total})");
     assert!(found as f64 >= 0.9 * total as f64, "{found} of {total} triangles found");
     assert!((net.total_water() - water).abs() < 1e-14 * water * net.pores() as f64);
     // a new pore made of found triangles of one old pore has that pore's pressure (to the
@@ -244,7 +271,7 @@ fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pres
     let shift = net.settings.bulk_modulus * 1e-3;
     for k in 0..net.pores() {
         let members: Vec<usize> = (0..net.triangles()).filter(|&t| net.triangle_pore[t] as usize == k).collect();
-        let olds: Vec<f64> = members.iter().filter_map(|&t| old.get(&relative_key(net.triangle_corners[t], net.triangle_images[t])).copied()).collect();
+        let olds: Vec<f64> = members.iter().filter_map(|&t| old_pressure(t)).collect();
         if olds.len() == members.len() && olds.iter().all(|u| *u == olds[0]) {
             assert!((net.pressure[k] - olds[0]).abs() < shift, "pore {k}: {} against its old {}", net.pressure[k], olds[0]);
             same += 1;
