@@ -90,6 +90,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--binary", default=str(ROOT / "target" / "release" / "sandquake"))
     ap.add_argument("--ground", help="a ground run's output (else --case is run)")
+    ap.add_argument("--keep", help="where to keep the ground run's output when --case is run")
     ap.add_argument("--case", default=str(ROOT / "cases" / "ground" / "small_loose_sine.toml"))
     ap.add_argument("--layer", type=int, default=None)
     ap.add_argument("--cycles", type=int, default=5, help="cycles over which the ground's CSR is the mean amplitude")
@@ -100,7 +101,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         ground = a.ground
         if ground is None:
-            ground = str(pathlib.Path(d) / "ground.h5")
+            ground = a.keep or str(pathlib.Path(d) / "ground.h5")
             subprocess.run([a.binary, "run", a.case, "-q", "--threads", "1", "-o", ground], check=True)
         layers = ground_layers(ground, a.cycles)
         for row in layers:
@@ -119,7 +120,11 @@ def main():
         }
         el = element_runs.run(a.binary, ROOT / "cases" / "element" / "css_loose.toml", sets, pathlib.Path(d) / "element.h5")
     at = el.attrs
-    cyc = el["cycles"].to_numpy()
+    # cycles: half a cycle at each change of the shear stress's sign (the test starts at a
+    # quarter cycle's rise), to a quarter cycle
+    tau = el["tau"].to_numpy()
+    crossings = np.cumsum(np.insert(np.signbit(tau[1:]) != np.signbit(tau[:-1]), 0, False))
+    cyc = 0.5 * crossings
     per = max(int(round(2.0 * 0.02 / (el["time"].iloc[1] - el["time"].iloc[0]))), 1)  # one cycle of the case's half periods, at least while stiff
     r = running_mean(el["r_u"].to_numpy(), per)
     element = {

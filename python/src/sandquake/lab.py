@@ -6,7 +6,7 @@ pandas table, one row per sample, with the run's attributes in ``table.attrs``. 
 
     >>> import sandquake.lab as lab
     >>> css = lab.cyclic_simple_shear("cases/element/css_loose.toml", csr=0.15)
-    >>> css.attrs["cycles_to_ru"], css[["cycles", "r_u", "gamma"]].tail()
+    >>> css.attrs["cycles_to_ru"], css[["time", "r_u", "gamma"]].tail()
 """
 
 from __future__ import annotations
@@ -27,8 +27,9 @@ def read(path: "str | os.PathLike[str]"):
     ``coordination``, ``unbalanced_force``, ``inertial_number``, ``p`` = (sxx + syy) / 2; for a
     biaxial compression ``eps_a`` and ``eps_v`` (from the test's start, compression positive),
     ``t`` = (syy - sxx) / 2 and the mobilised friction angle ``phi`` (degrees, sin phi = t / p);
-    otherwise ``r_u`` = 1 - syy / sigma'_v0; with sealed water its pressure ``u``, N/m), its
-    attributes in ``.attrs``."""
+    otherwise ``r_u`` = 1 - syy / sigma'_v0; with sealed water its pressure ``u``, N/m, and with
+    the pore network ``u`` (the pores' mean) and the water's stress ``w_xx``, ``w_yy``,
+    ``w_tau``: the total stress is the grains' plus the water's), its attributes in ``.attrs``."""
     import pandas as pd
 
     with h5py.File(path, "r") as f:
@@ -54,6 +55,9 @@ def read(path: "str | os.PathLike[str]"):
         )
         if "pore_pressure" in s:
             table["u"] = np.asarray(s["pore_pressure"])
+        if "water_stress" in s:
+            w = np.asarray(s["water_stress"])
+            table["w_xx"], table["w_yy"], table["w_tau"] = w[:, 0], w[:, 1], w[:, 2]
         attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items() if k != "case_toml"}
     table["p"] = 0.5 * (table["sxx"] + table["syy"])
     if "lateral_stress" in attrs:
