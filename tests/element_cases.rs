@@ -283,7 +283,12 @@ fn a_small_network_cyclic_simple_shear_holds_the_total_vertical_stress_and_keeps
     // the water took the load the grains lost (its stress is not its mean pressure: the pores'
     // pressures differ, and the stress weighs each by its polygon, the mean by its void)
     let last = rows - 1;
-    assert!(u[last] > 0.02 * sigma_v0 && water[3 * last + 1] > 0.02 * sigma_v0, "mean pore pressure {}, water's vertical stress {} at the end", u[last], water[3 * last + 1]);
+    assert!(
+        u[last] > 0.02 * sigma_v0 && water[3 * last + 1] > 0.02 * sigma_v0,
+        "mean pore pressure {}, water's vertical stress {} at the end",
+        u[last],
+        water[3 * last + 1]
+    );
 }
 
 /// The numbers of the DataArray `name` in a VTU file's text.

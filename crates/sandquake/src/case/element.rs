@@ -186,17 +186,25 @@ impl Undrained {
     /// The pore network's settings (`Network` only).
     pub fn network(&self) -> Option<crate::cell::NetworkSettings> {
         match *self {
-            Undrained::Network { bulk_modulus, thickness, permeability_open, permeability_contact, contact_gap, pore_gap, rebuild_interval, rebuild_displacement, .. } => {
-                Some(crate::cell::NetworkSettings {
-                    bulk_modulus: bulk_modulus * thickness,
-                    permeability_open,
-                    permeability_contact,
-                    contact_gap,
-                    pore_gap,
-                    rebuild_interval,
-                    rebuild_displacement,
-                })
-            }
+            Undrained::Network {
+                bulk_modulus,
+                thickness,
+                permeability_open,
+                permeability_contact,
+                contact_gap,
+                pore_gap,
+                rebuild_interval,
+                rebuild_displacement,
+                ..
+            } => Some(crate::cell::NetworkSettings {
+                bulk_modulus: bulk_modulus * thickness,
+                permeability_open,
+                permeability_contact,
+                contact_gap,
+                pore_gap,
+                rebuild_interval,
+                rebuild_displacement,
+            }),
             _ => None,
         }
     }
@@ -316,7 +324,8 @@ fn checked(f: &ElementCaseFile, file: &str, doc: &Document<'_>) -> Result<(StepS
                     c.positive("test.undrained.max_rate", max_rate, "1/s")?;
                 }
             }
-            if let Undrained::Network { permeability_open, permeability_contact, contact_gap, pore_gap, rebuild_interval, rebuild_displacement, .. } = undrained {
+            if let Undrained::Network { permeability_open, permeability_contact, contact_gap, pore_gap, rebuild_interval, rebuild_displacement, .. } = undrained
+            {
                 c.positive("test.undrained.permeability_open", permeability_open, "1/s (k1)")?;
                 c.range("test.undrained.permeability_contact", permeability_contact, 0.0, 1e12, "a permeability in 1/s (k2)")?;
                 c.range("test.undrained.contact_gap", contact_gap, 0.0, g.radius_max, "a gap in m (epsilon_m), below the largest radius")?;

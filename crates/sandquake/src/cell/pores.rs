@@ -289,7 +289,10 @@ impl CellPores {
         }
         let tri = regular_triangulation(&points, &radii);
         if !tri.redundant.is_empty() {
-            return Err(Error::InvalidArgument(format!("{} grains lie inside others' power cells (heavily overlapping): no pore network", tri.redundant.len())));
+            return Err(Error::InvalidArgument(format!(
+                "{} grains lie inside others' power cells (heavily overlapping): no pore network",
+                tri.redundant.len()
+            )));
         }
         // each triangle moved so that its centroid is in the cell: its corners and images
         let canonical = |t: usize| -> ([u32; 3], [Image; 3], bool) {
@@ -326,12 +329,17 @@ impl CellPores {
                     return Err(Error::InvalidArgument("the pore network's margin did not cover a triangle's neighbour: make the sample larger".into()));
                 }
                 let (c, i, _) = canonical(other as usize);
-                *slot = *index.get(&key_of(c, i)).ok_or_else(|| Error::InvalidArgument("a triangle's periodic neighbour is missing from the network: make the sample larger".into()))?;
+                *slot = *index
+                    .get(&key_of(c, i))
+                    .ok_or_else(|| Error::InvalidArgument("a triangle's periodic neighbour is missing from the network: make the sample larger".into()))?;
             }
             neighbor.push(nb);
         }
         if kept.len() != 2 * n {
-            return Err(Error::InvalidArgument(format!("the periodic triangulation has {} triangles, not twice the {n} grains (a torus's): the margin is too thin", kept.len())));
+            return Err(Error::InvalidArgument(format!(
+                "the periodic triangulation has {} triangles, not twice the {n} grains (a torus's): the margin is too thin",
+                kept.len()
+            )));
         }
         // edges, each once: (i, j, j's image relative to i's), the least grain first
         let mut edge_index: HashMap<(u32, u32, Image), u32> = HashMap::new();
@@ -348,8 +356,11 @@ impl CellPores {
             for s in 0..3 {
                 let (a, b) = (s, NEXT[s]);
                 let rel = [images[b][0] - images[a][0], images[b][1] - images[a][1]];
-                let (key, reversed) =
-                    if (corners[a], [0, 0]) <= (corners[b], rel) { ((corners[a], corners[b], rel), false) } else { ((corners[b], corners[a], [-rel[0], -rel[1]]), true) };
+                let (key, reversed) = if (corners[a], [0, 0]) <= (corners[b], rel) {
+                    ((corners[a], corners[b], rel), false)
+                } else {
+                    ((corners[b], corners[a], [-rel[0], -rel[1]]), true)
+                };
                 let e = *edge_index.entry(key).or_insert_with(|| {
                     self.edge_ends.push([key.0, key.1]);
                     self.edge_image.push(key.2);
@@ -396,9 +407,9 @@ impl CellPores {
             x
         }
         for (t, nb) in neighbor.iter().enumerate() {
-            for s in 0..3 {
-                if self.edge_gap[self.triangle_edge[t][s] as usize] > self.settings.pore_gap {
-                    let (ra, rb) = (find(&mut parent, t as u32), find(&mut parent, nb[s]));
+            for (&e, &other) in self.triangle_edge[t].iter().zip(nb) {
+                if self.edge_gap[e as usize] > self.settings.pore_gap {
+                    let (ra, rb) = (find(&mut parent, t as u32), find(&mut parent, other));
                     if ra != rb {
                         let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
                         parent[lo as usize] = hi;
@@ -644,7 +655,12 @@ impl CellPores {
         let m = &self.mass;
         let mut limits = Vec::new();
         if let Some(i) = (0..k.len()).filter(|&i| k[i] > 0.0).min_by(|&a, &b| (m[a] / k[a]).total_cmp(&(m[b] / k[b]))) {
-            limits.push(StabilityLimit::new(format!("the pore network's water stiffness on grain {i} (E_w sum |dA/dx|^2 / W over its pores)"), k[i], m[i], 0.0));
+            limits.push(StabilityLimit::new(
+                format!("the pore network's water stiffness on grain {i} (E_w sum |dA/dx|^2 / W over its pores)"),
+                k[i],
+                m[i],
+                0.0,
+            ));
         }
         limits.push(StabilityLimit::rate("the pore network's explicit flow (its largest pore relaxation rate)", self.flow_rate_bound()));
         limits
@@ -665,8 +681,9 @@ impl CellPores {
         let old_pressure = std::mem::take(&mut self.pressure);
         let old_basis = self.basis;
         let old_position = self.position.clone();
-        let old_triangles: Vec<([u32; 3], [Image; 3], f64)> =
-            (0..self.triangle_corners.len()).map(|t| (self.triangle_corners[t], self.triangle_images[t], old_pressure[self.triangle_pore[t] as usize])).collect();
+        let old_triangles: Vec<([u32; 3], [Image; 3], f64)> = (0..self.triangle_corners.len())
+            .map(|t| (self.triangle_corners[t], self.triangle_images[t], old_pressure[self.triangle_pore[t] as usize]))
+            .collect();
         let mut old_edges: Vec<([u32; 2], Image, f64)> = Vec::new();
         for t in 0..self.triangle_corners.len() {
             for &e in &self.triangle_edge[t] {

@@ -104,5 +104,14 @@ pub fn measure(world: &World, view: ContactView<'_>, normal_stiffness: f64, tang
     }
     let area = cell.area();
     let bulk_stiffness = 0.5 * (stiffness[0] + stiffness[1] + 2.0 * cross) / area;
-    CellStress { contact_moment: contact, kinetic_moment: kinetic, area, stiffness: stiffness.map(|s| s / area), bulk_stiffness, contacts, pore_pressure: 0.0, water_moment: Matrix2::zeros() }
+    CellStress {
+        contact_moment: contact,
+        kinetic_moment: kinetic,
+        area,
+        stiffness: stiffness.map(|s| s / area),
+        bulk_stiffness,
+        contacts,
+        pore_pressure: 0.0,
+        water_moment: Matrix2::zeros(),
+    }
 }

@@ -241,7 +241,10 @@ fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pres
     // each triangle by its three grains and its centroid's place (m), found again by geometry:
     // the same grains, centroids a lattice vector apart
     let centroid = |n: &CellPores, t: usize| {
-        (0..3).map(|c| n.position[n.triangle_corners[t][c] as usize] + n.basis * Vec2::new(n.triangle_images[t][c][0] as f64, n.triangle_images[t][c][1] as f64)).sum::<Vec2>() / 3.0
+        (0..3)
+            .map(|c| n.position[n.triangle_corners[t][c] as usize] + n.basis * Vec2::new(n.triangle_images[t][c][0] as f64, n.triangle_images[t][c][1] as f64))
+            .sum::<Vec2>()
+            / 3.0
     };
     let grains = |n: &CellPores, t: usize| {
         let mut g = n.triangle_corners[t];
@@ -255,10 +258,13 @@ fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pres
     net.rebuild(&wrapped, flipped).unwrap();
     let old_pressure = |t: usize| {
         let c = centroid(&net, t);
-        old.get(&grains(&net, t))?.iter().find(|(o, _)| {
-            let s = inv * (c - o);
-            (s.x - s.x.round()).abs() < 1e-9 && (s.y - s.y.round()).abs() < 1e-9
-        }).map(|&(_, u)| u)
+        old.get(&grains(&net, t))?
+            .iter()
+            .find(|(o, _)| {
+                let s = inv * (c - o);
+                (s.x - s.x.round()).abs() < 1e-9 && (s.y - s.y.round()).abs() < 1e-9
+            })
+            .map(|&(_, u)| u)
     };
     let (found, total) = net.mapped_triangles;
     let present = (0..net.triangles()).filter(|&t| old_pressure(t).is_some()).count();
