@@ -213,31 +213,43 @@ fn a_small_drained_biaxial_holds_its_lateral_stress_and_reports_its_friction_ang
     assert!((0.0..45.0).contains(&attr("critical_friction_angle")), "end friction angle {}", attr("critical_friction_angle"));
 }
 
-#[test]
-fn a_small_sealed_cyclic_simple_shear_holds_the_total_vertical_stress_and_writes_the_water_pressure() {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element/css_sealed.toml");
+/// Runs the shipped element case `name` made small (see [`small`]) on one thread; its output,
+/// open, and the directory holding it.
+fn run_small(name: &str) -> (tempfile::TempDir, hdf5::File) {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element").join(name);
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("sealed.h5");
+    let out = dir.path().join("out.h5");
     let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides: small(), ..Default::default() };
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
     let f = hdf5::File::open(&out).unwrap();
+    (dir, f)
+}
+
+/// The total vertical stress, the grains' (`stress`, rows of sxx, syy, tau) plus the water's
+/// (`water`, per row), held at `sigma_v0` by the servo: within 1 % at the median row and within
+/// 2 % until the grains first lose half of it (after, the liquefied sample's jumps of stress as
+/// it jams and unjams outrun the servo).
+fn holds_the_total_vertical_stress(stress: &[f64], water: &[f64], sigma_v0: f64) {
+    let mut errors: Vec<f64> = (0..water.len()).map(|r| ((stress[3 * r + 1] + water[r]) / sigma_v0 - 1.0).abs()).collect();
+    for (r, e) in errors.iter().enumerate().take_while(|(r, _)| stress[3 * r + 1] >= 0.5 * sigma_v0) {
+        assert!(*e < 0.02, "row {r}: the total vertical stress is off by {e}");
+    }
+    errors.sort_by(f64::total_cmp);
+    assert!(errors[errors.len() / 2] < 0.01, "median error {}", errors[errors.len() / 2]);
+}
+
+#[test]
+fn a_small_sealed_cyclic_simple_shear_holds_the_total_vertical_stress_and_writes_the_water_pressure() {
+    let (_dir, f) = run_small("css_sealed.toml");
     let stress: Vec<f64> = f.dataset("series/cell_stress").unwrap().read_raw().unwrap();
     let u: Vec<f64> = f.dataset("series/pore_pressure").unwrap().read_raw().unwrap();
     let area: Vec<f64> = f.dataset("series/cell_volume").unwrap().read_raw().unwrap();
     let sigma_v0: f64 = f.attr("sigma_v0").unwrap().read_scalar().unwrap();
     let modulus: f64 = f.attr("water_modulus").unwrap().read_scalar().unwrap();
     assert_eq!(modulus, 2.2e9 * 2.0e-3);
-    // the total vertical stress, grains' plus water's, held at sigma'_v0 by the servo: within
-    // 1 % at the median row (measured 0.16 %) and within 2 % until the grains first lose half
-    // of it (after, the liquefied sample's jumps of stress as it jams and unjams outrun the
-    // servo: 13 % at one row, measured)
-    let mut errors: Vec<f64> = (0..u.len()).map(|r| ((stress[3 * r + 1] + u[r]) / sigma_v0 - 1.0).abs()).collect();
-    for (r, e) in errors.iter().enumerate().take_while(|(r, _)| stress[3 * r + 1] >= 0.5 * sigma_v0) {
-        assert!(*e < 0.02, "row {r}: the total vertical stress is off by {e}");
-    }
-    errors.sort_by(f64::total_cmp);
-    assert!(errors[errors.len() / 2] < 0.01, "median error {}", errors[errors.len() / 2]);
+    // (measured: 0.16 % at the median row; 13 % at one row once liquefied)
+    holds_the_total_vertical_stress(&stress, &u, sigma_v0);
     // the water took load, and the volume changed by what compressed it: u = M (V0 - V) / V0
     let umax = u.iter().cloned().fold(0.0, f64::max);
     assert!(umax > 0.1 * sigma_v0, "largest pore pressure {umax}");
@@ -252,13 +264,7 @@ fn a_small_sealed_cyclic_simple_shear_holds_the_total_vertical_stress_and_writes
 #[test]
 fn a_small_network_cyclic_simple_shear_holds_the_total_vertical_stress_and_keeps_its_water() {
     // css_network.toml at 300 grains, one cycle of 2 ms half cycles, with real water
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element/css_network.toml");
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("network.h5");
-    let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides: small(), ..Default::default() };
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
-    let f = hdf5::File::open(&out).unwrap();
+    let (_dir, f) = run_small("css_network.toml");
     let attr = |k: &str| -> f64 { f.attr(k).unwrap().read_scalar().unwrap() };
     let stress: Vec<f64> = f.dataset("series/cell_stress").unwrap().read_raw().unwrap();
     let water: Vec<f64> = f.dataset("series/water_stress").unwrap().read_raw().unwrap();
@@ -272,14 +278,9 @@ fn a_small_network_cyclic_simple_shear_holds_the_total_vertical_stress_and_keeps
     assert!(pores > 100 && rebuilds > 1, "{pores} pores, {rebuilds} rebuilds");
     // sealed: the water is the same to round-off
     assert!(attr("network_water_change").abs() < 1e-15, "water change {} m^2", attr("network_water_change"));
-    // the total vertical stress (the grains' and the water's) held at sigma'_v0 by the servo
     let rows = u.len();
-    let mut errors: Vec<f64> = (0..rows).map(|r| ((stress[3 * r + 1] + water[3 * r + 1]) / sigma_v0 - 1.0).abs()).collect();
-    for (r, e) in errors.iter().enumerate().take_while(|(r, _)| stress[3 * r + 1] >= 0.5 * sigma_v0) {
-        assert!(*e < 0.02, "row {r}: the total vertical stress is off by {e}");
-    }
-    errors.sort_by(f64::total_cmp);
-    assert!(errors[rows / 2] < 0.01, "median error {}", errors[rows / 2]);
+    let water_yy: Vec<f64> = (0..rows).map(|r| water[3 * r + 1]).collect();
+    holds_the_total_vertical_stress(&stress, &water_yy, sigma_v0);
     // the water took the load the grains lost (its stress is not its mean pressure: the pores'
     // pressures differ, and the stress weighs each by its polygon, the mean by its void)
     let last = rows - 1;

@@ -71,6 +71,22 @@ pub struct NetworkSettings {
     pub rebuild_displacement: f64,
 }
 
+impl NetworkSettings {
+    /// The grounds' settings (`cases/ground/*.toml`: Table 3's k1 and k2, epsilon_m 2e-5 m,
+    /// l_m 5e-4 m, a rebuild every 1,000 steps or at 1e-4 m) with E_w `bulk_modulus`, N/m.
+    pub fn grounds(bulk_modulus: f64) -> Self {
+        Self {
+            bulk_modulus,
+            permeability_open: 1.0e3,
+            permeability_contact: 1.0e2,
+            contact_gap: 2.0e-5,
+            pore_gap: 5.0e-4,
+            rebuild_interval: 1000,
+            rebuild_displacement: 1.0e-4,
+        }
+    }
+}
+
 /// Integer image of a corner or an edge's far end, in the network's lattice basis.
 type Image = [i32; 2];
 

@@ -518,17 +518,9 @@ fn sealed_water_takes_skemptons_share_of_an_isotropic_load() {
     }
 }
 
-/// The grounds' pore settings (Table 3's permeabilities, their gaps) with E_w `modulus` (N/m).
+/// The grounds' pore settings with E_w `modulus` (N/m).
 fn network_settings(modulus: f64) -> NetworkSettings {
-    NetworkSettings {
-        bulk_modulus: modulus,
-        permeability_open: 1.0e3,
-        permeability_contact: 1.0e2,
-        contact_gap: 2.0e-5,
-        pore_gap: 5.0e-4,
-        rebuild_interval: 1000,
-        rebuild_displacement: 1.0e-4,
-    }
+    NetworkSettings::grounds(modulus)
 }
 
 #[test]

@@ -7,15 +7,18 @@ fn masses(r: &[f64]) -> Vec<f64> {
 }
 
 fn settings(ew: f64) -> NetworkSettings {
-    NetworkSettings {
-        bulk_modulus: ew,
-        permeability_open: 1.0e3,
-        permeability_contact: 1.0e2,
-        contact_gap: 2.0e-5,
-        pore_gap: 5.0e-4,
-        rebuild_interval: 1000,
-        rebuild_displacement: 1.0e-4,
+    NetworkSettings::grounds(ew)
+}
+
+/// Each pore's water changed by a factor drawn from 1 +- `spread` / 2 (`seed`): pressures of
+/// both signs; and the forces and stress on them.
+fn unevenly(net: &mut CellPores, spread: f64, seed: u64) {
+    let mut rng = SplitMix64::new(seed);
+    for w in net.water.iter_mut() {
+        *w *= 1.0 + spread * (rng.uniform() - 0.5);
     }
+    let mut force = vec![Vec2::zeros(); net.radius.len()];
+    net.evaluate(&mut force).unwrap();
 }
 
 /// `n` disks of radius 0.8-1.25 mm placed at random without overlap at solid fraction `phi`
@@ -115,11 +118,8 @@ fn the_waters_forces_and_stress_are_minus_its_energys_gradient() {
     // lattice) strained by +-delta along each of the four components
     let (x, r, h) = jittered_lattice(7);
     let mut net = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
-    // uneven water: pressures of both signs, up to a tenth of E_w
-    let mut rng = SplitMix64::new(11);
-    for w in net.water.iter_mut() {
-        *w *= 1.0 + 0.1 * (rng.uniform() - 0.5);
-    }
+    // uneven water: pressures of both signs, up to a twentieth of E_w
+    unevenly(&mut net, 0.1, 11);
     let mut force = vec![Vec2::zeros(); x.len()];
     net.evaluate(&mut force).unwrap();
     let delta = 1.0e-9;
@@ -175,12 +175,7 @@ fn sealed_flow_keeps_the_water_levels_the_pressures_and_books_its_dissipation_to
     // in the step
     let (x, r, h) = jittered_lattice(5);
     let mut sealed = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
-    let mut rng = SplitMix64::new(3);
-    for w in sealed.water.iter_mut() {
-        *w *= 1.0 + 0.05 * (rng.uniform() - 0.5);
-    }
-    let mut force = vec![Vec2::zeros(); x.len()];
-    sealed.evaluate(&mut force).unwrap();
+    unevenly(&mut sealed, 0.05, 3);
     let rate = sealed.flow_rate_bound();
     let relax = |fraction: f64, steps: usize| {
         let mut net = sealed.clone();
@@ -213,12 +208,7 @@ fn a_rebuild_after_a_flip_and_wraps_finds_the_old_triangles_and_keeps_their_pres
     // them their old pores' pressures
     let (x, r, h) = tilted_gas(300, 0.45, 9, 0.49);
     let mut net = CellPores::seal(settings(2.4e3), &x, &r, &masses(&r), h).unwrap();
-    let mut rng = SplitMix64::new(4);
-    for w in net.water.iter_mut() {
-        *w *= 1.0 + 0.05 * (rng.uniform() - 0.5);
-    }
-    let mut force = vec![Vec2::zeros(); x.len()];
-    net.evaluate(&mut force).unwrap();
+    unevenly(&mut net, 0.05, 4);
     let water = net.total_water();
     let map = Matrix2::new(1.0, 0.02, 0.0, 1.0);
     let sheared = map * h;
