@@ -20,6 +20,17 @@ import pandas as pd
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+def save(fig, ax, legend, fontsize, name):
+    """Grids every panel, puts the legend on panel `legend`, writes docs/figures/`name`."""
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[legend].legend(fontsize=fontsize)
+    fig.tight_layout()
+    out = ROOT / "docs" / "figures" / name
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
 def undrained_paths():
     s = pd.read_csv(ROOT / "docs" / "element" / "undrained_paths.csv")
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
@@ -29,13 +40,7 @@ def undrained_paths():
         ax[1].plot(g["time"] - g["time"].iloc[0], g["r_u"], style, lw=0.8, label=route)
     ax[0].set(xlabel="sigma'_v (N/m)", ylabel="tau (N/m)", title="effective stress paths")
     ax[1].set(xlabel="time in the test (s)", ylabel="r_u = 1 - sigma'_v / sigma'_v0", title="r_u")
-    for a in ax:
-        a.grid(alpha=0.3)
-    ax[1].legend(fontsize=7)
-    fig.tight_layout()
-    out = ROOT / "docs" / "figures" / "element_undrained_routes.png"
-    fig.savefig(out, dpi=110)
-    print(f"wrote {out}")
+    save(fig, ax, 1, 7, "element_undrained_routes.png")
 
 
 def main():
@@ -52,13 +57,7 @@ def main():
     ax[0].set(xlabel="axial strain (%)", ylabel="mobilised friction angle (deg, running mean)", title="drained biaxial: stress ratio")
     ax[1].set(xlabel="axial strain (%)", ylabel="volumetric strain (%, compression +)", title="volumetric strain")
     ax[2].set(xlabel="mean stress p (N/m, running mean)", ylabel="void ratio e", title="paths in e - log p")
-    for a in ax:
-        a.grid(alpha=0.3)
-    ax[0].legend(fontsize=8)
-    fig.tight_layout()
-    out = ROOT / "docs" / "figures" / "element_biaxial.png"
-    fig.savefig(out, dpi=110)
-    print(f"wrote {out}")
+    save(fig, ax, 0, 8, "element_biaxial.png")
 
 
 if __name__ == "__main__":

@@ -19,12 +19,12 @@ import math
 import pathlib
 import sys
 import tempfile
-import tomllib
 
 import numpy as np
 
 import element_runs
 import sandquake.lab as lab
+from sandquake._toml import read_value
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "element" / "css_loose.toml"
@@ -35,14 +35,6 @@ def run(binary, grains, mu, csr, max_cycles, out, extra=None, seed=None):
     if seed is not None:
         sets["sample.seed"] = seed
     return element_runs.run(binary, CASE, sets, out).attrs
-
-
-def toml_value(text):
-    """A `--set` value as TOML reads it (a number stays a number), or else the bare string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
 
 
 def fit(rows, key="cycles_to_strain"):
@@ -82,7 +74,7 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "docs" / "element" / "resistance.csv"))
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a case setting for the samples, the e limits and the tests alike (repeatable), e.g. contact.rolling.friction=0.1")
     a = ap.parse_args()
-    extra = {k: toml_value(v) for k, v in (kv.split("=", 1) for kv in a.set)}
+    extra = {k: read_value(v) for k, v in (kv.split("=", 1) for kv in a.set)}
     rows = []
     samples = [(float(m), None) for m in a.frictions.split(",")]
     limits = tuple(float(x) for x in a.e_limits.split(",")) if a.e_limits else None

@@ -105,7 +105,7 @@ def test_sections_of_a_scene_from_arrays_are_written_as_nested_tables():
 
 
 def test_the_sweep_command_reads_its_values_as_run_set_does():
-    from sandquake.__main__ import _value
+    from sandquake._toml import read_value as _value  # what the sweep command calls
 
     assert [_value(v) for v in ["9", "9.0", "1e3", "true", '"sine"', "sine", "-1.5"]] == [9, 9.0, 1000.0, True, "sine", "sine", -1.5]
     assert type(_value("9")) is int and type(_value("9.0")) is float

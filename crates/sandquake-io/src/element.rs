@@ -88,16 +88,14 @@ pub fn write_element_run(
         g.new_dataset_builder().with_data(&col(&|x| x.coordination)).create("coordination")?;
         g.new_dataset_builder().with_data(&col(&|x| x.unbalanced_force)).create("unbalanced_force")?;
         g.new_dataset_builder().with_data(&col(&|x| x.inertial_number)).create("inertial_number")?;
-        if let Some(water) = t.water() {
+        // sealed water's pressure, or the pores' void-weighted mean excess pressure
+        if let Some(modulus) = t.water().map(|w| w.modulus).or(t.network().map(|n| n.settings().bulk_modulus)) {
             g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
-            f64_attr(&file, "water_modulus", water.modulus)?;
+            f64_attr(&file, "water_modulus", modulus)?;
         }
         if let Some(net) = t.network() {
-            // the pores' void-weighted mean excess pressure
-            g.new_dataset_builder().with_data(&col(&|x| x.pore_pressure)).create("pore_pressure")?;
             // the water's stress: the total stress is cell_stress plus this
             g.new_dataset_builder().with_data(&mat(&|x| x.water_stress)).create("water_stress")?;
-            f64_attr(&file, "water_modulus", net.settings().bulk_modulus)?;
             u64_attr(&file, "network_pores", net.pores() as u64)?;
             u64_attr(&file, "network_rebuilds", net.rebuilds)?;
             f64_attr(&file, "network_water_change", net.water_change())?;

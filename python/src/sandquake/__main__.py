@@ -12,18 +12,8 @@ import sys
 from ._native import cli
 
 
-def _value(text: str):
-    """A value of `--set KEY=V1,V2` as `sandquake run --set` reads it: a TOML value (9, 9.0,
-    1e3, true, "sine"), or else the text as a string (sine)."""
-    from ._toml import tomllib
-
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
 def sweep_main(argv) -> int:
+    from ._toml import read_value
     from .sweep import sweep
 
     ap = argparse.ArgumentParser(prog="sandquake sweep", description="Runs every combination of case settings on Dask and prints the table.")
@@ -38,7 +28,7 @@ def sweep_main(argv) -> int:
         key, sep, values = item.partition("=")
         if not sep or not values:
             ap.error(f"--set {item!r}: write KEY=V1,V2")
-        grid[key] = [_value(v) for v in values.split(",")]
+        grid[key] = [read_value(v) for v in values.split(",")]
     client = None
     if a.scheduler:
         from distributed import Client

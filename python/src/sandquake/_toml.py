@@ -16,7 +16,7 @@ if sys.version_info >= (3, 11):
 else:  # Python < 3.11: the same parser, as a package
     import tomli as tomllib
 
-__all__ = ["tomllib", "plain", "value_text", "overrides", "dumps", "nest"]
+__all__ = ["tomllib", "plain", "value_text", "read_value", "overrides", "dumps", "nest"]
 
 
 def plain(value: Any) -> Any:
@@ -32,6 +32,15 @@ def plain(value: Any) -> Any:
     if tolist is not None and type(value).__module__ == "numpy":
         return plain(tolist())
     return value
+
+
+def read_value(text: str) -> Any:
+    """A `--set KEY=VALUE` value as `sandquake run --set` reads it: a TOML value (9, 9.0, 1e3,
+    true, "sine"), or else the text as a string (sine)."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
 
 
 def value_text(value: Any) -> str:

@@ -145,6 +145,9 @@ pub struct CellPores {
     initial_water: f64,
     /// At the last rebuild: the new triangles found in the old network, and all of them.
     pub mapped_triangles: (u64, u64),
+    /// Per pore: the water change of the current flow update, m^2 (written before it is read).
+    #[serde(skip)]
+    dwater: Vec<f64>,
 }
 
 /// Side s of a triangle (corner s to corner s + 1) and the corner before s.
@@ -189,6 +192,7 @@ impl CellPores {
             rebuild_energy: 0.0,
             initial_water: 0.0,
             mapped_triangles: (0, 0),
+            dwater: Vec::new(),
         };
         s.build(position, h)?;
         s.measure();
@@ -498,21 +502,29 @@ impl CellPores {
         self.polygon.iter_mut().for_each(|a| *a = 0.0);
         let mut inverted = false;
         for t in 0..self.triangle_corners.len() {
-            let sides = self.side_vectors(t);
-            let twice = sides[0].perp(&(-sides[2]));
+            let (twice, void) = self.triangle_void(t);
             inverted |= twice <= 0.0;
-            let te = self.triangle_edge[t];
-            let mut sectors = 0.0;
-            for s in 0..3 {
-                let r = self.radius[self.triangle_corners[t][s] as usize];
-                let angle = self.triangle_angle[t][s] + self.edge_turn[te[PREV[s]] as usize] - self.edge_turn[te[s] as usize];
-                sectors += 0.5 * r * r * angle;
-            }
             let k = self.triangle_pore[t] as usize;
             self.polygon[k] += 0.5 * twice;
-            self.area[k] += 0.5 * twice - sectors;
+            self.area[k] += void;
         }
         self.inverted = inverted;
+    }
+
+    /// Triangle t on the current edges: twice its area and its void (the area less its
+    /// corners' disk sectors, the corner angles from the tracked edge angles), m^2.
+    #[inline(always)]
+    fn triangle_void(&self, t: usize) -> (f64, f64) {
+        let sides = self.side_vectors(t);
+        let twice = sides[0].perp(&(-sides[2]));
+        let te = self.triangle_edge[t];
+        let mut sectors = 0.0;
+        for s in 0..3 {
+            let r = self.radius[self.triangle_corners[t][s] as usize];
+            let angle = self.triangle_angle[t][s] + self.edge_turn[te[PREV[s]] as usize] - self.edge_turn[te[s] as usize];
+            sectors += 0.5 * r * r * angle;
+        }
+        (twice, 0.5 * twice - sectors)
     }
 
     /// The water's stress moment on the current pressures (see the module doc).
@@ -646,7 +658,9 @@ impl CellPores {
     fn flow(&mut self, dt: f64) {
         let s = self.settings;
         let dt_ew = dt / s.bulk_modulus;
-        let mut dwater = vec![0.0; self.water.len()];
+        let mut dwater = std::mem::take(&mut self.dwater);
+        dwater.clear();
+        dwater.resize(self.water.len(), 0.0);
         for (f, &e) in self.face_edge.iter().enumerate() {
             let [l, r] = self.face_sides[f];
             let k = if self.edge_gap[e as usize] <= s.contact_gap { s.permeability_contact } else { s.permeability_open };
@@ -660,6 +674,7 @@ impl CellPores {
             self.darcy_dissipation -= u * (1.0 - u / (2.0 * ew)) * dw;
             self.water[k] += dw;
         }
+        self.dwater = dwater;
     }
 
     /// The water's stability limits on the step: its stiffness on the grain it holds hardest
@@ -767,12 +782,7 @@ impl CellPores {
                 }
             };
             // the triangle's void on the current positions, for the weight
-            let sides = self.side_vectors(t);
-            let mut void = 0.5 * sides[0].perp(&(-sides[2]));
-            for s in 0..3 {
-                let r = self.radius[self.triangle_corners[t][s] as usize];
-                void -= 0.5 * r * r * self.triangle_angle[t][s];
-            }
+            let (_, void) = self.triangle_void(t);
             let k = self.triangle_pore[t] as usize;
             weighted[k] += void * u;
             weight[k] += void;

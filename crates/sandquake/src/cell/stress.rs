@@ -42,8 +42,12 @@ impl CellStress {
     /// the shear stress tau = -(s_xy + s_yx) / 2, which is positive where a positive shear
     /// strain (the top moving in +x) has built it.
     pub fn components(&self) -> [f64; 3] {
-        let s = self.total();
-        [s[(0, 0)], s[(1, 1)], -0.5 * (s[(0, 1)] + s[(1, 0)])]
+        components_of(&self.total())
+    }
+
+    /// (sxx, syy, tau) of a pore network's water stress, N/m (zeros without one).
+    pub fn water_components(&self) -> [f64; 3] {
+        components_of(&(self.water_moment / self.area))
     }
 
     /// (sxx, syy, tau) of the total stress, N/m: [`Self::components`] (the grains' effective
@@ -51,8 +55,8 @@ impl CellStress {
     /// water stress.
     pub fn total_components(&self) -> [f64; 3] {
         let [sxx, syy, tau] = self.components();
-        let w = self.water_moment / self.area;
-        [sxx + self.pore_pressure + w[(0, 0)], syy + self.pore_pressure + w[(1, 1)], tau - 0.5 * (w[(0, 1)] + w[(1, 0)])]
+        let [wxx, wyy, wtau] = self.water_components();
+        [sxx + self.pore_pressure + wxx, syy + self.pore_pressure + wyy, tau + wtau]
     }
 
     /// Mean stress p = (sxx + syy) / 2, N/m.
@@ -60,6 +64,12 @@ impl CellStress {
         let s = self.total();
         0.5 * (s[(0, 0)] + s[(1, 1)])
     }
+}
+
+/// (sxx, syy, tau) of a stress tensor `s` (compression positive): the normal stresses and
+/// tau = -(s_xy + s_yx) / 2 (see [`CellStress::components`]).
+fn components_of(s: &Matrix2<f64>) -> [f64; 3] {
+    [s[(0, 0)], s[(1, 1)], -0.5 * (s[(0, 1)] + s[(1, 0)])]
 }
 
 /// Measures the cell stress of `world` (which must have a cell) from the contact list `view`

@@ -247,7 +247,14 @@ impl ElementTest {
             Some(map) => net.step(&self.world.particles.position, h, map, self.world.dt, &mut self.world.force),
             None => net.evaluate(&mut self.world.force),
         }
-        .map_err(|e| Error::InvalidArgument(format!("at step {} (t = {:.6e} s): {e}", self.world.step, self.world.time)))?;
+        .map_err(|e| {
+            // the step and time the network's own message cannot know, its kind kept
+            let at = format!("at step {} (t = {:.6e} s)", self.world.step, self.world.time);
+            match e {
+                Error::Unstable(m) => Error::Unstable(format!("{at}: {m}")),
+                e => Error::InvalidArgument(format!("{at}: {e}")),
+            }
+        })?;
         let s = &mut self.state.stress;
         s.water_moment = net.moment();
         let stiffness = net.settings().bulk_modulus * s.area / net.void_area();
@@ -489,10 +496,7 @@ impl ElementTest {
                 Some(net) => net.mean_pressure(),
                 None => self.state.stress.pore_pressure,
             },
-            water_stress: {
-                let w = self.state.stress.water_moment / self.state.stress.area;
-                [w[(0, 0)], w[(1, 1)], -0.5 * (w[(0, 1)] + w[(1, 0)])]
-            },
+            water_stress: self.state.stress.water_components(),
         }
     }
 

@@ -290,13 +290,12 @@ pub fn begin_test(case: &ElementCase, test: &mut ElementTest) -> Result<TestProg
             let cycles = Drive::Cycles { amplitude, rate: shear_rate, half_period };
             match undrained {
                 Undrained::ConstantVolume {} => test.set_control(CellControl::new([Drive::Held, Drive::Held, cycles])),
-                Undrained::Sealed { bulk_modulus, thickness, servo_time, integral_time, max_rate } => {
-                    test.seal_water(Some(bulk_modulus * thickness));
-                    let vertical = Drive::Stress { target: start.stress[1], time: servo_time, integral_time, max_rate };
-                    test.set_control(CellControl::new([Drive::Held, vertical, cycles]));
-                }
-                Undrained::Network { servo_time, integral_time, max_rate, .. } => {
-                    test.seal_network(undrained.network().expect("a network's settings"))?;
+                Undrained::Sealed { bulk_modulus, thickness, servo_time, integral_time, max_rate }
+                | Undrained::Network { bulk_modulus, thickness, servo_time, integral_time, max_rate, .. } => {
+                    match undrained.network() {
+                        Some(network) => test.seal_network(network)?,
+                        None => test.seal_water(Some(bulk_modulus * thickness)),
+                    }
                     let vertical = Drive::Stress { target: start.stress[1], time: servo_time, integral_time, max_rate };
                     test.set_control(CellControl::new([Drive::Held, vertical, cycles]));
                 }
