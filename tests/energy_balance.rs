@@ -183,8 +183,7 @@ fn saturated_ledger_is_second_order_while_the_frame_moves() {
             let w = spec.pore_settings_mut().unwrap();
             w.gradient_force = true;
             w.ledger_gap_work = false;
-            w.permeability_open = 0.0;
-            w.permeability_contact = 0.0;
+            w.conductance = sandquake::case::Conductance::Paper { open: 0.0, contact: 0.0, frame: 0.0 };
         }
         let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
         sim.step((0.02 / dt).round() as u64).unwrap();

@@ -32,7 +32,9 @@ fn closed_box_keeps_its_water_through_shaking_and_rebuilds() {
     spec.frame.walls = sandquake::case::WallModelName::Rigid;
     let w = spec.pore_settings_mut().unwrap();
     w.rebuild_interval = 150;
-    w.permeability_frame = 0.0;
+    if let sandquake::case::Conductance::Paper { frame, .. } = &mut w.conductance {
+        *frame = 0.0;
+    }
     let mut sim = Start::prepare(&packing, &spec, 1).and_then(|s| Simulation::new(s, spec, 1)).unwrap();
     assert!(sim.pores().unwrap().topology().is_closed(), "the lid closes the box");
     let w0 = sim.pores().unwrap().total_water();

@@ -11,9 +11,7 @@ use sandquake::Vec2;
 pub fn settings(k1: f64, k2: f64, k3: f64) -> PoreSettings {
     PoreSettings {
         bulk_modulus: 2.4e3,
-        permeability_open: k1,
-        permeability_contact: k2,
-        permeability_frame: k3,
+        conductance: sandquake::case::Conductance::Paper { open: k1, contact: k2, frame: k3 },
         contact_gap: 2.0e-5,
         pore_gap: 5.0e-4,
         rebuild_interval: u64::MAX,

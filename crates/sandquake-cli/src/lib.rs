@@ -61,8 +61,8 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     );
     let _ = writeln!(o, "  water        {}", match (&f.water, sim.pores()) {
         (Some(w), Some(p)) => format!(
-            "saturated, pore pressure: rho_w {} kg/m^3, E_w {:e} N/m, k1 {:e} k2 {:e} k3 {:e} 1/s, eps_m {:e} m, l_m {:e} m; {} pores, {} links, rebuild every {} steps or {:e} m; pore force {}",
-            w.density, p.settings().bulk_modulus, p.settings().permeability_open, p.settings().permeability_contact, p.settings().permeability_frame,
+            "saturated, pore pressure: rho_w {} kg/m^3, E_w {:e} N/m, {}, eps_m {:e} m, l_m {:e} m; {} pores, {} links, rebuild every {} steps or {:e} m; pore force {}",
+            w.density, p.settings().bulk_modulus, conductance_line(p),
             p.settings().contact_gap, p.settings().pore_gap, p.area().len(), p.link_count(), p.settings().rebuild_interval, p.settings().rebuild_displacement,
             match (p.settings().gradient_force, p.settings().ledger_gap_work) {
                 (true, _) => "minus the water energy's gradient (arcs and open gaps)",
@@ -268,6 +268,31 @@ fn check_packing(path: &Path, text: &str) -> sandquake::Result<String> {
     );
     let _ = writeln!(o, "  (a packing file is the start cases name in `packing.file`; `sandquake check` a case to see its scene)");
     Ok(o)
+}
+
+/// `check`'s words for the links' conductance law.
+fn conductance_line(p: &sandquake::pore::PoreStage) -> String {
+    use sandquake::case::Conductance;
+    let ew = p.settings().bulk_modulus;
+    let gap = |g: &sandquake::case::GapConductance| {
+        format!(
+            "viscosity {:e} Pa s, thickness t {:e} m (E_w / t = {:.3e} Pa), residual aperture {:e} m, frame {}",
+            g.viscosity,
+            g.thickness,
+            ew / g.thickness,
+            g.residual_aperture,
+            if g.frame_flow { "permeable by the same law" } else { "sealed" }
+        )
+    };
+    match &p.settings().conductance {
+        Conductance::Paper { open, contact, frame } => format!("conductance by Eq. 12: k1 {open:e} k2 {contact:e} k3 {frame:e} 1/s"),
+        Conductance::Poiseuille(g) => format!("conductance by plane Poiseuille flow through the gaps: {}", gap(g)),
+        Conductance::Darcy { gap: g, hydraulic_conductivity } => format!(
+            "conductance by plane Poiseuille flow through the gaps scaled x{:.4e} to the imposed hydraulic conductivity {hydraulic_conductivity:e} m/s: {}",
+            p.conductance_scale(),
+            gap(g)
+        ),
+    }
 }
 
 /// Pores above which `check` leaves out the seepage solve (a CG on the whole network).

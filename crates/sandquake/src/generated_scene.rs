@@ -246,9 +246,7 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
         initial_relaxation: 0.0,
         network: Some(PoreSettings {
             bulk_modulus: 2.4e3,
-            permeability_open: 1.0e3,
-            permeability_contact: 1.0e2,
-            permeability_frame: 0.0,
+            conductance: Conductance::Paper { open: 1.0e3, contact: 1.0e2, frame: 0.0 },
             contact_gap: 2.0e-5,
             pore_gap: 5.0e-4,
             rebuild_interval: 1000,

@@ -211,7 +211,22 @@ impl Scene {
         let (contacts, law) = build_contact_stage(&spec.contact, spec.guard.max_overlap);
         // The pore network (saturated scenes with pore pressure) is built on the initial
         // positions; it adds the water's stiffness and the explicit flow update to the limits.
-        let pores = spec.pore_settings().map(|settings| PoreStage::new(settings, &particles));
+        let mut pores = spec.pore_settings().map(|settings| PoreStage::new(settings, &particles));
+        if let (Some(pores), Some(water)) = (pores.as_mut(), spec.water.as_ref()) {
+            if let Conductance::Darcy { .. } = pores.settings().conductance {
+                // the Darcy option's factor, from the ground's steady vertical seepage as it
+                // closes (the bottom row's pores held, the surface open)
+                let region = crate::diagnostics::region(&particles, &FrameGeometry::of(&particles), 0.0);
+                let floor: Vec<bool> = state.role.iter().map(|&r| r == Role::Bottom).collect();
+                pores.impose_hydraulic_conductivity(&particles, &floor, &region, water.density * spec.material.gravity).map_err(|e| {
+                    Error::case(
+                        if spec.source.is_empty() { "scene" } else { &spec.source },
+                        "water.conductance.hydraulic_conductivity",
+                        format!("cannot be imposed: the ground's steady seepage, which sets the links' factor, failed: {e}"),
+                    )
+                })?;
+            }
+        }
         let ChosenStep { dt, limits, binding, warnings } = ChosenStep::choose(&particles, &law, pores.as_ref(), &spec.time_step())?;
         let info = SceneInfo {
             dt,

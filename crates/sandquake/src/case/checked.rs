@@ -45,12 +45,8 @@ pub struct Water {
 pub struct PoreSettings {
     /// E_w, N/m.
     pub bulk_modulus: f64,
-    /// k1 (gap wider than epsilon_m), 1/s.
-    pub permeability_open: f64,
-    /// k2 (disks within epsilon_m: touching), 1/s.
-    pub permeability_contact: f64,
-    /// k3 (through the frame), 1/s.
-    pub permeability_frame: f64,
+    /// How much water a link carries per unit pressure difference.
+    pub conductance: Conductance,
     /// epsilon_m, m.
     pub contact_gap: f64,
     /// l_m, m.
@@ -74,11 +70,95 @@ pub struct PoreSettings {
 }
 
 impl PoreSettings {
+    /// Whether the frame's faces (between two frame particles) carry flow to the outside.
+    pub fn frame_permeable(&self) -> bool {
+        match self.conductance {
+            Conductance::Paper { frame, .. } => frame > 0.0,
+            Conductance::Poiseuille(g) | Conductance::Darcy { gap: g, .. } => g.frame_flow,
+        }
+    }
+
     /// Whether the energy ledger books the water's work on the open-gap segments: asked for
     /// (`ledger_gap_work`) and not handed to the grains already by the gradient force.
     pub fn books_gap_work(&self) -> bool {
         self.ledger_gap_work && !self.gradient_force
     }
+}
+
+/// The conductance law of the network's Darcy links: how much water a face between two pores
+/// (or a pore and the outside) carries per unit of time and pressure difference.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Conductance {
+    /// The paper's Eqs. 8-12: the transfer K A_KL (U_K - U_L) / E_w, with K = k2 between
+    /// grains within epsilon_m (touching), k1 across a wider gap, k3 through the frame (1/s),
+    /// and A_KL = W_K W_L / (A_K + A_L).
+    Paper {
+        /// k1, 1/s.
+        open: f64,
+        /// k2, 1/s.
+        contact: f64,
+        /// k3, 1/s (0: the frame is impermeable).
+        frame: f64,
+    },
+    /// Plane Poiseuille flow of a viscous water through the gap between the face's two grains
+    /// ([`GapConductance`]): the conductance from the viscosity and the geometry alone.
+    Poiseuille(GapConductance),
+    /// The Poiseuille conductances scaled by one factor, fixed when the network is first built,
+    /// so that the ground's steady vertical seepage has the hydraulic conductivity asked for.
+    Darcy {
+        gap: GapConductance,
+        /// The imposed hydraulic conductivity K, m/s (Darcy's v = K i, i the head gradient).
+        hydraulic_conductivity: f64,
+    },
+}
+
+/// Plane Poiseuille flow through the gap between two disks of radii r_i, r_j (2D lubrication).
+///
+/// The disks are cylinders of length t (the 2D thickness). Across the line between their
+/// centres the channel's aperture is h(x) = h0 + x^2 / (2 R*), with R* = r_i r_j / (r_i + r_j)
+/// and h0 the narrowest aperture: the gap g where the disks do not touch, plus a residual
+/// aperture a0 that stays open when they touch (roughness; h0 = a0 + max(g, 0)). Lubrication
+/// gives the volume flux per unit length of cylinder q = -h^3 / (12 mu) dp/dx, constant along
+/// the channel; integrated over the whole profile (int dx / h^3 = (3 pi / 8) sqrt(2 R*)
+/// h0^(-5/2)), the flux for a pressure difference dp is
+///
+/// Q = t q = t h0^(5/2) dp / (4.5 pi mu sqrt(2 R*))  (m^3/s).
+///
+/// In the network's units (water W as area, m^2; excess pressure U = p t, N/m) the water moved
+/// per second per unit of U is C = Q / (t dU) = h0^(5/2) / (4.5 pi mu t sqrt(2 R*)), in
+/// m^3/(N s): the thickness enters once, through U = p t. Valid for h0 much below R* (the
+/// lubrication limit; faces wider than l_m are no faces).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GapConductance {
+    /// Dynamic viscosity of the pore fluid, Pa s (water at 20 C: 1.0e-3).
+    pub viscosity: f64,
+    /// The 2D model's thickness t, m: the length of the cylinders the disks stand for.
+    pub thickness: f64,
+    /// Aperture left between touching grains, m.
+    pub residual_aperture: f64,
+    /// The frame's faces carry flow by the same law (false: the walls and floor are sealed).
+    pub frame_flow: bool,
+}
+
+impl GapConductance {
+    /// 1 / (4.5 pi mu t), 1/(Pa s m): what multiplies the gap's shape factor.
+    pub fn coefficient(&self) -> f64 {
+        1.0 / (4.5 * std::f64::consts::PI * self.viscosity * self.thickness)
+    }
+
+    /// C of a gap `gap` (m; negative when the disks overlap) between disks of radii `ri` and
+    /// `rj` (m), m^3/(N s): water (m^2) per second per unit pressure difference (N/m).
+    pub fn of_gap(&self, gap: f64, ri: f64, rj: f64) -> f64 {
+        shape_factor(gap, self.residual_aperture, 0.5 / (ri * rj / (ri + rj))) * self.coefficient()
+    }
+}
+
+/// h0^(5/2) / sqrt(2 R*) = h0^2 sqrt(h0 / (2 R*)), m^2, with h0 = a0 + max(g, 0) and
+/// `half_inv_r` = 1 / (2 R*): one square root and no division.
+#[inline(always)]
+pub fn shape_factor(gap: f64, residual_aperture: f64, half_inv_r: f64) -> f64 {
+    let h = residual_aperture + gap.max(0.0);
+    h * h * (h * half_inv_r).sqrt()
 }
 
 /// The time integration of the pore flow.

@@ -15,7 +15,7 @@ pub mod packing_schema;
 pub mod schema;
 pub mod validate;
 
-pub use checked::{Checked, Material, Parsed, PoreSettings, PoreSolver, StepSize, Water};
+pub use checked::{shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, StepSize, Water};
 pub use packing_schema::*;
 pub use schema::*;
 

@@ -407,6 +407,57 @@ pub struct WaterSection {
     /// where two grains do not touch, the pressure difference across the gap segment between
     /// them shared by its two ends; conserves energy, so the ledger has no gap work to book).
     pub pore_force: PoreForceName,
+    /// `[water.conductance]`: a physical conductance law for the links, by `model` ("poiseuille"
+    /// or "darcy"); without it, the paper's Eq. 12 with the three permeabilities above (which
+    /// are then refused beside it).
+    pub conductance: Option<ConductanceSection>,
+}
+
+/// `[water.conductance]`, by `model`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ConductanceSection {
+    /// Plane Poiseuille flow through each face's gap, from the viscosity and the geometry.
+    Poiseuille(PoiseuilleConductance),
+    /// The Poiseuille conductances scaled to an imposed hydraulic conductivity.
+    Darcy(DarcyConductance),
+}
+
+/// `model = "poiseuille"`: the gap's conductance from the water's viscosity.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoiseuilleConductance {
+    /// Dynamic viscosity of the pore fluid, Pa s (water at 20 C: 1.0e-3).
+    pub viscosity: f64,
+    /// The 2D thickness t, m: the length of the cylinders the disks stand for (E_w is K_w t
+    /// over the same t).
+    pub thickness: f64,
+    /// Aperture left open between touching grains, m.
+    pub residual_aperture: f64,
+    /// The frame's faces (between two frame particles) carry flow by the same law; false
+    /// (default): the walls and floor are sealed.
+    #[serde(default)]
+    pub frame_flow: bool,
+}
+
+/// `model = "darcy"`: the Poiseuille conductances, scaled by one factor fixed when the network
+/// is first built, so that the ground's steady vertical seepage has the hydraulic conductivity
+/// asked for.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DarcyConductance {
+    /// The imposed hydraulic conductivity K, m/s.
+    pub hydraulic_conductivity: f64,
+    /// Dynamic viscosity of the pore fluid, Pa s: with the geometry, how the conductance is
+    /// shared among the links.
+    pub viscosity: f64,
+    /// The 2D thickness t, m.
+    pub thickness: f64,
+    /// Aperture left open between touching grains, m.
+    pub residual_aperture: f64,
+    /// The frame's faces carry flow by the same law; false (default): sealed.
+    #[serde(default)]
+    pub frame_flow: bool,
 }
 
 impl Default for WaterSection {
@@ -430,6 +481,7 @@ impl Default for WaterSection {
             accelerates_with_ground: true,
             ledger_gap_work: true,
             pore_force: PoreForceName::Arcs,
+            conductance: None,
         }
     }
 }

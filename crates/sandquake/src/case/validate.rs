@@ -2,7 +2,7 @@
 //! Which keys a model has is the schema's business ([`super::schema`]); this is what values
 //! they may take. Every error names the key and, through [`Document`], its line and column.
 
-use super::checked::{Checked, Material, PoreSettings, PoreSolver, StepSize, Water, IMPLICIT_MAX_ITERATIONS, IMPLICIT_TOLERANCE};
+use super::checked::{Checked, Conductance, GapConductance, Material, PoreSettings, PoreSolver, StepSize, Water, IMPLICIT_MAX_ITERATIONS, IMPLICIT_TOLERANCE};
 use super::locate::Document;
 use super::packing_schema::*;
 use super::schema::*;
@@ -210,15 +210,14 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
         for (key, v) in network_keys {
             static_only(key, v.is_some())?;
         }
+        static_only("water.conductance", w.conductance.is_some())?;
         static_only("water.solver_tolerance", w.solver_tolerance.is_some())?;
         static_only("water.solver_max_iterations", w.solver_max_iterations.is_some())?;
         return Ok(Water { density: w.density, accelerates_with_ground: w.accelerates_with_ground, initial_relaxation: w.initial_relaxation, network: None });
     }
     let need = |key: &str, v: Option<f64>, unit: &str| c.required(key, v, &format!("with pore_pressure = true ({unit})"));
     let bulk_modulus = c.positive("water.bulk_modulus", need("water.bulk_modulus", w.bulk_modulus, "E_w, N/m")?, "N/m")?;
-    let permeability_open = c.non_negative("water.permeability_open", need("water.permeability_open", w.permeability_open, "1/s")?, "1/s")?;
-    let permeability_contact = c.non_negative("water.permeability_contact", need("water.permeability_contact", w.permeability_contact, "1/s")?, "1/s")?;
-    let permeability_frame = c.non_negative("water.permeability_frame", need("water.permeability_frame", w.permeability_frame, "1/s")?, "1/s")?;
+    let conductance = conductance(c, w, need)?;
     c.non_negative("water.contact_gap", w.contact_gap, "m")?;
     c.positive("water.pore_gap", w.pore_gap, "m")?;
     if w.pore_gap <= w.contact_gap {
@@ -242,9 +241,7 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
     };
     let network = PoreSettings {
         bulk_modulus,
-        permeability_open,
-        permeability_contact,
-        permeability_frame,
+        conductance,
         contact_gap: w.contact_gap,
         pore_gap: w.pore_gap,
         rebuild_interval: w.rebuild_interval,
@@ -255,6 +252,48 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
         gradient_force: w.pore_force == PoreForceName::Gradient,
     };
     Ok(Water { density: w.density, accelerates_with_ground: w.accelerates_with_ground, initial_relaxation: w.initial_relaxation, network: Some(network) })
+}
+
+/// The links' conductance law: the paper's three permeabilities, or `[water.conductance]`
+/// (and then not the permeabilities).
+fn conductance(c: &Check<'_>, w: &WaterSection, need: impl Fn(&str, Option<f64>, &str) -> Result<f64>) -> Result<Conductance> {
+    let gap = |viscosity: f64, thickness: f64, residual_aperture: f64, frame_flow: bool| -> Result<GapConductance> {
+        c.positive("water.conductance.viscosity", viscosity, "Pa s")?;
+        c.positive("water.conductance.thickness", thickness, "m (the 2D thickness)")?;
+        c.non_negative("water.conductance.residual_aperture", residual_aperture, "m")?;
+        if residual_aperture >= w.pore_gap {
+            return Err(c.err(
+                "water.conductance.residual_aperture",
+                format!("must be below water.pore_gap ({} m): it is the aperture of touching grains", w.pore_gap),
+            ));
+        }
+        Ok(GapConductance { viscosity, thickness, residual_aperture, frame_flow })
+    };
+    let Some(section) = &w.conductance else {
+        return Ok(Conductance::Paper {
+            open: c.non_negative("water.permeability_open", need("water.permeability_open", w.permeability_open, "1/s")?, "1/s")?,
+            contact: c.non_negative("water.permeability_contact", need("water.permeability_contact", w.permeability_contact, "1/s")?, "1/s")?,
+            frame: c.non_negative("water.permeability_frame", need("water.permeability_frame", w.permeability_frame, "1/s")?, "1/s")?,
+        });
+    };
+    for (key, v) in [
+        ("water.permeability_open", w.permeability_open),
+        ("water.permeability_contact", w.permeability_contact),
+        ("water.permeability_frame", w.permeability_frame),
+    ] {
+        if v.is_some() {
+            return Err(
+                c.err(key, "is the paper's law (Eq. 12) and is not allowed beside [water.conductance]: remove it, or remove [water.conductance]".into())
+            );
+        }
+    }
+    Ok(match section {
+        ConductanceSection::Poiseuille(p) => Conductance::Poiseuille(gap(p.viscosity, p.thickness, p.residual_aperture, p.frame_flow)?),
+        ConductanceSection::Darcy(d) => Conductance::Darcy {
+            gap: gap(d.viscosity, d.thickness, d.residual_aperture, d.frame_flow)?,
+            hydraulic_conductivity: c.positive("water.conductance.hydraulic_conductivity", d.hydraulic_conductivity, "m/s")?,
+        },
+    })
 }
 
 fn motion(c: &Check<'_>, m: &MotionSection) -> Result<()> {

@@ -33,11 +33,11 @@ impl PoreStage {
         sc.a.clear();
         sc.b.clear();
         sc.c.clear();
-        for (a, b, k) in self.links() {
+        self.for_each_link(true, |a, b, ka| {
             sc.a.push(a);
             sc.b.push(b);
-            sc.c.push(self.conductance(a, b, k));
-        }
+            sc.c.push(self.conductance(ka));
+        });
         // 1/s with s = dU/dW = E_w A / W^2
         sc.inv_s.clear();
         sc.inv_s.extend((0..n).map(|k| self.pores.water[k] * self.pores.water[k] / (ew * self.pores.area[k])));

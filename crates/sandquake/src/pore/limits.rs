@@ -2,7 +2,7 @@
 //! explicit flow update's rate; and the count of Darcy links `check` reports.
 
 use super::network::OUTSIDE;
-use super::{coupling_area, PoreStage};
+use super::PoreStage;
 use crate::particles::Particles;
 use crate::Vec2;
 
@@ -27,22 +27,21 @@ impl PoreStage {
         k_w
     }
 
-    /// Number of Darcy links: the faces of the network, less the frame's when k3 = 0.
+    /// Number of Darcy links: the faces of the network, less the frame's when they are sealed.
     pub fn link_count(&self) -> usize {
         let f = &self.faces;
-        (0..f.len()).filter(|&k| !f.frame[k] || self.settings.permeability_frame > 0.0).count()
+        (0..f.len()).filter(|&k| !f.frame[k] || self.settings.frame_permeable()).count()
     }
 
     /// Largest rate of the explicit pore-pressure update, 1/s: dt must stay below its inverse.
     pub fn flow_rate_bound(&self) -> f64 {
         let mut d = vec![0.0; self.topo.n_pores];
-        for (a, b, k) in self.links() {
-            let akl = coupling_area(&self.pores.water, &self.pores.area, a, b);
-            d[a as usize] += k * akl / self.pores.area[a as usize];
+        self.for_each_link(true, |a, b, ka| {
+            d[a as usize] += ka / self.pores.area[a as usize];
             if b != OUTSIDE {
-                d[b as usize] += k * akl / self.pores.area[b as usize];
+                d[b as usize] += ka / self.pores.area[b as usize];
             }
-        }
+        });
         d.into_iter().fold(0.0, f64::max)
     }
 }

@@ -28,8 +28,10 @@
 //!
 //! A rebuild maps the old pressure field onto the new pores (see [`remap`]).
 
+mod conductance;
 mod darcy;
 pub mod diagnostics;
+mod direct;
 pub mod faces;
 mod implicit;
 mod limits;
@@ -39,12 +41,13 @@ mod remap;
 pub mod seepage;
 pub mod triangulation;
 
-pub use crate::case::{PoreSettings, PoreSolver};
+pub use crate::case::{Conductance, PoreSettings, PoreSolver};
 use crate::error::Result;
 use crate::particles::Particles;
 use crate::stage::{ForceStage, Ledger};
 use crate::world::{Kept, World};
 use crate::Vec2;
+use conductance::{GapLinks, LinkLaw, PaperLinks};
 pub use darcy::{coupling_area, darcy_transfer};
 use faces::{FacePush, Faces};
 use network::{Topology, OUTSIDE};
@@ -88,6 +91,9 @@ pub struct PoreStage {
     pub rebuilds: u64,
     /// The water's balance and energy.
     ledger: WaterLedger,
+    /// What the conductance law's links are multiplied by: 1, or the Darcy option's factor
+    /// ([`Self::impose_hydraulic_conductivity`]).
+    conductance_scale: f64,
 }
 
 /// Per pore: area A (m^2), water W (m^2), excess pressure U (N/m).
@@ -158,6 +164,7 @@ impl PoreStage {
             inverted: false,
             rebuilds: 0,
             ledger: WaterLedger::default(),
+            conductance_scale: 1.0,
         };
         s.rebuild(p, 0.0);
         s
@@ -332,10 +339,7 @@ impl PoreStage {
     /// [`Faces::face_push`]).
     ///
     /// With `GAP` the gap segments' shares go to `gap_force` (see `end_step`).
-    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool>(&mut self, force: &mut [Vec2], dt: f64, threads: usize) {
-        let s = &self.settings;
-        let (ew, eps, k1, k2, k3) = (s.bulk_modulus, s.contact_gap, s.permeability_open, s.permeability_contact, s.permeability_frame);
-        let dt_ew = dt / ew;
+    fn push_and_flow<const FLOW: bool, const GAP: bool, const GRADIENT: bool, L: LinkLaw>(&mut self, force: &mut [Vec2], law: L, threads: usize) {
         let (f, u, w, a) = (&self.faces, &self.pores.pressure, &self.pores.water, &self.pores.area);
         if FLOW {
             self.scratch.dwater.clear();
@@ -360,7 +364,7 @@ impl PoreStage {
                     let k = c * CHUNK + m;
                     let [l, r] = f.sides[k].map(|x| x as usize);
                     let du = u[l] - u[r];
-                    let q = if FLOW { darcy_transfer(dt_ew, f.grain_permeability(k, eps, k1, k2), coupling_area(w, a, l as u32, r as u32), du) } else { 0.0 };
+                    let q = if FLOW { law.grain_transfer(f, k, w, a, [l as u32, r as u32], du) } else { 0.0 };
                     *o = (f.face_push::<GAP, GRADIENT>(k, du), q);
                 }
             });
@@ -386,7 +390,7 @@ impl PoreStage {
                 let du = u[l] - u[r];
                 f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
                 if FLOW {
-                    let q = darcy_transfer(dt_ew, f.grain_permeability(k, eps, k1, k2), coupling_area(w, a, l as u32, r as u32), du);
+                    let q = law.grain_transfer(f, k, w, a, [l as u32, r as u32], du);
                     dwater[l] -= q;
                     dwater[r] += q;
                 }
@@ -399,12 +403,9 @@ impl PoreStage {
             let du = pressure(l) - pressure(r);
             f.push_face::<GAP, GRADIENT>(k, du, force, gap_force);
             if FLOW {
-                let perm = if f.frame[k] { k3 } else { f.grain_permeability(k, eps, k1, k2) };
-                if perm == 0.0 {
+                let Some(q) = law.outer_transfer(f, k, w, a, [l, r], du) else {
                     continue;
-                }
-                let akl = if l == OUTSIDE { coupling_area(w, a, r, l) } else { coupling_area(w, a, l, r) };
-                let q = darcy_transfer(dt_ew, perm, akl, du);
+                };
                 if l == OUTSIDE {
                     outflow -= q;
                 } else {
@@ -426,38 +427,66 @@ impl PoreStage {
     /// [`Self::push_and_flow`] with the case's pore force and gap-work booking (chosen once per
     /// step, not per face; the gradient force hands the gap work to the grains: nothing to book).
     fn push_with_flow<const FLOW: bool>(&mut self, force: &mut [Vec2], dt: f64, threads: usize) {
-        if self.settings.gradient_force {
-            self.push_and_flow::<FLOW, false, true>(force, dt, threads)
-        } else if self.settings.books_gap_work() {
-            self.push_and_flow::<FLOW, true, false>(force, dt, threads)
-        } else {
-            self.push_and_flow::<FLOW, false, false>(force, dt, threads)
+        let s = &self.settings;
+        match s.conductance {
+            Conductance::Paper { open, contact, frame } => {
+                let law = PaperLinks { dt_ew: dt / s.bulk_modulus, contact_gap: s.contact_gap, open, contact, frame };
+                self.push_with_law::<FLOW, _>(force, law, threads)
+            }
+            Conductance::Poiseuille(gap) | Conductance::Darcy { gap, .. } => {
+                let law = GapLinks::new(&gap, self.conductance_scale, dt, s.bulk_modulus);
+                self.push_with_law::<FLOW, _>(force, law, threads)
+            }
         }
     }
 
-    /// The Darcy links: (pore, other pore or [`OUTSIDE`], permeability) of every face that
-    /// carries flow (frame faces only when k3 > 0), on the current gaps.
-    fn links(&self) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
-        self.links_of(true)
+    /// [`Self::push_with_flow`] with its conductance law chosen.
+    fn push_with_law<const FLOW: bool, L: LinkLaw>(&mut self, force: &mut [Vec2], law: L, threads: usize) {
+        if self.settings.gradient_force {
+            self.push_and_flow::<FLOW, false, true, L>(force, law, threads)
+        } else if self.settings.books_gap_work() {
+            self.push_and_flow::<FLOW, true, false, L>(force, law, threads)
+        } else {
+            self.push_and_flow::<FLOW, false, false, L>(force, law, threads)
+        }
     }
 
-    /// [`Self::links`], the frame's faces left out when `frame` is false.
-    fn links_of(&self, frame: bool) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
+    /// Visits the Darcy links: (pore, other pore or [`OUTSIDE`], K A_ab in m^2/s) of every face
+    /// that carries flow (the frame's only when its law lets it, and only with `frame`), in
+    /// face order, on the current gaps, W and A.
+    fn for_each_link(&self, frame: bool, visit: impl FnMut(u32, u32, f64)) {
         let s = &self.settings;
+        match s.conductance {
+            Conductance::Paper { open, contact, frame: k3 } => {
+                self.links_by(frame, PaperLinks { dt_ew: 0.0, contact_gap: s.contact_gap, open, contact, frame: k3 }, visit)
+            }
+            Conductance::Poiseuille(gap) | Conductance::Darcy { gap, .. } => {
+                self.links_by(frame, GapLinks::new(&gap, self.conductance_scale, 0.0, s.bulk_modulus), visit)
+            }
+        }
+    }
+
+    fn links_by<L: LinkLaw>(&self, frame: bool, law: L, mut visit: impl FnMut(u32, u32, f64)) {
         let f = &self.faces;
-        (0..f.len()).filter(move |&k| frame || !f.frame[k]).filter_map(move |k| {
-            let perm = if f.frame[k] { s.permeability_frame } else { f.grain_permeability(k, s.contact_gap, s.permeability_open, s.permeability_contact) };
+        let (w, area) = (&self.pores.water, &self.pores.area);
+        for k in (0..f.len()).filter(|&k| frame || !f.frame[k]) {
             let [l, r] = f.sides[k];
             let (a, b) = if l == OUTSIDE { (r, l) } else { (l, r) };
-            (perm > 0.0).then_some((a, b, perm))
-        })
+            if let Some(ka) = law.link(f, k, w, area, a, b).filter(|&ka| ka > 0.0) {
+                visit(a, b, ka);
+            }
+        }
     }
 
-    /// The conductance of a link of permeability `k` (1/s) between pore `a` and `b` (or the
-    /// [`OUTSIDE`]): K A_ab / E_w, the water it carries per second per unit pressure difference
-    /// (Eqs. 8-10 at the current W and A).
-    fn conductance(&self, a: u32, b: u32, k: f64) -> f64 {
-        darcy_transfer(1.0, k, coupling_area(&self.pores.water, &self.pores.area, a, b), 1.0) / self.settings.bulk_modulus
+    /// The conductance of a link of K A_ab `ka` (m^2/s): K A_ab / E_w, the water (m^2) it
+    /// carries per second per unit pressure difference (N/m), m^3/(N s).
+    fn conductance(&self, ka: f64) -> f64 {
+        ka / self.settings.bulk_modulus
+    }
+
+    /// The factor the conductance law's links are multiplied by (1, or the Darcy option's).
+    pub fn conductance_scale(&self) -> f64 {
+        self.conductance_scale
     }
 
     /// W += dW for every pore, booking the energy the flow dissipates (see `darcy_dissipation`).

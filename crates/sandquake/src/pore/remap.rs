@@ -33,7 +33,7 @@ impl PoreStage {
             0.0
         };
         let tri: Triangulation = regular_triangulation(&p.position, &p.radius);
-        let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.permeability_frame > 0.0);
+        let topo = network::build(&tri, p, self.settings.pore_gap, self.settings.frame_permeable());
         let old_topo = std::mem::replace(&mut self.topo, topo);
         self.triangles.clear();
         self.watch.clear();

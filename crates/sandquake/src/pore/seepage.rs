@@ -22,6 +22,11 @@ use crate::diagnostics::Region;
 use crate::error::{Error, Result};
 use crate::particles::Particles;
 
+/// Pores up to which the seepage is solved directly (envelope Cholesky), CG beyond: the
+/// factor's envelope grows as n^(3/2) on a ground's network, 10^4-grain grounds take about a
+/// second.
+pub const DIRECT_SEEPAGE_PORES: usize = 60_000;
+
 /// Steady vertical seepage through the network (see the module doc).
 #[derive(Debug, Clone)]
 pub struct Seepage {
@@ -45,7 +50,8 @@ pub struct Seepage {
     pub held: usize,
     /// The steady excess pressure of every pore, N/m.
     pub pressure: Vec<f64>,
-    /// CG iterations of the solve.
+    /// CG iterations of the solve (0: solved directly, the network having at most
+    /// [`DIRECT_SEEPAGE_PORES`] pores).
     pub iterations: usize,
 }
 
@@ -76,7 +82,8 @@ impl PoreStage {
             return Err(Error::InvalidArgument("seepage: no pore touches the floor (a scene without bottom frame particles has none to hold)".into()));
         }
         // grain links only: the frame's walls and floor carry no flow in a permeameter
-        let links: Vec<(u32, u32, f64)> = self.links_of(false).map(|(a, b, k)| (a, b, self.conductance(a, b, k))).collect();
+        let mut links: Vec<(u32, u32, f64)> = Vec::new();
+        self.for_each_link(false, |a, b, ka| links.push((a, b, self.conductance(ka))));
         if !links.iter().any(|l| l.1 == OUTSIDE) {
             return Err(Error::InvalidArgument("seepage: no permeable link reaches the outside (no free surface, or k1 = k2 = 0: sealed)".into()));
         }
@@ -98,28 +105,63 @@ impl PoreStage {
                 }
             }
         }
-        // a pore without a link gets diagonal 1 (its right side is 0: it keeps zero)
-        let diag: Vec<f64> = diag.iter().map(|&d| if d > 0.0 { d } else { 1.0 }).collect();
-        let apply = |x: &[f64], y: &mut [f64]| {
-            for k in 0..n {
-                y[k] = diag[k] * x[k];
-            }
-            for &(a, b, c) in &links {
-                if b == OUTSIDE || held[a as usize] || held[b as usize] {
-                    continue;
+        // the free pores that some path of links joins to a held pore or the outside; the
+        // rest (none, when every link conducts) float: they keep zero and leave the system,
+        // which would be singular with them
+        let mut anchored = vec![false; n];
+        let mut queue = Vec::new();
+        for &(a, b, _) in &links {
+            for (p, q) in [(a, b), (b, a)] {
+                if p != OUTSIDE && !held[p as usize] && (q == OUTSIDE || held[q as usize]) && !anchored[p as usize] {
+                    anchored[p as usize] = true;
+                    queue.push(p);
                 }
-                let (a, b) = (a as usize, b as usize);
-                y[a] -= c * x[b];
-                y[b] -= c * x[a];
             }
-        };
-        // Jacobi-preconditioned CG from zero
-        let (mut x, mut r, mut z, mut d, mut q) = (vec![0.0; n], rhs, vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let cap = 20 * n + 100;
-        let iterations = match pcg(apply, &diag, [&mut x, &mut r, &mut z, &mut d, &mut q], 1e-13, cap) {
-            Some((_, false)) => return Err(Error::InvalidArgument(format!("seepage: the steady solve did not converge in {cap} iterations"))),
-            Some((i, true)) => i,
-            None => 0,
+        }
+        let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for &(a, b, _) in &links {
+            if b != OUTSIDE && !held[a as usize] && !held[b as usize] {
+                neighbours[a as usize].push(b);
+                neighbours[b as usize].push(a);
+            }
+        }
+        while let Some(p) = queue.pop() {
+            for &q in &neighbours[p as usize] {
+                if !anchored[q as usize] {
+                    anchored[q as usize] = true;
+                    queue.push(q);
+                }
+            }
+        }
+        let diag: Vec<f64> = (0..n).map(|k| if anchored[k] { diag[k] } else { 1.0 }).collect();
+        let rhs: Vec<f64> = (0..n).map(|k| if anchored[k] { rhs[k] } else { 0.0 }).collect();
+        let off: Vec<(u32, u32, f64)> =
+            links.iter().filter(|&&(a, b, _)| b != OUTSIDE && anchored[a as usize] && anchored[b as usize]).map(|&(a, b, c)| (a, b, -c)).collect();
+        // direct (envelope Cholesky) up to DIRECT_SEEPAGE_PORES, Jacobi-preconditioned CG above
+        let (mut x, iterations) = if n <= DIRECT_SEEPAGE_PORES {
+            let x = super::direct::solve(&super::direct::Sparse { diag: &diag, off: &off }, &rhs).ok_or_else(|| {
+                Error::InvalidArgument("seepage: the network's matrix is not positive definite (a link of negative or non-finite conductance?)".into())
+            })?;
+            (x, 0)
+        } else {
+            let apply = |x: &[f64], y: &mut [f64]| {
+                for k in 0..n {
+                    y[k] = diag[k] * x[k];
+                }
+                for &(a, b, v) in &off {
+                    let (a, b) = (a as usize, b as usize);
+                    y[a] += v * x[b];
+                    y[b] += v * x[a];
+                }
+            };
+            let (mut x, mut r, mut z, mut d, mut q) = (vec![0.0; n], rhs, vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let cap = 20 * n + 100;
+            let iterations = match pcg(apply, &diag, [&mut x, &mut r, &mut z, &mut d, &mut q], 1e-13, cap) {
+                Some((_, false)) => return Err(Error::InvalidArgument(format!("seepage: the steady solve did not converge in {cap} iterations"))),
+                Some((i, true)) => i,
+                None => 0,
+            };
+            (x, iterations)
         };
         for k in 0..n {
             if held[k] {
@@ -181,5 +223,43 @@ impl PoreStage {
             pressure: x,
             iterations,
         })
+    }
+}
+
+impl PoreStage {
+    /// The Darcy option ([`crate::case::Conductance::Darcy`]): multiplies the links by the one
+    /// factor that gives the steady vertical seepage (as [`Self::steady_seepage`], on the
+    /// current positions) the case's hydraulic conductivity K (m/s). The seepage's Darcy
+    /// coefficient D (m^3/(N s)) is the flux per unit width over the gradient of U = p t, so
+    /// K = gamma_w t D, with `unit_weight` gamma_w = rho_w g (N/m^3) and t the law's thickness.
+    /// D is linear in the links, so one solve fixes the factor. Returns it.
+    pub fn impose_hydraulic_conductivity(&mut self, p: &Particles, floor: &[bool], region: &Region, unit_weight: f64) -> Result<f64> {
+        let crate::case::Conductance::Darcy { gap, hydraulic_conductivity } = self.settings.conductance else {
+            return Err(Error::InvalidArgument("impose_hydraulic_conductivity: the network's conductance law is not the Darcy option".into()));
+        };
+        if !(unit_weight.is_finite() && unit_weight > 0.0) {
+            return Err(Error::InvalidArgument(format!(
+                "impose_hydraulic_conductivity: the water's unit weight must be positive (got {unit_weight} N/m^3: no gravity?)"
+            )));
+        }
+        self.conductance_scale = 1.0;
+        let measured = self.steady_seepage(p, floor, region, 1.0)?.darcy_coefficient * unit_weight * gap.thickness;
+        if !(measured.is_finite() && measured > 0.0) {
+            return Err(Error::InvalidArgument(format!("impose_hydraulic_conductivity: the unscaled network's conductivity is {measured} m/s")));
+        }
+        self.conductance_scale = hydraulic_conductivity / measured;
+        Ok(self.conductance_scale)
+    }
+
+    /// The ground's hydraulic conductivity by steady vertical seepage, m/s: gamma_w t D (see
+    /// [`Self::impose_hydraulic_conductivity`]), with `unit_weight` gamma_w (N/m^3) and the
+    /// thickness t of a physical conductance law (none with the paper's law, which has none).
+    pub fn hydraulic_conductivity(&self, seepage: &Seepage, unit_weight: f64) -> Option<f64> {
+        match self.settings.conductance {
+            crate::case::Conductance::Paper { .. } => None,
+            crate::case::Conductance::Poiseuille(g) | crate::case::Conductance::Darcy { gap: g, .. } => {
+                Some(seepage.darcy_coefficient * unit_weight * g.thickness)
+            }
+        }
     }
 }

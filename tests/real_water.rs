@@ -1,0 +1,213 @@
+//! Physical water: the links' conductance by plane Poiseuille flow through the gaps, against its
+//! closed form and an independent quadrature; the network moving water across every face by it
+//! (an oracle rebuilt from the topology); the Darcy option reproducing its imposed hydraulic
+//! conductivity in the seepage solve; and the case file refusing what does not belong.
+//! (Real water through a shaken case with the implicit solver: cases/stress/real_water_poiseuille
+//! in tests/stress_cases.rs, water kept to 1e-12.)
+
+mod common;
+
+use sandquake::case::{Case, Conductance, GapConductance};
+use sandquake::pore::network::OUTSIDE;
+use sandquake::pore::PoreStage;
+use sandquake::stage::ForceStage;
+use sandquake::world::{Kept, World};
+use sandquake::{Error, Vec2};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
+}
+
+/// Water at 20 C over a slab of one grain diameter, touching grains left 1 um apart.
+fn water_gap() -> GapConductance {
+    GapConductance { viscosity: 1.0e-3, thickness: 2.0e-3, residual_aperture: 1.0e-6, frame_flow: false }
+}
+
+/// 1 / (12 mu t int dx / h(x)^3), m^3/(N s): the lubrication conductance by composite Simpson
+/// on x in [-X, X] for the aperture `h` (m), X = `reach` (m), `n` intervals: the definition the
+/// closed form integrates, done by brute force.
+fn quadrature_conductance(g: &GapConductance, h: impl Fn(f64) -> f64, reach: f64, n: usize) -> f64 {
+    let dx = 2.0 * reach / n as f64;
+    let f = |x: f64| 1.0 / h(x).powi(3);
+    let mut sum = f(-reach) + f(reach);
+    for k in 1..n {
+        sum += f(-reach + k as f64 * dx) * if k % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    let integral = sum * dx / 3.0;
+    1.0 / (12.0 * g.viscosity * g.thickness * integral)
+}
+
+#[test]
+fn a_single_gaps_conductance_is_its_closed_form() {
+    let g = water_gap();
+    for &(gap, ri, rj) in &[(1.0e-4, 1.0e-3, 1.0e-3), (2.0e-5, 0.8e-3, 1.2e-3), (3.0e-4, 1.0e-3, 0.6e-3), (0.0, 1.0e-3, 1.0e-3), (-2.0e-6, 1.0e-3, 1.0e-3)] {
+        let closed = g.of_gap(gap, ri, rj);
+        // the closed form as written in the docs: h0^(5/2) / (4.5 pi mu t sqrt(2 R*))
+        let rs = ri * rj / (ri + rj);
+        let h0 = g.residual_aperture + f64::max(gap, 0.0);
+        let formula = h0.powf(2.5) / (4.5 * PI * g.viscosity * g.thickness * (2.0 * rs).sqrt());
+        assert!((closed / formula - 1.0).abs() < 1e-12, "gap {gap}: {closed:e} vs {formula:e}");
+        // brute force over the parabolic profile h0 + x^2 / (2 R*): the tails beyond 3,000
+        // widths sqrt(2 R* h0) hold below 1e-16 of the integral
+        let width = (2.0 * rs * h0).sqrt();
+        let brute = quadrature_conductance(&g, |x| h0 + x * x / (2.0 * rs), 3000.0 * width, 2_000_000);
+        assert!((closed / brute - 1.0).abs() < 1e-6, "gap {gap}: closed {closed:e} vs quadrature {brute:e}");
+        eprintln!("gap {gap:e} m, r {ri:e} {rj:e} m: C = {closed:.6e} m^3/(N s), quadrature {brute:.6e}");
+    }
+    // the lubrication form against the two circles' exact profile, integrated across the
+    // smaller disk (beyond it the channel is open): within 3 % where h0 / R* = 1e-3, and
+    // farther where the gap is wide, the limit docs/real-sand.md states
+    let (ri, rj) = (1.0e-3, 1.0e-3);
+    let exact = |gap: f64| {
+        let h0 = g.residual_aperture + gap;
+        let profile = |x: f64| h0 + (ri - (ri * ri - x * x).max(0.0).sqrt()) + (rj - (rj * rj - x * x).max(0.0).sqrt());
+        quadrature_conductance(&g, profile, 0.999 * ri, 2_000_000)
+    };
+    let near = g.of_gap(5.0e-7, ri, rj) / exact(5.0e-7);
+    let wide = g.of_gap(2.0e-4, ri, rj) / exact(2.0e-4);
+    eprintln!("closed form over the exact circles' profile: {near:.4} at h0 = 1.5e-6 m, {wide:.4} at h0 = 2e-4 m");
+    assert!((near - 1.0).abs() < 0.03, "{near}");
+    assert!(wide < near, "the lubrication form leaves out the open channel's rest: {wide} vs {near}");
+    // water follows the viscosity and the thickness as 1 / (mu t)
+    let twice = GapConductance { viscosity: 2.0e-3, ..g };
+    assert!((g.of_gap(1e-4, ri, rj) / twice.of_gap(1e-4, ri, rj) - 2.0).abs() < 1e-12);
+}
+
+/// Paper case 1's packing with its network built by `conductance`, W = A, and the world it
+/// stands in (grains still).
+fn network(conductance: Conductance) -> (World, PoreStage) {
+    let (_, packing) = common::paper_case("case1");
+    let world = common::pore::world_of(&packing);
+    let mut settings = common::pore::settings(0.0, 0.0, 0.0);
+    settings.conductance = conductance;
+    let stage = PoreStage::new(settings, &world.particles);
+    (world, stage)
+}
+
+#[test]
+fn the_network_moves_water_across_every_face_by_its_gaps_conductance() {
+    // the oracle: each triangulation edge between two different pores (or a pore and the
+    // outside), found again from the topology, carries C(gap) (U_a - U_b) by the closed form
+    // on the current positions; the frame's own edges carry nothing (frame sealed)
+    let g = water_gap();
+    let (mut world, mut stage) = network(Conductance::Poiseuille(g));
+    let n = stage.area().len();
+    // a smooth field with structure, well below E_w, and one pore at a negative pressure
+    let c = stage.centroids(&world.particles);
+    let u: Vec<f64> = (0..n).map(|k| 100.0 * (1.0 + (c[k].x * 700.0).sin() * (c[k].y * 300.0).cos()) - if k == 3 { 250.0 } else { 0.0 }).collect();
+    stage.set_pressure(&u).unwrap();
+    let (w0, u0) = (stage.water().to_vec(), stage.pressure().to_vec());
+    let topo = stage.topology().clone();
+    let first_frame = world.particles.first_frame();
+    let mut sides: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+    for (k, &t) in topo.pore_triangles.iter().enumerate() {
+        for s in 0..3 {
+            sides.entry(topo.side_edge[k][s]).or_default().push(topo.triangle_pore[t as usize]);
+        }
+    }
+    let p = &world.particles;
+    let dt = 1.0e-9;
+    let mut expected = vec![0.0; n];
+    let mut faces = 0;
+    for (e, pores) in &sides {
+        let [i, j] = topo.edges[*e as usize].map(|v| v as usize);
+        let (a, b) = (pores[0], *pores.get(1).unwrap_or(&OUTSIDE));
+        if a == b || (i >= first_frame && j >= first_frame) {
+            continue;
+        }
+        faces += 1;
+        let gap = (p.position[j] - p.position[i]).norm() - p.radius[i] - p.radius[j];
+        let pressure = |x: u32| if x == OUTSIDE { 0.0 } else { u0[x as usize] };
+        let q = dt * g.of_gap(gap, p.radius[i], p.radius[j]) * (pressure(a) - pressure(b));
+        expected[a as usize] -= q;
+        if b != OUTSIDE {
+            expected[b as usize] += q;
+        }
+    }
+    assert!(faces > n, "{faces} faces for {n} pores");
+    // the production stage, one explicit flow step of dt (positions unchanged)
+    world.dt = dt;
+    world.force.fill(Vec2::zeros());
+    stage.add_forces(&mut world, &Kept::default()).unwrap();
+    let scale = expected.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for k in 0..n {
+        let got = stage.water()[k] - w0[k];
+        assert!((got - expected[k]).abs() < 1e-9 * scale, "pore {k}: {got:e} vs {:e}", expected[k]);
+    }
+    eprintln!("{faces} faces, {n} pores: the stage's water change matches the oracle to 1e-9 of the largest ({scale:e} m^2)");
+}
+
+/// `name` (a case under cases/) with its paper permeabilities replaced by `[water.conductance]`
+/// with `conductance` (TOML lines), read as a case file from its own directory.
+fn with_conductance(name: &str, conductance: &str) -> Result<Case, Error> {
+    let path = cases_dir().join(format!("{name}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let kept: Vec<&str> = text.lines().filter(|l| !l.starts_with("permeability_")).collect();
+    let text = format!("{}\n\n[water.conductance]\n{conductance}\n", kept.join("\n"));
+    Case::from_toml(&text, "bad.toml", path.parent().unwrap())
+}
+
+#[test]
+fn the_darcy_option_reproduces_its_conductivity_in_the_seepage_solve() {
+    let gap = "viscosity = 1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-6";
+    let build = |model: &str, extra: &str| {
+        let case = with_conductance("ground/small_loose_sine", &format!("model = \"{model}\"\n{gap}\n{extra}")).unwrap();
+        let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
+        sandquake_run::prepare::simulation(&case, &packing, 2).unwrap()
+    };
+    let unit_weight = 1000.0 * 9.81;
+    let poiseuille = build("poiseuille", "");
+    let k_poiseuille = poiseuille.pores().unwrap().hydraulic_conductivity(&poiseuille.seepage(1.0).unwrap(), unit_weight).unwrap();
+    for target in [1.0e-3, 4.0e-2] {
+        let sim = build("darcy", &format!("hydraulic_conductivity = {target:e}"));
+        let pores = sim.pores().unwrap();
+        for head in [1.0, 3.0] {
+            let k = pores.hydraulic_conductivity(&sim.seepage(head).unwrap(), unit_weight).unwrap();
+            eprintln!(
+                "imposed {target:e} m/s: seepage at head {head} N/m gives {k:.9e} m/s (factor {:.4e} on the Poiseuille links, which give {k_poiseuille:.4e})",
+                pores.conductance_scale()
+            );
+            assert!((k / target - 1.0).abs() < 1e-6, "{k:e} vs {target:e}");
+        }
+        // the factor is the flow's too: every link, and so the explicit rate, scaled by it
+        let ratio = pores.flow_rate_bound() / poiseuille.pores().unwrap().flow_rate_bound();
+        assert!((ratio / pores.conductance_scale() - 1.0).abs() < 1e-12, "{ratio:e} vs {:e}", pores.conductance_scale());
+        assert!((pores.conductance_scale() - target / k_poiseuille).abs() < 1e-6 * pores.conductance_scale());
+    }
+}
+
+#[test]
+fn a_conductance_law_refuses_what_does_not_belong_to_it() {
+    let key = |r: Result<Case, Error>| match r {
+        Err(Error::Case { key, message, location, .. }) => {
+            assert!(location.is_some(), "{key}: {message} has no line");
+            (key, message)
+        }
+        other => panic!("expected a case error, got {other:?}"),
+    };
+    let gap = "viscosity = 1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-6";
+    // the paper's permeabilities beside a physical law
+    let text = std::fs::read_to_string(cases_dir().join("paper/case1.toml")).unwrap();
+    let r = Case::from_toml(&format!("{text}\n[water.conductance]\nmodel = \"poiseuille\"\n{gap}\n"), "bad.toml", &cases_dir().join("paper"));
+    let (k, m) = key(r);
+    assert_eq!(k, "water.permeability_open", "{m}");
+    assert!(m.contains("[water.conductance]"), "{m}");
+    // a key of the Darcy option in the Poiseuille law, an unknown model, a missing key, a
+    // residual aperture as wide as a pore gap
+    let (k, m) = key(with_conductance("paper/case1", &format!("model = \"poiseuille\"\n{gap}\nhydraulic_conductivity = 1e-3")));
+    assert!(k.starts_with("water.conductance") && m.contains("unknown field"), "{k}: {m}");
+    let (k, m) = key(with_conductance("paper/case1", &format!("model = \"kozeny\"\n{gap}")));
+    assert!(k.starts_with("water.conductance") && m.contains("poiseuille") && m.contains("darcy"), "{k}: {m}");
+    let (k, m) = key(with_conductance("paper/case1", "model = \"poiseuille\"\nviscosity = 1.0e-3\nthickness = 2.0e-3"));
+    assert!(k.starts_with("water.conductance") && m.contains("residual_aperture"), "{k}: {m}");
+    let (k, m) = key(with_conductance("paper/case1", "model = \"poiseuille\"\nviscosity = 1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-3"));
+    assert_eq!(k, "water.conductance.residual_aperture", "{m}");
+    let (k, _) = key(with_conductance("paper/case1", "model = \"poiseuille\"\nviscosity = -1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-6"));
+    assert_eq!(k, "water.conductance.viscosity");
+    // and a well-formed one is read
+    let case = with_conductance("paper/case1", &format!("model = \"darcy\"\nhydraulic_conductivity = 1e-3\n{gap}")).unwrap();
+    let water = case.checked.water.unwrap().network.unwrap();
+    assert!(matches!(water.conductance, Conductance::Darcy { hydraulic_conductivity, .. } if hydraulic_conductivity == 1e-3));
+}
