@@ -88,10 +88,15 @@ fn network(conductance: Conductance) -> (World, PoreStage) {
 
 #[test]
 fn the_network_moves_water_across_every_face_by_its_gaps_conductance() {
-    // the oracle: each triangulation edge between two different pores (or a pore and the
-    // outside), found again from the topology, carries C(gap) (U_a - U_b) by the closed form
-    // on the current positions; the frame's own edges carry nothing (frame sealed)
-    let g = water_gap();
+    for frame_flow in [false, true] {
+        water_moves_as_the_oracle_says(GapConductance { frame_flow, ..water_gap() });
+    }
+}
+
+/// The oracle: each triangulation edge between two different pores (or a pore and the
+/// outside), found again from the topology, carries C(gap) (U_a - U_b) by the closed form on
+/// the current positions; the frame's own edges carry nothing unless `g.frame_flow`.
+fn water_moves_as_the_oracle_says(g: GapConductance) {
     let (mut world, mut stage) = network(Conductance::Poiseuille(g));
     let n = stage.area().len();
     // a smooth field with structure, well below E_w, and one pore at a negative pressure
@@ -114,7 +119,7 @@ fn the_network_moves_water_across_every_face_by_its_gaps_conductance() {
     for (e, pores) in &sides {
         let [i, j] = topo.edges[*e as usize].map(|v| v as usize);
         let (a, b) = (pores[0], *pores.get(1).unwrap_or(&OUTSIDE));
-        if a == b || (i >= first_frame && j >= first_frame) {
+        if a == b || (!g.frame_flow && i >= first_frame && j >= first_frame) {
             continue;
         }
         faces += 1;
@@ -136,7 +141,7 @@ fn the_network_moves_water_across_every_face_by_its_gaps_conductance() {
         let got = stage.water()[k] - w0[k];
         assert!((got - expected[k]).abs() < 1e-9 * scale, "pore {k}: {got:e} vs {:e}", expected[k]);
     }
-    eprintln!("{faces} faces, {n} pores: the stage's water change matches the oracle to 1e-9 of the largest ({scale:e} m^2)");
+    eprintln!("frame flow {}: {faces} faces, {n} pores: the stage's water change matches the oracle to 1e-9 of the largest ({scale:e} m^2)", g.frame_flow);
 }
 
 /// `name` (a case under cases/) with its paper permeabilities replaced by `[water.conductance]`
@@ -155,26 +160,36 @@ fn the_darcy_option_reproduces_its_conductivity_in_the_seepage_solve() {
     let build = |model: &str, extra: &str| {
         let case = with_conductance("ground/small_loose_sine", &format!("model = \"{model}\"\n{gap}\n{extra}")).unwrap();
         let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
-        sandquake_run::prepare::simulation(&case, &packing, 2).unwrap()
+        let sim = sandquake_run::prepare::simulation(&case, &packing, 2).unwrap();
+        (case, sim)
     };
-    let unit_weight = 1000.0 * 9.81;
-    let poiseuille = build("poiseuille", "");
-    let k_poiseuille = poiseuille.pores().unwrap().hydraulic_conductivity(&poiseuille.seepage(1.0).unwrap(), unit_weight).unwrap();
+    let (_, poiseuille) = build("poiseuille", "");
+    let k_poiseuille = poiseuille.hydraulic_conductivity(&poiseuille.seepage(1.0).unwrap()).unwrap();
     for target in [1.0e-3, 4.0e-2] {
-        let sim = build("darcy", &format!("hydraulic_conductivity = {target:e}"));
+        let (case, sim) = build("darcy", &format!("hydraulic_conductivity = {target:e}"));
         let pores = sim.pores().unwrap();
+        // Darcy's law recomputed from the seepage's raw flux and gradient: the superficial
+        // velocity v = Q t / (w t) = inflow / w (m/s) over the head gradient
+        // i = -(dU/dz) / (t rho_w g) (U = p t), with rho_w, g and t read from the case
+        let unit_weight = case.checked.water.unwrap().density * case.checked.material.gravity;
+        let Conductance::Darcy { gap, .. } = pores.settings().conductance else { panic!("not the Darcy option") };
+        let region = sandquake::diagnostics::region(&sim.world().particles, &sim.info().geometry, 0.0);
         for head in [1.0, 3.0] {
-            let k = pores.hydraulic_conductivity(&sim.seepage(head).unwrap(), unit_weight).unwrap();
+            let s = sim.seepage(head).unwrap();
+            let k = sim.hydraulic_conductivity(&s).unwrap();
+            let v_over_i = (s.inflow / (region.x1 - region.x0)) / (-s.gradient / (gap.thickness * unit_weight));
             eprintln!(
-                "imposed {target:e} m/s: seepage at head {head} N/m gives {k:.9e} m/s (factor {:.4e} on the Poiseuille links, which give {k_poiseuille:.4e})",
+                "imposed {target:e} m/s: seepage at head {head} N/m gives {k:.9e} m/s, v / i {v_over_i:.9e} (factor {:.4e} on the Poiseuille links, which give {k_poiseuille:.4e})",
                 pores.conductance_scale()
             );
             assert!((k / target - 1.0).abs() < 1e-6, "{k:e} vs {target:e}");
+            // the seepage's D takes the mean of in- and outflow, steady to 1e-9
+            // (tests/verification.rs): v / i from the inflow alone is K to that
+            assert!((v_over_i / target - 1.0).abs() < 1e-6, "v / i {v_over_i:e} vs {target:e}");
         }
         // the factor is the flow's too: every link, and so the explicit rate, scaled by it
         let ratio = pores.flow_rate_bound() / poiseuille.pores().unwrap().flow_rate_bound();
         assert!((ratio / pores.conductance_scale() - 1.0).abs() < 1e-12, "{ratio:e} vs {:e}", pores.conductance_scale());
-        assert!((pores.conductance_scale() - target / k_poiseuille).abs() < 1e-6 * pores.conductance_scale());
     }
 }
 

@@ -50,6 +50,16 @@ fn stable_or_refused_as_declared(f: &Path) -> Result<(), Failed> {
             assert!(residual.abs() < tolerance, "{name}: energy residual {residual:e} of the energy turned over (tolerance {tolerance})");
             if let Some(pores) = sim.pores() {
                 assert!(pores.water_balance_residual().abs() < 1e-12, "{name}: water balance");
+                // an implicit solve that stops at its cap moves water by an unconverged
+                // pressure: conservative, but not backward Euler
+                let (solves, iterations, capped) = pores.solver_stats();
+                if solves > 0 {
+                    eprintln!(
+                        "{name}: implicit pore solver {:.1} CG iterations per solve, {capped} of {solves} solves at the cap",
+                        iterations as f64 / solves as f64
+                    );
+                    assert_eq!(capped, 0, "{name}: {capped} implicit solves stopped at the iteration cap");
+                }
             }
         }
         (e, r) => panic!("{name}: expected {e}, got {:?}", r.err()),

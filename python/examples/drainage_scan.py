@@ -60,6 +60,13 @@ def measure(case: pathlib.Path, overrides: dict, h5: pathlib.Path, until) -> dic
     start = time.perf_counter()
     sandquake.run_case(case, h5, until=until, overrides=overrides)
     wall = time.perf_counter() - start
+    m = measure_file(h5)
+    h5.unlink()
+    return {**m, "wall": wall}
+
+
+def measure_file(h5: pathlib.Path) -> dict:
+    """The measures of the run in `h5` (see the module doc), and its attributes."""
     with results.open_result(h5) as r:
         t = r.time
         n_window = max(int(round(0.01 / (t[1] - t[0]))), 1)
@@ -72,8 +79,8 @@ def measure(case: pathlib.Path, overrides: dict, h5: pathlib.Path, until) -> dic
                 continue
             speeds.append(np.median(np.linalg.norm(s.velocity[s.contact_i] - s.velocity[s.contact_j], axis=1)))
         largest = float(np.abs(r.series["block_excess_pore_pressure"]).max()) if r.saturated else 0.0
-    h5.unlink()
-    return {"largest": largest, "swing": swing, "speed": float(np.mean(speeds)), "wall": wall}
+        attrs = dict(r.attrs)
+    return {"largest": largest, "swing": swing, "speed": float(np.mean(speeds)), "attrs": attrs}
 
 
 def main():

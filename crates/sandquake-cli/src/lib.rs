@@ -76,6 +76,9 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     if let Some(p) = sim.pores() {
         let _ = writeln!(o, "  drainage     {}", drainage(&sim, p));
     }
+    for line in similitude(&sim, &case) {
+        let _ = writeln!(o, "  {line}");
+    }
     let _ = writeln!(o, "  walls        {:?}", f.frame.walls);
     let _ = writeln!(o, "  motion       {}", info.motion);
     let _ = writeln!(
@@ -295,6 +298,95 @@ fn conductance_line(p: &sandquake::pore::PoreStage) -> String {
     }
 }
 
+/// Section 3's real-sand contact stiffness, N/m (the seed paper; MODEL.md): what `check`
+/// measures the contacts' softening against.
+const REAL_SAND_NORMAL_STIFFNESS: f64 = 1.4e9;
+
+/// `check`'s similitude block: the model's dimensionless groups (docs/real-sand.md), from the
+/// ground's measured small-strain stiffness ([`Simulation::ground_stiffness`]), its seepage, and
+/// the motion.
+fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
+    let mut out = vec!["similitude   the model's dimensionless groups (docs/real-sand.md)".to_string()];
+    let stiffness = match sim.ground_stiffness() {
+        Ok(s) => s,
+        Err(e) => {
+            out.push(format!("  not computed: {e}"));
+            return out;
+        }
+    };
+    let p = &sim.world().particles;
+    let free: Vec<usize> = p.free().collect();
+    let d_mean = 2.0 * free.iter().map(|&i| p.radius[i]).sum::<f64>() / free.len() as f64;
+    let grain_mass_per_area =
+        free.iter().map(|&i| p.mass[i]).sum::<f64>() / free.iter().map(|&i| std::f64::consts::PI * p.radius[i] * p.radius[i]).sum::<f64>();
+    let gravity = case.checked.material.gravity;
+    let h = stiffness.depth;
+    out.push(format!(
+        "  ground stiffness  G {:.3e} N/m, M {:.3e} N/m (2D moduli of the drained skeleton, static response of the contact springs to a unit body load; {} grains carry it, {} left out (with fewer than two contacts, or {} in a mechanism), {} of {} contacts sliding; CG {} + {} iterations)",
+        stiffness.shear_modulus, stiffness.constrained_modulus, stiffness.grains, stiffness.left_out, stiffness.mechanism_grains, stiffness.sliding, stiffness.springs, stiffness.iterations[0], stiffness.iterations[1]
+    ));
+    out.push(format!(
+        "  f0                {:.4e} Hz fundamental shear frequency (Rayleigh, static deflection shape); a uniform layer of the same G: V_s / 4H = {:.4e} Hz (V_s {:.3e} m/s, H {:.3e} m)",
+        stiffness.shear_frequency,
+        (stiffness.shear_modulus / stiffness.mass_per_area).sqrt() / (4.0 * h),
+        (stiffness.shear_modulus / stiffness.mass_per_area).sqrt(),
+        h
+    ));
+    let motion = sandquake::ground_motion::GroundMotion::from_case(&case.file.motion, &case.base_dir, &case.path).ok();
+    // a sine's own frequency; a record's mean frequency by its zero crossings
+    let frequency = match &case.file.motion {
+        sandquake::case::MotionSection::Sine(s) => Some(s.frequency),
+        _ => motion.as_ref().and_then(|m| m.zero_crossing_frequency()),
+    };
+    let peak = motion.as_ref().map_or(0.0, |m| m.input_peak);
+    match frequency {
+        Some(f) => out.push(format!(
+            "  f0 / f            {:.4e}  (the motion's frequency f = {f:.4e} Hz: a sine's own, a record's mean by its zero crossings)",
+            stiffness.shear_frequency / f
+        )),
+        None => out.push("  f0 / f            - (no shaking)".to_string()),
+    }
+    out.push(format!("  a_max / g         {:.4e}  (peak input {peak:.4e} m/s^2)", peak / gravity));
+    if sim.pores().is_some_and(|p| p.area().len() <= SEEPAGE_CHECK_PORES) {
+        if let Ok(s) = sim.seepage(1.0) {
+            let skeleton = 1.0 / stiffness.constrained_modulus;
+            let cv = s.darcy_coefficient / (s.storage + skeleton);
+            let drainage = h * h / cv;
+            let b = 1.0 / (1.0 + s.storage * stiffness.constrained_modulus);
+            out.push(format!(
+                "  B                 {b:.4e}  Skempton's (one-dimensional): 1 / (1 + S M), water storage S {:.3e} m/N against the skeleton's 1/M {skeleton:.3e} m/N",
+                s.storage
+            ));
+            match frequency {
+                Some(f) => out.push(format!(
+                    "  t_drain f         {:.4e}  drainage time H^2 / c_v = {drainage:.4e} s over the shaking period (c_v = D / (S + 1/M) = {cv:.4e} m^2/s, the skeleton deformable)",
+                    drainage * f
+                )),
+                None => out.push(format!("  t_drain           {drainage:.4e} s  H^2 / c_v (c_v = D / (S + 1/M) = {cv:.4e} m^2/s)")),
+            }
+        }
+    }
+    if let Some(f) = frequency {
+        // quasi-static: the base's shear strain under the peak acceleration, a rho H / G, at the
+        // motion's frequency; the mean effective vertical stress at mid-depth
+        let buoyant = 1.0 - case.checked.water.as_ref().map_or(0.0, |w| w.density) / case.checked.material.density;
+        let stress = 0.5 * stiffness.mass_per_area * buoyant * gravity * h;
+        let strain = peak * stiffness.mass_per_area * h / stiffness.shear_modulus;
+        let rate = 2.0 * std::f64::consts::PI * f * strain;
+        let inertial = rate * d_mean * (grain_mass_per_area / stress).sqrt();
+        out.push(format!(
+            "  I                 {inertial:.4e}  inertial number gamma_dot d sqrt(rho_s / sigma'), quasi-static estimate: base shear strain a_max rho H / G = {strain:.3e} at 2 pi f, d {d_mean:.3e} m, sigma'_v {stress:.3e} N/m at mid-depth"
+        ));
+    }
+    out.push(format!(
+        "  k_n / k_real      {:.4e}  contact softening: the law's stiffest branch {:.3e} N/m against Section 3's real sand {REAL_SAND_NORMAL_STIFFNESS:e} N/m; contact times longer by {:.3e}",
+        sim.info().law.normal_stiffness / REAL_SAND_NORMAL_STIFFNESS,
+        sim.info().law.normal_stiffness,
+        (REAL_SAND_NORMAL_STIFFNESS / sim.info().law.normal_stiffness).sqrt()
+    ));
+    out
+}
+
 /// Pores above which `check` leaves out the seepage solve (a CG on the whole network).
 const SEEPAGE_CHECK_PORES: usize = 200_000;
 
@@ -309,8 +401,9 @@ fn drainage(sim: &Simulation, pores: &sandquake::pore::PoreStage) -> String {
     match sim.seepage(1.0) {
         Ok(s) => {
             let h = region.z1 - region.z0;
+            let conductivity = sim.hydraulic_conductivity(&s).map_or(String::new(), |k| format!(", hydraulic conductivity K = gamma_w t D = {k:.4e} m/s"));
             format!(
-                "vertical Darcy coefficient {:.3e} m^3/(N s) (steady seepage, grains still; R^2 {:.3} of the linear profile), storage {:.3e} m/N; rigid-skeleton consolidation coefficient {:.3e} m^2/s: drained through the surface alone, Terzaghi's T = 1 at {:.3e} s (depth {:.3e} m)",
+                "vertical Darcy coefficient D {:.4e} m^3/(N s) (steady seepage, grains still; R^2 {:.3} of the linear profile){conductivity}, storage {:.3e} m/N; rigid-skeleton consolidation coefficient {:.3e} m^2/s: drained through the surface alone, Terzaghi's T = 1 at {:.3e} s (depth {:.3e} m)",
                 s.darcy_coefficient, s.linearity, s.storage, s.diffusivity, h * h / s.diffusivity, h
             )
         }

@@ -404,6 +404,9 @@ impl OutputWriter {
                 f64_attr(&self.file, "darcy_dissipation", p.darcy_dissipation())?;
                 f64_attr(&self.file, "rebuild_water_energy", p.rebuild_energy())?;
                 f64_attr(&self.file, "pore_gap_work", p.gap_work())?;
+                if !matches!(p.settings().conductance, sandquake::case::Conductance::Paper { .. }) {
+                    f64_attr(&self.file, "conductance_scale", p.conductance_scale())?;
+                }
                 let (solves, iterations, unconverged) = p.solver_stats();
                 if solves > 0 {
                     u64_attr(&self.file, "pore_solver_iterations", iterations)?;

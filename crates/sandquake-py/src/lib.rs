@@ -348,6 +348,32 @@ impl Simulation {
         d.set_item("polygon_offsets", frozen(PyArray1::from_vec(py, o)))?;
         Ok(Some(d))
     }
+    /// Steady vertical seepage through the pore network as the grains stand (the bottom row's
+    /// pores held at `head` N/m, the surface open; the grains do not move): dict of
+    /// darcy_coefficient (flux per unit width over the excess-pressure gradient, m^3/(N s)),
+    /// hydraulic_conductivity (m/s, gamma_w t times it; None with the paper's law, which has no
+    /// thickness), linearity (R^2 of the straight profile in the middle three fifths), gradient
+    /// (N/m^2), inflow and outflow (m^2/s), storage (m/N), diffusivity (m^2/s), held (pores),
+    /// conductance_scale (the Darcy option's factor; 1 otherwise) and pressure (per pore, N/m).
+    /// Raises ValueError in a scene without pore pressure.
+    #[pyo3(signature = (head = 1.0))]
+    fn seepage<'py>(&self, py: Python<'py>, head: f64) -> PyResult<Bound<'py, PyDict>> {
+        let s = py.detach(|| self.inner.seepage(head)).map_err(to_py)?;
+        let pores = self.inner.pores().expect("seepage succeeded: the scene has pores");
+        let d = PyDict::new(py);
+        d.set_item("darcy_coefficient", s.darcy_coefficient)?;
+        d.set_item("hydraulic_conductivity", self.inner.hydraulic_conductivity(&s))?;
+        d.set_item("linearity", s.linearity)?;
+        d.set_item("gradient", s.gradient)?;
+        d.set_item("inflow", s.inflow)?;
+        d.set_item("outflow", s.outflow)?;
+        d.set_item("storage", s.storage)?;
+        d.set_item("diffusivity", s.diffusivity)?;
+        d.set_item("held", s.held)?;
+        d.set_item("conductance_scale", pores.conductance_scale())?;
+        d.set_item("pressure", frozen(PyArray1::from_vec(py, s.pressure)))?;
+        Ok(d)
+    }
     /// One sample of the time series as a dict (the same quantities as the HDF5 series).
     fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.sample();

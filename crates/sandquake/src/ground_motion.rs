@@ -202,6 +202,29 @@ impl GroundMotion {
         self.start + (self.acceleration.len() - 1) as f64 * self.h
     }
 
+    /// The motion's mean frequency, Hz: from its acceleration's sign changes (zeros skipped,
+    /// each crossing's time interpolated on the grid), half their number less one over the
+    /// time from the first to the last (a sine's own frequency whatever its ends; a record's
+    /// mean frequency); none with fewer than two crossings.
+    pub fn zero_crossing_frequency(&self) -> Option<f64> {
+        let mut last: Option<(usize, f64)> = None;
+        let (mut first_time, mut last_time, mut crossings) = (0.0, 0.0, 0usize);
+        for (k, &a) in self.acceleration.iter().enumerate().filter(|(_, a)| **a != 0.0) {
+            if let Some((kl, al)) = last {
+                if (a < 0.0) != (al < 0.0) {
+                    let t = self.h * (kl as f64 + (k - kl) as f64 * al / (al - a));
+                    if crossings == 0 {
+                        first_time = t;
+                    }
+                    last_time = t;
+                    crossings += 1;
+                }
+            }
+            last = Some((k, a));
+        }
+        (crossings >= 2 && last_time > first_time).then(|| 0.5 * (crossings - 1) as f64 / (last_time - first_time))
+    }
+
     /// Largest |displacement| of the ground, m.
     pub fn peak_displacement(&self) -> f64 {
         // The grid values bound it closely enough for a report.

@@ -45,6 +45,21 @@ class Pores(TypedDict):
     polygon_vertices: npt.NDArray[np.uint32]
     polygon_offsets: npt.NDArray[np.uint32]
 
+class Seepage(TypedDict):
+    """Steady vertical seepage through the pore network as the grains stand."""
+
+    darcy_coefficient: float
+    hydraulic_conductivity: Optional[float]
+    linearity: float
+    gradient: float
+    inflow: float
+    outflow: float
+    storage: float
+    diffusivity: float
+    held: int
+    conductance_scale: float
+    pressure: npt.NDArray[np.float64]
+
 class _SampleDry(TypedDict):
     time: float
     input_acceleration: float
@@ -145,6 +160,9 @@ class Simulation:
     def contacts(self) -> Contacts: ...
     def pores(self) -> Optional[Pores]: ...
     def sample(self) -> Sample: ...
+    def seepage(self, head: float = 1.0) -> Seepage:
+        """Steady vertical seepage (the bottom row's pores held at `head` N/m, the surface
+        open, the grains still); raises ValueError without pore pressure."""
     def energy(self) -> Energy: ...
     def energy_by_stage(self) -> List[StageEnergy]: ...
     def set_velocities(self, velocities: npt.NDArray[np.float64]) -> None: ...

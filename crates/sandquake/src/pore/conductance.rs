@@ -115,6 +115,7 @@ impl LinkLaw for GapLinks {
 
     #[inline(always)]
     fn link(&self, f: &Faces, k: usize, _w: &[f64], _area: &[f64], _a: u32, _b: u32) -> Option<f64> {
-        (self.frame_flow || !f.frame[k]).then(|| self.bulk_modulus * self.conductance(f, k))
+        // (a touching pair without a residual aperture carries nothing: no link)
+        (self.frame_flow || !f.frame[k]).then(|| self.bulk_modulus * self.conductance(f, k)).filter(|&ka| ka != 0.0)
     }
 }

@@ -51,6 +51,7 @@ use conductance::{GapLinks, LinkLaw, PaperLinks};
 pub use darcy::{coupling_area, darcy_transfer};
 use faces::{FacePush, Faces};
 use network::{Topology, OUTSIDE};
+pub use pcg::pcg as conjugate_gradients;
 use pcg::ImplicitScratch;
 
 /// Pores or internal faces from which the pore stage's per-pore and per-face loops run in
@@ -472,7 +473,7 @@ impl PoreStage {
         for k in (0..f.len()).filter(|&k| frame || !f.frame[k]) {
             let [l, r] = f.sides[k];
             let (a, b) = if l == OUTSIDE { (r, l) } else { (l, r) };
-            if let Some(ka) = law.link(f, k, w, area, a, b).filter(|&ka| ka > 0.0) {
+            if let Some(ka) = law.link(f, k, w, area, a, b) {
                 visit(a, b, ka);
             }
         }

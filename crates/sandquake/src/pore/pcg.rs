@@ -38,7 +38,7 @@ pub(super) struct ImplicitScratch {
 /// side on entry (x zero), x the solution and r its residual on exit. Stops when |r| <= `tolerance`
 /// |b| or after `max_iterations`; returns the iterations and whether it met the tolerance, or
 /// None when the right side is zero (x = 0 solves it; nothing was iterated).
-pub(super) fn pcg(apply: impl Fn(&[f64], &mut [f64]), diag: &[f64], v: [&mut Vec<f64>; 5], tolerance: f64, max_iterations: usize) -> Option<(usize, bool)> {
+pub fn pcg(apply: impl Fn(&[f64], &mut [f64]), diag: &[f64], v: [&mut Vec<f64>; 5], tolerance: f64, max_iterations: usize) -> Option<(usize, bool)> {
     let [x, r, z, p, q] = v;
     let n = diag.len();
     let norm_b = r.iter().map(|v| v * v).sum::<f64>().sqrt();

@@ -5,6 +5,7 @@ pub mod ledger;
 pub mod prepare;
 pub mod sample;
 pub mod saved;
+pub mod stiffness;
 
 pub use crate::stage::Energy;
 

@@ -21,6 +21,14 @@ impl Simulation {
         pores.steady_seepage(p, &floor, &region, head)
     }
 
+    /// The ground's hydraulic conductivity K from a [`Self::seepage`], m/s: gamma_w t times its
+    /// Darcy coefficient, gamma_w = rho_w g the water's unit weight and t the conductance law's
+    /// thickness; none with the paper's law (which has no thickness) or without pore pressure.
+    pub fn hydraulic_conductivity(&self, seepage: &crate::pore::seepage::Seepage) -> Option<f64> {
+        let unit_weight = self.spec.water.as_ref()?.density * self.spec.material.gravity;
+        self.pores()?.hydraulic_conductivity(seepage, unit_weight)
+    }
+
     /// One time-series sample of the current state.
     pub fn sample(&self) -> SeriesSample {
         let p = &self.world.particles;
