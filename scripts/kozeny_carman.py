@@ -119,8 +119,8 @@ def main():
                 if a0 is None:
                     a0 = float(label.split()[0]) * d_s
                 sim = sandquake.Simulation.from_case(case_file(work, packing, size, a0), threads=a.threads)
-                free = sim.roles() == 0
-                r = sim.radii()[free]
+                free = sim.roles == 0
+                r = sim.radii[free]
                 d_s = 2.0 * float(np.sum(r * r) / np.sum(r))
                 n = sim.sample()["porosity"]
                 s = sim.seepage(1.0)

@@ -38,6 +38,11 @@ fn passes_check(f: &Path) -> Result<(), Failed> {
         Ok(report) => {
             assert!(!refused, "{}: should be refused", f.display());
             assert!(report.contains("dt_max") && report.contains("<- binding"), "{report}");
+            // the similitude groups, measured for every shipped case (docs/real-sand.md)
+            assert!(report.contains("similitude") && report.contains("f0 / f") && report.contains("k_n / k_real"), "{report}");
+            if report.contains("pore pressure:") {
+                assert!(report.contains("Skempton") && report.contains("t_drain"), "{report}");
+            }
         }
         Err(sandquake::Error::Unstable(msg)) if refused => assert!(msg.contains("stability limit"), "{msg}"),
         Err(e) => panic!("{}: {e}", f.display()),

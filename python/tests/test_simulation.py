@@ -432,3 +432,24 @@ def test_an_output_that_cannot_be_written_is_an_output_error(paper, tmp_path):
     # an input that cannot be read stays an InputError
     with pytest.raises(sandquake.InputError, match="missing.toml"):
         sandquake.run_case(tmp_path / "missing.toml", tmp_path / "out.h5")
+
+
+def test_seepage_gives_the_networks_conductivity_and_refuses_a_dry_scene(paper):
+    # case 1 (the paper's law): a Darcy coefficient, no conductivity (the law has no thickness)
+    s = sandquake.Simulation.from_case(str(paper / "case1.toml"))
+    seep = s.seepage(1.0)
+    assert seep["darcy_coefficient"] > 0 and seep["hydraulic_conductivity"] is None
+    assert seep["inflow"] == pytest.approx(seep["outflow"], rel=1e-9)
+    assert len(seep["pressure"]) == len(s.pores()["area"]) and not seep["pressure"].flags.writeable
+    # the Darcy option on the same box: the conductivity asked for, K = rho_w g t D
+    text = (paper / "case1.toml").read_text()
+    text = "\n".join(line for line in text.splitlines() if not line.startswith("permeability_"))
+    # (the explicit flow is refused: a sand's links relax a pore far faster than dt)
+    text = text.replace('pore_solver = "explicit"', 'pore_solver = "implicit"')
+    text += '\n[water.conductance]\nmodel = "darcy"\nhydraulic_conductivity = 2.0e-3\nviscosity = 1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-6\n'
+    d = sandquake.Simulation.from_toml(text, base_dir=str(paper)).seepage(1.0)
+    assert d["hydraulic_conductivity"] == pytest.approx(2.0e-3, rel=1e-6)
+    assert d["hydraulic_conductivity"] == pytest.approx(1000.0 * 9.81 * 2.0e-3 * d["darcy_coefficient"], rel=1e-12)
+    assert d["conductance_scale"] > 1.0
+    with pytest.raises(ValueError, match="no pore network"):
+        sandquake.Simulation.from_case(str(paper / "case2.toml")).seepage()

@@ -347,23 +347,30 @@ fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
         None => out.push("  f0 / f            - (no shaking)".to_string()),
     }
     out.push(format!("  a_max / g         {:.4e}  (peak input {peak:.4e} m/s^2)", peak / gravity));
-    if sim.pores().is_some_and(|p| p.area().len() <= SEEPAGE_CHECK_PORES) {
-        if let Ok(s) = sim.seepage(1.0) {
-            let skeleton = 1.0 / stiffness.constrained_modulus;
-            let cv = s.darcy_coefficient / (s.storage + skeleton);
-            let drainage = h * h / cv;
-            let b = 1.0 / (1.0 + s.storage * stiffness.constrained_modulus);
-            out.push(format!(
-                "  B                 {b:.4e}  Skempton's (one-dimensional): 1 / (1 + S M), water storage S {:.3e} m/N against the skeleton's 1/M {skeleton:.3e} m/N",
-                s.storage
-            ));
-            match frequency {
-                Some(f) => out.push(format!(
-                    "  t_drain f         {:.4e}  drainage time H^2 / c_v = {drainage:.4e} s over the shaking period (c_v = D / (S + 1/M) = {cv:.4e} m^2/s, the skeleton deformable)",
-                    drainage * f
-                )),
-                None => out.push(format!("  t_drain           {drainage:.4e} s  H^2 / c_v (c_v = D / (S + 1/M) = {cv:.4e} m^2/s)")),
+    if let Some(pores) = sim.pores() {
+        let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
+        let storage = pores.storage(&region);
+        let skeleton = 1.0 / stiffness.constrained_modulus;
+        let b = 1.0 / (1.0 + storage * stiffness.constrained_modulus);
+        out.push(format!("  B                 {b:.4e}  Skempton's (one-dimensional): 1 / (1 + S M), water storage S {storage:.3e} m/N against the skeleton's 1/M {skeleton:.3e} m/N"));
+        let seepage = if pores.area().len() <= SEEPAGE_CHECK_PORES {
+            sim.seepage(1.0).map_err(|e| e.to_string())
+        } else {
+            Err(format!("above the {SEEPAGE_CHECK_PORES} pores `check` solves for"))
+        };
+        match seepage {
+            Ok(s) => {
+                let cv = s.darcy_coefficient / (storage + skeleton);
+                let drainage = h * h / cv;
+                out.push(match frequency {
+                    Some(f) => format!(
+                        "  t_drain f         {:.4e}  drainage time H^2 / c_v = {drainage:.4e} s over the shaking period (c_v = D / (S + 1/M) = {cv:.4e} m^2/s, the skeleton deformable)",
+                        drainage * f
+                    ),
+                    None => format!("  t_drain           {drainage:.4e} s  H^2 / c_v (c_v = D / (S + 1/M) = {cv:.4e} m^2/s)"),
+                });
             }
+            Err(e) => out.push(format!("  t_drain           not computed: {e}")),
         }
     }
     if let Some(f) = frequency {

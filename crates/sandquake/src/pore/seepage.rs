@@ -63,7 +63,6 @@ impl PoreStage {
     /// lies in the middle of the depth, or the solve does not converge.
     pub fn steady_seepage(&self, p: &Particles, floor: &[bool], region: &Region, head: f64) -> Result<Seepage> {
         let n = self.topo.n_pores;
-        let s = &self.settings;
         if !(head.is_finite() && head != 0.0) || floor.len() != p.len() {
             return Err(Error::InvalidArgument(format!(
                 "seepage: need a finite, non-zero head (got {head} N/m) and a floor mark per particle ({} for {})",
@@ -209,8 +208,7 @@ impl PoreStage {
         let linearity = czu * czu / (vz * vu);
         let width = region.x1 - region.x0;
         let darcy_coefficient = 0.5 * (inflow + outflow) / width / -gradient;
-        let ew = s.bulk_modulus;
-        let storage = (0..n).map(|k| self.pores.water[k] * self.pores.water[k] / (ew * self.pores.area[k])).sum::<f64>() / region.area();
+        let storage = self.storage(region);
         Ok(Seepage {
             darcy_coefficient,
             inflow,
@@ -227,6 +225,13 @@ impl PoreStage {
 }
 
 impl PoreStage {
+    /// The water a unit area of `region` takes per unit excess pressure, 1/(N/m): the sum of
+    /// dW/dU = W^2 / (E_w A) over the pores, over the region's area.
+    pub fn storage(&self, region: &Region) -> f64 {
+        let ew = self.settings.bulk_modulus;
+        (0..self.pores.water.len()).map(|k| self.pores.water[k] * self.pores.water[k] / (ew * self.pores.area[k])).sum::<f64>() / region.area()
+    }
+
     /// The Darcy option ([`crate::case::Conductance::Darcy`]): multiplies the links by the one
     /// factor that gives the steady vertical seepage (as [`Self::steady_seepage`], on the
     /// current positions) the case's hydraulic conductivity K (m/s). The seepage's Darcy
