@@ -453,3 +453,13 @@ def test_seepage_gives_the_networks_conductivity_and_refuses_a_dry_scene(paper):
     assert d["conductance_scale"] > 1.0
     with pytest.raises(ValueError, match="no pore network"):
         sandquake.Simulation.from_case(str(paper / "case2.toml")).seepage()
+
+
+def test_ground_stiffness_is_rayleighs_frequency_of_the_static_deflection(paper):
+    s = sandquake.Simulation.from_case(str(paper / "case1.toml"))
+    g = s.ground_stiffness()
+    # a uniform layer of the measured G has V_s / 4H within 2 % of Rayleigh's estimate
+    vs = (g["shear_modulus"] / g["mass_per_area"]) ** 0.5
+    assert g["shear_frequency"] == pytest.approx(vs / (4.0 * g["depth"]), rel=0.02)
+    assert g["constrained_modulus"] > g["shear_modulus"] > 0
+    assert g["grains"] + g["left_out"] == int((s.roles == 0).sum())

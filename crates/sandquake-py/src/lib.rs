@@ -374,6 +374,28 @@ impl Simulation {
         d.set_item("pressure", frozen(PyArray1::from_vec(py, s.pressure)))?;
         Ok(d)
     }
+    /// The ground's small-strain stiffness as it stands: the static response of its contact
+    /// springs to a unit body load (docs/real-sand.md): dict of shear_frequency (Rayleigh's
+    /// fundamental frequency, Hz), shear_modulus and constrained_modulus (2D, N/m), depth (m),
+    /// mass_per_area (kg/m^2), grains (carrying load), left_out, mechanism_grains, springs,
+    /// sliding, iterations (CG, horizontal and vertical). Raises ValueError when the network
+    /// cannot carry the load.
+    fn ground_stiffness<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = py.detach(|| self.inner.ground_stiffness()).map_err(to_py)?;
+        let d = PyDict::new(py);
+        d.set_item("shear_frequency", s.shear_frequency)?;
+        d.set_item("shear_modulus", s.shear_modulus)?;
+        d.set_item("constrained_modulus", s.constrained_modulus)?;
+        d.set_item("depth", s.depth)?;
+        d.set_item("mass_per_area", s.mass_per_area)?;
+        d.set_item("grains", s.grains)?;
+        d.set_item("left_out", s.left_out)?;
+        d.set_item("mechanism_grains", s.mechanism_grains)?;
+        d.set_item("springs", s.springs)?;
+        d.set_item("sliding", s.sliding)?;
+        d.set_item("iterations", s.iterations.to_vec())?;
+        Ok(d)
+    }
     /// One sample of the time series as a dict (the same quantities as the HDF5 series).
     fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.sample();

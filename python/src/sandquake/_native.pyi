@@ -60,6 +60,21 @@ class Seepage(TypedDict):
     conductance_scale: float
     pressure: npt.NDArray[np.float64]
 
+class GroundStiffness(TypedDict):
+    """The ground's small-strain stiffness (static response to a unit body load)."""
+
+    shear_frequency: float
+    shear_modulus: float
+    constrained_modulus: float
+    depth: float
+    mass_per_area: float
+    grains: int
+    left_out: int
+    mechanism_grains: int
+    springs: int
+    sliding: int
+    iterations: List[int]
+
 class _SampleDry(TypedDict):
     time: float
     input_acceleration: float
@@ -160,6 +175,9 @@ class Simulation:
     def contacts(self) -> Contacts: ...
     def pores(self) -> Optional[Pores]: ...
     def sample(self) -> Sample: ...
+    def ground_stiffness(self) -> GroundStiffness:
+        """The ground's fundamental shear frequency and drained moduli, from a static solve of
+        its contact springs under a unit body load; raises ValueError without a carrying network."""
     def seepage(self, head: float = 1.0) -> Seepage:
         """Steady vertical seepage (the bottom row's pores held at `head` N/m, the surface
         open, the grains still); raises ValueError without pore pressure."""
