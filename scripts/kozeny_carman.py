@@ -20,7 +20,6 @@ About 1 to 2 minutes per packing on one core (the drop), then seconds per apertu
 """
 
 import argparse
-import csv
 import pathlib
 import re
 import sys
@@ -28,6 +27,7 @@ import time
 
 import numpy as np
 
+import element_runs
 import sandquake
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -145,13 +145,8 @@ def main():
                     f"{name:>11} x{size:g}: n {n:.4f}, d_s {d_s * 1e3:.3f} mm, a0 {label:>10} ({a0:.2e} m): K {row['K_m_per_s']:.3e} m/s (R^2 {s['linearity']:.4f}), K-C {k_kc:.3e}, ratio {row['K_over_kozeny_carman']:.3e}  [{row['wall_time_s']:.0f} s]",
                     flush=True,
                 )
-    out = pathlib.Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {out}")
+    element_runs.write_csv(a.out, rows)
+    print(f"wrote {a.out}")
     # the d^2 scaling: the same recipe at twice the size, per aperture
     print("\nK(2x) / K(1x) by packing and aperture (d^2 scaling: 4 at a0 in proportion to d; K-C's own ratio beside)")
     for name, _, _ in PACKINGS:

@@ -19,7 +19,6 @@ time; and the implicit solver's CG iterations per solve.
 """
 
 import argparse
-import csv
 import pathlib
 import re
 import sys
@@ -31,6 +30,7 @@ PAPER = ROOT / "cases" / "paper"
 sys.path.insert(0, str(ROOT / "python" / "examples"))
 from drainage_scan import measure, measure_file  # noqa: E402
 
+import element_runs  # noqa: E402
 import sandquake  # noqa: E402
 
 REAL_EW = 4.4e6  # N/m: water's 2.2e9 Pa over the 2 mm slab
@@ -102,13 +102,8 @@ def main():
                 f"| {name} | {label} | {m['largest']:.3f} | {rel.min():.2f}-{rel.max():.2f} | {m['speed'] / dry['speed']:.2f} | {row['cg_iterations_per_solve']:.0f} | {m['wall']:.0f} |",
                 flush=True,
             )
-    out = pathlib.Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {out}")
+    element_runs.write_csv(a.out, rows)
+    print(f"wrote {a.out}")
 
 
 if __name__ == "__main__":

@@ -285,16 +285,12 @@ impl Simulation {
                 }
                 Ok(Ok((x, i)))
             };
-            let (ux, ix) = match solve(0)? {
-                Ok(solved) => solved,
-                Err(loose) => {
-                    dropped += loose.len();
-                    loose.into_iter().for_each(|i| kept[i] = false);
-                    continue;
-                }
+            let solved = match solve(0)? {
+                Ok(x) => solve(1)?.map(|z| (x, z)),
+                Err(loose) => Err(loose),
             };
-            let (uz, iz) = match solve(1)? {
-                Ok(solved) => solved,
+            let ((ux, ix), (uz, iz)) = match solved {
+                Ok(both) => both,
                 Err(loose) => {
                     dropped += loose.len();
                     loose.into_iter().for_each(|i| kept[i] = false);
