@@ -226,3 +226,35 @@ fn a_conductance_law_refuses_what_does_not_belong_to_it() {
     let water = case.checked.water.unwrap().network.unwrap();
     assert!(matches!(water.conductance, Conductance::Darcy { hydraulic_conductivity, .. } if hydraulic_conductivity == 1e-3));
 }
+
+/// A prototype's properties, as a `[prototype]` table: 4 m of sand, V_s 150 m/s, a 1 Hz motion.
+const PROTOTYPE: &str = "[prototype]\nname = \"a 4 m loose sand\"\ndepth = 4.0\nshear_wave_velocity = 150.0\nconstrained_modulus = 1.0e8\nporosity = 0.4\ngrain_diameter = 2.0e-4\nhydraulic_conductivity = 1.0e-4\nfrequency = 1.0\npeak_acceleration = 1.5\n";
+
+#[test]
+fn check_prints_a_prototypes_groups_beside_the_models() {
+    let paper = cases_dir().join("paper");
+    let text = std::fs::read_to_string(paper.join("case1.toml")).unwrap();
+    let text = text.replace("file = \"packing.toml\"", &format!("file = \"{}\"", paper.join("packing.toml").display()));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("case1_prototype.toml");
+    std::fs::write(&path, format!("{text}\n{PROTOTYPE}")).unwrap();
+    let report = sandquake_cli::check(&path, &[]).unwrap();
+    // the table's row: the last line that starts with the group's name (the model's own line
+    // comes first)
+    let line = |name: &str| report.lines().rev().find(|l| l.trim_start().starts_with(name)).unwrap_or_else(|| panic!("{name}: {report}")).to_string();
+    assert!(report.contains("a 4 m loose sand"), "{report}");
+    // the prototype's f0 / f is V_s / 4H over f = 9.375; a_max / g 1.5 / 9.81
+    let cols = |l: String| l.split_whitespace().map(str::to_string).collect::<Vec<_>>();
+    let f = cols(line("f0 / f  "));
+    let proto: f64 = f[f.len() - 2].parse().unwrap();
+    assert!((proto - 9.375).abs() < 1e-3, "{report}");
+    let a = cols(line("a_max / g  "));
+    let proto: f64 = a[a.len() - 2].parse().unwrap();
+    assert!((proto - 1.5 / 9.81).abs() < 1e-4, "{report}");
+    assert!(report.contains("model / prototype"), "{report}");
+    // a prototype key out of range is refused with its name
+    let r = Case::from_toml(&format!("{text}\n{}", PROTOTYPE.replace("porosity = 0.4", "porosity = 1.4")), "bad.toml", &paper);
+    assert!(matches!(r, Err(Error::Case { ref key, .. }) if key == "prototype.porosity"), "{r:?}");
+    let r = Case::from_toml(&format!("{text}\n{PROTOTYPE}density = 2.0\n"), "bad.toml", &paper);
+    assert!(matches!(r, Err(Error::Case { ref key, ref message, .. }) if key.starts_with("prototype") && message.contains("unknown field")), "{r:?}");
+}

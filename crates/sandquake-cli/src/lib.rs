@@ -306,6 +306,7 @@ const REAL_SAND_NORMAL_STIFFNESS: f64 = 1.4e9;
 /// ground's measured small-strain stiffness ([`Simulation::ground_stiffness`]), its seepage, and
 /// the motion.
 fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
+    use sandquake::similitude::{Groups, Layer};
     let mut out = vec!["similitude   the model's dimensionless groups (docs/real-sand.md)".to_string()];
     let stiffness = match sim.ground_stiffness() {
         Ok(s) => s,
@@ -339,58 +340,97 @@ fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
         _ => motion.as_ref().and_then(|m| m.zero_crossing_frequency()),
     };
     let peak = motion.as_ref().map_or(0.0, |m| m.input_peak);
-    match frequency {
-        Some(f) => out.push(format!(
-            "  f0 / f            {:.4e}  (the motion's frequency f = {f:.4e} Hz: a sine's own, a record's mean by its zero crossings)",
-            stiffness.shear_frequency / f
-        )),
-        None => out.push("  f0 / f            - (no shaking)".to_string()),
-    }
-    out.push(format!("  a_max / g         {:.4e}  (peak input {peak:.4e} m/s^2)", peak / gravity));
-    if let Some(pores) = sim.pores() {
-        let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
-        let storage = pores.storage(&region);
-        let skeleton = 1.0 / stiffness.constrained_modulus;
-        let b = 1.0 / (1.0 + storage * stiffness.constrained_modulus);
-        out.push(format!("  B                 {b:.4e}  Skempton's (one-dimensional): 1 / (1 + S M), water storage S {storage:.3e} m/N against the skeleton's 1/M {skeleton:.3e} m/N"));
-        let seepage = if pores.area().len() <= SEEPAGE_CHECK_PORES {
+    // the water: its storage per unit area, and the seepage's D where it can drain
+    let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
+    let storage = sim.pores().map(|pores| pores.storage(&region));
+    let seepage = sim.pores().map(|pores| {
+        if pores.area().len() <= SEEPAGE_CHECK_PORES {
             sim.seepage(1.0).map_err(|e| e.to_string())
         } else {
             Err(format!("above the {SEEPAGE_CHECK_PORES} pores `check` solves for"))
-        };
-        match seepage {
-            Ok(s) => {
-                let cv = s.darcy_coefficient / (storage + skeleton);
-                let drainage = h * h / cv;
-                out.push(match frequency {
-                    Some(f) => format!(
-                        "  t_drain f         {:.4e}  drainage time H^2 / c_v = {drainage:.4e} s over the shaking period (c_v = D / (S + 1/M) = {cv:.4e} m^2/s, the skeleton deformable)",
-                        drainage * f
-                    ),
-                    None => format!("  t_drain           {drainage:.4e} s  H^2 / c_v (c_v = D / (S + 1/M) = {cv:.4e} m^2/s)"),
-                });
-            }
-            Err(e) => out.push(format!("  t_drain           not computed: {e}")),
         }
+    });
+    let water_density = case.checked.water.as_ref().map_or(0.0, |w| w.density);
+    let model = Layer {
+        depth: h,
+        fundamental_frequency: stiffness.shear_frequency,
+        shear_modulus: stiffness.shear_modulus,
+        constrained_modulus: stiffness.constrained_modulus,
+        density: stiffness.mass_per_area,
+        buoyant_density: stiffness.mass_per_area * (1.0 - water_density / case.checked.material.density),
+        grain_density: grain_mass_per_area,
+        grain_diameter: d_mean,
+        storage,
+        darcy_coefficient: seepage.as_ref().and_then(|s| s.as_ref().ok()).map(|s| s.darcy_coefficient),
+        frequency,
+        peak_acceleration: peak,
+        gravity,
+        softening: sim.info().law.normal_stiffness / REAL_SAND_NORMAL_STIFFNESS,
+    };
+    let g = model.groups();
+    match (g.frequency_ratio, frequency) {
+        (Some(r), Some(f)) => {
+            out.push(format!("  f0 / f            {r:.4e}  (the motion's frequency f = {f:.4e} Hz: a sine's own, a record's mean by its zero crossings)"))
+        }
+        _ => out.push("  f0 / f            - (no shaking)".to_string()),
     }
-    if let Some(f) = frequency {
-        // quasi-static: the base's shear strain under the peak acceleration, a rho H / G, at the
-        // motion's frequency; the mean effective vertical stress at mid-depth
-        let buoyant = 1.0 - case.checked.water.as_ref().map_or(0.0, |w| w.density) / case.checked.material.density;
-        let stress = 0.5 * stiffness.mass_per_area * buoyant * gravity * h;
-        let strain = peak * stiffness.mass_per_area * h / stiffness.shear_modulus;
-        let rate = 2.0 * std::f64::consts::PI * f * strain;
-        let inertial = rate * d_mean * (grain_mass_per_area / stress).sqrt();
+    out.push(format!("  a_max / g         {:.4e}  (peak input {peak:.4e} m/s^2)", g.acceleration_ratio));
+    if let (Some(b), Some(s)) = (g.skempton_b, storage) {
         out.push(format!(
-            "  I                 {inertial:.4e}  inertial number gamma_dot d sqrt(rho_s / sigma'), quasi-static estimate: base shear strain a_max rho H / G = {strain:.3e} at 2 pi f, d {d_mean:.3e} m, sigma'_v {stress:.3e} N/m at mid-depth"
+            "  B                 {b:.4e}  Skempton's (one-dimensional): 1 / (1 + S M), water storage S {s:.3e} m/N against the skeleton's 1/M {:.3e} m/N",
+            1.0 / stiffness.constrained_modulus
+        ));
+    }
+    match (&seepage, g.drainage_time, g.consolidation_coefficient) {
+        (Some(Err(e)), _, _) => out.push(format!("  t_drain           not computed: {e}")),
+        (Some(Ok(_)), Some(t), Some(cv)) => out.push(match g.drainage_ratio {
+            Some(r) => format!("  t_drain f         {r:.4e}  drainage time H^2 / c_v = {t:.4e} s over the shaking period (c_v = D / (S + 1/M) = {cv:.4e} m^2/s, the skeleton deformable)"),
+            None => format!("  t_drain           {t:.4e} s  H^2 / c_v (c_v = D / (S + 1/M) = {cv:.4e} m^2/s)"),
+        }),
+        _ => {}
+    }
+    if let Some(i) = g.inertial_number {
+        out.push(format!(
+            "  I                 {i:.4e}  inertial number gamma_dot d sqrt(rho_s / sigma'), quasi-static estimate: base shear strain a_max rho H / G = {:.3e} at 2 pi f, d {d_mean:.3e} m, sigma'_v {:.3e} N/m at mid-depth",
+            peak * model.density * h / model.shear_modulus,
+            0.5 * model.buoyant_density * gravity * h
         ));
     }
     out.push(format!(
         "  k_n / k_real      {:.4e}  contact softening: the law's stiffest branch {:.3e} N/m against Section 3's real sand {REAL_SAND_NORMAL_STIFFNESS:e} N/m; contact times longer by {:.3e}",
-        sim.info().law.normal_stiffness / REAL_SAND_NORMAL_STIFFNESS,
+        g.softening,
         sim.info().law.normal_stiffness,
-        (REAL_SAND_NORMAL_STIFFNESS / sim.info().law.normal_stiffness).sqrt()
+        g.softening.powf(-0.5)
     ));
+    if let Some(proto) = &case.file.prototype {
+        let pg = Layer::of_prototype(proto).groups();
+        out.push(format!(
+            "  prototype         {}: depth {} m, V_s {} m/s, M {:e} Pa, n {}, d {:e} m, K {:e} m/s, {} Hz at {} m/s^2",
+            proto.name.as_deref().unwrap_or("[prototype]"),
+            proto.depth,
+            proto.shear_wave_velocity,
+            proto.constrained_modulus,
+            proto.porosity,
+            proto.grain_diameter,
+            proto.hydraulic_conductivity,
+            proto.frequency,
+            proto.peak_acceleration
+        ));
+        out.push(format!("    {:<12} {:>12} {:>12} {:>18}", "group", "model", "prototype", "model / prototype"));
+        let row = |name: &str, m: Option<f64>, q: Option<f64>| match (m, q) {
+            (Some(m), Some(q)) => format!("    {name:<12} {m:>12.4e} {q:>12.4e} {:>18.4e}", m / q),
+            (m, q) => {
+                format!("    {name:<12} {:>12} {:>12} {:>18}", m.map_or("-".into(), |v| format!("{v:.4e}")), q.map_or("-".into(), |v| format!("{v:.4e}")), "-")
+            }
+        };
+        let Groups { frequency_ratio, acceleration_ratio, skempton_b, drainage_ratio, inertial_number, softening, .. } = g;
+        out.push(row("f0 / f", frequency_ratio, pg.frequency_ratio));
+        out.push(row("a_max / g", Some(acceleration_ratio), Some(pg.acceleration_ratio)));
+        out.push(row("B", skempton_b, pg.skempton_b));
+        out.push(row("t_drain f", drainage_ratio, pg.drainage_ratio));
+        out.push(row("I", inertial_number, pg.inertial_number));
+        out.push(row("k_n / k_real", Some(softening), Some(pg.softening)));
+    }
     out
 }
 

@@ -56,6 +56,7 @@ pub mod pore;
 pub mod rng;
 pub mod scene;
 pub mod settle;
+pub mod similitude;
 pub mod simulation;
 pub mod stage;
 pub mod step;

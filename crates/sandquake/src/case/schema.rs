@@ -33,6 +33,61 @@ pub struct CaseFile {
     pub start: Option<StartSection>,
     #[serde(default)]
     pub output: OutputSection,
+    /// The field ground the model stands for: `check` prints its similitude groups beside the
+    /// model's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prototype: Option<PrototypeSection>,
+}
+
+/// `[prototype]`: the field ground a model stands for, by the properties its similitude groups
+/// need ([`crate::similitude::prototype_groups`]).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PrototypeSection {
+    /// What it is, for the report.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Depth of the layer, m.
+    pub depth: f64,
+    /// Small-strain shear wave velocity, the layer's mean, m/s.
+    pub shear_wave_velocity: f64,
+    /// The skeleton's drained constrained modulus (1 / m_v), Pa.
+    pub constrained_modulus: f64,
+    /// Porosity (3D), dimensionless.
+    pub porosity: f64,
+    /// Mean grain diameter (D50), m.
+    pub grain_diameter: f64,
+    /// Grain density, kg/m^3.
+    #[serde(default = "quartz_density")]
+    pub grain_density: f64,
+    /// Hydraulic conductivity K (v = K i), m/s.
+    pub hydraulic_conductivity: f64,
+    /// The pore fluid's bulk modulus, Pa (water: 2.2e9).
+    #[serde(default = "water_bulk_modulus")]
+    pub fluid_bulk_modulus: f64,
+    /// The pore fluid's density, kg/m^3.
+    #[serde(default = "water_density")]
+    pub fluid_density: f64,
+    /// The motion's frequency, Hz.
+    pub frequency: f64,
+    /// The motion's peak acceleration, m/s^2.
+    pub peak_acceleration: f64,
+    /// Gravity, m/s^2.
+    #[serde(default = "earth_gravity")]
+    pub gravity: f64,
+}
+
+fn quartz_density() -> f64 {
+    2650.0
+}
+fn water_bulk_modulus() -> f64 {
+    2.2e9
+}
+fn water_density() -> f64 {
+    1000.0
+}
+fn earth_gravity() -> f64 {
+    9.81
 }
 
 /// Relax the packing before t = 0 under the case's own contact law, frame, gravity and (when

@@ -88,6 +88,9 @@ pub fn case(f: &CaseFile, file: &str, doc: &Document<'_>) -> Result<Checked> {
     motion(&c, &f.motion)?;
 
     guard_and_skin(&c, &f.broad_phase, &f.guard)?;
+    if let Some(p) = &f.prototype {
+        prototype(&c, p)?;
+    }
     if let Some(st) = &f.start {
         c.range("start.unbalanced_force", st.unbalanced_force, 1e-9, 0.5, "a ratio of mean net force to mean contact force")?;
         c.positive("start.max_time", st.max_time, "s")?;
@@ -294,6 +297,30 @@ fn conductance(c: &Check<'_>, w: &WaterSection, need: impl Fn(&str, Option<f64>,
             hydraulic_conductivity: c.positive("water.conductance.hydraulic_conductivity", d.hydraulic_conductivity, "m/s")?,
         },
     })
+}
+
+/// The prototype's properties: each positive, the porosity a fraction.
+fn prototype(c: &Check<'_>, p: &PrototypeSection) -> Result<()> {
+    for (key, v, unit) in [
+        ("prototype.depth", p.depth, "m"),
+        ("prototype.shear_wave_velocity", p.shear_wave_velocity, "m/s"),
+        ("prototype.constrained_modulus", p.constrained_modulus, "Pa"),
+        ("prototype.grain_diameter", p.grain_diameter, "m"),
+        ("prototype.grain_density", p.grain_density, "kg/m^3"),
+        ("prototype.hydraulic_conductivity", p.hydraulic_conductivity, "m/s"),
+        ("prototype.fluid_bulk_modulus", p.fluid_bulk_modulus, "Pa"),
+        ("prototype.fluid_density", p.fluid_density, "kg/m^3"),
+        ("prototype.frequency", p.frequency, "Hz"),
+        ("prototype.peak_acceleration", p.peak_acceleration, "m/s^2"),
+        ("prototype.gravity", p.gravity, "m/s^2"),
+    ] {
+        c.positive(key, v, unit)?;
+    }
+    c.range("prototype.porosity", p.porosity, 1e-3, 0.999, "a fraction of the volume")?;
+    if p.fluid_density >= p.grain_density {
+        return Err(c.err("prototype.fluid_density", format!("must be below prototype.grain_density ({} kg/m^3)", p.grain_density)));
+    }
+    Ok(())
 }
 
 fn motion(c: &Check<'_>, m: &MotionSection) -> Result<()> {
