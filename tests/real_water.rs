@@ -258,3 +258,29 @@ fn check_prints_a_prototypes_groups_beside_the_models() {
     let r = Case::from_toml(&format!("{text}\n{PROTOTYPE}density = 2.0\n"), "bad.toml", &paper);
     assert!(matches!(r, Err(Error::Case { ref key, ref message, .. }) if key.starts_with("prototype") && message.contains("unknown field")), "{r:?}");
 }
+
+/// Real water on the 2,000-grain ground with the implicit solver's default cap (500 CG
+/// iterations): the Jacobi-preconditioned solve does not converge (it needs about 19,000), the
+/// water moves by an unconverged pressure and a pore empties within a few steps. The run stops
+/// there with a diagnosis that names the cap, not the explicit limit (docs/real-sand.md).
+#[test]
+fn an_implicit_solve_stopped_at_its_cap_is_named_when_the_water_blows_up() {
+    let mut case = with_conductance(
+        "ground/small_loose_sine",
+        "model = \"darcy\"\nhydraulic_conductivity = 1.0e-3\nviscosity = 1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-6",
+    )
+    .unwrap();
+    let text = case.text.replace("bulk_modulus = 2.4e3", "bulk_modulus = 4.4e6").replace("pore_solver = \"explicit\"", "pore_solver = \"implicit\"");
+    assert!(text.contains("bulk_modulus = 4.4e6") && text.contains("pore_solver = \"implicit\""));
+    case = Case::from_toml(&text, "bad.toml", &cases_dir().join("ground")).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
+    let mut sim = sandquake_run::prepare::simulation(&case, &packing, 2).unwrap();
+    match sim.step(200) {
+        Err(Error::BlowUp { quantity, hint, .. }) => {
+            eprintln!("{quantity}: {hint}");
+            assert!(quantity.contains("water of pore"), "{quantity}");
+            assert!(hint.contains("stopped at its cap of 500 CG iterations") && hint.contains("solver_max_iterations"), "{hint}");
+        }
+        other => panic!("expected the water to blow up with the cap named, got {:?}", other.map(|_| sim.pores().unwrap().solver_stats())),
+    }
+}

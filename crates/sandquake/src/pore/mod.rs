@@ -280,8 +280,13 @@ impl PoreStage {
             quantity: format!("water of pore {k} (m^2; its pressure {:e} N/m)", self.pores.pressure[k]),
             value: self.pores.water[k],
             limit: 0.0,
-            hint: "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed."
-                .into(),
+            hint: match self.settings.solver {
+                PoreSolver::Implicit { max_iterations, .. } if self.implicit.unconverged > 0 => format!(
+                    "The implicit pore solve stopped at its cap of {max_iterations} CG iterations in {} of {} steps, and water moved by an unconverged pressure: raise water.solver_max_iterations (stiff water on a large network needs thousands: docs/real-sand.md) or soften the water.",
+                    self.implicit.unconverged, self.implicit.solves
+                ),
+                _ => "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed.".into(),
+            },
         }
     }
 
