@@ -73,10 +73,12 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
         (Some(w), None) => format!("saturated, static water only (buoyant weight, rho_w = {} kg/m^3)", w.density),
         (None, _) => "dry".into(),
     });
-    if let Some(p) = sim.pores() {
-        let _ = writeln!(o, "  drainage     {}", drainage(&sim, p));
+    // one seepage solve for the drainage line and the groups
+    let seepage = sim.pores().map(|p| check_seepage(&sim, p));
+    if let Some(s) = &seepage {
+        let _ = writeln!(o, "  drainage     {}", drainage(&sim, s));
     }
-    for line in similitude(&sim, &case) {
+    for line in similitude(&sim, &case, seepage.as_ref()) {
         let _ = writeln!(o, "  {line}");
     }
     let _ = writeln!(o, "  walls        {:?}", f.frame.walls);
@@ -305,7 +307,7 @@ const REAL_SAND_NORMAL_STIFFNESS: f64 = 1.4e9;
 /// `check`'s similitude block: the model's dimensionless groups (docs/real-sand.md), from the
 /// ground's measured small-strain stiffness ([`Simulation::ground_stiffness`]), its seepage, and
 /// the motion.
-fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
+fn similitude(sim: &Simulation, case: &Case, seepage: Option<&Result<sandquake::pore::seepage::Seepage, String>>) -> Vec<String> {
     use sandquake::similitude::{Groups, Layer};
     let mut out = vec!["similitude   the model's dimensionless groups (docs/real-sand.md)".to_string()];
     let stiffness = match sim.ground_stiffness() {
@@ -343,13 +345,6 @@ fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
     // the water: its storage per unit area, and the seepage's D where it can drain
     let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
     let storage = sim.pores().map(|pores| pores.storage(&region));
-    let seepage = sim.pores().map(|pores| {
-        if pores.area().len() <= SEEPAGE_CHECK_PORES {
-            sim.seepage(1.0).map_err(|e| e.to_string())
-        } else {
-            Err(format!("above the {SEEPAGE_CHECK_PORES} pores `check` solves for"))
-        }
-    });
     let water_density = case.checked.water.as_ref().map_or(0.0, |w| w.density);
     let model = Layer {
         depth: h,
@@ -361,7 +356,7 @@ fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
         grain_density: grain_mass_per_area,
         grain_diameter: d_mean,
         storage,
-        darcy_coefficient: seepage.as_ref().and_then(|s| s.as_ref().ok()).map(|s| s.darcy_coefficient),
+        darcy_coefficient: seepage.and_then(|s| s.as_ref().ok()).map(|s| s.darcy_coefficient),
         frequency,
         peak_acceleration: peak,
         gravity,
@@ -381,7 +376,7 @@ fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
             1.0 / stiffness.constrained_modulus
         ));
     }
-    match (&seepage, g.drainage_time, g.consolidation_coefficient) {
+    match (seepage, g.drainage_time, g.consolidation_coefficient) {
         (Some(Err(e)), _, _) => out.push(format!("  t_drain           not computed: {e}")),
         (Some(Ok(_)), Some(t), Some(cv)) => out.push(match g.drainage_ratio {
             Some(r) => format!("  t_drain f         {r:.4e}  drainage time H^2 / c_v = {t:.4e} s over the shaking period (c_v = D / (S + 1/M) = {cv:.4e} m^2/s, the skeleton deformable)"),
@@ -437,18 +432,24 @@ fn similitude(sim: &Simulation, case: &Case) -> Vec<String> {
 /// Pores above which `check` leaves out the seepage solve (a CG on the whole network).
 const SEEPAGE_CHECK_PORES: usize = 200_000;
 
-/// `check`'s drainage line: the network's vertical Darcy coefficient and storage at the start
-/// (`PoreStage::steady_seepage`), and how long the ground takes to drain through its surface.
-fn drainage(sim: &Simulation, pores: &sandquake::pore::PoreStage) -> String {
+/// The steady seepage `check` reports (`PoreStage::steady_seepage`, head 1 N/m), or why not:
+/// left out above [`SEEPAGE_CHECK_PORES`] pores.
+fn check_seepage(sim: &Simulation, pores: &sandquake::pore::PoreStage) -> Result<sandquake::pore::seepage::Seepage, String> {
     if pores.area().len() > SEEPAGE_CHECK_PORES {
-        return format!("not computed: {} pores, above the {SEEPAGE_CHECK_PORES} `check` solves for", pores.area().len());
+        return Err(format!("{} pores, above the {SEEPAGE_CHECK_PORES} `check` solves for", pores.area().len()));
     }
+    sim.seepage(1.0).map_err(|e| e.to_string())
+}
+
+/// `check`'s drainage line: the network's vertical Darcy coefficient and storage at the start
+/// ([`check_seepage`]), and how long the ground takes to drain through its surface.
+fn drainage(sim: &Simulation, seepage: &Result<sandquake::pore::seepage::Seepage, String>) -> String {
     let p = &sim.world().particles;
     let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
-    match sim.seepage(1.0) {
+    match seepage {
         Ok(s) => {
             let h = region.z1 - region.z0;
-            let conductivity = sim.hydraulic_conductivity(&s).map_or(String::new(), |k| format!(", hydraulic conductivity K = gamma_w t D = {k:.4e} m/s"));
+            let conductivity = sim.hydraulic_conductivity(s).map_or(String::new(), |k| format!(", hydraulic conductivity K = gamma_w t D = {k:.4e} m/s"));
             format!(
                 "vertical Darcy coefficient D {:.4e} m^3/(N s) (steady seepage, grains still; R^2 {:.3} of the linear profile){conductivity}, storage {:.3e} m/N; rigid-skeleton consolidation coefficient {:.3e} m^2/s: drained through the surface alone, Terzaghi's T = 1 at {:.3e} s (depth {:.3e} m)",
                 s.darcy_coefficient, s.linearity, s.storage, s.diffusivity, h * h / s.diffusivity, h

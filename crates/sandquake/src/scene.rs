@@ -82,6 +82,12 @@ impl SceneSpec {
         })
     }
 
+    /// The water's unit weight rho_w g, N/m^3, when the scene is saturated: what turns the
+    /// seepage's Darcy coefficient into a hydraulic conductivity.
+    pub fn water_unit_weight(&self) -> Option<f64> {
+        self.water.as_ref().map(|w| w.density * self.material.gravity)
+    }
+
     /// The pore network's settings, when the scene has one.
     pub fn pore_settings(&self) -> Option<PoreSettings> {
         self.water.as_ref().and_then(|w| w.network)
@@ -212,13 +218,13 @@ impl Scene {
         // The pore network (saturated scenes with pore pressure) is built on the initial
         // positions; it adds the water's stiffness and the explicit flow update to the limits.
         let mut pores = spec.pore_settings().map(|settings| PoreStage::new(settings, &particles));
-        if let (Some(pores), Some(water)) = (pores.as_mut(), spec.water.as_ref()) {
+        if let (Some(pores), Some(unit_weight)) = (pores.as_mut(), spec.water_unit_weight()) {
             if let Conductance::Darcy { .. } = pores.settings().conductance {
                 // the Darcy option's factor, from the ground's steady vertical seepage as it
                 // closes (the bottom row's pores held, the surface open)
                 let region = crate::diagnostics::region(&particles, &FrameGeometry::of(&particles), 0.0);
                 let floor: Vec<bool> = state.role.iter().map(|&r| r == Role::Bottom).collect();
-                pores.impose_hydraulic_conductivity(&particles, &floor, &region, water.density * spec.material.gravity).map_err(|e| {
+                pores.impose_hydraulic_conductivity(&particles, &floor, &region, unit_weight).map_err(|e| {
                     Error::case(
                         if spec.source.is_empty() { "scene" } else { &spec.source },
                         "water.conductance.hydraulic_conductivity",

@@ -149,8 +149,15 @@ impl GapConductance {
     /// C of a gap `gap` (m; negative when the disks overlap) between disks of radii `ri` and
     /// `rj` (m), m^3/(N s): water (m^2) per second per unit pressure difference (N/m).
     pub fn of_gap(&self, gap: f64, ri: f64, rj: f64) -> f64 {
-        shape_factor(gap, self.residual_aperture, 0.5 / (ri * rj / (ri + rj))) * self.coefficient()
+        shape_factor(gap, self.residual_aperture, half_inverse_reduced_radius(ri, rj)) * self.coefficient()
     }
+}
+
+/// 1 / (2 R*) of two disks of radii `ri` and `rj` (m), with R* = r_i r_j / (r_i + r_j), 1/m:
+/// the curvature of the gap's profile.
+#[inline(always)]
+pub fn half_inverse_reduced_radius(ri: f64, rj: f64) -> f64 {
+    0.5 * (ri + rj) / (ri * rj)
 }
 
 /// h0^(5/2) / sqrt(2 R*) = h0^2 sqrt(h0 / (2 R*)), m^2, with h0 = a0 + max(g, 0) and

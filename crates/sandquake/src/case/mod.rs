@@ -15,7 +15,9 @@ pub mod packing_schema;
 pub mod schema;
 pub mod validate;
 
-pub use checked::{shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, StepSize, Water};
+pub use checked::{
+    half_inverse_reduced_radius, shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, StepSize, Water,
+};
 pub use packing_schema::*;
 pub use schema::*;
 

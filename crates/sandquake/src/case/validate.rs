@@ -195,12 +195,8 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
     if w.density >= grain_density {
         return Err(c.err("water.density", format!("must be below material.density ({grain_density}) so grains sink")));
     }
-    let network_keys = [
-        ("water.bulk_modulus", w.bulk_modulus),
-        ("water.permeability_open", w.permeability_open),
-        ("water.permeability_contact", w.permeability_contact),
-        ("water.permeability_frame", w.permeability_frame),
-    ];
+    let [open, contact, frame] = paper_permeabilities(w);
+    let network_keys = [("water.bulk_modulus", w.bulk_modulus), open, contact, frame];
     c.non_negative("water.initial_relaxation", w.initial_relaxation, "s")?;
     let static_only = |key: &str, given: bool| -> Result<()> {
         if given {
@@ -257,6 +253,15 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
     Ok(Water { density: w.density, accelerates_with_ground: w.accelerates_with_ground, initial_relaxation: w.initial_relaxation, network: Some(network) })
 }
 
+/// The paper's three permeabilities (Eq. 12), each with its key.
+fn paper_permeabilities(w: &WaterSection) -> [(&'static str, Option<f64>); 3] {
+    [
+        ("water.permeability_open", w.permeability_open),
+        ("water.permeability_contact", w.permeability_contact),
+        ("water.permeability_frame", w.permeability_frame),
+    ]
+}
+
 /// The links' conductance law: the paper's three permeabilities, or `[water.conductance]`
 /// (and then not the permeabilities).
 fn conductance(c: &Check<'_>, w: &WaterSection, need: impl Fn(&str, Option<f64>, &str) -> Result<f64>) -> Result<Conductance> {
@@ -279,11 +284,7 @@ fn conductance(c: &Check<'_>, w: &WaterSection, need: impl Fn(&str, Option<f64>,
             frame: c.non_negative("water.permeability_frame", need("water.permeability_frame", w.permeability_frame, "1/s")?, "1/s")?,
         });
     };
-    for (key, v) in [
-        ("water.permeability_open", w.permeability_open),
-        ("water.permeability_contact", w.permeability_contact),
-        ("water.permeability_frame", w.permeability_frame),
-    ] {
+    for (key, v) in paper_permeabilities(w) {
         if v.is_some() {
             return Err(
                 c.err(key, "is the paper's law (Eq. 12) and is not allowed beside [water.conductance]: remove it, or remove [water.conductance]".into())

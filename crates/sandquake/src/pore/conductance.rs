@@ -10,7 +10,7 @@
 use super::darcy::{coupling_area, darcy_transfer};
 use super::faces::Faces;
 use super::network::OUTSIDE;
-use crate::case::{shape_factor, GapConductance};
+use crate::case::{half_inverse_reduced_radius, shape_factor, GapConductance};
 
 /// A conductance law in the face loop.
 pub(super) trait LinkLaw: Sync {
@@ -98,7 +98,13 @@ impl GapLinks {
     #[inline(always)]
     fn conductance(&self, f: &Faces, k: usize) -> f64 {
         let [ri, rj] = f.radius[k];
-        self.coefficient * shape_factor(f.gap[k], self.residual_aperture, 0.5 * (ri + rj) / (ri * rj))
+        self.coefficient * shape_factor(f.gap[k], self.residual_aperture, half_inverse_reduced_radius(ri, rj))
+    }
+
+    /// Whether face `k` carries flow: every grain face, the frame's only with `frame_flow`.
+    #[inline(always)]
+    fn carries(&self, f: &Faces, k: usize) -> bool {
+        self.frame_flow || !f.frame[k]
     }
 }
 
@@ -110,12 +116,12 @@ impl LinkLaw for GapLinks {
 
     #[inline(always)]
     fn outer_transfer(&self, f: &Faces, k: usize, _w: &[f64], _a: &[f64], _sides: [u32; 2], du: f64) -> Option<f64> {
-        (self.frame_flow || !f.frame[k]).then(|| self.dt * self.conductance(f, k) * du)
+        self.carries(f, k).then(|| self.dt * self.conductance(f, k) * du)
     }
 
     #[inline(always)]
     fn link(&self, f: &Faces, k: usize, _w: &[f64], _area: &[f64], _a: u32, _b: u32) -> Option<f64> {
         // (a touching pair without a residual aperture carries nothing: no link)
-        (self.frame_flow || !f.frame[k]).then(|| self.bulk_modulus * self.conductance(f, k)).filter(|&ka| ka != 0.0)
+        self.carries(f, k).then(|| self.bulk_modulus * self.conductance(f, k)).filter(|&ka| ka != 0.0)
     }
 }

@@ -239,7 +239,7 @@ impl PoreStage {
     /// K = gamma_w t D, with `unit_weight` gamma_w = rho_w g (N/m^3) and t the law's thickness.
     /// D is linear in the links, so one solve fixes the factor. Returns it.
     pub fn impose_hydraulic_conductivity(&mut self, p: &Particles, floor: &[bool], region: &Region, unit_weight: f64) -> Result<f64> {
-        let crate::case::Conductance::Darcy { gap, hydraulic_conductivity } = self.settings.conductance else {
+        let crate::case::Conductance::Darcy { hydraulic_conductivity, .. } = self.settings.conductance else {
             return Err(Error::InvalidArgument("impose_hydraulic_conductivity: the network's conductance law is not the Darcy option".into()));
         };
         if !(unit_weight.is_finite() && unit_weight > 0.0) {
@@ -248,7 +248,8 @@ impl PoreStage {
             )));
         }
         self.conductance_scale = 1.0;
-        let measured = self.steady_seepage(p, floor, region, 1.0)?.darcy_coefficient * unit_weight * gap.thickness;
+        let seepage = self.steady_seepage(p, floor, region, 1.0)?;
+        let measured = self.hydraulic_conductivity(&seepage, unit_weight).unwrap_or(f64::NAN);
         if !(measured.is_finite() && measured > 0.0) {
             return Err(Error::InvalidArgument(format!("impose_hydraulic_conductivity: the unscaled network's conductivity is {measured} m/s")));
         }

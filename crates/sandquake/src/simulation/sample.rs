@@ -25,8 +25,7 @@ impl Simulation {
     /// Darcy coefficient, gamma_w = rho_w g the water's unit weight and t the conductance law's
     /// thickness; none with the paper's law (which has no thickness) or without pore pressure.
     pub fn hydraulic_conductivity(&self, seepage: &crate::pore::seepage::Seepage) -> Option<f64> {
-        let unit_weight = self.spec.water.as_ref()?.density * self.spec.material.gravity;
-        self.pores()?.hydraulic_conductivity(seepage, unit_weight)
+        self.pores()?.hydraulic_conductivity(seepage, self.spec.water_unit_weight()?)
     }
 
     /// One time-series sample of the current state.

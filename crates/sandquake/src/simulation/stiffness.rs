@@ -123,9 +123,10 @@ impl Simulation {
                 break;
             }
         }
+        let laminar = self.spec.frame.walls == WallModelName::Laminar;
+        let region = crate::diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
         let mut dropped = 0;
         for _round in 0..20 {
-            let laminar = self.spec.frame.walls == WallModelName::Laminar;
             let mut dof_of = vec![End::Fixed; p.len()];
             let mut grains = 0;
             let mut grain_of = Vec::new();
@@ -253,7 +254,7 @@ impl Simulation {
                     y[k] += weak[k] * u[k];
                 }
             };
-            let masses: Vec<(usize, f64)> = p.free().filter(|&i| kept[i]).map(|i| p.mass[i]).enumerate().collect();
+            let masses: Vec<(usize, f64)> = grain_of.iter().map(|&i| p.mass[i]).enumerate().collect();
             let solve = |axis: usize| -> Result<Solved> {
                 let mut b = vec![0.0; n_dof];
                 for &(g, m) in &masses {
@@ -297,16 +298,14 @@ impl Simulation {
                     continue;
                 }
             };
-            let region = crate::diagnostics::region(p, &self.info.geometry, self.world.ground.displacement);
             let depth = region.z1 - region.z0;
             let mass: f64 = masses.iter().map(|&(_, m)| m).sum();
             let mass_per_area = mass / region.area();
             let mean = |u: &[f64], axis: usize| masses.iter().map(|&(g, m)| m * u[3 * g + axis]).sum::<f64>() / mass;
             // u.M.u of the horizontal deflection: both translations and the rotation
-            let inertia: Vec<f64> = p.free().filter(|&i| kept[i]).map(|i| p.inertia[i]).collect();
             let kinetic = masses
                 .iter()
-                .map(|&(g, m)| m * (ux[3 * g] * ux[3 * g] + ux[3 * g + 1] * ux[3 * g + 1]) + inertia[g] * ux[3 * g + 2] * ux[3 * g + 2])
+                .map(|&(g, m)| m * (ux[3 * g] * ux[3 * g] + ux[3 * g + 1] * ux[3 * g + 1]) + p.inertia[grain_of[g]] * ux[3 * g + 2] * ux[3 * g + 2])
                 .sum::<f64>()
                 / mass;
             let omega2 = mean(&ux, 0) / kinetic;
