@@ -37,9 +37,9 @@ PHYSICS_ATTRS = [
 
 def cases():
     for f in sorted((ROOT / "cases").rglob("*.toml")):
-        # packing files, and the large grounds (first line "# check: parse-only"), whose
-        # packings take minutes to settle
-        if f.name.startswith("packing") or f.read_text().startswith("# check: parse-only"):
+        # packing files, prototypes (sandquake scale's inputs, not cases), and the large grounds
+        # (first line "# check: parse-only"), whose packings take minutes to settle
+        if f.name.startswith("packing") or f.parent.name == "prototypes" or f.read_text().startswith("# check: parse-only"):
             continue
         # element tests (cases/element/) have no ground-case counterpart in older builds; their
         # own tests compare them (tests/element_cases.rs)

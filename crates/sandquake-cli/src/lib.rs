@@ -304,26 +304,109 @@ fn conductance_line(p: &sandquake::pore::PoreStage) -> String {
 /// measures the contacts' softening against.
 const REAL_SAND_NORMAL_STIFFNESS: f64 = 1.4e9;
 
-/// `check`'s similitude block: the model's dimensionless groups (docs/real-sand.md), from the
-/// ground's measured small-strain stiffness ([`Simulation::ground_stiffness`]), its seepage, and
-/// the motion.
-fn similitude(sim: &Simulation, case: &Case, seepage: Option<&Result<sandquake::pore::seepage::Seepage, String>>) -> Vec<String> {
-    use sandquake::similitude::{Groups, Layer};
-    let mut out = vec!["similitude   the model's dimensionless groups (docs/real-sand.md)".to_string()];
-    let stiffness = match sim.ground_stiffness() {
-        Ok(s) => s,
-        Err(e) => {
-            out.push(format!("  not computed: {e}"));
-            return out;
-        }
-    };
+/// The model's groups as `check` measures them (docs/real-sand.md, "The model's groups"), and
+/// a prototype's when the case has a `[prototype]` table: what `check` prints and what
+/// `sandquake.scale` reads.
+#[derive(Debug, Clone)]
+pub struct ModelGroups {
+    /// The ground's small-strain stiffness, as measured.
+    pub stiffness: sandquake::simulation::stiffness::GroundStiffness,
+    /// What the model's groups are made from (2D units), and the groups.
+    pub layer: sandquake::similitude::Layer,
+    pub groups: sandquake::similitude::Groups,
+    /// The seepage's result, or why there is none (no pore pressure: `None`).
+    pub seepage: Option<Result<sandquake::pore::seepage::Seepage, String>>,
+    /// The prototype's layer and groups (3D units).
+    pub prototype: Option<(sandquake::similitude::Layer, sandquake::similitude::Groups)>,
+    /// The network's hydraulic conductivity, m/s (rho_w g t D; none with the paper's law, which
+    /// has no thickness).
+    pub hydraulic_conductivity: Option<f64>,
+    /// The contacts' stiffest normal branch, N/m.
+    pub normal_stiffness: f64,
+    /// The time step (s), its binding limit (s) and the case's steps.
+    pub dt: f64,
+    pub dt_limit: f64,
+    pub steps: u64,
+}
+
+/// The groups of the case at `path` (with `overrides`), prepared as `check` prepares it.
+pub fn groups(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake::Result<ModelGroups> {
+    let case = Case::from_path_with(path, overrides)?;
+    let sandquake_run::Prepared { case, simulation: sim, .. } = sandquake_run::prepare(case, 1, &mut console::Console::settling_only())?;
+    let seepage = sim.pores().map(|p| check_seepage(&sim, p));
+    model_groups(&sim, &case, seepage).map_err(|e| Error::InvalidArgument(format!("{}: the groups are not computed: {e}", path.display())))
+}
+
+/// The model's groups ([`ModelGroups`]) from the ground's measured small-strain stiffness
+/// ([`Simulation::ground_stiffness`]), its seepage, and the motion; an error when the ground
+/// cannot carry the probe's load.
+pub fn model_groups(sim: &Simulation, case: &Case, seepage: Option<Result<sandquake::pore::seepage::Seepage, String>>) -> Result<ModelGroups, String> {
+    use sandquake::similitude::Layer;
+    let stiffness = sim.ground_stiffness().map_err(|e| e.to_string())?;
     let p = &sim.world().particles;
     let free: Vec<usize> = p.free().collect();
     let d_mean = 2.0 * free.iter().map(|&i| p.radius[i]).sum::<f64>() / free.len() as f64;
     let grain_mass_per_area =
         free.iter().map(|&i| p.mass[i]).sum::<f64>() / free.iter().map(|&i| std::f64::consts::PI * p.radius[i] * p.radius[i]).sum::<f64>();
-    let gravity = case.checked.material.gravity;
-    let h = stiffness.depth;
+    let motion = sandquake::ground_motion::GroundMotion::from_case(&case.file.motion, &case.base_dir, &case.path).ok();
+    // a sine's own frequency; a record's mean frequency by its zero crossings
+    let frequency = match &case.file.motion {
+        sandquake::case::MotionSection::Sine(s) => Some(s.frequency),
+        _ => motion.as_ref().and_then(|m| m.zero_crossing_frequency()),
+    };
+    // the water: its storage per unit area, and the seepage's D where it can drain
+    let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
+    let storage = sim.pores().map(|pores| pores.storage(&region));
+    let water_density = case.checked.water.as_ref().map_or(0.0, |w| w.density);
+    let layer = Layer {
+        depth: stiffness.depth,
+        fundamental_frequency: stiffness.shear_frequency,
+        shear_modulus: stiffness.shear_modulus,
+        constrained_modulus: stiffness.constrained_modulus,
+        density: stiffness.mass_per_area,
+        buoyant_density: stiffness.mass_per_area * (1.0 - water_density / case.checked.material.density),
+        grain_density: grain_mass_per_area,
+        grain_diameter: d_mean,
+        storage,
+        darcy_coefficient: seepage.as_ref().and_then(|s| s.as_ref().ok()).map(|s| s.darcy_coefficient),
+        frequency,
+        peak_acceleration: motion.as_ref().map_or(0.0, |m| m.input_peak),
+        gravity: case.checked.material.gravity,
+        softening: sim.info().law.normal_stiffness / REAL_SAND_NORMAL_STIFFNESS,
+    };
+    let prototype = case.file.prototype.as_ref().map(|proto| {
+        let l = Layer::of_prototype(proto);
+        (l, l.groups())
+    });
+    let info = sim.info();
+    let hydraulic_conductivity = seepage.as_ref().and_then(|s| s.as_ref().ok()).and_then(|s| sim.hydraulic_conductivity(s));
+    Ok(ModelGroups {
+        hydraulic_conductivity,
+        groups: layer.groups(),
+        layer,
+        stiffness,
+        seepage,
+        prototype,
+        normal_stiffness: info.law.normal_stiffness,
+        dt: info.dt,
+        dt_limit: info.binding.dt_max,
+        steps: (case.file.simulation.duration / info.dt).round() as u64,
+    })
+}
+
+/// `check`'s similitude block: [`model_groups`] as text.
+fn similitude(sim: &Simulation, case: &Case, seepage: Option<&Result<sandquake::pore::seepage::Seepage, String>>) -> Vec<String> {
+    use sandquake::similitude::Groups;
+    let mut out = vec!["similitude   the model's dimensionless groups (docs/real-sand.md)".to_string()];
+    let m = match model_groups(sim, case, seepage.cloned()) {
+        Ok(m) => m,
+        Err(e) => {
+            out.push(format!("  not computed: {e}"));
+            return out;
+        }
+    };
+    let (stiffness, model, g) = (&m.stiffness, &m.layer, &m.groups);
+    let (h, d_mean, gravity, peak) = (stiffness.depth, model.grain_diameter, model.gravity, model.peak_acceleration);
     out.push(format!(
         "  ground stiffness  G {:.3e} N/m, M {:.3e} N/m (2D moduli of the drained skeleton, static response of the contact springs to a unit body load; {} grains carry it, {} left out (with fewer than two contacts, or {} in a mechanism), {} of {} contacts sliding; CG {} + {} iterations)",
         stiffness.shear_modulus, stiffness.constrained_modulus, stiffness.grains, stiffness.left_out, stiffness.mechanism_grains, stiffness.sliding, stiffness.springs, stiffness.iterations[0], stiffness.iterations[1]
@@ -335,42 +418,14 @@ fn similitude(sim: &Simulation, case: &Case, seepage: Option<&Result<sandquake::
         (stiffness.shear_modulus / stiffness.mass_per_area).sqrt(),
         h
     ));
-    let motion = sandquake::ground_motion::GroundMotion::from_case(&case.file.motion, &case.base_dir, &case.path).ok();
-    // a sine's own frequency; a record's mean frequency by its zero crossings
-    let frequency = match &case.file.motion {
-        sandquake::case::MotionSection::Sine(s) => Some(s.frequency),
-        _ => motion.as_ref().and_then(|m| m.zero_crossing_frequency()),
-    };
-    let peak = motion.as_ref().map_or(0.0, |m| m.input_peak);
-    // the water: its storage per unit area, and the seepage's D where it can drain
-    let region = sandquake::diagnostics::region(p, &sim.info().geometry, sim.world().ground.displacement);
-    let storage = sim.pores().map(|pores| pores.storage(&region));
-    let water_density = case.checked.water.as_ref().map_or(0.0, |w| w.density);
-    let model = Layer {
-        depth: h,
-        fundamental_frequency: stiffness.shear_frequency,
-        shear_modulus: stiffness.shear_modulus,
-        constrained_modulus: stiffness.constrained_modulus,
-        density: stiffness.mass_per_area,
-        buoyant_density: stiffness.mass_per_area * (1.0 - water_density / case.checked.material.density),
-        grain_density: grain_mass_per_area,
-        grain_diameter: d_mean,
-        storage,
-        darcy_coefficient: seepage.and_then(|s| s.as_ref().ok()).map(|s| s.darcy_coefficient),
-        frequency,
-        peak_acceleration: peak,
-        gravity,
-        softening: sim.info().law.normal_stiffness / REAL_SAND_NORMAL_STIFFNESS,
-    };
-    let g = model.groups();
-    match (g.frequency_ratio, frequency) {
+    match (g.frequency_ratio, model.frequency) {
         (Some(r), Some(f)) => {
             out.push(format!("  f0 / f            {r:.4e}  (the motion's frequency f = {f:.4e} Hz: a sine's own, a record's mean by its zero crossings)"))
         }
         _ => out.push("  f0 / f            - (no shaking)".to_string()),
     }
     out.push(format!("  a_max / g         {:.4e}  (peak input {peak:.4e} m/s^2)", g.acceleration_ratio));
-    if let (Some(b), Some(s)) = (g.skempton_b, storage) {
+    if let (Some(b), Some(s)) = (g.skempton_b, model.storage) {
         out.push(format!(
             "  B                 {b:.4e}  Skempton's (one-dimensional): 1 / (1 + S M), water storage S {s:.3e} m/N against the skeleton's 1/M {:.3e} m/N",
             1.0 / stiffness.constrained_modulus
@@ -394,11 +449,10 @@ fn similitude(sim: &Simulation, case: &Case, seepage: Option<&Result<sandquake::
     out.push(format!(
         "  k_n / k_real      {:.4e}  contact softening: the law's stiffest branch {:.3e} N/m against Section 3's real sand {REAL_SAND_NORMAL_STIFFNESS:e} N/m; contact times longer by {:.3e}",
         g.softening,
-        sim.info().law.normal_stiffness,
+        m.normal_stiffness,
         g.softening.powf(-0.5)
     ));
-    if let Some(proto) = &case.file.prototype {
-        let pg = Layer::of_prototype(proto).groups();
+    if let (Some(proto), Some((_, pg))) = (&case.file.prototype, &m.prototype) {
         out.push(format!(
             "  prototype         {}: depth {} m, V_s {} m/s, M {:e} Pa, n {}, d {:e} m, K {:e} m/s, {} Hz at {} m/s^2",
             proto.name.as_deref().unwrap_or("[prototype]"),
@@ -418,7 +472,7 @@ fn similitude(sim: &Simulation, case: &Case, seepage: Option<&Result<sandquake::
                 format!("    {name:<12} {:>12} {:>12} {:>18}", m.map_or("-".into(), |v| format!("{v:.4e}")), q.map_or("-".into(), |v| format!("{v:.4e}")), "-")
             }
         };
-        let Groups { frequency_ratio, acceleration_ratio, skempton_b, drainage_ratio, inertial_number, softening, .. } = g;
+        let Groups { frequency_ratio, acceleration_ratio, skempton_b, drainage_ratio, inertial_number, softening, .. } = *g;
         out.push(row("f0 / f", frequency_ratio, pg.frequency_ratio));
         out.push(row("a_max / g", Some(acceleration_ratio), Some(pg.acceleration_ratio)));
         out.push(row("B", skempton_b, pg.skempton_b));

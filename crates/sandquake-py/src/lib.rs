@@ -632,6 +632,55 @@ fn resume_run(py: Python<'_>, output: PathBuf, until: Option<f64>, threads: usiz
     interruptible(py, move |stop, observer| sandquake_run::resume(&output, &opts, stop, observer))
 }
 
+/// The layer a set of groups is made from, as a dict (units of its model: 2D or 3D).
+fn layer_dict<'py>(py: Python<'py>, l: &sandquake::similitude::Layer, g: &sandquake::similitude::Groups) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("depth", l.depth)?;
+    d.set_item("fundamental_frequency", l.fundamental_frequency)?;
+    d.set_item("shear_modulus", l.shear_modulus)?;
+    d.set_item("constrained_modulus", l.constrained_modulus)?;
+    d.set_item("density", l.density)?;
+    d.set_item("buoyant_density", l.buoyant_density)?;
+    d.set_item("grain_density", l.grain_density)?;
+    d.set_item("grain_diameter", l.grain_diameter)?;
+    d.set_item("storage", l.storage)?;
+    d.set_item("darcy_coefficient", l.darcy_coefficient)?;
+    d.set_item("frequency", l.frequency)?;
+    d.set_item("peak_acceleration", l.peak_acceleration)?;
+    d.set_item("gravity", l.gravity)?;
+    d.set_item("frequency_ratio", g.frequency_ratio)?;
+    d.set_item("acceleration_ratio", g.acceleration_ratio)?;
+    d.set_item("skempton_b", g.skempton_b)?;
+    d.set_item("consolidation_coefficient", g.consolidation_coefficient)?;
+    d.set_item("drainage_time", g.drainage_time)?;
+    d.set_item("drainage_ratio", g.drainage_ratio)?;
+    d.set_item("inertial_number", g.inertial_number)?;
+    d.set_item("softening", g.softening)?;
+    Ok(d)
+}
+
+/// The dimensionless groups of the case at `path` as `sandquake check` measures them
+/// (docs/real-sand.md): dict of model (its layer in 2D units and its groups), prototype (the
+/// same from the case's `[prototype]` table, 3D units; None without one),
+/// hydraulic_conductivity (m/s; None with the paper's law), seepage_error (why the seepage was
+/// not solved, or None), normal_stiffness (N/m), dt, dt_limit (s) and steps.
+#[pyfunction]
+#[pyo3(signature = (path, overrides = Vec::new()))]
+fn similitude<'py>(py: Python<'py>, path: PathBuf, overrides: Vec<(String, String)>) -> PyResult<Bound<'py, PyDict>> {
+    let overrides = parse_overrides(&overrides)?;
+    let m = py.detach(|| sandquake_cli::groups(&path, &overrides)).map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("model", layer_dict(py, &m.layer, &m.groups)?)?;
+    d.set_item("prototype", m.prototype.as_ref().map(|(l, g)| layer_dict(py, l, g)).transpose()?)?;
+    d.set_item("hydraulic_conductivity", m.hydraulic_conductivity)?;
+    d.set_item("seepage_error", m.seepage.as_ref().and_then(|s| s.as_ref().err().cloned()))?;
+    d.set_item("normal_stiffness", m.normal_stiffness)?;
+    d.set_item("dt", m.dt)?;
+    d.set_item("dt_limit", m.dt_limit)?;
+    d.set_item("steps", m.steps)?;
+    Ok(d)
+}
+
 /// The `sandquake` command (`args` as on the command line, the program's name first); returns
 /// its exit code. The package's console script and `python -m sandquake` call it.
 #[pyfunction]
@@ -646,6 +695,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_case, m)?)?;
     m.add_function(wrap_pyfunction!(resume_run, m)?)?;
     m.add_function(wrap_pyfunction!(cli, m)?)?;
+    m.add_function(wrap_pyfunction!(similitude, m)?)?;
     let py = m.py();
     m.add("SandquakeError", py.get_type::<SandquakeError>())?;
     m.add("CaseError", py.get_type::<CaseError>())?;

@@ -75,6 +75,44 @@ class GroundStiffness(TypedDict):
     sliding: int
     iterations: List[int]
 
+class SimilitudeLayer(TypedDict):
+    """What a set of dimensionless groups is made from, and the groups (docs/real-sand.md): the
+    model's in its 2D units (stress N/m, density kg/m^2), a prototype's in 3D units."""
+
+    depth: float
+    fundamental_frequency: float
+    shear_modulus: float
+    constrained_modulus: float
+    density: float
+    buoyant_density: float
+    grain_density: float
+    grain_diameter: float
+    storage: Optional[float]
+    darcy_coefficient: Optional[float]
+    frequency: Optional[float]
+    peak_acceleration: float
+    gravity: float
+    frequency_ratio: Optional[float]
+    acceleration_ratio: float
+    skempton_b: Optional[float]
+    consolidation_coefficient: Optional[float]
+    drainage_time: Optional[float]
+    drainage_ratio: Optional[float]
+    inertial_number: Optional[float]
+    softening: float
+
+class Similitude(TypedDict):
+    """A case's groups as `sandquake check` measures them."""
+
+    model: SimilitudeLayer
+    prototype: Optional[SimilitudeLayer]
+    hydraulic_conductivity: Optional[float]
+    seepage_error: Optional[str]
+    normal_stiffness: float
+    dt: float
+    dt_limit: float
+    steps: int
+
 class _SampleDry(TypedDict):
     time: float
     input_acceleration: float
@@ -121,6 +159,8 @@ def run_case(
     overrides: _Overrides = ...,
 ) -> None: ...
 def resume_run(output: _Path, until: Optional[float] = None, threads: int = 1, checkpoint_interval: Optional[float] = None) -> None: ...
+def similitude(path: _Path, overrides: Sequence[Tuple[str, str]] = ...) -> Similitude:
+    """The case's dimensionless groups as `sandquake check` measures them, and its prototype's."""
 def cli(args: List[str]) -> int:
     """The `sandquake` command, for the console script and `python -m sandquake` only: a `run`
     or `resume` through it installs the command's own Ctrl-C handler in the process."""

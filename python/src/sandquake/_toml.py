@@ -1,6 +1,7 @@
 """TOML in and out of the package: `tomllib` (or `tomli` before Python 3.11) to read, `tomli_w`
 to write. The package writes no TOML by hand: settings given beside a case go to the core as
-overrides (a dotted key and its value as TOML text), which applies them to the case's text."""
+overrides (a dotted key and its value as TOML text), which applies them to the case's text.
+`sandquake.scale` edits a whole case, comments kept, with tomlkit."""
 
 from __future__ import annotations
 

@@ -15,7 +15,9 @@
 //! - the grains with fewer than two springs (rattlers and what hangs on one contact), pruned
 //!   until none is left, carry no load and count no mass; so do the grains of a mechanism (a
 //!   grain rolling on sliding contacts) that a solve finds held only by the weak springs that
-//!   keep the matrix definite: they are left out and the solve repeated;
+//!   keep the matrix definite: they are left out and the solve repeated; and so do the grains of
+//!   a local soft mode (one grain's m |u|^2 above 25 times the mean: a grain between two almost
+//!   opposite contacts on sliding ones), which would otherwise set Rayleigh's quotient alone;
 //! - the water is drained (its stiffness left out): the skeleton's moduli, and a shear mode,
 //!   which changes no volume to first order.
 //!
@@ -69,6 +71,12 @@ struct Spring {
     kn: f64,
     kt: f64,
 }
+
+/// A grain whose share of the deflection's kinetic measure (m |u|^2 + I theta^2) is above this
+/// many times the mean share is in a local soft mode ([`Simulation::ground_stiffness`]): a
+/// uniform layer's top grains hold 2.25 times the mean, a ground whose stiffness grows with
+/// depth a few times more.
+const LOCAL_MODE_SHARE: f64 = 25.0;
 
 /// A static solve: the displacements and CG iterations, or the grains of a mechanism found.
 type Solved = std::result::Result<(Vec<f64>, usize), Vec<usize>>;
@@ -298,6 +306,24 @@ impl Simulation {
                     continue;
                 }
             };
+            // a local soft mode: a grain held by a nearly degenerate set of springs (two almost
+            // opposite contacts, sliding) deflects far more than the skeleton around it and would
+            // set Rayleigh's quotient alone; such grains rattle, not carry the ground's shear, and
+            // are left out as a mechanism is
+            let energy =
+                |u: &[f64], g: usize| masses[g].1 * (u[3 * g] * u[3 * g] + u[3 * g + 1] * u[3 * g + 1]) + p.inertia[grain_of[g]] * u[3 * g + 2] * u[3 * g + 2];
+            let mut local: Vec<usize> = Vec::new();
+            for u in [&ux, &uz] {
+                let total: f64 = (0..grains).map(|g| energy(u, g)).sum();
+                local.extend((0..grains).filter(|&g| energy(u, g) > LOCAL_MODE_SHARE / grains as f64 * total).map(|g| grain_of[g]));
+            }
+            if !local.is_empty() {
+                local.sort_unstable();
+                local.dedup();
+                dropped += local.len();
+                local.into_iter().for_each(|i| kept[i] = false);
+                continue;
+            }
             let depth = region.z1 - region.z0;
             let mass: f64 = masses.iter().map(|&(_, m)| m).sum();
             let mass_per_area = mass / region.area();
