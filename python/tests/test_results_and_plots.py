@@ -59,6 +59,7 @@ def test_layer_figures_render_from_a_saturated_run(paper, tmp_path):
         ("profiles.png", plot.r_u_profiles(r, [0.0, 0.01, 0.02])),
         ("settlement.png", plot.settlement([("case 1", r)])),
         ("field.png", plot.pore_pressure_field(snap)),
+        ("reconsolidation.png", plot.reconsolidation(r, 0.01, cv=1e-3, mv=1e-2, storage=1e-4, fitted_cv=3e-3)),
     ]:
         path = tmp_path / name
         fig.savefig(path, dpi=60)

@@ -104,6 +104,9 @@ def test_bad_prototypes_are_refused_with_file_line_and_key(paper, tmp_path):
         sc.scale(bad, paper / "case1.toml", "iai", tmp_path / "m.toml")
     with pytest.raises(sc.ScaleError, match="law 'gravity': one of centrifuge, iai, softened"):
         sc.scale(PROTOTYPE, paper / "case1.toml", "gravity", tmp_path / "m.toml")
+    # a record is not a prototype's sine
+    with pytest.raises(sc.ScaleError, match="motion.type is 'record'"):
+        sc.scale(PROTOTYPE, paper.parent / "ground" / "small_loose_elcentro.toml", "iai", tmp_path / "m.toml")
     # a dry base has no network to drain
     with pytest.raises(sc.ScaleError, match="pore_pressure = true"):
         sc.scale(PROTOTYPE, paper / "case2.toml", "iai", tmp_path / "m.toml")

@@ -176,3 +176,19 @@ def open_result(path: Union[str, "os.PathLike[str]"], snapshots: bool = True) ->
         f.close()
         raise
     return Result(path=path, attrs=attrs, series=series, snapshots=snaps, layers=layers, blocks=blocks, file=f)
+
+
+def region_width(result: "Result") -> float:
+    """The width (m) between the frame's inner faces in the run's first snapshot: the wall
+    particles' (role 1) inner edges, left and right. What a volume of water through the surface
+    is divided by to give a settlement."""
+    if not result.snapshots:
+        raise ValueError(f"{result.path}: no snapshot (the frame's walls are read from the first one)")
+    s = result.snapshots[0]
+    x, r, role = np.asarray(s.position)[:, 0], np.asarray(s.radius), np.asarray(s.role)
+    walls = role == 1
+    if not walls.any():
+        raise ValueError(f"{result.path}: no wall particles in the first snapshot")
+    middle = 0.5 * (x[walls].min() + x[walls].max())
+    left, right = walls & (x < middle), walls & (x >= middle)
+    return float((x[right] - r[right]).min() - (x[left] + r[left]).max())

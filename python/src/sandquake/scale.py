@@ -26,21 +26,22 @@ table, measured on the written case.
 Laws (N = H_p / H_m):
 
 - ``centrifuge`` (Garnier et al. 2007): gravity N g, so the model's effective stress in 3D units
-  is the prototype's when its grains are as dense; every contact stiffness times N and every
-  dashpot times sqrt(N), which keeps the base packing's overlaps and damping ratios (its springs
-  are linear: the settled packing is in equilibrium at N g as it was at 1 g); the prototype's
-  fluid bulk modulus over the 2D thickness; a pore fluid N times as viscous as water. The law
-  itself would give f = N f_p and K = K_p.
-- ``iai`` (Iai 1989, 1 g, density ratio 1, strain ratio N^0.5): gravity g, the base contacts,
-  the prototype's fluid bulk modulus; the law would give f = N^0.75 f_p and K = K_p / N^0.75.
+  is the prototype's when its grains are as dense; every contact stiffness times one factor
+  beta and every dashpot times sqrt(beta) (the damping ratios kept), beta such that the
+  model's G over the 2D thickness is the prototype's G; the prototype's fluid bulk modulus over
+  the 2D thickness; a pore fluid N times as viscous as water. The law itself would give
+  f = N f_p and K = K_p.
+- ``iai`` (Iai 1989, 1 g, density ratio 1, strain ratio N^0.5): gravity g, the contacts scaled
+  as in the centrifuge so that G / t is G_p / N^0.5, the prototype's fluid bulk modulus; the
+  law would give f = N^0.75 f_p and K = K_p / N^0.75.
 - ``softened`` (the contacts' softening with time rescaled): gravity g, the base contacts, and
   the water's stiffness set so that Skempton's B is the prototype's: the water is softened with
   the skeleton. The model's time is the prototype's slowed by f_p / f.
 
-``water="base"`` keeps the base case's E_w instead of the law's (B is then not matched): with
-the paper's water a case runs at the explicit cost; with the law's (a real fluid) the implicit
-solver needs the speed issue's preconditioner on a ground of thousands of grains
-(docs/real-sand.md, "Real water and its cost").
+``water="base"`` keeps the base case's E_w instead of the law's (B is then not matched): the
+grains' step is then the base's; with the law's (a real fluid) the implicit solver needs the
+speed issue's preconditioner on a ground of thousands of grains (docs/real-sand.md, "Real
+water and its cost"). Every written case runs the implicit pore solver.
 """
 
 from __future__ import annotations
@@ -226,18 +227,28 @@ def scale(
     `LAWS`) to `output`, with the prototype as its `[prototype]` table, and returns how its
     groups compare (measured on the written case). `water`: "law" (the law's fluid stiffness) or
     "base" (the base case's E_w). An existing `output` is refused unless `overwrite`."""
-    import tomlkit
-
     if law not in LAWS:
         raise ScaleError(f"law {law!r}: one of {', '.join(LAWS)}")
     if water not in ("law", "base"):
         raise ScaleError(f"water {water!r}: 'law' (the law's fluid stiffness) or 'base' (the base case's E_w)")
-    p = read_prototype(prototype)
     base_case = Path(base_case)
     output = Path(output)
     if output.exists() and (not overwrite or output.resolve() == base_case.resolve()):
         why = "it is the base case" if output.resolve() == base_case.resolve() else "pass overwrite=True (--force) to replace it"
         raise ScaleError(f"{output}: exists; {why}")
+    # every pass is written beside the output and measured there; the output appears, whole,
+    # only at the end, and a failure leaves nothing behind
+    work = output.parent / f".{output.name}.partial.toml"
+    try:
+        return _scale(p_source=prototype, base_case=base_case, law=law, output=output, work=work, water=water)
+    finally:
+        work.unlink(missing_ok=True)
+
+
+def _scale(p_source, base_case: Path, law: str, output: Path, work: Path, water: str) -> ScaledModel:
+    import tomlkit
+
+    p = read_prototype(p_source)
     base_text = base_case.read_text()
     doc = tomlkit.parse(base_text)
     base = tomllib.loads(base_text)
@@ -245,10 +256,13 @@ def scale(
     if not w or not w.get("pore_pressure", False):
         raise ScaleError(f"{base_case}: the base case needs [water] with pore_pressure = true (the model's drainage is measured on its pore network)")
 
+    if base.get("motion", {}).get("type") != "sine":
+        raise ScaleError(
+            f"{base_case}: motion.type is {base.get('motion', {}).get('type', 'missing')!r}: the tool writes a sine at the prototype's frequency and peak "
+            "and keeps the base's cycles and rest, so the base case needs a sine motion"
+        )
     measured_base = _measure(base_case)
     mb = measured_base["model"]
-    if mb["frequency"] is None:
-        raise ScaleError(f"{base_case}: the base case has no shaking ([motion]); its period is what the model's times are counted in")
     h_m, d_m, f_base = mb["depth"], mb["grain_diameter"], mb["frequency"]
     n_geo = p["depth"] / h_m
     g_p = p["gravity"]
@@ -257,7 +271,11 @@ def scale(
 
     # the packing (and a record, were there one) stay the base case's files
     packing = (base_case.parent / base["packing"]["file"]).resolve()
-    _set(doc, "packing.file", os.path.relpath(packing, output.parent.resolve()), "the base case's packing (relative to this file)", settings)
+    try:
+        packing_file = os.path.relpath(packing, output.parent.resolve())
+    except ValueError:  # another drive
+        packing_file = str(packing)
+    _set(doc, "packing.file", packing_file, "the base case's packing (relative to this file)", settings)
 
     # what the law prescribes: gravity, the skeleton's shear modulus (3D units), the fluid
     thickness = d_m  # the 2D slab: one grain diameter, as the base's E_w mapping (docs/real-sand.md)
@@ -328,14 +346,14 @@ def scale(
     if target_g is not None:
         beta = target_g * thickness / mb["shear_modulus"]
         set_stiffness(beta)
-        _write(doc, output)
-        beta *= target_g * thickness / _measure(output)["model"]["shear_modulus"]
+        _write(doc, work)
+        beta *= target_g * thickness / _measure(work)["model"]["shear_modulus"]
         set_stiffness(beta)
 
     # the law's settings, a reference K and the base's motion: the model's f0, S, M and D, and
     # the prototype's groups (the core's formulas, as `check` prints them)
-    _write(doc, output)
-    measured = _measure(output)
+    _write(doc, work)
+    measured = _measure(work)
     first, pg = measured["model"], measured["prototype"]
     if law == "softened" and water == "law":
         # storage is inverse to E_w: S M = 1 / B - 1
@@ -347,7 +365,10 @@ def scale(
     # D in proportion to the imposed K)
     f0 = first["fundamental_frequency"]
     frequency = f0 / pg["frequency_ratio"]
-    t_drain_ref = h_m * h_m * (first["storage"] + 1.0 / first["constrained_modulus"]) / first["darcy_coefficient"]
+    if first["darcy_coefficient"] is None:
+        raise ScaleError(f"{base_case}: the model's seepage was not solved ({measured['seepage_error']}): its drainage time is not known")
+    h = first["depth"]  # the written case's, after its own start relaxation
+    t_drain_ref = h * h * (first["storage"] + 1.0 / first["constrained_modulus"]) / first["darcy_coefficient"]
     conductivity = _REFERENCE_K * t_drain_ref * frequency / pg["drainage_ratio"]
     doc["water"]["conductance"]["hydraulic_conductivity"] = _item(conductivity, f"m/s: the prototype's t_drain f ({note})")
     settings["water.conductance.hydraulic_conductivity"] = (conductivity, "the prototype's t_drain f")
@@ -362,7 +383,8 @@ def scale(
         f"# sandquake.scale on the ground of {base_case}; N = H_p / H_m = {n_geo:.4g}. The settings it changed\n"
         f"# say so in their comments; `sandquake check` prints the groups beside the prototype's. The base's own notes follow.\n"
     )
-    _write(doc, output, header)
+    _write(doc, work, header)
+    work.replace(output)
 
     m = _measure(output)
     model = ScaledModel(path=output, law=law, geometric_factor=n_geo, settings=settings, measured=m)
