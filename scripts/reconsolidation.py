@@ -4,7 +4,7 @@
 
     sandquake run cases/ground/small_loose_sine_reconsolidating.toml --threads 2 -o recon.h5
     .venv/bin/python scripts/reconsolidation.py cases/ground/small_loose_sine_reconsolidating.toml recon.h5 \
-        [--figures docs/figures] [--csv docs/real-sand/reconsolidation.csv]
+        [--figures docs/figures] [--csv docs/real-sand/reconsolidation.csv] [--set KEY=VALUE ...]
 
 What it measures:
 - the start of the rest: the time after the shaking ends at which the layers' mean excess
@@ -56,7 +56,11 @@ def main() -> None:
     ap.add_argument("output")
     ap.add_argument("--figures", default=None, help="a directory for the figures (sandquake.plot)")
     ap.add_argument("--csv", default=None, help="a CSV of the layers' measured and Terzaghi pressures")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="the run's --set settings (for the seepage at t = 0)")
     a = ap.parse_args()
+    from sandquake._toml import read_value
+
+    overrides = {k: read_value(v) for k, _, v in (item.partition("=") for item in a.set)}
     case = tomllib.loads(pathlib.Path(a.case).read_text())
     r = results.open_result(a.output)
     t = r.time
@@ -78,7 +82,7 @@ def main() -> None:
     u0 = at(u, start)
     u_end = at(u, t[-1] - 0.0025)
     # the network's D and S: at the end (the rest's state) and at t = 0
-    first = sandquake.Simulation.from_case(a.case).seepage()
+    first = sandquake.Simulation.from_case(a.case, overrides=overrides).seepage()
     try:
         end_state = sandquake.Simulation.load(a.output).seepage()
     except sandquake.CheckpointError:

@@ -448,6 +448,6 @@ def reconsolidation(result: Result, start: float, cv: float, mv: float, storage:
     b.set_xlabel("t (s)")
     b.set_ylabel("settlement since the start of the rest (mm)")
     b.legend(fontsize=8)
-    fig.suptitle(title if title is not None else f"reconsolidation from t = {start} s, c_v = {cv:.3g} m^2/s ({lay['depth'].size} layers)")
+    fig.suptitle(title if title is not None else f"reconsolidation from t = {start:.4g} s, c_v = {cv:.3g} m^2/s ({lay['depth'].size} layers)")
     fig.tight_layout()
     return fig
