@@ -65,16 +65,14 @@ def main() -> None:
     r = results.open_result(a.output)
     t = r.time
     u = np.asarray(r.series["layer_excess_pore_pressure"])[:, ::-1]  # top first
-    lay = r.layers
-    edges = np.concatenate([[0.0], lay["surface_height"] - np.asarray(lay["z_bottom"])[::-1]])
+    edges = results.layer_edges(r)
     thickness = np.diff(edges)
     depth = edges[-1]
     motion = case["motion"]
     end_of_shaking = motion.get("start", 0.0) + motion["duration"]
 
-    def at(series, when, window=0.005):
-        sel = (t >= when - window / 2) & (t <= when + window / 2)
-        return np.asarray(series)[sel].mean(axis=0)
+    def at(series, when):
+        return results.window_mean(r, series, when)
 
     after = (t >= end_of_shaking) & (t <= end_of_shaking + 0.2)
     mean_u = (u * thickness[None, :]).sum(axis=1) / depth
@@ -85,21 +83,21 @@ def main() -> None:
     first = sandquake.Simulation.from_case(a.case, overrides=overrides).seepage()
     try:
         end_state = sandquake.Simulation.load(a.output).seepage()
-    except sandquake.CheckpointError:
-        print("no checkpoint in the output (run it with --checkpoint-interval): D and S of the state at t = 0")
+    except sandquake.CheckpointError as e:
+        print(f"the run's end state cannot be loaded ({e}): D and S of the state at t = 0")
         end_state = first
     d, s = end_state["darcy_coefficient"], end_state["storage"]
 
-    # the settlement: the water that left through the surface over the width between the
-    # frame's inner faces, less the water's own expansion as its pressure fell (S times it);
-    # the free surface's height and the layers' porosity beside it (both move with the surface
+    # the settlement by the water out (results.settlement_by_water), its final 5 ms mean; the
+    # free surface's height and the layers' porosity beside it (both move with the surface
     # grains' arrangement, and the layers stay at their heights of t = 0 while the surface sinks
     # through the top one)
-    outflow = np.asarray(r.series["water_outflow"])
     width = results.region_width(r)
     gained = float(((u0 - u_end) * thickness).sum())
-    settled = float((at(outflow, t[-1] - 0.0025) - at(outflow, start)) / width) - s * gained
-    total = float((at(outflow, t[-1] - 0.0025) - outflow[0]) / width) - s * float(((at(u, 0.0025) - u_end) * thickness).sum())
+    rest = t >= start
+    by_water = results.settlement_by_water(r, start, s)
+    settled = float(by_water[t[rest] >= t[-1] - 0.005].mean())
+    total = float(results.settlement_by_water(r, 0.0, s)[t >= t[-1] - 0.005].mean())
     surface = np.asarray(r.series["surface_height"])
     s_start, s_end = at(surface, start), at(surface, t[-1] - 0.0025)
     n_l = np.asarray(r.series["layer_porosity"])[:, ::-1]
@@ -107,7 +105,6 @@ def main() -> None:
     mv = settled / gained
 
     cv = d / (s + mv)
-    rest = t >= start
     tr = t[rest] - start
     predicted = terzaghi_layers(u0, edges, cv, tr)
     scale = u0.max()
@@ -138,7 +135,7 @@ def main() -> None:
     print(f"c_v = D / (S + m_v)      {cv:.4e} m^2/s: Terzaghi's T = 1 at {depth**2 / cv:.4f} s (H {depth:.4e} m)")
     print(f"Terzaghi against measured: RMS {rms:.3f} of the largest u0; mean pressure halved at {half_time(predicted):.4f} s (Terzaghi) and {half_time(u[rest]):.4f} s (measured) after the start")
     print(f"best single c_v          {best:.4e} m^2/s ({best / cv:.2f} of D / (S + m_v)): RMS {misfit(best):.3f}")
-    print(f"Terzaghi's settlement    {settlement(u0, edges, cv, mv, [tr[-1]])[0] * 1e6:.2f} um at the end; at the measured half time {settlement(u0, edges, cv, mv, [half_time(u[rest])])[0] * 1e6:.2f} um against {1e6 * ((at(outflow, start + half_time(u[rest])) - at(outflow, start)) / width - s * float(((u0 - at(u, start + half_time(u[rest]))) * thickness).sum())):.2f} um measured")
+    print(f"Terzaghi's settlement    {settlement(u0, edges, cv, mv, [tr[-1]])[0] * 1e6:.2f} um at the end; at the measured half time {settlement(u0, edges, cv, mv, [half_time(u[rest])])[0] * 1e6:.2f} um against {1e6 * float(by_water[np.abs(tr - half_time(u[rest])) <= 0.0025].mean()):.2f} um measured")
     print(f"volumetric strain        {settled / depth:.4%} over the rest, {total / depth:.4%} since t = 0; Dr {dr:.2f} (n {porosity0:.4f}, e {e0:.4f}; e_min {E_MIN}, e_max {E_MAX})")
     if 0.0 <= dr <= 1.0:
         print(f"Ishihara-Yoshimine       {yoshimine_2006(dr):.2%} at Dr {dr:.2f} (Yoshimine et al. 2006's fit, gamma_max >= 8 %)")

@@ -394,12 +394,6 @@ def undrained_porosity(path: str, title: Optional[str] = None):
     return _finish(fig, ax, "t (s)", "change from t = 0", title if title is not None else "undrained cyclic shaking")
 
 
-def _band_edges(result: Result) -> np.ndarray:
-    """The layers' edges as depths below the surface at t = 0 (m), top first."""
-    lay = _layers(result)
-    return np.concatenate([[0.0], lay["surface_height"] - np.asarray(lay["z_bottom"])[::-1]])
-
-
 def reconsolidation(result: Result, start: float, cv: float, mv: float, storage: float, title: Optional[str] = None, window: float = 0.005, fitted_cv: Optional[float] = None):
     """A shaken ground at rest beside Terzaghi (sandquake.consolidation): each layer's excess
     pressure from `start` (s) on, measured (lines; means over `window` s) and Terzaghi's from
@@ -409,17 +403,13 @@ def reconsolidation(result: Result, start: float, cv: float, mv: float, storage:
     expansion, `storage` (the network's S, m/N) times the pressure lost. With `fitted_cv`, Terzaghi's layers at that c_v too (dotted)."""
     from .consolidation import settlement as terzaghi_settlement
     from .consolidation import terzaghi_layers
+    from .results import layer_edges, settlement_by_water, window_mean
 
     lay = _layers(result)
     t = result.time
     u = np.asarray(result.series["layer_excess_pore_pressure"])[:, ::-1]  # top first
-    edges = _band_edges(result)
-
-    def at(when):
-        sel = (t >= when - window / 2) & (t <= when + window / 2)
-        return u[sel].mean(axis=0)
-
-    u0 = at(start)
+    edges = layer_edges(result)
+    u0 = window_mean(result, u, start, window)
     rest = t >= start
     predicted = terzaghi_layers(u0, edges, cv, t[rest] - start)
     fitted = terzaghi_layers(u0, edges, fitted_cv, t[rest] - start) if fitted_cv else None
@@ -435,15 +425,7 @@ def reconsolidation(result: Result, start: float, cv: float, mv: float, storage:
     a.set_xlabel("t (s)")
     a.set_ylabel("excess pore pressure (N/m)")
     a.legend(title="depth (measured; Terzaghi dashed" + (f", at c_v {fitted_cv:.3g} dotted)" if fitted_cv else ")"), fontsize=7, title_fontsize=7)
-    # the settlement: the water out through the surface over the width, less what the water
-    # itself gave up as its pressure fell (S per unit pressure)
-    from .results import region_width
-
-    outflow = np.asarray(result.series["water_outflow"])
-    width = region_width(result)
-    o0 = outflow[(t >= start - window / 2) & (t <= start + window / 2)].mean()
-    released = storage * ((u0[None, :] - u[rest]) * np.diff(edges)[None, :]).sum(axis=1)
-    b.plot(t[rest], ((outflow[rest] - o0) / width - released) * 1e3, color="C0", lw=0.8, label="measured (water out / width, less the water's own expansion)")
+    b.plot(t[rest], settlement_by_water(result, start, storage, window) * 1e3, color="C0", lw=0.8, label="measured (water out / width, less the water's own expansion)")
     b.plot(t[rest], terzaghi_settlement(u0, edges, cv, mv, t[rest] - start) * 1e3, color="C1", ls="--", label=f"Terzaghi, m_v {mv:.3g} m/N")
     b.set_xlabel("t (s)")
     b.set_ylabel("settlement since the start of the rest (mm)")

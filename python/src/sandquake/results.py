@@ -192,3 +192,32 @@ def region_width(result: "Result") -> float:
     middle = 0.5 * (x[walls].min() + x[walls].max())
     left, right = walls & (x < middle), walls & (x >= middle)
     return float((x[right] - r[right]).min() - (x[left] + r[left]).max())
+
+
+def layer_edges(result: "Result") -> np.ndarray:
+    """The layers' edges as depths below the surface at t = 0 (m), top first: the bands
+    `sandquake.consolidation` takes (the layer series run bottom up; reverse their columns)."""
+    if result.layers is None:
+        raise ValueError(f"{result.path}: no layers (output.layers = 0)")
+    return np.concatenate([[0.0], result.layers["surface_height"] - np.asarray(result.layers["z_bottom"])[::-1]])
+
+
+def window_mean(result: "Result", series, when: float, window: float = 0.005) -> np.ndarray:
+    """The mean of `series` (rows by the result's samples) over the samples within `window` s
+    centred on `when` s."""
+    t = result.time
+    sel = (t >= when - window / 2) & (t <= when + window / 2)
+    return np.asarray(series)[sel].mean(axis=0)
+
+
+def settlement_by_water(result: "Result", start: float, storage: float, window: float = 0.005) -> np.ndarray:
+    """The ground's settlement (m) at every sample from `start` s on, from the water that left
+    through its surface: the water out since `start` over the width between the frame's inner
+    faces ([`region_width`]), less the water's own expansion as its pressure fell, `storage`
+    (the network's S, m/N) times the layers' pressure lost. The grains are incompressible, so
+    this is the ground's volume change. Values at `start` are means over `window` s."""
+    u = np.asarray(result.series["layer_excess_pore_pressure"])[:, ::-1]  # top first
+    outflow = np.asarray(result.series["water_outflow"])
+    rest = result.time >= start
+    released = storage * ((window_mean(result, u, start, window)[None, :] - u[rest]) * np.diff(layer_edges(result))[None, :]).sum(axis=1)
+    return (outflow[rest] - window_mean(result, outflow, start, window)) / region_width(result) - released

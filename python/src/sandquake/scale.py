@@ -61,8 +61,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 #: The laws, and what each prescribes.
 LAWS = {
-    "centrifuge": "N g; contact stiffness x N, dashpots x sqrt(N); the prototype's fluid; viscosity x N",
-    "iai": "1 g; the base contacts; the prototype's fluid; Iai's time lambda^0.75, conductivity lambda^-0.75",
+    "centrifuge": "N g; the contacts scaled so that G / t is the prototype's, dashpots by its root; the prototype's fluid; viscosity x N",
+    "iai": "1 g; the contacts scaled so that G / t is the prototype's over N^0.5; the prototype's fluid; Iai's time N^0.75, conductivity N^-0.75",
     "softened": "1 g; the base contacts; the water's stiffness set so that B is the prototype's; time rescaled",
 }
 
@@ -261,14 +261,7 @@ def _scale(p_source, base_case: Path, law: str, output: Path, work: Path, water:
             f"{base_case}: motion.type is {base.get('motion', {}).get('type', 'missing')!r}: the tool writes a sine at the prototype's frequency and peak "
             "and keeps the base's cycles and rest, so the base case needs a sine motion"
         )
-    measured_base = _measure(base_case)
-    mb = measured_base["model"]
-    h_m, d_m, f_base = mb["depth"], mb["grain_diameter"], mb["frequency"]
-    n_geo = p["depth"] / h_m
-    g_p = p["gravity"]
     settings: Dict[str, Tuple[Any, str]] = {}
-    note = f"set by sandquake.scale, law {law!r}, N = H_p / H_m = {n_geo:.4g}"
-
     # the packing (and a record, were there one) stay the base case's files
     packing = (base_case.parent / base["packing"]["file"]).resolve()
     try:
@@ -276,10 +269,25 @@ def _scale(p_source, base_case: Path, law: str, output: Path, work: Path, water:
     except ValueError:  # another drive
         packing_file = str(packing)
     _set(doc, "packing.file", packing_file, "the base case's packing (relative to this file)", settings)
+    doc["prototype"] = tomlkit.table()
+    for k in ("name", *PROTOTYPE_KEYS):
+        if p[k] is not None:
+            doc["prototype"][k] = _item(p[k], PROTOTYPE_KEYS[k][0] if k in PROTOTYPE_KEYS else "")
+    doc["prototype"].comment("the field ground this model stands for (sandquake.scale)")
+
+    # the base as it is, with the prototype beside it: the model's size and the prototype's
+    # layer (the core's formulas, as `check` prints them)
+    _write(doc, work)
+    measured_base = _measure(work)
+    mb, pl = measured_base["model"], measured_base["prototype"]
+    h_m, d_m, f_base = mb["depth"], mb["grain_diameter"], mb["frequency"]
+    n_geo = p["depth"] / h_m
+    g_p = p["gravity"]
+    note = f"set by sandquake.scale, law {law!r}, N = H_p / H_m = {n_geo:.4g}"
 
     # what the law prescribes: gravity, the skeleton's shear modulus (3D units), the fluid
     thickness = d_m  # the 2D slab: one grain diameter, as the base's E_w mapping (docs/real-sand.md)
-    g_proto = p["shear_wave_velocity"] ** 2 * ((1.0 - p["porosity"]) * p["grain_density"] + p["porosity"] * p["fluid_density"])
+    g_proto = pl["shear_modulus"]
     if law == "centrifuge":
         gravity, target_g, viscosity = n_geo * g_p, g_proto, n_geo * WATER_VISCOSITY
         law_values = {"time": 1.0 / n_geo, "conductivity": p["hydraulic_conductivity"], "stress": 1.0}
@@ -318,11 +326,6 @@ def _scale(p_source, base_case: Path, law: str, output: Path, work: Path, water:
     ):
         conductance.add(key, _item(value, why))
     doc["water"]["conductance"] = conductance
-    doc["prototype"] = tomlkit.table()
-    for k in ("name", *PROTOTYPE_KEYS):
-        if p[k] is not None:
-            doc["prototype"][k] = _item(p[k], PROTOTYPE_KEYS[k][0] if k in PROTOTYPE_KEYS else "")
-    doc["prototype"].comment("the field ground this model stands for (sandquake.scale)")
 
     # the contacts: every stiffness times beta and every dashpot times sqrt(beta) (the same
     # damping ratios), beta such that the model's G over t is the law's; measured, then once
@@ -342,7 +345,6 @@ def _scale(p_source, base_case: Path, law: str, output: Path, work: Path, water:
             elif isinstance(v0, (int, float)) and not isinstance(v0, bool) and k.endswith("_damping"):
                 _set(doc, f"frame.{k}", v0 * math.sqrt(beta), f"N s/m: {damping_why}", settings)
 
-    beta = 1.0
     if target_g is not None:
         beta = target_g * thickness / mb["shear_modulus"]
         set_stiffness(beta)

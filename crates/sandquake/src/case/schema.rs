@@ -40,7 +40,7 @@ pub struct CaseFile {
 }
 
 /// `[prototype]`: the field ground a model stands for, by the properties its similitude groups
-/// need ([`crate::similitude::prototype_groups`]).
+/// need ([`crate::similitude::Layer::of_prototype`]).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PrototypeSection {

@@ -310,6 +310,7 @@ impl Simulation {
             // opposite contacts, sliding) deflects far more than the skeleton around it and would
             // set Rayleigh's quotient alone; such grains rattle, not carry the ground's shear, and
             // are left out as a mechanism is
+            // (each grain's share of u.M.u: both translations and the rotation)
             let energy =
                 |u: &[f64], g: usize| masses[g].1 * (u[3 * g] * u[3 * g] + u[3 * g + 1] * u[3 * g + 1]) + p.inertia[grain_of[g]] * u[3 * g + 2] * u[3 * g + 2];
             let mut local: Vec<usize> = Vec::new();
@@ -329,11 +330,7 @@ impl Simulation {
             let mass_per_area = mass / region.area();
             let mean = |u: &[f64], axis: usize| masses.iter().map(|&(g, m)| m * u[3 * g + axis]).sum::<f64>() / mass;
             // u.M.u of the horizontal deflection: both translations and the rotation
-            let kinetic = masses
-                .iter()
-                .map(|&(g, m)| m * (ux[3 * g] * ux[3 * g] + ux[3 * g + 1] * ux[3 * g + 1]) + p.inertia[grain_of[g]] * ux[3 * g + 2] * ux[3 * g + 2])
-                .sum::<f64>()
-                / mass;
+            let kinetic = (0..grains).map(|g| energy(&ux, g)).sum::<f64>() / mass;
             let omega2 = mean(&ux, 0) / kinetic;
             return Ok(GroundStiffness {
                 shear_frequency: omega2.sqrt() / (2.0 * std::f64::consts::PI),
