@@ -7,7 +7,7 @@ use common::paper_case;
 use common::pore::{settings, world_of};
 use sandquake::frame::FrameGeometry;
 use sandquake::packing::Role;
-use sandquake::pore::PoreStage;
+use sandquake::pore::{PoreStage, Preconditioner};
 use sandquake::scene::SceneSpec;
 use sandquake::simulation::Start;
 use sandquake::stage::ForceStage;
@@ -142,28 +142,32 @@ fn drain(solver: sandquake::pore::PoreSolver, k1: f64, dt: f64, steps: usize) ->
 
 #[test]
 fn implicit_pore_solver_matches_explicit_where_both_are_stable() {
-    let implicit = sandquake::pore::PoreSolver::Implicit { tolerance: 1e-12, max_iterations: 500 };
     // 0.05 s of drainage at k1 = 1e3 1/s, dt = 2e-6 s (explicit limit ~6e-4 s)
     let (e, be, _) = drain(sandquake::pore::PoreSolver::Explicit, 1e3, 2e-6, 25_000).unwrap();
-    let (i, bi, _) = drain(implicit, 1e3, 2e-6, 25_000).unwrap();
-    eprintln!("explicit {e:?}, implicit {i:?}");
-    for r in 0..3 {
-        // both first order in time; their difference is O(rate dt) ~ 3e-3 of the pressure
-        // (measured 1e-5)
-        assert!((e[r] - i[r]).abs() < 3e-3, "row {r}: explicit {} vs implicit {}", e[r], i[r]);
-    }
     assert!(e[2] < 0.6 && e[2] < e[1] && e[1] < e[0], "the top drained first: {e:?}");
-    assert!(be < 1e-12 && bi < 1e-12, "water balance {be:e} {bi:e}");
+    for preconditioner in [Preconditioner::Jacobi, Preconditioner::LaggedCholesky] {
+        let implicit = sandquake::pore::PoreSolver::Implicit { tolerance: 1e-12, max_iterations: 500, preconditioner };
+        let (i, bi, _) = drain(implicit, 1e3, 2e-6, 25_000).unwrap();
+        eprintln!("explicit {e:?}, implicit ({preconditioner:?}) {i:?}");
+        for r in 0..3 {
+            // both first order in time; their difference is O(rate dt) ~ 3e-3 of the pressure
+            // (measured 1e-5)
+            assert!((e[r] - i[r]).abs() < 3e-3, "row {r}: explicit {} vs implicit {}", e[r], i[r]);
+        }
+        assert!(be < 1e-12 && bi < 1e-12, "water balance {be:e} {bi:e}");
+    }
 }
 
 #[test]
 fn implicit_pore_solver_is_stable_for_gravel_where_explicit_is_not() {
     // k1 = 1e8 1/s: the explicit limit is ~6e-9 s, 170 times below dt = 1e-6 s
-    let implicit = sandquake::pore::PoreSolver::Implicit { tolerance: 1e-10, max_iterations: 2000 };
-    let (rows, balance, umax) = drain(implicit, 1e8, 1e-6, 2000).unwrap();
-    eprintln!("gravel, implicit: rows {rows:?}, largest |U| {umax:e}, balance {balance:e}");
-    assert!(umax < 1e-3, "drained almost at once: {umax}");
-    assert!(balance < 1e-12);
+    for preconditioner in [Preconditioner::Jacobi, Preconditioner::LaggedCholesky] {
+        let implicit = sandquake::pore::PoreSolver::Implicit { tolerance: 1e-10, max_iterations: 2000, preconditioner };
+        let (rows, balance, umax) = drain(implicit, 1e8, 1e-6, 2000).unwrap();
+        eprintln!("gravel, implicit ({preconditioner:?}): rows {rows:?}, largest |U| {umax:e}, balance {balance:e}");
+        assert!(umax < 1e-3, "drained almost at once: {umax}");
+        assert!(balance < 1e-12);
+    }
     // the explicit update on the same network is caught blowing up at once
     match drain(sandquake::pore::PoreSolver::Explicit, 1e8, 1e-6, 50) {
         Err(sandquake::Error::BlowUp { quantity, .. }) => assert!(quantity.contains("pore"), "{quantity}"),

@@ -259,28 +259,110 @@ fn check_prints_a_prototypes_groups_beside_the_models() {
     assert!(matches!(r, Err(Error::Case { ref key, ref message, .. }) if key.starts_with("prototype") && message.contains("unknown field")), "{r:?}");
 }
 
-/// Real water on the 2,000-grain ground with the implicit solver's default cap (500 CG
-/// iterations): the Jacobi-preconditioned solve does not converge (it needs about 19,000), the
-/// water moves by an unconverged pressure and a pore empties within a few steps. The run stops
-/// there with a diagnosis that names the cap, not the explicit limit (docs/real-sand.md).
-#[test]
-fn an_implicit_solve_stopped_at_its_cap_is_named_when_the_water_blows_up() {
-    let mut case = with_conductance(
+/// The 2,000-grain ground with real water (E_w = 2.2e9 Pa over t = 2 mm), a Darcy K of 1e-3
+/// m/s and the implicit solver with `preconditioner` (and any further water keys).
+fn real_water_ground(preconditioner: &str, extra: &str) -> Case {
+    let case = with_conductance(
         "ground/small_loose_sine",
         "model = \"darcy\"\nhydraulic_conductivity = 1.0e-3\nviscosity = 1.0e-3\nthickness = 2.0e-3\nresidual_aperture = 1.0e-6",
     )
     .unwrap();
-    let text = case.text.replace("bulk_modulus = 2.4e3", "bulk_modulus = 4.4e6").replace("pore_solver = \"explicit\"", "pore_solver = \"implicit\"");
+    let text = case
+        .text
+        .replace("bulk_modulus = 2.4e3", "bulk_modulus = 4.4e6")
+        .replace("pore_solver = \"explicit\"", &format!("pore_solver = \"implicit\"\nsolver_preconditioner = \"{preconditioner}\"\n{extra}"));
     assert!(text.contains("bulk_modulus = 4.4e6") && text.contains("pore_solver = \"implicit\""));
-    case = Case::from_toml(&text, "bad.toml", &cases_dir().join("ground")).unwrap();
+    Case::from_toml(&text, "bad.toml", &cases_dir().join("ground")).unwrap()
+}
+
+/// Real water on the 2,000-grain ground with the Jacobi preconditioner and the implicit
+/// solver's default cap (500 CG iterations): the first solve (from zero: no warm start yet)
+/// needs about 19,000. The run stops at that solve, before any water moves, with a diagnosis
+/// that names the cap and the preconditioner.
+#[test]
+fn an_implicit_solve_stopped_at_its_cap_stops_the_run_naming_the_cap() {
+    let case = real_water_ground("jacobi", "");
     let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
-    let mut sim = sandquake_run::prepare::simulation(&case, &packing, 2).unwrap();
-    match sim.step(200) {
-        Err(Error::BlowUp { quantity, hint, .. }) => {
-            eprintln!("{quantity}: {hint}");
-            assert!(quantity.contains("water of pore"), "{quantity}");
-            assert!(hint.contains("stopped at its cap of 500 CG iterations") && hint.contains("solver_max_iterations"), "{hint}");
+    // (the first solve is the initial force evaluation's, when the simulation is made)
+    match sandquake_run::prepare::simulation(&case, &packing, 2).and_then(|mut sim| sim.step(200).map(|_| sim)) {
+        Err(Error::BlowUp { step, quantity, hint, value, limit, .. }) => {
+            eprintln!("step {step}: {quantity} {value:e} (limit {limit:e}): {hint}");
+            assert_eq!(step, 1, "stopped at the first solve");
+            assert!(quantity.contains("residual of the implicit pore solve") && value > limit, "{quantity}");
+            assert!(
+                hint.contains("stopped at its cap of 500 CG iterations") && hint.contains("solver_max_iterations") && hint.contains("lagged_cholesky"),
+                "{hint}"
+            );
         }
-        other => panic!("expected the water to blow up with the cap named, got {:?}", other.map(|_| sim.pores().unwrap().solver_stats())),
+        other => panic!("expected the solve to stop the run with the cap named, got {:?}", other.map(|sim| sim.pores().unwrap().solver_stats())),
+    }
+}
+
+/// The same ground with the default lagged Cholesky preconditioner: 1,000 shaken steps with no
+/// solve at its cap, a few CG iterations per solve (the factor of an earlier step's matrix is
+/// nearly exact; measured 1.03), the factor renewed as the gaps change (5 factorisations), the
+/// water conserved. (Jacobi needs about 19,000 iterations for the first solve and 225 for the
+/// warm-started ones after it.)
+#[test]
+fn real_water_on_a_ground_runs_with_the_lagged_cholesky_preconditioner_in_a_few_iterations() {
+    let case = real_water_ground("lagged_cholesky", "");
+    let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
+    let mut sim = sandquake_run::prepare::simulation(&case, &packing, 1).unwrap();
+    sim.step(1000).unwrap();
+    let p = sim.pores().unwrap();
+    let (solves, iterations, capped) = p.solver_stats();
+    let (factorizations, refused) = p.factor_stats();
+    eprintln!(
+        "lagged Cholesky: {solves} solves, {:.2} iterations per solve, {factorizations} factorisations, water {:e}",
+        iterations as f64 / solves as f64,
+        p.water_balance_residual()
+    );
+    assert!(!refused && capped == 0 && solves >= 1000);
+    assert!((iterations as f64) < 4.0 * solves as f64, "{iterations} iterations in {solves} solves");
+    assert!(factorizations >= 2 && factorizations < solves / 4, "{factorizations} factorisations in {solves} solves");
+    assert!(p.water_balance_residual().abs() < 1e-12);
+}
+
+/// The lagged Cholesky and the Jacobi preconditioners solve the same equations: on the paper's
+/// box with real water (the stress case), both at a tolerance of 1e-13 of the right side's norm,
+/// the pressures of the water after a few steps agree to near round-off amplified by E_w / W (a water
+/// difference of 1e-16 of a pore's is 4e-10 N/m at E_w = 4.4e6 N/m): measured 4e-10 of the largest
+/// pressure after two steps, 3e-8 after twenty (the grains' paths part a little more each step:
+/// bounds 1e-8 and 1e-7). A solve stopped at 1e-6 differs by 2e-5 and 6e-6: the bounds can fail.
+#[test]
+fn the_lagged_cholesky_and_jacobi_preconditioners_give_the_same_pressures() {
+    let path = cases_dir().join("stress/real_water_poiseuille.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let run = |preconditioner: &str, tolerance: f64, steps: u64| {
+        let t = text.replace(
+            "pore_solver = \"implicit\"",
+            &format!(
+                "pore_solver = \"implicit\"\nsolver_preconditioner = \"{preconditioner}\"\nsolver_tolerance = {tolerance:e}\nsolver_max_iterations = 100000"
+            ),
+        );
+        let case = Case::from_toml(&t, "stress.toml", path.parent().unwrap()).unwrap();
+        let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
+        let mut sim = sandquake_run::prepare::simulation(&case, &packing, 1).unwrap();
+        sim.step(steps).unwrap();
+        // the pressures of the water the last solve left (a step's pressures are those at its
+        // start): U = E_w (W - A) / W on the step's areas
+        let p = sim.pores().unwrap();
+        let ew = p.settings().bulk_modulus;
+        let u: Vec<f64> = p.water().iter().zip(p.area()).map(|(w, a)| ew * (w - a) / w).collect();
+        (u, p.solver_stats())
+    };
+    for (steps, bound) in [(2, 1e-8), (20, 1e-7)] {
+        let (chol, sc) = run("lagged_cholesky", 1e-13, steps);
+        let (jacobi, sj) = run("jacobi", 1e-13, steps);
+        let (loose, _) = run("lagged_cholesky", 1e-6, steps);
+        let largest = jacobi.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+        let diff = |a: &[f64]| a.iter().zip(&jacobi).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        eprintln!(
+            "{steps} steps: largest pressure {largest:e} N/m; lagged Cholesky {:e} from Jacobi (1e-6: {:e}); iterations {sc:?} against {sj:?}",
+            diff(&chol),
+            diff(&loose)
+        );
+        assert!(largest > 0.0 && diff(&chol) < bound * largest, "{:e} of {largest:e}", diff(&chol));
+        assert!(diff(&loose) > bound * largest, "the tolerance shows");
     }
 }

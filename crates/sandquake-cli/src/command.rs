@@ -134,6 +134,17 @@ enum Command {
         /// Saturated: solve the pore flow implicitly (backward Euler, conjugate gradients).
         #[arg(long)]
         implicit: bool,
+        /// Saturated with real water: E_w = 2.2e9 Pa over a 2 mm slab, plane Poiseuille
+        /// conductance (water's viscosity), the implicit solver and dt "auto" (the water's
+        /// stiffness on the grains binds), as cases/stress/real_water_poiseuille.toml.
+        #[arg(long)]
+        real_water: bool,
+        /// Implicit: the preconditioner of the pore solve.
+        #[arg(long, value_enum)]
+        preconditioner: Option<PreconditionerName>,
+        /// Implicit: the CG iteration cap per solve (the case default, 500, when not given).
+        #[arg(long)]
+        solver_max_iterations: Option<usize>,
         /// Time each stage of the step.
         #[arg(long)]
         timings: bool,
@@ -275,9 +286,40 @@ where
             eprintln!("wrote {}", output.display());
             Ok(())
         })(),
-        Command::Bench { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint, json } => {
-            bench(&BenchOptions { particles, steps, threads, settle_steps, saturated, flow_interval, implicit, timings, checkpoint })
-                .map(|r| println!("{}", if json { r.json() } else { r.line() }))
+        Command::Bench {
+            particles,
+            steps,
+            threads,
+            settle_steps,
+            saturated,
+            flow_interval,
+            implicit,
+            real_water,
+            preconditioner,
+            solver_max_iterations,
+            timings,
+            checkpoint,
+            json,
+        } => {
+            let preconditioner = preconditioner.map(|p| match p {
+                PreconditionerName::Jacobi => sandquake::case::Preconditioner::Jacobi,
+                PreconditionerName::LaggedCholesky => sandquake::case::Preconditioner::LaggedCholesky,
+            });
+            bench(&BenchOptions {
+                particles,
+                steps,
+                threads,
+                settle_steps,
+                saturated: saturated || real_water,
+                flow_interval,
+                implicit,
+                real_water,
+                preconditioner,
+                solver_max_iterations,
+                timings,
+                checkpoint,
+            })
+            .map(|r| println!("{}", if json { r.json() } else { r.line() }))
         }
     };
     match result {
@@ -287,4 +329,12 @@ where
             exit_code(&e)
         }
     }
+}
+
+/// The implicit pore solve's preconditioner, as `bench` takes it.
+#[derive(Clone, Copy, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub enum PreconditionerName {
+    Jacobi,
+    LaggedCholesky,
 }

@@ -530,6 +530,12 @@ pub struct BenchOptions {
     pub flow_interval: u64,
     /// Saturated: the implicit pore solver instead of the explicit one.
     pub implicit: bool,
+    /// Saturated with real water (E_w 4.4e6 N/m, Poiseuille gaps, implicit, dt "auto").
+    pub real_water: bool,
+    /// Implicit: the preconditioner (the case default when none).
+    pub preconditioner: Option<sandquake::case::Preconditioner>,
+    /// Implicit: the CG iteration cap (the case default when none).
+    pub solver_max_iterations: Option<usize>,
     /// Time each stage of the step (two clock reads per stage and step).
     pub timings: bool,
     /// After the timed steps, time a checkpoint of the state: taken, written to an HDF5 file
@@ -580,6 +586,36 @@ pub struct BenchReport {
     /// Per stage of the step: name and wall time, s (with `timings`).
     pub stages: Vec<(&'static str, f64)>,
     pub checkpoint: Option<CheckpointTiming>,
+    /// The time step, s.
+    pub dt: f64,
+    /// The implicit pore solve: solves, CG iterations and factorisations in the timed steps,
+    /// and whether the lagged factor was refused for its size (none with the explicit solver).
+    pub solver: Option<SolverCounts>,
+}
+
+/// What the implicit pore solver did in a bench's timed steps.
+#[derive(Debug, Clone, Copy)]
+pub struct SolverCounts {
+    pub solves: u64,
+    pub iterations: u64,
+    pub factorizations: u64,
+    pub factor_refused: bool,
+}
+
+impl SolverCounts {
+    fn of(p: &sandquake::pore::PoreStage) -> Self {
+        let (solves, iterations, _) = p.solver_stats();
+        let (factorizations, factor_refused) = p.factor_stats();
+        Self { solves, iterations, factorizations, factor_refused }
+    }
+    fn since(self, before: Self) -> Self {
+        Self {
+            solves: self.solves - before.solves,
+            iterations: self.iterations - before.iterations,
+            factorizations: self.factorizations - before.factorizations,
+            factor_refused: self.factor_refused,
+        }
+    }
 }
 
 impl BenchReport {
@@ -603,6 +639,17 @@ impl BenchReport {
         );
         for (name, t) in &self.stages {
             let _ = write!(l, " stage_{name}_s={t:.4}");
+        }
+        let _ = write!(l, " dt={:.4e}", self.dt);
+        if let Some(s) = &self.solver {
+            let _ = write!(
+                l,
+                " solves={} cg_iterations_per_solve={:.2} factorizations={} factor_refused={}",
+                s.solves,
+                s.iterations as f64 / s.solves.max(1) as f64,
+                s.factorizations,
+                s.factor_refused
+            );
         }
         if let Some(c) = &self.checkpoint {
             let _ = write!(
@@ -638,7 +685,13 @@ impl BenchReport {
             "peak_rss_bytes": self.peak_rss_bytes,
             "bytes_per_particle": self.bytes_per_particle,
             "stage_wall_s": stages,
+            "dt": self.dt,
         });
+        if let Some(s) = &self.solver {
+            v["implicit_solver"] = serde_json::json!({
+                "solves": s.solves, "cg_iterations": s.iterations, "factorizations": s.factorizations, "factor_refused": s.factor_refused,
+            });
+        }
         if let Some(c) = &self.checkpoint {
             v["checkpoint"] = serde_json::json!({
                 "bytes": c.bytes, "take_s": c.take_s, "write_s": c.write_s, "read_s": c.read_s, "restore_s": c.restore_s,
@@ -673,8 +726,15 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     if let Some(w) = spec.pore_settings_mut() {
         w.flow_interval = o.flow_interval.max(1);
     }
-    if o.implicit {
+    if o.implicit || o.real_water {
         spec.set_pore_solver(sandquake::case::PoreSolverName::Implicit);
+    }
+    if o.real_water {
+        generated_scene::with_real_water(&mut spec);
+    }
+    if let Some(sandquake::case::PoreSolver::Implicit { preconditioner, max_iterations, .. }) = spec.pore_settings_mut().map(|w| &mut w.solver) {
+        *preconditioner = o.preconditioner.unwrap_or(*preconditioner);
+        *max_iterations = o.solver_max_iterations.unwrap_or(*max_iterations);
     }
     let mut sim = Simulation::new(&settled, spec, o.threads)?;
     drop(settled);
@@ -683,6 +743,8 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     }
     let setup_s = setup.elapsed().as_secs_f64();
     let pore_rebuilds_before = sim.pores().map_or(0, |p| p.rebuilds);
+    let implicit = matches!(sim.pores().map(|p| p.settings().solver), Some(sandquake::case::PoreSolver::Implicit { .. }));
+    let solver_before = sim.pores().filter(|_| implicit).map(SolverCounts::of);
     let t0 = Instant::now();
     sim.step(o.steps)?;
     let wall = t0.elapsed().as_secs_f64();
@@ -707,6 +769,8 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
         bytes_per_particle: peak.saturating_sub(rss_before) as f64 / total as f64,
         stages: sim.timings().unwrap_or_default().into_iter().map(|(n, d)| (n, d.as_secs_f64())).collect(),
         checkpoint,
+        dt: sim.world().dt,
+        solver: solver_before.and_then(|b| Some(SolverCounts::of(sim.pores()?).since(b))),
     })
 }
 

@@ -39,6 +39,26 @@ fn a_run_taken_further_by_resume_writes_the_file_of_the_run_made_at_once() {
 }
 
 #[test]
+fn an_implicit_real_water_run_resumed_repeats_its_warm_starts_and_lagged_factor() {
+    // the stress case with real water: the implicit solver's warm start and the matrix its
+    // lagged Cholesky factor was made of are in the checkpoint, so the resumed run (on two
+    // threads) repeats every iterate of the run made at once
+    let stop = Arc::new(AtomicBool::new(false));
+    let name = "../stress/real_water_poiseuille.toml";
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, part) = (dir.path().join("whole.h5"), dir.path().join("part.h5"));
+    run(&case(name), &opts(&whole, 0.006, None), stop.clone(), &mut sandquake_run::Silent).unwrap();
+    run(&case(name), &opts(&part, 0.00355, Some(0.001)), stop.clone(), &mut sandquake_run::Silent).unwrap();
+    resume(&part, &ResumeOptions { until: Some(0.006), threads: 2, ..Default::default() }, stop.clone(), &mut sandquake_run::Silent).unwrap();
+    assert_eq!(status(&part), "complete");
+    assert_same_output(&whole, &part);
+    let f = hdf5::File::open(&whole).unwrap();
+    let factorizations: u64 = f.attr("pore_solver_factorizations").unwrap().read_scalar().unwrap();
+    let solves: u64 = f.attr("pore_solver_solves").unwrap().read_scalar().unwrap();
+    assert!(factorizations >= 2 && factorizations < solves, "the factor is lagged and renewed: {factorizations} factorisations in {solves} solves");
+}
+
+#[test]
 fn a_file_without_a_checkpoint_is_refused_by_resume_with_what_to_do() {
     let stop = Arc::new(AtomicBool::new(false));
     let dir = tempfile::tempdir().unwrap();

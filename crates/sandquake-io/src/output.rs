@@ -411,6 +411,8 @@ impl OutputWriter {
                 if solves > 0 {
                     u64_attr(&self.file, "pore_solver_iterations", iterations)?;
                     u64_attr(&self.file, "pore_solver_unconverged", unconverged)?;
+                    u64_attr(&self.file, "pore_solver_solves", solves)?;
+                    u64_attr(&self.file, "pore_solver_factorizations", p.factor_stats().0)?;
                 }
             }
             self.file.flush()

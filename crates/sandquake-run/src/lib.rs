@@ -399,7 +399,17 @@ fn summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, estimate
             p.water_balance_residual(),
             p.rebuild_exchange(),
             if solves > 0 {
-                format!(", implicit solver {:.1} CG iterations per solve, {unconverged} unconverged", iterations as f64 / solves as f64)
+                let (factorizations, refused) = p.factor_stats();
+                let preconditioner = match p.settings().solver {
+                    sandquake::pore::PoreSolver::Implicit { preconditioner: sandquake::pore::Preconditioner::LaggedCholesky, .. } if refused => {
+                        " (Jacobi: the network's envelope is too large to factor)".to_string()
+                    }
+                    sandquake::pore::PoreSolver::Implicit { preconditioner: sandquake::pore::Preconditioner::LaggedCholesky, .. } => {
+                        format!(", {factorizations} factorisations")
+                    }
+                    _ => " (Jacobi)".to_string(),
+                };
+                format!(", implicit solver {:.2} CG iterations per solve{preconditioner}, {unconverged} unconverged", iterations as f64 / solves as f64)
             } else {
                 String::new()
             }

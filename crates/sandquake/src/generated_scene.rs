@@ -260,6 +260,21 @@ pub fn saturated_spec(shaking: bool) -> SceneSpec {
     s
 }
 
+/// Makes a saturated scene's water real: E_w = 2.2e9 Pa (water's bulk modulus) over the slab t
+/// = 2 mm, 4.4e6 N/m; the links' conductance by plane Poiseuille flow through the gaps (water's
+/// viscosity 1e-3 Pa s, a residual aperture of 1 um between touching grains, the frame
+/// sealed); dt "auto" at half the binding limit (the water's stiffness on the grains binds).
+/// As cases/stress/real_water_poiseuille.toml. The solver is left as it is (the caller makes it
+/// implicit: the explicit flow is thousands of times past its limit).
+pub fn with_real_water(s: &mut SceneSpec) {
+    if let Some(w) = s.pore_settings_mut() {
+        w.bulk_modulus = 4.4e6;
+        w.conductance =
+            Conductance::Poiseuille(crate::case::GapConductance { viscosity: 1.0e-3, thickness: 2.0e-3, residual_aperture: 1.0e-6, frame_flow: false });
+    }
+    s.step = StepSize::Auto { safety: 0.5 };
+}
+
 /// The benchmark's scene, with the LAMMPS peer's contact law: linear normal spring 1.4e5 N/m,
 /// Coulomb tangential spring 3.5e4 N/m with mu = 0.5, a normal dashpot of 0.38 N s/m (LAMMPS'
 /// gamma_n = 6.78e4 1/s times the reduced mass of two 1 mm grains: restitution 0.5), no

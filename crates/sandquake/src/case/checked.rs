@@ -174,21 +174,42 @@ pub enum PoreSolver {
     /// Forward Euler on the fluxes: cheap, stable below the explicit flow limit.
     Explicit,
     /// Backward Euler, linearised about the current state (dU/dW = E_w A / W^2, link
-    /// conductances frozen), solved by conjugate gradients with a Jacobi preconditioner on the
-    /// symmetric positive-definite network matrix; stable at any permeability and E_w. The water
-    /// is then moved by the resulting fluxes, so it is conserved whatever the solver residual.
+    /// conductances frozen), solved by preconditioned conjugate gradients on the symmetric
+    /// positive-definite network matrix, from the last solve's change; stable at any
+    /// permeability and E_w. The water is then moved by the resulting fluxes, so it is
+    /// conserved whatever the solver residual.
     Implicit {
         /// Relative residual at which CG stops.
         tolerance: f64,
         /// Iteration cap (reaching it is counted, see `PoreStage::solver_stats`).
         max_iterations: usize,
+        /// What CG is preconditioned with.
+        preconditioner: Preconditioner,
     },
 }
+
+/// The implicit solver's preconditioner (`water.solver_preconditioner`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// The matrix's diagonal: cheap per iteration, but with stiff water and conductances over
+    /// decades it needs thousands of iterations.
+    Jacobi,
+    /// An exact (envelope Cholesky) factor of an earlier step's matrix, refactored when the
+    /// extra iterations it has cost since its factorisation reach a factorisation's cost; Jacobi
+    /// on a network whose envelope exceeds `FACTOR_MAX_ENTRIES`.
+    #[default]
+    LaggedCholesky,
+}
+
+/// The envelope (entries of the factor, 8 bytes each) above which the lagged Cholesky
+/// preconditioner gives way to Jacobi: 2^26, 512 MiB.
+pub const FACTOR_MAX_ENTRIES: usize = 1 << 26;
 
 impl PoreSolver {
     /// The implicit solver with the case file's default tolerance and iteration cap.
     pub fn implicit() -> Self {
-        PoreSolver::Implicit { tolerance: IMPLICIT_TOLERANCE, max_iterations: IMPLICIT_MAX_ITERATIONS }
+        PoreSolver::Implicit { tolerance: IMPLICIT_TOLERANCE, max_iterations: IMPLICIT_MAX_ITERATIONS, preconditioner: Preconditioner::LaggedCholesky }
     }
 }
 

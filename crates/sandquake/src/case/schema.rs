@@ -440,6 +440,9 @@ pub struct WaterSection {
     /// Implicit: CG iteration cap per solve (500 when not given; refused with the explicit
     /// solver).
     pub solver_max_iterations: Option<usize>,
+    /// Implicit: "lagged_cholesky" (the default: an exact factor of an earlier step's matrix)
+    /// or "jacobi" (the diagonal); refused with the explicit solver.
+    pub solver_preconditioner: Option<super::Preconditioner>,
     /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
     /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
     pub initial_relaxation: f64,
@@ -532,6 +535,7 @@ impl Default for WaterSection {
             pore_solver: PoreSolverName::Explicit,
             solver_tolerance: None,
             solver_max_iterations: None,
+            solver_preconditioner: None,
             initial_relaxation: 0.02,
             accelerates_with_ground: true,
             ledger_gap_work: true,

@@ -212,6 +212,7 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
         static_only("water.conductance", w.conductance.is_some())?;
         static_only("water.solver_tolerance", w.solver_tolerance.is_some())?;
         static_only("water.solver_max_iterations", w.solver_max_iterations.is_some())?;
+        static_only("water.solver_preconditioner", w.solver_preconditioner.is_some())?;
         return Ok(Water { density: w.density, accelerates_with_ground: w.accelerates_with_ground, initial_relaxation: w.initial_relaxation, network: None });
     }
     let need = |key: &str, v: Option<f64>, unit: &str| c.required(key, v, &format!("with pore_pressure = true ({unit})"));
@@ -229,13 +230,14 @@ fn water(c: &Check<'_>, w: &WaterSection, grain_density: f64) -> Result<Water> {
         PoreSolverName::Explicit => {
             c.forbidden("water.solver_tolerance", &w.solver_tolerance, "with pore_solver = \"explicit\" (it is the implicit solver's)")?;
             c.forbidden("water.solver_max_iterations", &w.solver_max_iterations, "with pore_solver = \"explicit\" (it is the implicit solver's)")?;
+            c.forbidden("water.solver_preconditioner", &w.solver_preconditioner, "with pore_solver = \"explicit\" (it is the implicit solver's)")?;
             PoreSolver::Explicit
         }
         PoreSolverName::Implicit => {
             let tolerance = c.range("water.solver_tolerance", w.solver_tolerance.unwrap_or(IMPLICIT_TOLERANCE), 1e-16, 1e-2, "a relative residual")?;
             let max_iterations = w.solver_max_iterations.unwrap_or(IMPLICIT_MAX_ITERATIONS);
             c.at_least_one("water.solver_max_iterations", max_iterations as u64, "iteration")?;
-            PoreSolver::Implicit { tolerance, max_iterations }
+            PoreSolver::Implicit { tolerance, max_iterations, preconditioner: w.solver_preconditioner.unwrap_or_default() }
         }
     };
     let network = PoreSettings {

@@ -19,91 +19,175 @@ pub(super) struct Sparse<'a> {
 /// definite). The caller leaves out the blocks with no link to a held pressure, which make M
 /// singular.
 pub(super) fn solve(m: &Sparse<'_>, b: &[f64]) -> Option<Vec<f64>> {
-    let n = m.diag.len();
-    // adjacency
-    let mut degree = vec![0usize; n];
-    for &(i, j, _) in m.off {
-        degree[i as usize] += 1;
-        degree[j as usize] += 1;
+    let mut e = Envelope::new(m.diag.len(), m.off);
+    if !e.factor::<false>(m) {
+        return None;
     }
-    let mut start = vec![0usize; n + 1];
-    for i in 0..n {
-        start[i + 1] = start[i] + degree[i];
-    }
-    let mut fill = start.clone();
-    let mut adj = vec![0u32; start[n]];
-    for &(i, j, _) in m.off {
-        adj[fill[i as usize]] = j;
-        fill[i as usize] += 1;
-        adj[fill[j as usize]] = i;
-        fill[j as usize] += 1;
-    }
-    let order = reverse_cuthill_mckee(n, &start, &adj, &degree);
-    let mut position = vec![0usize; n];
-    for (new, &old) in order.iter().enumerate() {
-        position[old] = new;
-    }
-    // envelope: row i (new numbering) holds columns first[i]..=i
-    let mut first: Vec<usize> = (0..n).collect();
-    for &(i, j, _) in m.off {
-        let (a, b) = (position[i as usize], position[j as usize]);
-        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        first[hi] = first[hi].min(lo);
-    }
-    let mut row_start = vec![0usize; n + 1];
-    for i in 0..n {
-        row_start[i + 1] = row_start[i] + (i - first[i] + 1);
-    }
-    let mut l = vec![0.0; row_start[n]];
-    let at = |i: usize, j: usize| row_start[i] + (j - first[i]);
-    for (old, &d) in m.diag.iter().enumerate() {
-        let i = position[old];
-        l[at(i, i)] = d;
-    }
-    for &(i, j, v) in m.off {
-        let (a, b) = (position[i as usize], position[j as usize]);
-        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        l[at(hi, lo)] += v;
-    }
-    // L L^T, row by row
-    for i in 0..n {
-        for j in first[i]..=i {
-            let k0 = first[i].max(first[j]);
-            let mut s = l[at(i, j)];
-            for k in k0..j {
-                s -= l[at(i, k)] * l[at(j, k)];
-            }
-            if j == i {
-                if !(s > 0.0) {
-                    return None;
-                }
-                l[at(i, i)] = s.sqrt();
-            } else {
-                l[at(i, j)] = s / l[at(j, j)];
-            }
-        }
-    }
-    // L y = b, L^T x = y
-    let mut y: Vec<f64> = order.iter().map(|&old| b[old]).collect();
-    for i in 0..n {
-        let mut s = y[i];
-        for k in first[i]..i {
-            s -= l[at(i, k)] * y[k];
-        }
-        y[i] = s / l[at(i, i)];
-    }
-    for i in (0..n).rev() {
-        y[i] /= l[at(i, i)];
-        let yi = y[i];
-        for k in first[i]..i {
-            y[k] -= l[at(i, k)] * yi;
-        }
-    }
-    let mut x = vec![0.0; n];
-    for (new, &old) in order.iter().enumerate() {
-        x[old] = y[new];
-    }
+    let mut x = vec![0.0; b.len()];
+    e.solve::<false>(b, &mut x);
     Some(x)
+}
+
+/// An envelope Cholesky factor L L^T of a symmetric positive-definite matrix, its rows in
+/// reverse Cuthill-McKee order: the structure ([`Envelope::new`]) from the links, the numbers
+/// ([`Envelope::factor`]) from any matrix on the same links (a lagged preconditioner refactors
+/// on its structure), and solves ([`Envelope::solve`]).
+#[derive(Debug, Default, Clone)]
+pub(super) struct Envelope {
+    /// Old index of each new row, and new row of each old index.
+    order: Vec<usize>,
+    position: Vec<usize>,
+    /// Row i (new numbering) holds columns first[i]..=i, from l[row_start[i]].
+    first: Vec<usize>,
+    row_start: Vec<usize>,
+    l: Vec<f64>,
+    /// The solve's work vector (new numbering).
+    y: Vec<f64>,
+}
+
+impl Envelope {
+    /// The envelope of an n x n matrix with off-diagonal entries at `off`'s (i, j) (each
+    /// pair any number of times; the values are not read).
+    pub(super) fn new(n: usize, off: &[(u32, u32, f64)]) -> Self {
+        let mut degree = vec![0usize; n];
+        for &(i, j, _) in off {
+            degree[i as usize] += 1;
+            degree[j as usize] += 1;
+        }
+        let mut start = vec![0usize; n + 1];
+        for i in 0..n {
+            start[i + 1] = start[i] + degree[i];
+        }
+        let mut fill = start.clone();
+        let mut adj = vec![0u32; start[n]];
+        for &(i, j, _) in off {
+            adj[fill[i as usize]] = j;
+            fill[i as usize] += 1;
+            adj[fill[j as usize]] = i;
+            fill[j as usize] += 1;
+        }
+        let order = reverse_cuthill_mckee(n, &start, &adj, &degree);
+        let mut position = vec![0usize; n];
+        for (new, &old) in order.iter().enumerate() {
+            position[old] = new;
+        }
+        let mut first: Vec<usize> = (0..n).collect();
+        for &(i, j, _) in off {
+            let (a, b) = (position[i as usize], position[j as usize]);
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            first[hi] = first[hi].min(lo);
+        }
+        let mut row_start = vec![0usize; n + 1];
+        for i in 0..n {
+            row_start[i + 1] = row_start[i] + (i - first[i] + 1);
+        }
+        Self { order, position, first, row_start, l: Vec::new(), y: Vec::with_capacity(n) }
+    }
+
+    /// Entries the envelope holds (its memory is 8 bytes each).
+    pub(super) fn entries(&self) -> usize {
+        self.row_start.last().copied().unwrap_or(0)
+    }
+
+    /// Multiply-adds of a factorisation: sum over rows of the row's length squared over two.
+    pub(super) fn factor_cost(&self) -> f64 {
+        (0..self.first.len()).map(|i| ((i - self.first[i] + 1) as f64).powi(2) * 0.5).sum()
+    }
+
+    /// L L^T = m (m's links within the envelope's); false when a pivot is not positive. With
+    /// `LANES` the inner products are summed in four interleaved partial sums (vectorised; the
+    /// same numbers on every machine, but not the one-by-one sums' bits).
+    pub(super) fn factor<const LANES: bool>(&mut self, m: &Sparse<'_>) -> bool {
+        let (first, row_start) = (&self.first, &self.row_start);
+        let n = first.len();
+        let at = |i: usize, j: usize| row_start[i] + (j - first[i]);
+        let l = &mut self.l;
+        l.clear();
+        l.resize(row_start[n], 0.0);
+        for (old, &d) in m.diag.iter().enumerate() {
+            let i = self.position[old];
+            l[at(i, i)] = d;
+        }
+        for &(i, j, v) in m.off {
+            let (a, b) = (self.position[i as usize], self.position[j as usize]);
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            l[at(hi, lo)] += v;
+        }
+        // L L^T, row by row
+        for i in 0..n {
+            for j in first[i]..=i {
+                let k0 = first[i].max(first[j]);
+                let mut s = l[at(i, j)];
+                if LANES {
+                    s -= dot(&l[at(i, k0)..at(i, j)], &l[at(j, k0)..at(j, j)]);
+                } else {
+                    for k in k0..j {
+                        s -= l[at(i, k)] * l[at(j, k)];
+                    }
+                }
+                if j == i {
+                    if !(s > 0.0) {
+                        return false;
+                    }
+                    l[at(i, i)] = s.sqrt();
+                } else {
+                    l[at(i, j)] = s / l[at(j, j)];
+                }
+            }
+        }
+        true
+    }
+
+    /// x = (L L^T)^-1 b, in the original numbering (`LANES` as in [`Self::factor`]).
+    pub(super) fn solve<const LANES: bool>(&mut self, b: &[f64], x: &mut [f64]) {
+        let (first, row_start, l) = (&self.first, &self.row_start, &self.l);
+        let n = first.len();
+        let at = |i: usize, j: usize| row_start[i] + (j - first[i]);
+        let y = &mut self.y;
+        y.clear();
+        y.extend(self.order.iter().map(|&old| b[old]));
+        // L y = b, L^T x = y
+        for i in 0..n {
+            let mut s = y[i];
+            if LANES {
+                s -= dot(&l[row_start[i]..at(i, i)], &y[first[i]..i]);
+            } else {
+                for k in first[i]..i {
+                    s -= l[at(i, k)] * y[k];
+                }
+            }
+            y[i] = s / l[at(i, i)];
+        }
+        for i in (0..n).rev() {
+            y[i] /= l[at(i, i)];
+            let yi = y[i];
+            let (row, ys) = (&l[row_start[i]..at(i, i)], &mut y[first[i]..i]);
+            for (yk, lk) in ys.iter_mut().zip(row) {
+                *yk -= lk * yi;
+            }
+        }
+        for (new, &old) in self.order.iter().enumerate() {
+            x[old] = y[new];
+        }
+    }
+}
+
+/// sum a_k b_k in four interleaved partial sums, added (s0 + s1) + (s2 + s3), then the rest.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut s = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            s[k] += x[k] * y[k];
+        }
+    }
+    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
 }
 
 /// The reverse Cuthill-McKee numbering of the graph (`start`, `adj`: its adjacency lists):

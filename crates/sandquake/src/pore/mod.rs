@@ -41,7 +41,7 @@ mod remap;
 pub mod seepage;
 pub mod triangulation;
 
-pub use crate::case::{Conductance, PoreSettings, PoreSolver};
+pub use crate::case::{Conductance, PoreSettings, PoreSolver, Preconditioner};
 use crate::error::Result;
 use crate::particles::Particles;
 use crate::stage::{ForceStage, Ledger};
@@ -223,6 +223,7 @@ impl PoreStage {
             return Err(crate::Error::InvalidArgument(format!("pore {k}: water must be a positive area in m^2, got {}", water[k])));
         }
         self.pores.water.copy_from_slice(water);
+        self.implicit.forget_guess();
         let _ = self.update_pressure();
         Ok(())
     }
@@ -239,6 +240,7 @@ impl PoreStage {
         for ((w, a), u) in self.pores.water.iter_mut().zip(&self.pores.area).zip(pressure) {
             *w = a / (1.0 - u / ew);
         }
+        self.implicit.forget_guess();
         let _ = self.update_pressure();
         Ok(())
     }
@@ -281,11 +283,8 @@ impl PoreStage {
             value: self.pores.water[k],
             limit: 0.0,
             hint: match self.settings.solver {
-                PoreSolver::Implicit { max_iterations, .. } if self.implicit.unconverged > 0 => format!(
-                    "The implicit pore solve stopped at its cap of {max_iterations} CG iterations in {} of {} steps, and water moved by an unconverged pressure: raise water.solver_max_iterations (stiff water on a large network needs thousands: docs/real-sand.md) or soften the water.",
-                    self.implicit.unconverged, self.implicit.solves
-                ),
-                _ => "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed.".into(),
+                PoreSolver::Implicit { .. } => "The pore collapsed under the grains (its water is gone although every implicit solve converged): look at the grains around it (`sandquake.results`), or lower dt.".into(),
+                PoreSolver::Explicit => "The pore-flow update is unstable (see the explicit flow limit in `sandquake check`: lower dt or flow_interval) or the pore collapsed.".into(),
             },
         }
     }
@@ -578,8 +577,8 @@ impl PoreStage {
         } else {
             self.push_with_flow::<false>(&mut world.force, dt, world.threads)
         };
-        if let (true, PoreSolver::Implicit { tolerance, max_iterations }) = (flow_step, self.settings.solver) {
-            self.implicit_flow(dt, tolerance, max_iterations);
+        if let (true, PoreSolver::Implicit { tolerance, max_iterations, preconditioner }) = (flow_step, self.settings.solver) {
+            self.implicit_flow(dt, (tolerance, max_iterations, preconditioner), world.step, world.time + world.dt)?;
         }
         Ok(())
     }

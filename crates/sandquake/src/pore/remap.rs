@@ -74,6 +74,7 @@ impl PoreStage {
         crate::world::ground_frame_positions(p, ground_displacement, &mut self.reference);
         self.steps_since_rebuild = 0;
         self.inverted = false;
+        self.implicit.forget();
         self.rebuilds += 1;
     }
 
