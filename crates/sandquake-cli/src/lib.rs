@@ -37,7 +37,10 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
     }
     let mut o = String::new();
     let case = Case::from_path_with(path, overrides)?;
-    // the report lists the warnings itself; the settling (minutes for a large packing) shows
+    // what it is doing, on stderr, while it works (seconds on a ground); the report lists the
+    // warnings itself; the settling (minutes for a large packing not shipped) shows its progress
+    let doing = |what: &str| eprintln!("  ({what} ...)");
+    doing(&format!("preparing the scene: its packing, the start's relaxation{}", if case.file.water.is_some() { ", the pore network" } else { "" }));
     let sandquake_run::Prepared { case, simulation: sim, settled_now, .. } = sandquake_run::prepare(case, 1, &mut console::Console::settling_only())?;
     let info = sim.info();
     let f = &case.file;
@@ -74,7 +77,11 @@ pub fn check(path: &Path, overrides: &[sandquake::case::Override]) -> sandquake:
         (None, _) => "dry".into(),
     });
     // one seepage solve for the drainage line and the groups
+    if sim.pores().is_some() {
+        doing("solving the steady seepage");
+    }
     let seepage = sim.pores().map(|p| check_seepage(&sim, p));
+    doing("measuring the ground's stiffness for the similitude groups");
     if let Some(s) = &seepage {
         let _ = writeln!(o, "  drainage     {}", drainage(&sim, s));
     }

@@ -155,7 +155,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>, observer: &mut
     }
     push_sample(&mut writer, &sim, &plan)?;
     writer.write_snapshot(&sim)?;
-    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, observer)?;
+    let (status, error, wall, driver) = drive(&mut sim, &mut writer, &mut plan, &stop, observer)?;
     // The error estimate runs after the output is complete, so an interrupt or a failure in it
     // loses nothing of the run; a blown-up run gets none.
     let estimate = match (estimate_error, &status, &start) {
@@ -172,7 +172,7 @@ pub fn run(path: &Path, opts: &RunOptions, stop: Arc<AtomicBool>, observer: &mut
         },
         _ => None,
     };
-    end_run(&sim, status, error, wall, &out, estimate.as_ref(), observer)
+    end_run(&sim, (status, error, wall, driver), &out, estimate.as_ref(), observer)
 }
 
 /// Options of `sandquake resume`.
@@ -252,8 +252,8 @@ pub fn resume(out: &Path, opts: &ResumeOptions, stop: Arc<AtomicBool>, observer:
     let mut writer = OutputWriter::reopen(out, plan.rows, plan.snapshots, plan.layers.as_ref().map_or(0, |g| g.len()), sim.threads())?;
     // a later slot (passed over) must not stay the one the next checkpoint keeps
     writer.drop_checkpoints_after(stored.step)?;
-    let (status, error, wall) = drive(&mut sim, &mut writer, &mut plan, &stop, observer)?;
-    end_run(&sim, status, error, wall, out, None, observer)
+    let (status, error, wall, driver) = drive(&mut sim, &mut writer, &mut plan, &stop, observer)?;
+    end_run(&sim, (status, error, wall, driver), out, None, observer)
 }
 
 /// Where the run a sealed plan (`run`, of a checkpoint in `file`) belongs to ends, s, at time
@@ -291,8 +291,15 @@ fn drive(
     plan: &mut RunPlan,
     stop: &AtomicBool,
     observer: &mut dyn Observer,
-) -> sandquake::Result<(RunStatus, Option<Error>, f64)> {
+) -> sandquake::Result<(RunStatus, Option<Error>, f64, DriverTimes)> {
     let total = plan.total;
+    let mut times = DriverTimes::default();
+    let timed = |t: &mut f64, f: &mut dyn FnMut() -> sandquake::Result<()>| {
+        let at = Instant::now();
+        let r = f();
+        *t += at.elapsed().as_secs_f64();
+        r
+    };
     observer.stepping(sim.steps(), total);
     let started = Instant::now();
     let wall_before = plan.wall_before;
@@ -320,15 +327,19 @@ fn drive(
         }
         let s = sim.steps();
         if s.is_multiple_of(series_every) || s == total {
-            push_sample(writer, sim, plan)?;
+            timed(&mut times.samples, &mut || push_sample(writer, sim, plan))?;
         }
         if s.is_multiple_of(snap_every) && s != total {
-            writer.write_snapshot(sim)?;
+            timed(&mut times.snapshots, &mut || writer.write_snapshot(sim))?;
         }
         if plan.checkpoint_every.is_some_and(|c| s.is_multiple_of(c)) && s != total {
-            write_checkpoint(sim, writer, plan, writer.rows(), writer.snapshots(), wall(&started))?;
+            let w = wall(&started);
+            timed(&mut times.checkpoints, &mut || write_checkpoint(sim, writer, plan, writer.rows(), writer.snapshots(), w))?;
         }
-        observer.progress(s, sim.time());
+        timed(&mut times.progress, &mut || {
+            observer.progress(s, sim.time());
+            Ok(())
+        })?;
     }
     writer.write_snapshot(sim)?;
     // A complete run can be taken further (`resume --until`): its checkpoint goes with the
@@ -344,22 +355,30 @@ fn drive(
     let wall = wall(&started);
     writer.finish(sim, &status, wall)?;
     observer.stepped();
-    Ok((status, error, wall))
+    Ok((status, error, wall, times))
+}
+
+/// Wall time a run's driver spent between its steps, s: the series samples (with the layer
+/// diagnostics), the snapshots, the checkpoints and the progress display.
+#[derive(Debug, Default, Clone, Copy)]
+struct DriverTimes {
+    samples: f64,
+    snapshots: f64,
+    checkpoints: f64,
+    progress: f64,
 }
 
 /// The end of `run` and `resume`: the summary, and the outcome as a report or an error.
 fn end_run(
     sim: &Simulation,
-    status: RunStatus,
-    error: Option<Error>,
-    wall: f64,
+    (status, error, wall, driver): (RunStatus, Option<Error>, f64, DriverTimes),
     out: &Path,
     estimate: Option<&convergence::ErrorEstimate>,
     observer: &mut dyn Observer,
 ) -> sandquake::Result<RunReport> {
     let steps = sim.steps();
     let n = sim.world().particles.len() as f64;
-    observer.summary(&summary(sim, &status, wall, out, estimate));
+    observer.summary(&summary(sim, &status, (wall, driver), out, estimate));
     match (status, error) {
         (_, Some(e)) => Err(e),
         (RunStatus::Interrupted, _) => Err(Error::Interrupted { step: steps, time: sim.time() }),
@@ -369,7 +388,7 @@ fn end_run(
 
 /// What a run reports when it ends, a line each: its status, speed, energy balance, water balance, error
 /// estimate and stage timings.
-fn summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, estimate: Option<&convergence::ErrorEstimate>) -> Vec<String> {
+fn summary(sim: &Simulation, status: &RunStatus, (wall, driver): (f64, DriverTimes), out: &Path, estimate: Option<&convergence::ErrorEstimate>) -> Vec<String> {
     let mut lines = Vec::new();
     let steps = sim.steps();
     let n = sim.world().particles.len() as f64;
@@ -423,6 +442,15 @@ fn summary(sim: &Simulation, status: &RunStatus, wall: f64, out: &Path, estimate
         lines.push("stage timings (wall s, share of the step):".to_string());
         for (name, d) in t {
             lines.push(format!("  {name:<16} {:>9.4}  {:>5.1}%", d.as_secs_f64(), 100.0 * d.as_secs_f64() / sum.max(1e-12)));
+        }
+        // (a resumed run's wall includes the time before its checkpoint; its driver times are
+        // this part's)
+        lines.push("between the steps (wall s, share of the run's wall time):".to_string());
+        let d = driver;
+        for (name, t) in
+            [("series samples and layer diagnostics", d.samples), ("snapshots", d.snapshots), ("checkpoints", d.checkpoints), ("progress display", d.progress)]
+        {
+            lines.push(format!("  {name:<38} {t:>9.4}  {:>5.1}%", 100.0 * t / wall.max(1e-12)));
         }
     }
     lines
