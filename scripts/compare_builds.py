@@ -117,7 +117,8 @@ def main():
     for case in cases():
         name = f"{case.parent.name}-{case.stem}"
         old_case = pathlib.Path(args.old_root) / case.relative_to(ROOT) if args.old_root else case
-        dt = dt_of(args.old, old_case)
+        # (a case the old build refuses runs on the new one for as long as the others)
+        dt = dt_of(args.old, old_case) or dt_of(args.new, case)
         until = None
         if dt is not None:
             caps = [c for c in (args.until, args.steps * dt) if c is not None]

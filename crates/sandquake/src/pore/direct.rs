@@ -41,6 +41,8 @@ pub(super) struct Envelope {
     first: Vec<usize>,
     row_start: Vec<usize>,
     l: Vec<f64>,
+    /// The factor in single precision, for a preconditioner ([`Self::narrow`]).
+    l32: Vec<f32>,
     /// The solve's work vector (new numbering).
     y: Vec<f64>,
 }
@@ -81,7 +83,7 @@ impl Envelope {
         for i in 0..n {
             row_start[i + 1] = row_start[i] + (i - first[i] + 1);
         }
-        Self { order, position, first, row_start, l: Vec::new(), y: Vec::with_capacity(n) }
+        Self { order, position, first, row_start, l: Vec::new(), l32: Vec::new(), y: Vec::with_capacity(n) }
     }
 
     /// Entries the envelope holds (its memory is 8 bytes each).
@@ -138,9 +140,32 @@ impl Envelope {
         true
     }
 
+    /// Keeps the factor in single precision only, for [`Self::solve_narrow`]: half the memory
+    /// and half the bytes a solve streams. L rounded to f32 is still a triangular factor with a
+    /// positive diagonal, so L L^T stays a symmetric positive-definite preconditioner; it is
+    /// only a less exact one.
+    pub(super) fn narrow(&mut self) {
+        self.l32 = self.l.iter().map(|&v| v as f32).collect();
+        self.l = Vec::new();
+    }
+
     /// x = (L L^T)^-1 b, in the original numbering (`LANES` as in [`Self::factor`]).
     pub(super) fn solve<const LANES: bool>(&mut self, b: &[f64], x: &mut [f64]) {
-        let (first, row_start, l) = (&self.first, &self.row_start, &self.l);
+        let l = std::mem::take(&mut self.l);
+        self.solve_with::<f64, LANES>(&l, b, x);
+        self.l = l;
+    }
+
+    /// [`Self::solve`] with the single-precision factor [`Self::narrow`] kept (in double
+    /// precision arithmetic, with lanes).
+    pub(super) fn solve_narrow(&mut self, b: &[f64], x: &mut [f64]) {
+        let l = std::mem::take(&mut self.l32);
+        self.solve_with::<f32, true>(&l, b, x);
+        self.l32 = l;
+    }
+
+    fn solve_with<T: Copy + Into<f64>, const LANES: bool>(&mut self, l: &[T], b: &[f64], x: &mut [f64]) {
+        let (first, row_start) = (&self.first, &self.row_start);
         let n = first.len();
         let at = |i: usize, j: usize| row_start[i] + (j - first[i]);
         let y = &mut self.y;
@@ -153,17 +178,17 @@ impl Envelope {
                 s -= dot(&l[row_start[i]..at(i, i)], &y[first[i]..i]);
             } else {
                 for k in first[i]..i {
-                    s -= l[at(i, k)] * y[k];
+                    s -= l[at(i, k)].into() * y[k];
                 }
             }
-            y[i] = s / l[at(i, i)];
+            y[i] = s / l[at(i, i)].into();
         }
         for i in (0..n).rev() {
-            y[i] /= l[at(i, i)];
+            y[i] /= l[at(i, i)].into();
             let yi = y[i];
             let (row, ys) = (&l[row_start[i]..at(i, i)], &mut y[first[i]..i]);
-            for (yk, lk) in ys.iter_mut().zip(row) {
-                *yk -= lk * yi;
+            for (yk, &lk) in ys.iter_mut().zip(row) {
+                *yk -= lk.into() * yi;
             }
         }
         for (new, &old) in self.order.iter().enumerate() {
@@ -174,18 +199,18 @@ impl Envelope {
 
 /// sum a_k b_k in four interleaved partial sums, added (s0 + s1) + (s2 + s3), then the rest.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+fn dot<T: Copy + Into<f64>>(a: &[T], b: &[f64]) -> f64 {
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     let mut s = [0.0f64; 4];
     for (x, y) in ca.zip(cb) {
         for k in 0..4 {
-            s[k] += x[k] * y[k];
+            s[k] += x[k].into() * y[k];
         }
     }
     let mut t = (s[0] + s[1]) + (s[2] + s[3]);
     for (x, y) in ra.iter().zip(rb) {
-        t += x * y;
+        t += (*x).into() * y;
     }
     t
 }

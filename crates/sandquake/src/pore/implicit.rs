@@ -8,7 +8,11 @@
 //! costs two products with the matrix and is never worse than starting from zero.
 //!
 //! The lagged Cholesky preconditioner: the matrix of some earlier step, factored exactly on its
-//! envelope ([`super::direct::Envelope`]). While the grains barely move it is nearly the
+//! envelope ([`super::direct::Envelope`]) in double precision and kept in single precision:
+//! half the memory and half the bytes each solve streams, for a few more iterations (with real
+//! water at N = 20,000: 2.5 against 2.2 per solve, and 20 % less time; 1.0-1.9 on the paper's
+//! box with E_w from 4.4e6 to 4.4e12 N/m). A coarser copy only costs iterations: the refactoring
+//! rule and the iteration cap still hold. While the grains barely move it is nearly the
 //! current matrix and CG converges in a few iterations; as the gaps change it drifts, and the
 //! solver refactors once the iterations it has needed beyond the first solve's count have cost
 //! as many multiply-adds as a factorisation (so the run never pays more than twice the better
@@ -103,7 +107,7 @@ impl PoreStage {
             let apply = |v: &[f64], y: &mut [f64]| Self::apply(&sc, dt, v, y);
             let vectors = [&mut x, &mut r, &mut z, &mut p, &mut q];
             match factor.as_mut() {
-                Some(f) if factored => pcg_from(apply, |r: &[f64], z: &mut [f64]| f.solve::<true>(r, z), vectors, norm_b, tolerance, max_iterations),
+                Some(f) if factored => pcg_from(apply, |r: &[f64], z: &mut [f64]| f.solve_narrow(r, z), vectors, norm_b, tolerance, max_iterations),
                 _ => {
                     let jacobi = |r: &[f64], z: &mut [f64]| {
                         for k in 0..r.len() {
@@ -247,6 +251,7 @@ impl PoreStage {
                 sc.factored_off.clear();
                 return false;
             }
+            e.narrow();
             sc.factor = Some(e);
         }
         true
