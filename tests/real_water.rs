@@ -300,8 +300,8 @@ fn an_implicit_solve_stopped_at_its_cap_stops_the_run_naming_the_cap() {
 
 /// The same ground with the default lagged Cholesky preconditioner: 1,000 shaken steps with no
 /// solve at its cap, a few CG iterations per solve (the factor of an earlier step's matrix is
-/// nearly exact; measured 1.03), the factor renewed as the gaps change (5 factorisations), the
-/// water conserved. (Jacobi needs about 19,000 iterations for the first solve and 225 for the
+/// nearly exact, and many solves meet the tolerance from the warm start alone: measured 0.50),
+/// the factor renewed as the gaps change (2 factorisations), the water conserved. (Jacobi needs about 19,000 iterations for the first solve and 225 for the
 /// warm-started ones after it.)
 #[test]
 fn real_water_on_a_ground_runs_with_the_lagged_cholesky_preconditioner_in_a_few_iterations() {
@@ -319,7 +319,7 @@ fn real_water_on_a_ground_runs_with_the_lagged_cholesky_preconditioner_in_a_few_
     );
     assert!(!refused && capped == 0 && solves >= 1000);
     assert!((iterations as f64) < 4.0 * solves as f64, "{iterations} iterations in {solves} solves");
-    assert!(factorizations >= 2 && factorizations < solves / 4, "{factorizations} factorisations in {solves} solves");
+    assert!(factorizations >= 1 && factorizations < solves / 4, "{factorizations} factorisations in {solves} solves");
     assert!(p.water_balance_residual().abs() < 1e-12);
 }
 
