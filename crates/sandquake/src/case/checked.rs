@@ -11,7 +11,7 @@
 //! - the time step ([`StepSize`]): automatic with its safety fraction, or fixed with whether it
 //!   may run above the binding limit and why it is kept above the advisory one.
 
-use super::schema::CaseFile;
+use super::schema::{CaseFile, Preconditioner};
 use crate::particles::MassModel;
 use serde::{Deserialize, Serialize};
 
@@ -186,20 +186,6 @@ pub enum PoreSolver {
         /// What CG is preconditioned with.
         preconditioner: Preconditioner,
     },
-}
-
-/// The implicit solver's preconditioner (`water.solver_preconditioner`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Preconditioner {
-    /// The matrix's diagonal: cheap per iteration, but with stiff water and conductances over
-    /// decades it needs thousands of iterations.
-    Jacobi,
-    /// An exact (envelope Cholesky) factor of an earlier step's matrix, refactored when the
-    /// extra iterations it has cost since its factorisation reach a factorisation's cost; Jacobi
-    /// on a network whose envelope exceeds `FACTOR_MAX_ENTRIES`.
-    #[default]
-    LaggedCholesky,
 }
 
 /// The envelope (entries of the factor, 8 bytes each) above which the lagged Cholesky

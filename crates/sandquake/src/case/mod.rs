@@ -16,7 +16,7 @@ pub mod schema;
 pub mod validate;
 
 pub use checked::{
-    half_inverse_reduced_radius, shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, Preconditioner, StepSize,
+    half_inverse_reduced_radius, shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, StepSize,
     Water, FACTOR_MAX_ENTRIES,
 };
 pub use packing_schema::*;

@@ -181,6 +181,20 @@ impl Serialize for TimeStep {
     }
 }
 
+/// The implicit solver's preconditioner (`water.solver_preconditioner`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// The matrix's diagonal: cheap per iteration, but with stiff water and conductances over
+    /// decades it needs thousands of iterations.
+    Jacobi,
+    /// An exact (envelope Cholesky) factor of an earlier step's matrix, refactored when the
+    /// extra iterations it has cost since its factorisation reach a factorisation's cost; Jacobi
+    /// on a network whose envelope exceeds `FACTOR_MAX_ENTRIES`.
+    #[default]
+    LaggedCholesky,
+}
+
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
@@ -442,7 +456,7 @@ pub struct WaterSection {
     pub solver_max_iterations: Option<usize>,
     /// Implicit: "lagged_cholesky" (the default: an exact factor of an earlier step's matrix)
     /// or "jacobi" (the diagonal); refused with the explicit solver.
-    pub solver_preconditioner: Option<super::Preconditioner>,
+    pub solver_preconditioner: Option<Preconditioner>,
     /// Before the run, the packing (settled dry) relaxes this long under its buoyant weight with
     /// static water only, so the pores close (W = A, U = 0) on a state in equilibrium, s.
     pub initial_relaxation: f64,
