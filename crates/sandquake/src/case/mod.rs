@@ -16,8 +16,8 @@ pub mod schema;
 pub mod validate;
 
 pub use checked::{
-    half_inverse_reduced_radius, shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, StepSize,
-    Water, FACTOR_MAX_ENTRIES,
+    half_inverse_reduced_radius, shape_factor, Checked, Conductance, GapConductance, Material, Parsed, PoreSettings, PoreSolver, StepSize, Water,
+    FACTOR_MAX_ENTRIES,
 };
 pub use packing_schema::*;
 pub use schema::*;
