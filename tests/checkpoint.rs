@@ -150,3 +150,36 @@ fn a_checkpoint_of_another_build_is_refused_by_name() {
     let e = Simulation::restore(&other, 1).err().expect("another build's checkpoint is refused").to_string();
     assert!(e.contains("resumes with the build that wrote it") && e.contains(sandquake::SOURCE_HASH), "{e}");
 }
+
+#[test]
+fn an_implicit_run_restored_at_every_step_goes_on_bit_for_bit_through_its_refactorisations() {
+    // The reconsolidating ground (the implicit solver with its warm start and lagged factor,
+    // which after a load is rebuilt from its matrix only when used; its factor drifts as the
+    // shaken gaps change: about one refactorisation in 50 steps): a run restored from its own
+    // checkpoint before every step must be the run never stopped, whichever step it refactors at
+    // (a resumed run decides it on the same counts).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/ground/small_loose_sine_reconsolidating.toml");
+    let case = sandquake::case::Case::from_path_with(&path, &[]).unwrap();
+    let (packing, _) = sandquake_io::load_or_settle(&case, 2, |_, _| {}).unwrap();
+    let steps = 300;
+    let mut reference = sandquake_run::prepare::simulation(&case, &packing, 1).unwrap();
+    let mut sim = Simulation::restore(&reference.checkpoint().unwrap(), 1).unwrap();
+    reference.step(steps).unwrap();
+    let pores = reference.pores().unwrap();
+    let (solves, _, _) = pores.solver_stats();
+    let (factorizations, refused) = pores.factor_stats();
+    // (one factorisation after each network rebuild; the others are the drift's)
+    eprintln!("{factorizations} factorisations in {solves} solves, {} network rebuilds", pores.rebuilds);
+    assert!(
+        !refused && factorizations >= pores.rebuilds + 3,
+        "{factorizations} factorisations, {} rebuilds: too few refactorisations for drift",
+        pores.rebuilds
+    );
+    for _ in 0..steps {
+        sim = Simulation::restore(&sim.checkpoint().unwrap(), 1).unwrap();
+        sim.step(1).unwrap();
+    }
+    assert_eq!(sim.pores().unwrap().factor_stats(), reference.pores().unwrap().factor_stats());
+    assert_eq!(sim.pores().unwrap().solver_stats(), reference.pores().unwrap().solver_stats());
+    assert!(sim.checkpoint().unwrap() == reference.checkpoint().unwrap(), "the restored run's state differs");
+}

@@ -73,6 +73,9 @@ fn every_packing_file_ships_the_settled_state_of_its_current_key_and_no_stale_on
     }
 }
 
+/// (The shipped files were made on Linux on x86-64: the radii's log-normal draw goes through the
+/// platform's exp, ln and cos, which another maths library may round otherwise.)
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 #[test]
 fn a_shipped_packing_is_what_settling_makes_now() {
     for name in ["paper/packing.toml", "ground/packing_small_loose.toml"] {

@@ -116,41 +116,8 @@ enum Command {
     /// Time the step on a generated shaking scene of N grains (dry, or --saturated): speed,
     /// set-up time, memory per particle, per-stage times (--timings).
     Bench {
-        #[arg(long, default_value_t = 20000)]
-        particles: usize,
-        #[arg(long, default_value_t = 2000)]
-        steps: u64,
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// Untimed settling steps before the timed ones.
-        #[arg(long, default_value_t = 10000)]
-        settle_steps: u64,
-        /// Shake it saturated, with the paper's undrained pore water.
-        #[arg(long)]
-        saturated: bool,
-        /// Saturated: steps between Darcy-flow updates of the water.
-        #[arg(long, default_value_t = 1)]
-        flow_interval: u64,
-        /// Saturated: solve the pore flow implicitly (backward Euler, conjugate gradients).
-        #[arg(long)]
-        implicit: bool,
-        /// Saturated with real water: E_w = 2.2e9 Pa over a 2 mm slab, plane Poiseuille
-        /// conductance (water's viscosity), the implicit solver and dt "auto" (the water's
-        /// stiffness on the grains binds), as cases/stress/real_water_poiseuille.toml.
-        #[arg(long)]
-        real_water: bool,
-        /// Implicit: the preconditioner of the pore solve.
-        #[arg(long, value_enum)]
-        preconditioner: Option<PreconditionerName>,
-        /// Implicit: the CG iteration cap per solve (the case default, 500, when not given).
-        #[arg(long)]
-        solver_max_iterations: Option<usize>,
-        /// Time each stage of the step.
-        #[arg(long)]
-        timings: bool,
-        /// After the timed steps, time a checkpoint: taken, written, read back, restored.
-        #[arg(long)]
-        checkpoint: bool,
+        #[command(flatten)]
+        options: BenchOptions,
         /// Print the result as one JSON object instead of a line.
         #[arg(long)]
         json: bool,
@@ -286,41 +253,7 @@ where
             eprintln!("wrote {}", output.display());
             Ok(())
         })(),
-        Command::Bench {
-            particles,
-            steps,
-            threads,
-            settle_steps,
-            saturated,
-            flow_interval,
-            implicit,
-            real_water,
-            preconditioner,
-            solver_max_iterations,
-            timings,
-            checkpoint,
-            json,
-        } => {
-            let preconditioner = preconditioner.map(|p| match p {
-                PreconditionerName::Jacobi => sandquake::case::Preconditioner::Jacobi,
-                PreconditionerName::LaggedCholesky => sandquake::case::Preconditioner::LaggedCholesky,
-            });
-            bench(&BenchOptions {
-                particles,
-                steps,
-                threads,
-                settle_steps,
-                saturated: saturated || real_water,
-                flow_interval,
-                implicit,
-                real_water,
-                preconditioner,
-                solver_max_iterations,
-                timings,
-                checkpoint,
-            })
-            .map(|r| println!("{}", if json { r.json() } else { r.line() }))
-        }
+        Command::Bench { options, json } => bench(&options).map(|r| println!("{}", if json { r.json() } else { r.line() })),
     };
     match result {
         Ok(()) => 0,
@@ -329,12 +262,4 @@ where
             exit_code(&e)
         }
     }
-}
-
-/// The implicit pore solve's preconditioner, as `bench` takes it.
-#[derive(Clone, Copy, clap::ValueEnum)]
-#[value(rename_all = "snake_case")]
-pub enum PreconditionerName {
-    Jacobi,
-    LaggedCholesky,
 }

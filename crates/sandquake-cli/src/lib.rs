@@ -520,33 +520,47 @@ fn drainage(sim: &Simulation, seepage: &Result<sandquake::pore::seepage::Seepage
     }
 }
 
-/// What `sandquake bench` times.
-#[derive(Debug, Clone)]
+/// What `sandquake bench` times (its command-line options).
+#[derive(Debug, Clone, clap::Args)]
 pub struct BenchOptions {
     /// Free grains of the generated scene.
+    #[arg(long, default_value_t = 20000)]
     pub particles: usize,
     /// Timed steps.
+    #[arg(long, default_value_t = 2000)]
     pub steps: u64,
     /// Worker threads (results do not depend on them).
+    #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Untimed settling steps before the timed ones (dry, still).
+    #[arg(long, default_value_t = 10000)]
     pub settle_steps: u64,
     /// Shake it saturated, with the paper's undrained pore water.
+    #[arg(long)]
     pub saturated: bool,
-    /// Saturated: steps between Darcy-flow updates.
+    /// Saturated: steps between Darcy-flow updates of the water.
+    #[arg(long, default_value_t = 1)]
     pub flow_interval: u64,
-    /// Saturated: the implicit pore solver instead of the explicit one.
+    /// Saturated: solve the pore flow implicitly (backward Euler, conjugate gradients).
+    #[arg(long)]
     pub implicit: bool,
-    /// Saturated with real water (E_w 4.4e6 N/m, Poiseuille gaps, implicit, dt "auto").
+    /// Saturated with real water: E_w = 2.2e9 Pa over a 2 mm slab, plane Poiseuille
+    /// conductance (water's viscosity), the implicit solver and dt "auto" (the water's
+    /// stiffness on the grains binds), as cases/stress/real_water_poiseuille.toml.
+    #[arg(long)]
     pub real_water: bool,
-    /// Implicit: the preconditioner (the case default when none).
+    /// Implicit: the preconditioner of the pore solve (the case default when not given).
+    #[arg(long, value_enum)]
     pub preconditioner: Option<sandquake::case::Preconditioner>,
-    /// Implicit: the CG iteration cap (the case default when none).
+    /// Implicit: the CG iteration cap per solve (the case default, 500, when not given).
+    #[arg(long)]
     pub solver_max_iterations: Option<usize>,
     /// Time each stage of the step (two clock reads per stage and step).
+    #[arg(long)]
     pub timings: bool,
     /// After the timed steps, time a checkpoint of the state: taken, written to an HDF5 file
     /// in the temporary directory, read back and restored.
+    #[arg(long)]
     pub checkpoint: bool,
 }
 
@@ -729,7 +743,8 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     // the peak from here on: Linux resets the process's high-water mark on "5" to clear_refs
     let _ = std::fs::write("/proc/self/clear_refs", "5");
     let rss_before = proc_status_bytes("VmRSS:");
-    let mut spec = if o.saturated { generated_scene::saturated_spec(true) } else { generated_scene::spec(true) };
+    let saturated = o.saturated || o.real_water;
+    let mut spec = if saturated { generated_scene::saturated_spec(true) } else { generated_scene::spec(true) };
     if let Some(w) = spec.pore_settings_mut() {
         w.flow_interval = o.flow_interval.max(1);
     }
@@ -762,7 +777,7 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
     Ok(BenchReport {
         particles: o.particles,
         total_particles: total,
-        saturated: o.saturated,
+        saturated,
         threads: sim.threads(),
         steps: o.steps,
         wall_s: wall,

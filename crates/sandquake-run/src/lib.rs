@@ -341,7 +341,7 @@ fn drive(
             Ok(())
         })?;
     }
-    writer.write_snapshot(sim)?;
+    timed(&mut times.snapshots, &mut || writer.write_snapshot(sim))?;
     // A complete run can be taken further (`resume --until`): its checkpoint goes with the
     // output a longer run would have at this step, without the last row and snapshot a run
     // writes at its end when they are off their intervals. Written when asked for, and always
@@ -350,8 +350,10 @@ fn drive(
     if status == RunStatus::Complete && (plan.checkpoint_every.is_some() || writer.has_checkpoint()) {
         let rows = writer.rows().saturating_sub(usize::from(!total.is_multiple_of(series_every)));
         let snapshots = writer.snapshots().saturating_sub(usize::from(!total.is_multiple_of(snap_every)));
-        write_checkpoint(sim, writer, plan, rows, snapshots, wall(&started))?;
+        let w = wall(&started);
+        timed(&mut times.checkpoints, &mut || write_checkpoint(sim, writer, plan, rows, snapshots, w))?;
     }
+    times.elapsed = started.elapsed().as_secs_f64();
     let wall = wall(&started);
     writer.finish(sim, &status, wall)?;
     observer.stepped();
@@ -359,13 +361,15 @@ fn drive(
 }
 
 /// Wall time a run's driver spent between its steps, s: the series samples (with the layer
-/// diagnostics), the snapshots, the checkpoints and the progress display.
+/// diagnostics), the snapshots, the checkpoints and the progress display; and the wall time of
+/// this part of the run (a resumed run's since its resumption).
 #[derive(Debug, Default, Clone, Copy)]
 struct DriverTimes {
     samples: f64,
     snapshots: f64,
     checkpoints: f64,
     progress: f64,
+    elapsed: f64,
 }
 
 /// The end of `run` and `resume`: the summary, and the outcome as a report or an error.
@@ -421,7 +425,7 @@ fn summary(sim: &Simulation, status: &RunStatus, (wall, driver): (f64, DriverTim
                 let (factorizations, refused) = p.factor_stats();
                 let preconditioner = match p.settings().solver {
                     sandquake::pore::PoreSolver::Implicit { preconditioner: sandquake::pore::Preconditioner::LaggedCholesky, .. } if refused => {
-                        " (Jacobi: the network's envelope is too large to factor)".to_string()
+                        " (Jacobi: the lagged Cholesky factor was refused, the network's envelope too large or its matrix not positive definite)".to_string()
                     }
                     sandquake::pore::PoreSolver::Implicit { preconditioner: sandquake::pore::Preconditioner::LaggedCholesky, .. } => {
                         format!(", {factorizations} factorisations")
@@ -443,14 +447,12 @@ fn summary(sim: &Simulation, status: &RunStatus, (wall, driver): (f64, DriverTim
         for (name, d) in t {
             lines.push(format!("  {name:<16} {:>9.4}  {:>5.1}%", d.as_secs_f64(), 100.0 * d.as_secs_f64() / sum.max(1e-12)));
         }
-        // (a resumed run's wall includes the time before its checkpoint; its driver times are
-        // this part's)
-        lines.push("between the steps (wall s, share of the run's wall time):".to_string());
+        lines.push("between the steps (wall s, share of this run's wall time, since its resumption for a resumed one):".to_string());
         let d = driver;
         for (name, t) in
             [("series samples and layer diagnostics", d.samples), ("snapshots", d.snapshots), ("checkpoints", d.checkpoints), ("progress display", d.progress)]
         {
-            lines.push(format!("  {name:<38} {t:>9.4}  {:>5.1}%", 100.0 * t / wall.max(1e-12)));
+            lines.push(format!("  {name:<38} {t:>9.4}  {:>5.1}%", 100.0 * t / d.elapsed.max(1e-12)));
         }
     }
     lines

@@ -189,7 +189,8 @@ pub enum PoreSolver {
 }
 
 /// The envelope (entries of the factor, 8 bytes each) above which the lagged Cholesky
-/// preconditioner gives way to Jacobi: 2^26, 512 MiB.
+/// preconditioner gives way to Jacobi: 2^26, 512 MiB in double precision (768 MiB at the peak
+/// while it is rounded to single).
 pub const FACTOR_MAX_ENTRIES: usize = 1 << 26;
 
 impl PoreSolver {

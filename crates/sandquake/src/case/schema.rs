@@ -183,6 +183,7 @@ impl Serialize for TimeStep {
 
 /// The implicit solver's preconditioner (`water.solver_preconditioner`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum Preconditioner {
     /// The matrix's diagonal: cheap per iteration, but with stiff water and conductances over

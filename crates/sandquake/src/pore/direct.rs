@@ -144,9 +144,18 @@ impl Envelope {
     /// and half the bytes a solve streams. L rounded to f32 is still a triangular factor with a
     /// positive diagonal, so L L^T stays a symmetric positive-definite preconditioner; it is
     /// only a less exact one.
+    /// (Kept in double precision when a diagonal entry would not survive the rounding: below
+    /// f32's range or above it.)
     pub(super) fn narrow(&mut self) {
-        self.l32 = self.l.iter().map(|&v| v as f32).collect();
-        self.l = Vec::new();
+        let l32: Vec<f32> = self.l.iter().map(|&v| v as f32).collect();
+        let n = self.first.len();
+        if (0..n).all(|i| {
+            let d = l32[self.row_start[i + 1] - 1];
+            d.is_finite() && d > 0.0
+        }) {
+            self.l32 = l32;
+            self.l = Vec::new();
+        }
     }
 
     /// x = (L L^T)^-1 b, in the original numbering (`LANES` as in [`Self::factor`]).
@@ -159,6 +168,9 @@ impl Envelope {
     /// [`Self::solve`] with the single-precision factor [`Self::narrow`] kept (in double
     /// precision arithmetic, with lanes).
     pub(super) fn solve_narrow(&mut self, b: &[f64], x: &mut [f64]) {
+        if self.l32.is_empty() {
+            return self.solve::<true>(b, x);
+        }
         let l = std::mem::take(&mut self.l32);
         self.solve_with::<f32, true>(&l, b, x);
         self.l32 = l;

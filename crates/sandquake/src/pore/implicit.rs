@@ -128,7 +128,9 @@ impl PoreStage {
             let residual = sc.r.iter().map(|v| v * v).sum::<f64>().sqrt() / norm_b;
             let with = match (preconditioner, factored) {
                 (Preconditioner::Jacobi, _) => "the Jacobi preconditioner (water.solver_preconditioner = \"lagged_cholesky\", the default, needs a few iterations where Jacobi needs thousands)".to_string(),
-                (_, false) => format!("the Jacobi preconditioner: the network's envelope is above the lagged Cholesky factor's {FACTOR_MAX_ENTRIES} entries"),
+                (_, false) => format!(
+                    "the Jacobi preconditioner: the lagged Cholesky factor was refused on this network (its envelope above {FACTOR_MAX_ENTRIES} entries, or its matrix not positive definite)"
+                ),
                 (_, true) => "the lagged Cholesky preconditioner".to_string(),
             };
             self.implicit = sc;
@@ -146,7 +148,9 @@ impl PoreStage {
         }
         if factored {
             match sc.baseline_iterations {
-                None => sc.baseline_iterations = Some(iterations),
+                // (at least one: a first solve that the warm start met alone would count every
+                // later iteration as drift)
+                None => sc.baseline_iterations = Some(iterations.max(1)),
                 Some(base) => sc.excess_iterations += iterations.saturating_sub(base) as u64,
             }
         }
@@ -223,14 +227,9 @@ impl PoreStage {
             return false;
         }
         let n = sc.diag.len();
-        let drifted = match &sc.factor {
-            Some(f) => {
-                let iteration = 2.0 * f.entries() as f64 + 3.0 * sc.c.len() as f64 + 6.0 * n as f64;
-                sc.excess_iterations as f64 * iteration >= f.factor_cost()
-            }
-            None => false,
-        };
-        if sc.factored_diag.len() != n || drifted {
+        let drifted = !sc.factored_diag.is_empty() && sc.excess_iterations as f64 * sc.iteration_cost >= sc.factorisation_cost;
+        let new = sc.factored_diag.len() != n || drifted;
+        if new {
             sc.factored_diag.clone_from(&sc.diag);
             sc.factored_off.clear();
             for l in 0..sc.c.len() {
@@ -241,17 +240,23 @@ impl PoreStage {
             sc.factor = None;
             sc.baseline_iterations = None;
             sc.excess_iterations = 0;
-            sc.factorizations += 1;
         }
         if sc.factor.is_none() {
             let mut e = Envelope::new(n, &sc.factored_off);
             if e.entries() > FACTOR_MAX_ENTRIES || !e.factor::<true>(&Sparse { diag: &sc.factored_diag, off: &sc.factored_off }) {
+                // too large, or not positive definite (a link of negative or non-finite
+                // conductance): Jacobi until the next rebuild
                 sc.factor_refused = true;
                 sc.factored_diag.clear();
                 sc.factored_off.clear();
                 return false;
             }
             e.narrow();
+            if new {
+                sc.factorizations += 1;
+                sc.factorisation_cost = e.factor_cost();
+                sc.iteration_cost = 2.0 * e.entries() as f64 + 3.0 * sc.c.len() as f64 + 6.0 * n as f64;
+            }
             sc.factor = Some(e);
         }
         true
@@ -262,8 +267,9 @@ impl PoreStage {
         (self.implicit.solves, self.implicit.iterations, self.implicit.unconverged)
     }
 
-    /// Factorisations of the lagged Cholesky preconditioner so far, and whether this network's
-    /// envelope was too large for it (Jacobi until the next rebuild).
+    /// Factorisations of the lagged Cholesky preconditioner so far, and whether it was refused on
+    /// this network (its envelope too large, or its matrix not positive definite: Jacobi until
+    /// the next rebuild).
     pub fn factor_stats(&self) -> (u64, bool) {
         (self.implicit.factorizations, self.implicit.factor_refused)
     }

@@ -57,6 +57,13 @@ pub(super) struct ImplicitScratch {
     pub(super) baseline_iterations: Option<usize>,
     #[serde(default)]
     pub(super) excess_iterations: u64,
+    /// The factor's costs in multiply-adds, fixed when it was made: a factorisation, and one
+    /// more CG iteration with it (kept, so a resumed run, whose factor is rebuilt only when
+    /// used, decides to refactor at the same solve as the run made at once).
+    #[serde(default)]
+    pub(super) factorisation_cost: f64,
+    #[serde(default)]
+    pub(super) iteration_cost: f64,
     /// This network's envelope is too large to factor (Jacobi until the next rebuild).
     #[serde(default)]
     pub(super) factor_refused: bool,
