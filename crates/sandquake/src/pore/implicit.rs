@@ -21,7 +21,7 @@
 
 use super::direct::{Envelope, Sparse};
 use super::network::OUTSIDE;
-use super::pcg::{pcg_from, ImplicitScratch};
+use super::pcg::{jacobi, norm, pcg_from, ImplicitScratch};
 use super::{PoreStage, Preconditioner};
 use crate::case::FACTOR_MAX_ENTRIES;
 use crate::error::Result;
@@ -91,7 +91,7 @@ impl PoreStage {
                 sc.rhs[b] += f;
             }
         }
-        let norm_b = sc.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let norm_b = norm(&sc.rhs);
         Self::warm_start(&mut sc, dt, &self.pores.pressure);
         let factored = preconditioner == Preconditioner::LaggedCholesky && Self::ensure_factor(&mut sc, dt);
         let (mut x, mut r, mut z, mut p, mut q, diag, mut factor) = (
@@ -108,14 +108,7 @@ impl PoreStage {
             let vectors = [&mut x, &mut r, &mut z, &mut p, &mut q];
             match factor.as_mut() {
                 Some(f) if factored => pcg_from(apply, |r: &[f64], z: &mut [f64]| f.solve_narrow(r, z), vectors, norm_b, tolerance, max_iterations),
-                _ => {
-                    let jacobi = |r: &[f64], z: &mut [f64]| {
-                        for k in 0..r.len() {
-                            z[k] = r[k] / diag[k];
-                        }
-                    };
-                    pcg_from(apply, jacobi, vectors, norm_b, tolerance, max_iterations)
-                }
+                _ => pcg_from(apply, jacobi(&diag), vectors, norm_b, tolerance, max_iterations),
             }
         };
         (sc.x, sc.r, sc.z, sc.p, sc.q, sc.diag, sc.factor) = (x, r, z, p, q, diag, factor);
@@ -125,7 +118,7 @@ impl PoreStage {
         if let Some((_, false)) = solved {
             sc.unconverged += 1;
             let worst = (0..n).max_by(|&i, &j| sc.r[i].abs().total_cmp(&sc.r[j].abs())).unwrap_or(0);
-            let residual = sc.r.iter().map(|v| v * v).sum::<f64>().sqrt() / norm_b;
+            let residual = norm(&sc.r) / norm_b;
             let with = match (preconditioner, factored) {
                 (Preconditioner::Jacobi, _) => "the Jacobi preconditioner (water.solver_preconditioner = \"lagged_cholesky\", the default, needs a few iterations where Jacobi needs thousands)".to_string(),
                 (_, false) => format!(
@@ -221,7 +214,8 @@ impl PoreStage {
     /// Makes the lagged factor ready: refactored from this step's matrix when there is none on
     /// this network, or when the extra iterations since the last factorisation have cost its
     /// multiply-adds; rebuilt from the matrix it was made of after a load. False when the
-    /// network's envelope is above [`FACTOR_MAX_ENTRIES`] (Jacobi then).
+    /// network's envelope is above [`FACTOR_MAX_ENTRIES`] or its matrix is not positive
+    /// definite (Jacobi then).
     fn ensure_factor(sc: &mut ImplicitScratch, dt: f64) -> bool {
         if sc.factor_refused {
             return false;

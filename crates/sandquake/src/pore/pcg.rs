@@ -64,7 +64,8 @@ pub(super) struct ImplicitScratch {
     pub(super) factorisation_cost: f64,
     #[serde(default)]
     pub(super) iteration_cost: f64,
-    /// This network's envelope is too large to factor (Jacobi until the next rebuild).
+    /// The factor was refused on this network, its envelope too large or its matrix not
+    /// positive definite (Jacobi until the next rebuild).
     #[serde(default)]
     pub(super) factor_refused: bool,
     pub(super) solves: u64,
@@ -83,8 +84,7 @@ impl ImplicitScratch {
 
     /// Forgets the warm start and the factor (the pores were renumbered or reset).
     pub(super) fn forget(&mut self) {
-        self.last_change.clear();
-        self.last_solved.clear();
+        self.forget_guess();
         self.factored_diag.clear();
         self.factored_off.clear();
         self.factor = None;
@@ -100,13 +100,22 @@ impl ImplicitScratch {
 /// |b| or after `max_iterations`; returns the iterations and whether it met the tolerance, or
 /// None when the right side is zero (x = 0 solves it; nothing was iterated).
 pub fn pcg(apply: impl Fn(&[f64], &mut [f64]), diag: &[f64], v: [&mut Vec<f64>; 5], tolerance: f64, max_iterations: usize) -> Option<(usize, bool)> {
-    let norm_b = v[1].iter().map(|v| v * v).sum::<f64>().sqrt();
-    let jacobi = |r: &[f64], z: &mut [f64]| {
+    let norm_b = norm(v[1]);
+    pcg_from(apply, jacobi(diag), v, norm_b, tolerance, max_iterations)
+}
+
+/// The Jacobi preconditioner of a matrix of diagonal `diag`: z = r / diag.
+pub(super) fn jacobi(diag: &[f64]) -> impl Fn(&[f64], &mut [f64]) + '_ {
+    move |r, z| {
         for k in 0..r.len() {
             z[k] = r[k] / diag[k];
         }
-    };
-    pcg_from(apply, jacobi, v, norm_b, tolerance, max_iterations)
+    }
+}
+
+/// The Euclidean norm, summed in order.
+pub(super) fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
 /// Preconditioned conjugate gradients for a symmetric positive-definite M (`apply`: y = M v;
@@ -129,7 +138,6 @@ pub fn pcg_from(
     if !(norm_b > 0.0) {
         return None;
     }
-    let norm = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>().sqrt();
     if norm(r) <= tolerance * norm_b {
         return Some((0, true));
     }
