@@ -2,6 +2,7 @@
 //! the energy ledger: the kernel every monomorphised [`super::stage::ContactStage`] loops over.
 
 use super::damping::DampingModel;
+use super::lanes::{Lanes, MAX_LANES};
 use super::law::ContactLaw;
 use super::normal::NormalModel;
 use super::tangential::TangentialModel;
@@ -36,6 +37,244 @@ impl Inputs<'_> {
             (d, Some(cell.velocity_gradient * d))
         } else {
             (d, None)
+        }
+    }
+}
+
+/// What the kernel needs of a pair's geometry and relative motion: computed as the kernel
+/// asks for it, one pair at a time ([`ScalarGeometry`]), or beforehand for a few pairs at once
+/// in SIMD lanes ([`LaneGeometry`]), to the same bits.
+pub(super) trait PairGeometry {
+    /// The radii of i and j, m.
+    fn radii(&self) -> (f64, f64);
+    /// Whether the two disks are apart (the branch at least as long as the radii's sum).
+    fn separated(&self) -> bool;
+    /// The unit normal from i to j, the overlap (m) and the overlap over the smaller radius.
+    fn contact(&self) -> (Vec2, f64, f64);
+    /// The approach and slip rates at the particles' velocities, m/s ([`rates`]), along `n`.
+    fn rates(&self, n: Vec2) -> (f64, f64);
+    /// The same at the velocities the kicks move between ([`kicked_rates`]).
+    fn kicked_rates(&self, n: Vec2) -> (f64, f64);
+}
+
+/// A pair's geometry computed as the kernel asks for it: the branch now, the rest only when
+/// the pair touches (or must book its opening).
+pub(super) struct ScalarGeometry<'a, const HALF: bool> {
+    input: &'a Inputs<'a>,
+    i: usize,
+    j: usize,
+    ri: f64,
+    rj: f64,
+    d: Vec2,
+    flow: Option<Vec2>,
+    dist2: f64,
+    rotates: bool,
+}
+
+impl<'a, const HALF: bool> ScalarGeometry<'a, HALF> {
+    /// Pair `k`, `pair`, of `input`, under a law that rotates or not.
+    #[inline(always)]
+    pub(super) fn new<const PERIODIC: bool>(input: &'a Inputs<'a>, k: usize, pair: [u32; 2], rotates: bool) -> Self {
+        let (i, j) = (pair[0] as usize, pair[1] as usize);
+        let p = input.particles;
+        let (d, flow) = input.branch::<PERIODIC>(k, i, j);
+        ScalarGeometry { input, i, j, ri: p.radius[i], rj: p.radius[j], d, flow, dist2: d.norm_squared(), rotates }
+    }
+}
+
+impl<const HALF: bool> PairGeometry for ScalarGeometry<'_, HALF> {
+    #[inline(always)]
+    fn radii(&self) -> (f64, f64) {
+        (self.ri, self.rj)
+    }
+    #[inline(always)]
+    fn separated(&self) -> bool {
+        let reach = self.ri + self.rj;
+        self.dist2 >= reach * reach
+    }
+    #[inline(always)]
+    fn contact(&self) -> (Vec2, f64, f64) {
+        let dist = self.dist2.sqrt();
+        let n = self.d / dist;
+        let overlap = (self.ri + self.rj) - dist;
+        (n, overlap, overlap / self.ri.min(self.rj))
+    }
+    #[inline(always)]
+    fn rates(&self, n: Vec2) -> (f64, f64) {
+        let p = self.input.particles;
+        rates(&p.velocity, &p.angular_velocity, self.i, self.j, n, self.ri, self.rj, self.rotates, self.flow)
+    }
+    #[inline(always)]
+    fn kicked_rates(&self, n: Vec2) -> (f64, f64) {
+        kicked_rates::<HALF>(self.input, self.i, self.j, n, self.ri, self.rj, self.rotates, self.flow)
+    }
+}
+
+/// The geometry of up to [`MAX_LANES`] consecutive pairs, computed together in SIMD
+/// lanes by [`LaneGeometry::compute`] with the scalar kernel's operations in its order, so
+/// each lane holds the bits [`ScalarGeometry`] would give.
+pub(super) struct LaneGeometry {
+    ri: [f64; MAX_LANES],
+    rj: [f64; MAX_LANES],
+    dist2: [f64; MAX_LANES],
+    nx: [f64; MAX_LANES],
+    ny: [f64; MAX_LANES],
+    overlap: [f64; MAX_LANES],
+    ratio: [f64; MAX_LANES],
+    approach: [f64; MAX_LANES],
+    slip: [f64; MAX_LANES],
+    kicked_approach: [f64; MAX_LANES],
+    kicked_slip: [f64; MAX_LANES],
+}
+
+impl Default for LaneGeometry {
+    fn default() -> Self {
+        let z = [0.0; MAX_LANES];
+        LaneGeometry { ri: z, rj: z, dist2: z, nx: z, ny: z, overlap: z, ratio: z, approach: z, slip: z, kicked_approach: z, kicked_slip: z }
+    }
+}
+
+impl LaneGeometry {
+    /// The geometry of pairs `k0 .. k0 + V::WIDTH` of `pairs`: the branch (with a periodic
+    /// cell's image shift and homogeneous flow, taken per pair as the scalar kernel takes
+    /// them), its length, normal, overlap and overlap ratio, and the rates at the particles'
+    /// velocities and, with `HALF`, at the kept ones. A separated pair's lanes are computed too
+    /// (the kernel reads only its normal and kicked rates, and only when it books an opening).
+    #[inline(always)]
+    pub(super) fn compute<V: Lanes, const HALF: bool, const PERIODIC: bool>(&mut self, input: &Inputs<'_>, pairs: &[[u32; 2]], k0: usize, rotates: bool) {
+        let p = input.particles;
+        let (mut i, mut j) = ([0usize; MAX_LANES], [0usize; MAX_LANES]);
+        for l in 0..V::WIDTH {
+            let [a, b] = pairs[k0 + l];
+            (i[l], j[l]) = (a as usize, b as usize);
+        }
+        let ri = gather::<V>(&i, |k| p.radius[k]);
+        let rj = gather::<V>(&j, |k| p.radius[k]);
+        let (dx, dy) = if PERIODIC {
+            let (mut x, mut y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+            for l in 0..V::WIDTH {
+                let d = input.branch::<true>(k0 + l, i[l], j[l]).0;
+                (x[l], y[l]) = (d.x, d.y);
+            }
+            (V::load(&x), V::load(&y))
+        } else {
+            let dx = gather::<V>(&j, |k| p.position[k].x).sub(gather::<V>(&i, |k| p.position[k].x));
+            let dy = gather::<V>(&j, |k| p.position[k].y).sub(gather::<V>(&i, |k| p.position[k].y));
+            (dx, dy)
+        };
+        // (nalgebra's norm_squared: 0 + (x x + y y), the same bits as x x + y y)
+        let dist2 = dx.mul(dx).add(dy.mul(dy));
+        let dist = dist2.sqrt();
+        let nx = dx.div(dist);
+        let ny = dy.div(dist);
+        let overlap = ri.add(rj).sub(dist);
+        let ratio = overlap.div(ri.min(rj));
+        ri.store(&mut self.ri);
+        rj.store(&mut self.rj);
+        dist2.store(&mut self.dist2);
+        nx.store(&mut self.nx);
+        ny.store(&mut self.ny);
+        overlap.store(&mut self.overlap);
+        ratio.store(&mut self.ratio);
+        // the relative velocity of the cell's homogeneous flow at each branch (L d)
+        let (mut flow_x, mut flow_y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+        if PERIODIC {
+            let cell = input.cell.expect("a periodic kernel runs with its cell");
+            let (mut x, mut y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+            dx.store(&mut x);
+            dy.store(&mut y);
+            for l in 0..V::WIDTH {
+                let flow = cell.velocity_gradient * Vec2::new(x[l], y[l]);
+                (flow_x[l], flow_y[l]) = (flow.x, flow.y);
+            }
+        }
+        let (flow_x, flow_y) = (V::load(&flow_x), V::load(&flow_y));
+        let flow = if PERIODIC { Some((flow_x, flow_y)) } else { None };
+        let (n, radii) = ((nx, ny), (ri, rj));
+        (self.approach, self.slip) = lane_rates::<V>(&p.velocity, &p.angular_velocity, &i, &j, n, radii, rotates, flow);
+        if HALF {
+            (self.kicked_approach, self.kicked_slip) = lane_rates::<V>(&input.kept.linear, &input.kept.angular, &i, &j, n, radii, rotates, flow);
+        }
+    }
+
+    /// Lane `l`'s pair.
+    #[inline(always)]
+    pub(super) fn lane<const HALF: bool>(&self, l: usize) -> LaneAt<'_, HALF> {
+        LaneAt { lanes: self, l }
+    }
+}
+
+/// The lanes `of(at[l])`.
+#[inline(always)]
+fn gather<V: Lanes>(at: &[usize; MAX_LANES], of: impl Fn(usize) -> f64) -> V {
+    let mut a = [0.0; MAX_LANES];
+    for l in 0..V::WIDTH {
+        a[l] = of(at[l]);
+    }
+    V::load(&a)
+}
+
+/// [`rates`] in lanes: the approach rate -(dv . n) and, when the law rotates,
+/// dv . (-n_y, n_x) - w_j r_j - w_i r_i, from velocities `v`, `w` of the pairs `i`, `j`, with
+/// the cell's flow added to dv where there is one; m/s.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lane_rates<V: Lanes>(
+    v: &[Vec2],
+    w: &[f64],
+    i: &[usize; MAX_LANES],
+    j: &[usize; MAX_LANES],
+    (nx, ny): (V, V),
+    (ri, rj): (V, V),
+    rotates: bool,
+    flow: Option<(V, V)>,
+) -> ([f64; MAX_LANES], [f64; MAX_LANES]) {
+    let mut dvx = gather::<V>(j, |k| v[k].x).sub(gather::<V>(i, |k| v[k].x));
+    let mut dvy = gather::<V>(j, |k| v[k].y).sub(gather::<V>(i, |k| v[k].y));
+    if let Some((fx, fy)) = flow {
+        dvx = dvx.add(fx);
+        dvy = dvy.add(fy);
+    }
+    let (mut approach, mut slip) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+    dvx.mul(nx).add(dvy.mul(ny)).neg().store(&mut approach);
+    if rotates {
+        let (wi, wj) = (gather::<V>(i, |k| w[k]), gather::<V>(j, |k| w[k]));
+        dvx.mul(ny.neg()).add(dvy.mul(nx)).sub(wj.mul(rj)).sub(wi.mul(ri)).store(&mut slip);
+    }
+    (approach, slip)
+}
+
+/// One lane of a [`LaneGeometry`].
+pub(super) struct LaneAt<'a, const HALF: bool> {
+    lanes: &'a LaneGeometry,
+    l: usize,
+}
+
+impl<const HALF: bool> PairGeometry for LaneAt<'_, HALF> {
+    #[inline(always)]
+    fn radii(&self) -> (f64, f64) {
+        (self.lanes.ri[self.l], self.lanes.rj[self.l])
+    }
+    #[inline(always)]
+    fn separated(&self) -> bool {
+        let reach = self.lanes.ri[self.l] + self.lanes.rj[self.l];
+        self.lanes.dist2[self.l] >= reach * reach
+    }
+    #[inline(always)]
+    fn contact(&self) -> (Vec2, f64, f64) {
+        let (g, l) = (self.lanes, self.l);
+        (Vec2::new(g.nx[l], g.ny[l]), g.overlap[l], g.ratio[l])
+    }
+    #[inline(always)]
+    fn rates(&self, _: Vec2) -> (f64, f64) {
+        (self.lanes.approach[self.l], self.lanes.slip[self.l])
+    }
+    #[inline(always)]
+    fn kicked_rates(&self, _: Vec2) -> (f64, f64) {
+        if HALF {
+            (self.lanes.kicked_approach[self.l], self.lanes.kicked_slip[self.l])
+        } else {
+            (self.lanes.approach[self.l], self.lanes.slip[self.l])
         }
     }
 }
@@ -96,11 +335,11 @@ pub(super) struct PairHistory<NS: Copy + Default, TS: Copy + Default> {
 /// moved the particles with, so the spring stays consistent with the positions.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // 8: the law, what it reads, the pair's own state, the sums it adds to
-pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool, const PERIODIC: bool>(
+pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, G: PairGeometry, const HALF: bool>(
     law: &ContactLaw<N, T, D>,
     input: &Inputs<'_>,
-    k: usize,
     pair: [u32; 2],
+    geometry: &G,
     history: &mut PairHistory<N::State, T::State>,
     normal_force: &mut f64,
     tangential_force: &mut f64,
@@ -111,17 +350,15 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
     let PairHistory { normal: normal_state, tangential: tangential_state, dissipative: last, touching } = history;
     let dissipative = D::DAMPS || T::SLIPS;
     let (i, j) = (pair[0] as usize, pair[1] as usize);
-    let (ri, rj) = (p.radius[i], p.radius[j]);
-    let (d, flow) = input.branch::<PERIODIC>(k, i, j);
-    let reach = ri + rj;
-    let dist2 = d.norm_squared();
+    let (ri, rj) = geometry.radii();
     // Cheap rejection of separated pairs; a bonded model may still hold them.
-    if dist2 >= reach * reach && !law.normal.engaged(-1.0, normal_state) {
+    if geometry.separated() && !law.normal.engaged(-1.0, normal_state) {
         // the pair just opened if its spring holds energy or it left a dissipative force
         let stored = T::ROTATES && law.tangential.elastic_energy(tangential_state) != 0.0;
         let booked = dissipative && (last.normal != 0.0 || last.tangential != 0.0);
         if stored || booked {
-            let (approach, slip) = kicked_rates::<HALF>(input, i, j, d / dist2.sqrt(), ri, rj, T::ROTATES, flow);
+            let (n, _, _) = geometry.contact();
+            let (approach, slip) = geometry.kicked_rates(n);
             if stored {
                 *dissipated += law.tangential.opened(tangential_state, slip, dt, law.tangential.slipped(*tangential_force, *normal_force));
             }
@@ -139,16 +376,13 @@ pub(super) fn pair_kernel<N: NormalModel, T: TangentialModel, D: DampingModel, c
         }
         return PairForce::default();
     }
-    let dist = dist2.sqrt();
-    let n = d / dist;
-    let overlap = reach - dist;
-    let ratio = overlap / ri.min(rj);
+    let (n, overlap, ratio) = geometry.contact();
     if ratio > *max_ratio {
         *max_ratio = ratio;
     }
-    let (approach, slip) = rates(&p.velocity, &p.angular_velocity, i, j, n, ri, rj, T::ROTATES, flow);
+    let (approach, slip) = geometry.rates(n);
     // the rates the kicks move between: the same, or the kept half-step ones under HALF
-    let (kicked_approach, kicked_slip) = if HALF { kicked_rates::<HALF>(input, i, j, n, ri, rj, T::ROTATES, flow) } else { (approach, slip) };
+    let (kicked_approach, kicked_slip) = if HALF { geometry.kicked_rates(n) } else { (approach, slip) };
     let history = *normal_state;
     // With HALF (the predicted integrator), a contact that closed during the last step gets the
     // share of the dashpot impulse it was closed for: the dashpots switch on with a jump

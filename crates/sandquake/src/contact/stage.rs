@@ -4,7 +4,8 @@
 use super::damping::DampingModel;
 use super::forces::{ContactForces, ContactView};
 use super::history::{ContactHistory, HistoryValue};
-use super::kernel::{pair_kernel, Inputs, PairForce, PairHistory};
+use super::kernel::{pair_kernel, Inputs, LaneGeometry, PairForce, PairHistory, ScalarGeometry};
+use super::lanes::{pair_lanes, Lanes, PairLanes};
 use super::law::ContactLaw;
 use super::normal::NormalModel;
 use super::rolling::{rolling_moment, NoRolling, RollingModel};
@@ -296,8 +297,9 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel, R: RollingModel> Conta
             sums: &mut self.tile_sums[..],
             first_tile: 0,
         };
+        let lanes = pair_lanes();
         let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
-            s.sums[0] = own_pairs::<N, T, D, HALF, PERIODIC>(&law, &input, pairs, tiles.pairs_of(u), &mut s);
+            s.sums[0] = own_pairs::<N, T, D, HALF, PERIODIC>(&law, &input, pairs, tiles.pairs_of(u), &mut s, lanes);
         };
         if world.threads <= 1 || n_tiles < 2 {
             tiles.in_order(state, &tile_pass);
@@ -418,9 +420,47 @@ fn rolling_pass<R: RollingModel>(
 
 /// One tile's pairs `range`, in order, each computed and added to its two particles; a cross
 /// pair (second particle beyond the tile) only to its first, its force kept in `cross`.
-/// Returns the largest overlap ratio and the energy dissipated, J, summed in pair order.
+/// Returns the largest overlap ratio and the energy dissipated, J, summed in pair order. With
+/// `lanes` other than scalar the pairs' geometry is computed a few pairs at a time in SIMD
+/// lanes ([`LaneGeometry`]) and each pair's law then runs on its lane: the same bits.
 #[inline(never)]
 fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool, const PERIODIC: bool>(
+    law: &ContactLaw<N, T, D>,
+    input: &Inputs<'_>,
+    pairs: &[[u32; 2]],
+    range: std::ops::Range<usize>,
+    s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
+    lanes: PairLanes,
+) -> (f64, f64) {
+    match lanes {
+        PairLanes::Scalar => own_pairs_in::<N, T, D, NoLanes, HALF, PERIODIC>(law, input, pairs, range, s),
+        #[cfg(target_arch = "x86_64")]
+        PairLanes::Sse2 => own_pairs_in::<N, T, D, super::lanes::F64x2, HALF, PERIODIC>(law, input, pairs, range, s),
+        #[cfg(target_arch = "x86_64")]
+        PairLanes::Avx2 => {
+            #[target_feature(enable = "avx2")]
+            unsafe fn avx2<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool, const PERIODIC: bool>(
+                law: &ContactLaw<N, T, D>,
+                input: &Inputs<'_>,
+                pairs: &[[u32; 2]],
+                range: std::ops::Range<usize>,
+                s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
+            ) -> (f64, f64) {
+                own_pairs_in::<N, T, D, super::lanes::F64x4, HALF, PERIODIC>(law, input, pairs, range, s)
+            }
+            // SAFETY: the stage runs the AVX2 kernel only where the processor has AVX2
+            // (`PairLanes::available`, checked when it was chosen).
+            unsafe { avx2::<N, T, D, HALF, PERIODIC>(law, input, pairs, range, s) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => own_pairs_in::<N, T, D, NoLanes, HALF, PERIODIC>(law, input, pairs, range, s),
+    }
+}
+
+/// [`own_pairs`] with lanes `V` (`NoLanes`: one pair at a time, its geometry as the kernel
+/// asks for it).
+#[inline(always)]
+fn own_pairs_in<N: NormalModel, T: TangentialModel, D: DampingModel, V: Lanes, const HALF: bool, const PERIODIC: bool>(
     law: &ContactLaw<N, T, D>,
     input: &Inputs<'_>,
     pairs: &[[u32; 2]],
@@ -435,41 +475,115 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
     let end = first + force.len();
     let start = range.start;
     let mut c = 0;
-    for k in range {
-        let [i, j] = pairs[k];
-        let (i, j) = (i as usize - first, j as usize);
+    let mut k = start;
+    if V::WIDTH > 1 {
+        let mut lanes = LaneGeometry::default();
+        while k + V::WIDTH <= range.end {
+            lanes.compute::<V, HALF, PERIODIC>(input, pairs, k, T::ROTATES);
+            for l in 0..V::WIDTH {
+                let at = k + l - start;
+                let pf = pair_kernel::<N, T, D, _, HALF>(
+                    law,
+                    input,
+                    pairs[k + l],
+                    &lanes.lane::<HALF>(l),
+                    &mut history[at],
+                    &mut normal_force[at],
+                    &mut tangential_force[at],
+                    &mut max_ratio,
+                    &mut dissipated,
+                );
+                scatter::<T>(pairs[k + l], pf, first, end, force, torque, cross, &mut c);
+            }
+            k += V::WIDTH;
+        }
+    }
+    #[allow(clippy::needless_range_loop)] // (k is the pair, l its place in the tile's slices)
+    for k in k..range.end {
         let l = k - start;
-        let pf = pair_kernel::<N, T, D, HALF, PERIODIC>(
+        let geometry = ScalarGeometry::<HALF>::new::<PERIODIC>(input, k, pairs[k], T::ROTATES);
+        let pf = pair_kernel::<N, T, D, _, HALF>(
             law,
             input,
-            k,
             pairs[k],
+            &geometry,
             &mut history[l],
             &mut normal_force[l],
             &mut tangential_force[l],
             &mut max_ratio,
             &mut dissipated,
         );
-        if pf.touching {
-            force[i] -= pf.force;
-            if T::ROTATES {
-                torque[i] += pf.torque_i;
-            }
-            if j < end {
-                force[j - first] += pf.force;
-                if T::ROTATES {
-                    torque[j - first] += pf.torque_j;
-                }
-            } else {
-                cross[c] = pf;
-                c += 1;
-            }
-        } else if j >= end {
-            cross[c].touching = false;
-            c += 1;
-        }
+        scatter::<T>(pairs[k], pf, first, end, force, torque, cross, &mut c);
     }
     (max_ratio, dissipated)
+}
+
+/// Pair `pair`'s force `pf` added to its particles (the tile's from `first`, to `end`), or to
+/// its first and kept in `cross[c]` for a cross pair, in pair order.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scatter<T: TangentialModel>(
+    pair: [u32; 2],
+    pf: PairForce,
+    first: usize,
+    end: usize,
+    force: &mut [crate::Vec2],
+    torque: &mut [f64],
+    cross: &mut [PairForce],
+    c: &mut usize,
+) {
+    let (i, j) = (pair[0] as usize - first, pair[1] as usize);
+    if pf.touching {
+        force[i] -= pf.force;
+        if T::ROTATES {
+            torque[i] += pf.torque_i;
+        }
+        if j < end {
+            force[j - first] += pf.force;
+            if T::ROTATES {
+                torque[j - first] += pf.torque_j;
+            }
+        } else {
+            cross[*c] = pf;
+            *c += 1;
+        }
+    } else if j >= end {
+        cross[*c].touching = false;
+        *c += 1;
+    }
+}
+
+/// No lanes: [`own_pairs_in`] takes every pair one at a time.
+#[derive(Clone, Copy)]
+struct NoLanes;
+
+impl Lanes for NoLanes {
+    const WIDTH: usize = 1;
+    fn load(_: &[f64; super::lanes::MAX_LANES]) -> Self {
+        NoLanes
+    }
+    fn store(self, _: &mut [f64; super::lanes::MAX_LANES]) {}
+    fn add(self, _: Self) -> Self {
+        self
+    }
+    fn sub(self, _: Self) -> Self {
+        self
+    }
+    fn mul(self, _: Self) -> Self {
+        self
+    }
+    fn div(self, _: Self) -> Self {
+        self
+    }
+    fn neg(self) -> Self {
+        self
+    }
+    fn sqrt(self) -> Self {
+        self
+    }
+    fn min(self, _: Self) -> Self {
+        self
+    }
 }
 
 #[cfg(test)]
