@@ -4,14 +4,14 @@
 //! velocities, contact forces and energy ledger after a run in two (SSE2) and four (AVX2)
 //! lanes equal those of the scalar kernel bit for bit.
 //!
-//! The kernel is chosen per process (`sandquake::contact::set_pair_lanes`), so the tests here
+//! The kernel is chosen per process (`sandquake::contact::set_simd`), so the tests here
 //! take turns through one lock.
 
 mod common;
 
 use common::*;
 use sandquake::case::{Case, IntegratorName, NormalLaw, RollingLaw, TangentialLaw};
-use sandquake::contact::{set_pair_lanes, PairLanes};
+use sandquake::contact::{set_simd, Simd};
 use sandquake::{generated_scene, Simulation};
 use std::path::Path;
 use std::sync::Mutex;
@@ -19,10 +19,10 @@ use std::sync::Mutex;
 static TURN: Mutex<()> = Mutex::new(());
 
 /// The kernels this processor runs besides the scalar one.
-fn lane_kernels() -> Vec<PairLanes> {
-    let lanes: Vec<_> = [PairLanes::Sse2, PairLanes::Avx2].into_iter().filter(|l| l.available()).collect();
+fn lane_kernels() -> Vec<Simd> {
+    let lanes: Vec<_> = [Simd::Sse2, Simd::Avx2].into_iter().filter(|l| l.available()).collect();
     #[cfg(target_arch = "x86_64")]
-    assert!(lanes.contains(&PairLanes::Sse2), "every x86-64 processor runs the SSE2 kernel");
+    assert!(lanes.contains(&Simd::Sse2), "every x86-64 processor runs the SSE2 kernel");
     lanes
 }
 
@@ -43,10 +43,10 @@ fn bits(sim: &Simulation) -> Vec<u64> {
 
 /// `run` under the scalar kernel and under each lane kernel: the same bits.
 fn same_bits_in_every_kernel(what: &str, run: impl Fn() -> Vec<u64>) {
-    set_pair_lanes(PairLanes::Scalar).unwrap();
+    set_simd(Simd::Scalar).unwrap();
     let scalar = run();
     for lanes in lane_kernels() {
-        set_pair_lanes(lanes).unwrap();
+        set_simd(lanes).unwrap();
         let got = run();
         assert_eq!(got.len(), scalar.len(), "{what}: {}", lanes.name());
         let differ = got.iter().zip(&scalar).filter(|(a, b)| a != b).count();

@@ -612,8 +612,8 @@ pub struct BenchReport {
     /// The implicit pore solve: solves, CG iterations and factorisations in the timed steps,
     /// and whether the lagged factor was refused for its size (none with the explicit solver).
     pub solver: Option<SolverCounts>,
-    /// The pair kernel the contacts ran (`scalar`, `sse2`, `avx2`; `SANDQUAKE_PAIR_LANES`).
-    pub pair_lanes: &'static str,
+    /// The SIMD loops the contacts and pores ran (`scalar`, `sse2`, `avx2`; `SANDQUAKE_SIMD`).
+    pub simd: &'static str,
 }
 
 /// What the implicit pore solver did in a bench's timed steps.
@@ -663,7 +663,7 @@ impl BenchReport {
         for (name, t) in &self.stages {
             let _ = write!(l, " stage_{name}_s={t:.4}");
         }
-        let _ = write!(l, " dt={:.4e} pair_lanes={}", self.dt, self.pair_lanes);
+        let _ = write!(l, " dt={:.4e} simd={}", self.dt, self.simd);
         if let Some(s) = &self.solver {
             let _ = write!(
                 l,
@@ -709,7 +709,7 @@ impl BenchReport {
             "bytes_per_particle": self.bytes_per_particle,
             "stage_wall_s": stages,
             "dt": self.dt,
-            "pair_lanes": self.pair_lanes,
+            "simd": self.simd,
         });
         if let Some(s) = &self.solver {
             v["implicit_solver"] = serde_json::json!({
@@ -796,7 +796,7 @@ pub fn bench(o: &BenchOptions) -> sandquake::Result<BenchReport> {
         checkpoint,
         dt: sim.world().dt,
         solver: solver_before.and_then(|b| Some(SolverCounts::of(sim.pores()?).since(b))),
-        pair_lanes: sandquake::contact::pair_lanes().name(),
+        simd: sandquake::contact::simd().name(),
     })
 }
 

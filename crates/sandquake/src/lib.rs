@@ -48,6 +48,7 @@ pub mod generated_scene;
 pub mod geometry;
 pub mod ground_motion;
 pub mod integrator;
+pub mod lanes;
 pub mod layers;
 pub mod packing;
 pub mod par;

@@ -2,10 +2,10 @@
 //! the energy ledger: the kernel every monomorphised [`super::stage::ContactStage`] loops over.
 
 use super::damping::DampingModel;
-use super::lanes::{Lanes, MAX_LANES};
 use super::law::ContactLaw;
 use super::normal::NormalModel;
 use super::tangential::TangentialModel;
+use crate::lanes::{Lanes, MAX_LANES};
 use crate::particles::Particles;
 use crate::world::{Kept, PeriodicCell};
 use crate::Vec2;

@@ -16,7 +16,6 @@ pub mod damping;
 pub mod forces;
 pub mod history;
 mod kernel;
-pub mod lanes;
 pub mod law;
 pub mod normal;
 pub mod rolling;
@@ -24,9 +23,9 @@ pub mod stage;
 pub mod tangential;
 mod tiles;
 
+pub use crate::lanes::{set_simd, simd, Simd};
 pub use build::{build_contact_stage, LawSummary};
 pub use forces::{ContactForces, ContactView};
 pub use history::{ContactHistory, HistoryValue};
-pub use lanes::{pair_lanes, set_pair_lanes, PairLanes};
 pub use law::ContactLaw;
 pub use stage::ContactStage;

@@ -5,7 +5,6 @@ use super::damping::DampingModel;
 use super::forces::{ContactForces, ContactView};
 use super::history::{ContactHistory, HistoryValue};
 use super::kernel::{pair_kernel, Inputs, LaneGeometry, PairForce, PairHistory, ScalarGeometry};
-use super::lanes::{pair_lanes, Lanes, PairLanes};
 use super::law::ContactLaw;
 use super::normal::NormalModel;
 use super::rolling::{rolling_moment, NoRolling, RollingModel};
@@ -13,6 +12,7 @@ use super::tangential::TangentialModel;
 use super::tiles::{TileSlices, Tiles};
 use crate::codec::Checkpointed;
 use crate::error::{Error, Result};
+use crate::lanes::{simd, Lanes, NoLanes, Simd};
 use crate::stage::{ForceStage, Ledger};
 use crate::world::{ContactWorld, Kept, World};
 
@@ -297,7 +297,7 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel, R: RollingModel> Conta
             sums: &mut self.tile_sums[..],
             first_tile: 0,
         };
-        let lanes = pair_lanes();
+        let lanes = simd();
         let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
             s.sums[0] = own_pairs::<N, T, D, HALF, PERIODIC>(&law, &input, pairs, tiles.pairs_of(u), &mut s, lanes);
         };
@@ -430,14 +430,14 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
     pairs: &[[u32; 2]],
     range: std::ops::Range<usize>,
     s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
-    lanes: PairLanes,
+    lanes: Simd,
 ) -> (f64, f64) {
     match lanes {
-        PairLanes::Scalar => own_pairs_in::<N, T, D, NoLanes, HALF, PERIODIC>(law, input, pairs, range, s),
+        Simd::Scalar => own_pairs_in::<N, T, D, NoLanes, HALF, PERIODIC>(law, input, pairs, range, s),
         #[cfg(target_arch = "x86_64")]
-        PairLanes::Sse2 => own_pairs_in::<N, T, D, super::lanes::F64x2, HALF, PERIODIC>(law, input, pairs, range, s),
+        Simd::Sse2 => own_pairs_in::<N, T, D, crate::lanes::F64x2, HALF, PERIODIC>(law, input, pairs, range, s),
         #[cfg(target_arch = "x86_64")]
-        PairLanes::Avx2 => {
+        Simd::Avx2 => {
             #[target_feature(enable = "avx2")]
             unsafe fn avx2<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool, const PERIODIC: bool>(
                 law: &ContactLaw<N, T, D>,
@@ -446,10 +446,10 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
                 range: std::ops::Range<usize>,
                 s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
             ) -> (f64, f64) {
-                own_pairs_in::<N, T, D, super::lanes::F64x4, HALF, PERIODIC>(law, input, pairs, range, s)
+                own_pairs_in::<N, T, D, crate::lanes::F64x4, HALF, PERIODIC>(law, input, pairs, range, s)
             }
             // SAFETY: the stage runs the AVX2 kernel only where the processor has AVX2
-            // (`PairLanes::available`, checked when it was chosen).
+            // (`Simd::available`, checked when it was chosen).
             unsafe { avx2::<N, T, D, HALF, PERIODIC>(law, input, pairs, range, s) }
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -550,39 +550,6 @@ fn scatter<T: TangentialModel>(
     } else if j >= end {
         cross[*c].touching = false;
         *c += 1;
-    }
-}
-
-/// No lanes: [`own_pairs_in`] takes every pair one at a time.
-#[derive(Clone, Copy)]
-struct NoLanes;
-
-impl Lanes for NoLanes {
-    const WIDTH: usize = 1;
-    fn load(_: &[f64; super::lanes::MAX_LANES]) -> Self {
-        NoLanes
-    }
-    fn store(self, _: &mut [f64; super::lanes::MAX_LANES]) {}
-    fn add(self, _: Self) -> Self {
-        self
-    }
-    fn sub(self, _: Self) -> Self {
-        self
-    }
-    fn mul(self, _: Self) -> Self {
-        self
-    }
-    fn div(self, _: Self) -> Self {
-        self
-    }
-    fn neg(self) -> Self {
-        self
-    }
-    fn sqrt(self) -> Self {
-        self
-    }
-    fn min(self, _: Self) -> Self {
-        self
     }
 }
 

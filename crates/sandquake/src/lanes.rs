@@ -1,9 +1,10 @@
-//! SIMD lanes for the pair kernel's geometry, in one small module: four f64 lanes on AVX2,
-//! two on SSE2, and the scalar kernel where neither (every target but x86-64, or when asked).
-//! Chosen at run time ([`PairLanes::detect`], `SANDQUAKE_PAIR_LANES`). The lanes compute the
-//! pairs' branch, distance, normal, overlap and relative velocities; each pair's law (its
-//! springs, slider, dashpots, history and ledger) then runs on its lane as in the scalar
-//! kernel.
+//! SIMD lanes for the step's hot loops, in one small module: four f64 lanes on AVX2, two on
+//! SSE2, and the scalar loops where neither (every target but x86-64, or when asked). Chosen
+//! at run time ([`Simd::detect`], `SANDQUAKE_SIMD`). In the contact stage the lanes
+//! compute the pairs' branch, distance, normal, overlap and relative velocities, and each
+//! pair's law (its springs, slider, dashpots, history and ledger) then runs on its lane as in
+//! the scalar kernel; in the pore stage they advance the faces (length, gap, direction and its
+//! angle, the area contribution).
 //!
 //! Every operation here is the IEEE operation the scalar kernel does (add, subtract,
 //! multiply, divide, square root, sign flip, the minimum of two positive numbers), lane by
@@ -14,18 +15,18 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// Which pair kernel a contact stage runs.
+/// Which loops the contact and pore stages run: the same bits whichever.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PairLanes {
-    /// One pair at a time.
+pub enum Simd {
+    /// One pair (face) at a time.
     Scalar,
-    /// Two pairs' geometry at a time (SSE2, every x86-64 processor).
+    /// Two pairs' geometry (two faces) at a time (SSE2, every x86-64 processor).
     Sse2,
-    /// Four pairs' geometry at a time (AVX2).
+    /// Four pairs' geometry (four faces) at a time (AVX2).
     Avx2,
 }
 
-impl PairLanes {
+impl Simd {
     /// The one a stage runs unless told otherwise: AVX2 where the processor has it, else the
     /// scalar kernel (the two-lane kernel measured slower than the scalar one,
     /// `docs/performance.md`; it is kept, tested and selectable).
@@ -33,83 +34,95 @@ impl PairLanes {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
-                return PairLanes::Avx2;
+                return Simd::Avx2;
             }
         }
-        PairLanes::Scalar
+        Simd::Scalar
     }
 
     /// Whether this processor runs it.
     pub fn available(self) -> bool {
         match self {
-            PairLanes::Scalar => true,
+            Simd::Scalar => true,
             #[cfg(target_arch = "x86_64")]
-            PairLanes::Sse2 => true,
+            Simd::Sse2 => true,
             #[cfg(target_arch = "x86_64")]
-            PairLanes::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Simd::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
     }
 
-    /// Its name in reports and in `SANDQUAKE_PAIR_LANES`.
+    /// Its name in reports and in `SANDQUAKE_SIMD`.
     pub fn name(self) -> &'static str {
         match self {
-            PairLanes::Scalar => "scalar",
-            PairLanes::Sse2 => "sse2",
-            PairLanes::Avx2 => "avx2",
+            Simd::Scalar => "scalar",
+            Simd::Sse2 => "sse2",
+            Simd::Avx2 => "avx2",
         }
     }
 
     fn from_name(name: &str) -> Option<Self> {
-        [PairLanes::Scalar, PairLanes::Sse2, PairLanes::Avx2].into_iter().find(|l| l.name() == name)
+        [Simd::Scalar, Simd::Sse2, Simd::Avx2].into_iter().find(|l| l.name() == name)
     }
 }
 
-/// 0: not chosen yet; otherwise 1 + the [`PairLanes`] in force.
+/// 0: not chosen yet; otherwise 1 + the [`Simd`] in force.
 static CHOSEN: AtomicU8 = AtomicU8::new(0);
 
-fn encode(lanes: PairLanes) -> u8 {
+fn encode(lanes: Simd) -> u8 {
     match lanes {
-        PairLanes::Scalar => 1,
-        PairLanes::Sse2 => 2,
-        PairLanes::Avx2 => 3,
+        Simd::Scalar => 1,
+        Simd::Sse2 => 2,
+        Simd::Avx2 => 3,
     }
 }
 
-/// The pair kernel every contact stage of this process runs: the one set by
-/// [`set_pair_lanes`], else `SANDQUAKE_PAIR_LANES` (`scalar`, `sse2` or `avx2`) when set to
-/// one this processor runs, else [`PairLanes::detect`]'s. The results are the same bits
-/// whichever.
-pub fn pair_lanes() -> PairLanes {
+/// The loops every contact and pore stage of this process runs: the ones set by
+/// [`set_simd`], else `SANDQUAKE_SIMD` (`scalar`, `sse2` or `avx2`), else
+/// [`Simd::detect`]'s. A value of `SANDQUAKE_SIMD` that is none of those, or that this
+/// processor does not run, is named on stderr and the default taken. The results are the same
+/// bits whichever.
+pub fn simd() -> Simd {
     match CHOSEN.load(Ordering::Relaxed) {
-        1 => PairLanes::Scalar,
-        2 => PairLanes::Sse2,
-        3 => PairLanes::Avx2,
+        1 => Simd::Scalar,
+        2 => Simd::Sse2,
+        3 => Simd::Avx2,
         _ => {
-            let asked = std::env::var("SANDQUAKE_PAIR_LANES").ok().and_then(|v| PairLanes::from_name(v.trim()));
-            let lanes = asked.filter(|l| l.available()).unwrap_or_else(PairLanes::detect);
+            let default = Simd::detect();
+            let lanes = match std::env::var("SANDQUAKE_SIMD") {
+                Ok(v) => match Simd::from_name(v.trim()) {
+                    Some(l) if l.available() => l,
+                    _ => {
+                        eprintln!("warning: SANDQUAKE_SIMD={v} is not one of scalar, sse2, avx2 that this processor runs; running {}", default.name());
+                        default
+                    }
+                },
+                Err(_) => default,
+            };
             CHOSEN.store(encode(lanes), Ordering::Relaxed);
             lanes
         }
     }
 }
 
-/// Sets the pair kernel of every contact stage of this process (for the identity tests and
-/// for benchmarks). Refuses one this processor does not run.
-pub fn set_pair_lanes(lanes: PairLanes) -> Result<(), String> {
+/// Sets the loops of every contact and pore stage of this process (for the identity tests
+/// and for benchmarks). Refuses ones this processor does not run.
+pub fn set_simd(lanes: Simd) -> Result<(), String> {
     if !lanes.available() {
-        return Err(format!("this processor does not run the {} pair kernel; it runs {}", lanes.name(), PairLanes::detect().name()));
+        return Err(format!("this processor does not run the {} loops; it runs {}", lanes.name(), Simd::detect().name()));
     }
     CHOSEN.store(encode(lanes), Ordering::Relaxed);
     Ok(())
 }
 
-/// A vector of f64 lanes with the operations the pair geometry takes.
-pub(super) trait Lanes: Copy {
+/// A vector of f64 lanes with the operations the pair geometry and the face advance take.
+pub(crate) trait Lanes: Copy {
     const WIDTH: usize;
     /// The lanes `a[..WIDTH]`.
     fn load(a: &[f64; MAX_LANES]) -> Self;
+    /// Every lane `x`.
+    fn splat(x: f64) -> Self;
     /// Writes the lanes to `out[..WIDTH]`.
     fn store(self, out: &mut [f64; MAX_LANES]);
     fn add(self, o: Self) -> Self;
@@ -123,7 +136,7 @@ pub(super) trait Lanes: Copy {
 }
 
 /// The most lanes any [`Lanes`] has.
-pub(super) const MAX_LANES: usize = 4;
+pub(crate) const MAX_LANES: usize = 4;
 
 /// `W` f64 lanes: each operation is the scalar one on every lane, written so the compiler
 /// emits one vector instruction for it where the function it is inlined into may use the
@@ -131,12 +144,12 @@ pub(super) const MAX_LANES: usize = 4;
 /// baseline, for two). Being the scalar operation lane by lane, a lane's result is the scalar
 /// kernel's bits whatever the compiler emits; Rust never fuses a multiply and an add.
 #[derive(Clone, Copy)]
-pub(super) struct F64s<const W: usize>([f64; W]);
+pub(crate) struct F64s<const W: usize>([f64; W]);
 
 /// Two lanes (SSE2).
-pub(super) type F64x2 = F64s<2>;
+pub(crate) type F64x2 = F64s<2>;
 /// Four lanes (AVX2).
-pub(super) type F64x4 = F64s<4>;
+pub(crate) type F64x4 = F64s<4>;
 
 impl<const W: usize> F64s<W> {
     #[inline(always)]
@@ -164,6 +177,10 @@ impl<const W: usize> Lanes for F64s<W> {
         let mut r = [0.0; W];
         r.copy_from_slice(&a[..W]);
         F64s(r)
+    }
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        F64s([x; W])
     }
     #[inline(always)]
     fn store(self, out: &mut [f64; MAX_LANES]) {
@@ -198,6 +215,43 @@ impl<const W: usize> Lanes for F64s<W> {
         // the vector minimum's own rule (b where a < b fails), equal to f64::min on positive
         // non-NaN lanes
         self.zip(o, |a, b| if a < b { a } else { b })
+    }
+}
+
+/// No lanes: a loop generic over [`Lanes`] takes its items one at a time, as the scalar code
+/// does (its operations are never called).
+#[derive(Clone, Copy)]
+pub(crate) struct NoLanes;
+
+impl Lanes for NoLanes {
+    const WIDTH: usize = 1;
+    fn load(_: &[f64; MAX_LANES]) -> Self {
+        NoLanes
+    }
+    fn splat(_: f64) -> Self {
+        NoLanes
+    }
+    fn store(self, _: &mut [f64; MAX_LANES]) {}
+    fn add(self, _: Self) -> Self {
+        self
+    }
+    fn sub(self, _: Self) -> Self {
+        self
+    }
+    fn mul(self, _: Self) -> Self {
+        self
+    }
+    fn div(self, _: Self) -> Self {
+        self
+    }
+    fn neg(self) -> Self {
+        self
+    }
+    fn sqrt(self) -> Self {
+        self
+    }
+    fn min(self, _: Self) -> Self {
+        self
     }
 }
 
@@ -242,7 +296,7 @@ mod tests {
         unsafe fn run() {
             lanes_equal_scalar::<F64x4>();
         }
-        if PairLanes::Avx2.available() {
+        if Simd::Avx2.available() {
             unsafe { run() }
         }
     }
