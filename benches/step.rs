@@ -14,6 +14,10 @@
 //! the implicit flow (areas, pressures, forces, Darcy flow; no rebuild), and the pore network's
 //! rebuild (triangulation, faces, pressure remap).
 //!
+//! The `simd` group times the contact stage and the pore stage (explicit, no rebuild) on the
+//! settled saturated scene at N = 20,000 with each SIMD choice this processor runs (scalar,
+//! SSE2, AVX2; the same bits, `tests/simd_identity.rs`), side by side in one sitting.
+//!
 //! `cargo bench -p sandquake-benches` (or `sandquake bench --particles N --steps S [--saturated]
 //! [--timings]` for one line).
 
@@ -94,5 +98,32 @@ fn stages(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, full_step, paper_cases, stages);
+fn simd_choices(c: &mut Criterion) {
+    use sandquake::contact::{set_simd, Simd};
+    use sandquake::stage::ForceStage;
+    let mut group = c.benchmark_group("simd");
+    group.sample_size(20).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    let n = 20000usize;
+    let state = settled(n, 10_000);
+    group.throughput(Throughput::Elements(n as u64));
+    let mut spec = generated_scene::saturated_spec(true);
+    let w = spec.pore_settings_mut().expect("saturated");
+    w.rebuild_interval = u64::MAX; // time the stages, not the network's rebuilds
+    w.rebuild_displacement = f64::INFINITY;
+    let mut sim = Simulation::new(&state, spec, 1).expect("saturated scene");
+    sim.step(10).expect("step");
+    let (step, world) = sim.parts_mut();
+    let kept = step.integrator.kept().clone();
+    for simd in [Simd::Scalar, Simd::Sse2, Simd::Avx2].into_iter().filter(|s| s.available()) {
+        set_simd(simd).expect("available");
+        group.bench_with_input(BenchmarkId::new(format!("contacts_{}", simd.name()), n), &(), |b, _| {
+            b.iter(|| step.contacts.add_forces(world, &kept).expect("contacts"))
+        });
+        let pores = step.pores.as_mut().expect("pore stage");
+        group.bench_with_input(BenchmarkId::new(format!("pores_{}", simd.name()), n), &(), |b, _| b.iter(|| pores.add_forces(world, &kept).expect("pores")));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, full_step, paper_cases, stages, simd_choices);
 criterion_main!(benches);
