@@ -14,9 +14,9 @@
 //! the implicit flow (areas, pressures, forces, Darcy flow; no rebuild), and the pore network's
 //! rebuild (triangulation, faces, pressure remap).
 //!
-//! The `simd` group times the contact stage and the pore stage (explicit, no rebuild) on the
-//! settled saturated scene at N = 20,000 with each SIMD choice this processor runs (scalar,
-//! SSE2, AVX2; the same bits, `tests/simd_identity.rs`), side by side in one sitting.
+//! The `simd` group times the contact stage on the settled saturated scene at N = 20,000 with
+//! each pair kernel this processor runs (scalar, SSE2, AVX2; the same bits,
+//! `tests/simd_identity.rs`), side by side in one sitting.
 //!
 //! `cargo bench -p sandquake-benches` (or `sandquake bench --particles N --steps S [--saturated]
 //! [--timings]` for one line).

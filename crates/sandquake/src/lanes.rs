@@ -1,10 +1,10 @@
-//! SIMD lanes for the step's hot loops, in one small module: four f64 lanes on AVX2, two on
-//! SSE2, and the scalar loops where neither (every target but x86-64, or when asked). Chosen
-//! at run time ([`Simd::detect`], `SANDQUAKE_SIMD`). In the contact stage the lanes
-//! compute the pairs' branch, distance, normal, overlap and relative velocities, and each
-//! pair's law (its springs, slider, dashpots, history and ledger) then runs on its lane as in
-//! the scalar kernel; in the pore stage they advance the faces (length, gap, direction and its
-//! angle, the area contribution).
+//! SIMD lanes for the contact stage's pair kernel, in one small module: four f64 lanes on
+//! AVX2, two on SSE2, and the scalar kernel where neither (every target but x86-64, or when
+//! asked). Chosen at run time ([`Simd::detect`], `SANDQUAKE_SIMD`). The lanes compute the
+//! pairs' branch, distance, normal, overlap and relative velocities, and each pair's law (its
+//! springs, slider, dashpots, history and ledger) then runs on its lane as in the scalar
+//! kernel. (The pore faces' advance in the same lanes measured no faster and was not kept:
+//! `docs/performance.md`.)
 //!
 //! Every operation here is the IEEE operation the scalar kernel does (add, subtract,
 //! multiply, divide, square root, sign flip, the minimum of two positive numbers), lane by
@@ -15,14 +15,14 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// Which loops the contact and pore stages run: the same bits whichever.
+/// Which pair kernel the contact stage runs: the same bits whichever.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Simd {
-    /// One pair (face) at a time.
+    /// One pair at a time.
     Scalar,
-    /// Two pairs' geometry (two faces) at a time (SSE2, every x86-64 processor).
+    /// Two pairs' geometry at a time (SSE2, every x86-64 processor).
     Sse2,
-    /// Four pairs' geometry (four faces) at a time (AVX2).
+    /// Four pairs' geometry at a time (AVX2).
     Avx2,
 }
 
@@ -78,7 +78,7 @@ fn encode(lanes: Simd) -> u8 {
     }
 }
 
-/// The loops every contact and pore stage of this process runs: the ones set by
+/// The pair kernel every contact stage of this process runs: the one set by
 /// [`set_simd`], else `SANDQUAKE_SIMD` (`scalar`, `sse2` or `avx2`), else
 /// [`Simd::detect`]'s. A value of `SANDQUAKE_SIMD` that is none of those, or that this
 /// processor does not run, is named on stderr and the default taken. The results are the same
@@ -106,23 +106,21 @@ pub fn simd() -> Simd {
     }
 }
 
-/// Sets the loops of every contact and pore stage of this process (for the identity tests
-/// and for benchmarks). Refuses ones this processor does not run.
+/// Sets the pair kernel of every contact stage of this process (for the identity tests and
+/// for benchmarks). Refuses one this processor does not run.
 pub fn set_simd(lanes: Simd) -> Result<(), String> {
     if !lanes.available() {
-        return Err(format!("this processor does not run the {} loops; it runs {}", lanes.name(), Simd::detect().name()));
+        return Err(format!("this processor does not run the {} pair kernel; it runs {}", lanes.name(), Simd::detect().name()));
     }
     CHOSEN.store(encode(lanes), Ordering::Relaxed);
     Ok(())
 }
 
-/// A vector of f64 lanes with the operations the pair geometry and the face advance take.
+/// A vector of f64 lanes with the operations the pair geometry takes.
 pub(crate) trait Lanes: Copy {
     const WIDTH: usize;
     /// The lanes `a[..WIDTH]`.
     fn load(a: &[f64; MAX_LANES]) -> Self;
-    /// Every lane `x`.
-    fn splat(x: f64) -> Self;
     /// Writes the lanes to `out[..WIDTH]`.
     fn store(self, out: &mut [f64; MAX_LANES]);
     fn add(self, o: Self) -> Self;
@@ -179,10 +177,6 @@ impl<const W: usize> Lanes for F64s<W> {
         F64s(r)
     }
     #[inline(always)]
-    fn splat(x: f64) -> Self {
-        F64s([x; W])
-    }
-    #[inline(always)]
     fn store(self, out: &mut [f64; MAX_LANES]) {
         out[..W].copy_from_slice(&self.0);
     }
@@ -226,9 +220,6 @@ pub(crate) struct NoLanes;
 impl Lanes for NoLanes {
     const WIDTH: usize = 1;
     fn load(_: &[f64; MAX_LANES]) -> Self {
-        NoLanes
-    }
-    fn splat(_: f64) -> Self {
         NoLanes
     }
     fn store(self, _: &mut [f64; MAX_LANES]) {}

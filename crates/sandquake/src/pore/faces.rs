@@ -23,7 +23,6 @@
 //! loops run over them without a branch. The rest (free surface, frame) are few.
 
 use super::network::{Topology, OUTSIDE};
-use crate::lanes::{Lanes, NoLanes, Simd, MAX_LANES};
 use crate::particles::Particles;
 use crate::Vec2;
 
@@ -101,28 +100,16 @@ impl Faces {
         self.ends.is_empty()
     }
 
-    /// Advances faces `range` to the current positions, in order, and gives each one's pores
-    /// (left, right) and contribution to the area of the pore on its left (the negative goes to
-    /// the right), m^2, shoelace about `origin`, to `out` in face order. With `lanes` other
-    /// than scalar, a few faces at a time in SIMD lanes, to the same bits ([`advance_lanes`]).
+    /// Advances face `k` to the current positions and returns its contribution to the area of
+    /// the pore on its left (the negative goes to the right), m^2, shoelace about `origin`.
     #[inline(always)]
-    pub fn advance_range(&mut self, range: std::ops::Range<usize>, p: &Particles, origin: Vec2, lanes: Simd, mut out: impl FnMut([u32; 2], f64)) {
-        let r = range.clone();
-        let sides = &self.sides[r.clone()];
-        let slices = FaceSlices {
-            ends: &self.ends[r.clone()],
-            reach: &self.reach[r.clone()],
-            half_r2_diff: &self.half_r2_diff[r.clone()],
-            angle: &mut self.angle[r.clone()],
-            gap: &mut self.gap[r.clone()],
-            unit: &mut self.unit[r],
-        };
-        advance_slices(slices, p, origin, lanes, |k, c| out(sides[k], c));
+    pub fn advance(&mut self, k: usize, p: &Particles, origin: Vec2) -> f64 {
+        advance_face(self.ends[k], self.reach[k], self.half_r2_diff[k], &mut self.angle[k], &mut self.gap[k], &mut self.unit[k], p, origin)
     }
 
-    /// [`Self::advance_range`] for every internal face, in parallel chunks, each contribution
-    /// into `contribution` (one per internal face).
-    pub fn advance_internal_in_parallel(&mut self, p: &Particles, origin: Vec2, contribution: &mut [f64], lanes: Simd) {
+    /// [`Self::advance`] for every internal face, in parallel chunks, each contribution into
+    /// `contribution` (one per internal face).
+    pub fn advance_internal_in_parallel(&mut self, p: &Particles, origin: Vec2, contribution: &mut [f64]) {
         use rayon::prelude::*;
         const CHUNK: usize = 4096;
         let n = self.internal;
@@ -137,8 +124,10 @@ impl Faces {
             half_r2_diff.par_chunks(CHUNK),
         )
             .into_par_iter()
-            .for_each(|(angle, gap, unit, out, ends, reach, half_r2_diff)| {
-                advance_slices(FaceSlices { ends, reach, half_r2_diff, angle, gap, unit }, p, origin, lanes, |k, c| out[k] = c);
+            .for_each(|(angle, gap, unit, out, ends, reach, h)| {
+                for k in 0..angle.len() {
+                    out[k] = advance_face(ends[k], reach[k], h[k], &mut angle[k], &mut gap[k], &mut unit[k], p, origin);
+                }
             });
     }
 
@@ -245,112 +234,8 @@ impl FacePush {
     }
 }
 
-/// A run of faces' constant and advanced arrays.
-struct FaceSlices<'a> {
-    ends: &'a [[u32; 2]],
-    reach: &'a [f64],
-    half_r2_diff: &'a [f64],
-    angle: &'a mut [f64],
-    gap: &'a mut [f64],
-    unit: &'a mut [Vec2],
-}
-
-/// Advances every face of `f` in order, giving `out(k, contribution)` in order: `lanes` wide
-/// where the processor runs it (the AVX2 loop compiled for AVX2), one at a time otherwise.
-#[inline(always)]
-fn advance_slices(f: FaceSlices<'_>, p: &Particles, origin: Vec2, lanes: Simd, out: impl FnMut(usize, f64)) {
-    match lanes {
-        #[cfg(target_arch = "x86_64")]
-        Simd::Sse2 => advance_slices_in::<crate::lanes::F64x2>(f, p, origin, out),
-        #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => {
-            #[target_feature(enable = "avx2")]
-            unsafe fn avx2(f: FaceSlices<'_>, p: &Particles, origin: Vec2, out: impl FnMut(usize, f64)) {
-                advance_slices_in::<crate::lanes::F64x4>(f, p, origin, out)
-            }
-            // SAFETY: the AVX2 loops run only where the processor has AVX2 (`Simd::available`,
-            // checked when they were chosen).
-            unsafe { avx2(f, p, origin, out) }
-        }
-        _ => advance_slices_in::<NoLanes>(f, p, origin, out),
-    }
-}
-
-#[inline(always)]
-fn advance_slices_in<V: Lanes>(mut f: FaceSlices<'_>, p: &Particles, origin: Vec2, mut out: impl FnMut(usize, f64)) {
-    let n = f.ends.len();
-    let mut k = 0;
-    if V::WIDTH > 1 {
-        while k + V::WIDTH <= n {
-            let c = advance_lanes::<V>(&mut f, k, p, origin);
-            for (l, &c) in c.iter().enumerate().take(V::WIDTH) {
-                out(k + l, c);
-            }
-            k += V::WIDTH;
-        }
-    }
-    for k in k..n {
-        out(k, advance_face(f.ends[k], f.reach[k], f.half_r2_diff[k], &mut f.angle[k], &mut f.gap[k], &mut f.unit[k], p, origin));
-    }
-}
-
-/// [`advance_face`] of faces `k0 .. k0 + V::WIDTH` of `f` together, with its operations in
-/// its order lane by lane (so the same bits); the rotation angle of a lane that turned by
-/// 1e-3 rad or more in the step is its atan2, one lane at a time.
-#[inline(always)]
-fn advance_lanes<V: Lanes>(f: &mut FaceSlices<'_>, k0: usize, p: &Particles, origin: Vec2) -> [f64; MAX_LANES] {
-    let (mut a, mut b) = ([[0.0; MAX_LANES]; 4], [[0.0; MAX_LANES]; 4]);
-    let (mut reach, mut half, mut ux, mut uy) = ([0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES]);
-    for l in 0..V::WIDTH {
-        let [i, j] = f.ends[k0 + l];
-        let (xi, xj) = (p.position[i as usize], p.position[j as usize]);
-        (a[0][l], a[1][l], b[0][l], b[1][l]) = (xi.x, xi.y, xj.x, xj.y);
-        (reach[l], half[l]) = (f.reach[k0 + l], f.half_r2_diff[k0 + l]);
-        (ux[l], uy[l]) = (f.unit[k0 + l].x, f.unit[k0 + l].y);
-    }
-    let (xix, xiy) = (V::load(&a[0]), V::load(&a[1]));
-    let dx = V::load(&b[0]).sub(xix);
-    let dy = V::load(&b[1]).sub(xiy);
-    // (nalgebra's norm: sqrt(0 + (x x + y y)), the same bits as sqrt(x x + y y))
-    let len = dx.mul(dx).add(dy.mul(dy)).sqrt();
-    let inv = V::splat(1.0).div(len);
-    let (ux, uy) = (V::load(&ux), V::load(&uy));
-    // rotation_angle: the cross and dot products of the old unit vector and the new branch
-    let cross = ux.mul(dy).sub(uy.mul(dx));
-    let sine = cross.mul(inv);
-    let s2 = sine.mul(sine);
-    let series = sine.mul(V::splat(1.0).add(s2.mul(V::splat(1.0 / 6.0).add(s2.mul(V::splat(3.0 / 40.0))))));
-    let dot = ux.mul(dx).add(uy.mul(dy));
-    let (mut sine_l, mut series_l, mut cross_l, mut dot_l) = ([0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES]);
-    sine.store(&mut sine_l);
-    series.store(&mut series_l);
-    cross.store(&mut cross_l);
-    dot.store(&mut dot_l);
-    let mut angle = [0.0; MAX_LANES];
-    for l in 0..V::WIDTH {
-        let turn = if sine_l[l].abs() < 1e-3 { series_l[l] } else { cross_l[l].atan2(dot_l[l]) };
-        angle[l] = f.angle[k0 + l] + turn;
-    }
-    let gap = len.sub(V::load(&reach));
-    let (nx, ny) = (dx.mul(inv), dy.mul(inv));
-    // 0.5 (x_i - o) x d - 1/2 (r_j^2 - r_i^2) angle
-    let shoelace = V::splat(0.5).mul(xix.sub(V::splat(origin.x)).mul(dy).sub(xiy.sub(V::splat(origin.y)).mul(dx)));
-    let contribution = shoelace.sub(V::load(&half).mul(V::load(&angle)));
-    let (mut gap_l, mut nx_l, mut ny_l, mut c) = ([0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES]);
-    gap.store(&mut gap_l);
-    nx.store(&mut nx_l);
-    ny.store(&mut ny_l);
-    contribution.store(&mut c);
-    for l in 0..V::WIDTH {
-        f.angle[k0 + l] = angle[l];
-        f.gap[k0 + l] = gap_l[l];
-        f.unit[k0 + l] = Vec2::new(nx_l[l], ny_l[l]);
-    }
-    c
-}
-
 /// Face i -> j (`ends`) advanced to the current positions: its direction angle, gap and unit
-/// vector; returns its area contribution (see [`Faces::advance_range`]).
+/// vector; returns its area contribution (see [`Faces::advance`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn advance_face(ends: [u32; 2], reach: f64, half_r2_diff: f64, angle: &mut f64, gap: &mut f64, unit: &mut Vec2, p: &Particles, origin: Vec2) -> f64 {

@@ -297,29 +297,26 @@ impl PoreStage {
     fn update_areas(&mut self, p: &Particles, threads: usize) {
         self.pores.area.copy_from_slice(&self.area_constant);
         let (f, area, o) = (&mut self.faces, &mut self.pores.area, self.origin);
-        let lanes = crate::lanes::simd();
         if threads > 1 && f.internal >= PARALLEL_PORE_ITEMS {
             let contribution = &mut self.scratch.contribution;
             contribution.resize(f.internal, 0.0); // every entry is written below
-            f.advance_internal_in_parallel(p, o, contribution, lanes);
+            f.advance_internal_in_parallel(p, o, contribution);
             for (c, &[l, r]) in contribution.iter().zip(&f.sides) {
                 area[l as usize] += c;
                 area[r as usize] -= c;
             }
         } else {
-            f.advance_range(0..f.internal, p, o, lanes, |[l, r], c| {
+            for k in 0..f.internal {
+                let c = f.advance(k, p, o);
+                let [l, r] = f.sides[k];
                 area[l as usize] += c;
                 area[r as usize] -= c;
-            });
+            }
         }
-        f.advance_range(f.internal..f.len(), p, o, lanes, |[l, r], c| {
-            if l != OUTSIDE {
-                area[l as usize] += c;
-            }
-            if r != OUTSIDE {
-                area[r as usize] -= c;
-            }
-        });
+        for k in f.internal..f.len() {
+            let c = f.advance(k, p, o);
+            f.add_across(k, c, area);
+        }
         let mut inverted = false;
         for &t in &self.watch {
             let [x0, x1, x2] = self.triangles[t as usize].v.map(|v| p.position[v as usize]);
