@@ -100,7 +100,6 @@ fn stages(c: &mut Criterion) {
 
 fn simd_choices(c: &mut Criterion) {
     use sandquake::contact::{set_simd, Simd};
-    use sandquake::stage::ForceStage;
     let mut group = c.benchmark_group("simd");
     group.sample_size(20).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
     let n = 20000usize;
@@ -108,7 +107,7 @@ fn simd_choices(c: &mut Criterion) {
     group.throughput(Throughput::Elements(n as u64));
     let mut spec = generated_scene::saturated_spec(true);
     let w = spec.pore_settings_mut().expect("saturated");
-    w.rebuild_interval = u64::MAX; // time the stages, not the network's rebuilds
+    w.rebuild_interval = u64::MAX; // time the contacts, not the network's rebuilds
     w.rebuild_displacement = f64::INFINITY;
     let mut sim = Simulation::new(&state, spec, 1).expect("saturated scene");
     sim.step(10).expect("step");
@@ -119,8 +118,6 @@ fn simd_choices(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new(format!("contacts_{}", simd.name()), n), &(), |b, _| {
             b.iter(|| step.contacts.add_forces(world, &kept).expect("contacts"))
         });
-        let pores = step.pores.as_mut().expect("pore stage");
-        group.bench_with_input(BenchmarkId::new(format!("pores_{}", simd.name()), n), &(), |b, _| b.iter(|| pores.add_forces(world, &kept).expect("pores")));
     }
     group.finish();
 }

@@ -1,5 +1,6 @@
 //! The SIMD pair kernels give the scalar kernel's bits: on every contact law (every normal,
-//! tangential and damping model, with and without rolling resistance, under each integrator),
+//! tangential and damping model, with and without rolling resistance, under each integrator:
+//! 90 laws),
 //! on every stable stress case and on a periodic cell's element test, the positions,
 //! velocities, contact forces and energy ledger after a run in two (SSE2) and four (AVX2)
 //! lanes equal those of the scalar kernel bit for bit.
@@ -57,8 +58,8 @@ fn same_bits_in_every_kernel(what: &str, run: impl Fn() -> Vec<u64>) {
 #[test]
 fn every_contact_law_gives_the_scalar_bits_in_every_lane_width() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
-    // 3,000 grains shaken in the laminar box: touching, opening and closing pairs, sticking
-    // and slipping ones, cross pairs between tiles
+    // 3,000 grains shaken in the laminar box, 600 steps: touching, opening and closing pairs,
+    // sticking and slipping ones, cross pairs between tiles
     let st = generated_scene::deposit(3000, 7);
     let normals = [linear(1.4e5), hysteretic(1.4e5, 2.0), NormalLaw::LinearBonded { stiffness: 1.4e5 }];
     let tangentials = [frictionless(), coulomb(3.5e4, 0.5), stick(3.5e4)];
@@ -86,6 +87,15 @@ fn every_contact_law_gives_the_scalar_bits_in_every_lane_width() {
                             spec.set_dt(5.0e-7); // below every one of these laws' limits
                             let mut sim = Simulation::new(&st, spec, 1).unwrap();
                             sim.step(300).unwrap();
+                            let touching = |sim: &Simulation| {
+                                let c = sim.contacts();
+                                c.pairs.iter().zip(c.normal_force.iter()).filter(|(_, f)| **f != 0.0).map(|(p, _)| *p).collect::<Vec<_>>()
+                            };
+                            let before = touching(&sim);
+                            sim.step(300).unwrap();
+                            // (some contacts open and close in these steps: the separated
+                            // branches, with their bookings, run too)
+                            assert_ne!(touching(&sim), before, "{what}: no contact opened or closed");
                             bits(&sim)
                         });
                         laws += 1;
@@ -134,23 +144,27 @@ fn every_stable_stress_case_gives_the_scalar_bits_in_every_lane_width() {
 fn a_periodic_cell_gives_the_scalar_bits_in_every_lane_width() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
     // the shipped loose cyclic simple shear made small (300 grains, a part of a cycle): the
-    // periodic kernel, with each pair's image shift and the cell's homogeneous flow
+    // periodic kernel, with each pair's image shift and the cell's homogeneous flow, under
+    // velocity Verlet and under the predicted integrator (whose kicked rates carry the flow too)
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/element/css_loose.toml");
     let dir = tempfile::tempdir().unwrap();
     let set = |key: &str, value: &str| sandquake::case::Override { key: key.into(), value: value.into() };
-    same_bits_in_every_kernel("css_loose, 300 grains", || {
-        let out = dir.path().join("css.h5");
-        let _ = std::fs::remove_file(&out);
-        let overrides = vec![set("sample.grains", "300"), set("test.max_cycles", "0.5"), set("test.half_period", "2e-3")];
-        let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides, ..Default::default() };
-        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-        sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
-        let f = hdf5::File::open(&out).unwrap();
-        let mut b = Vec::new();
-        for name in ["series/cell_stress", "series/cell_strain", "final/cell", "final/position"] {
-            let v: Vec<f64> = f.dataset(name).unwrap_or_else(|e| panic!("{name}: {e}")).read_raw().unwrap();
-            b.extend(v.iter().map(|x| x.to_bits()));
-        }
-        b
-    });
+    for integrator in ["\"velocity_verlet\"", "\"velocity_verlet_predicted\""] {
+        same_bits_in_every_kernel(&format!("css_loose, 300 grains, {integrator}"), || {
+            let out = dir.path().join("css.h5");
+            let _ = std::fs::remove_file(&out);
+            let overrides =
+                vec![set("sample.grains", "300"), set("test.max_cycles", "0.5"), set("test.half_period", "2e-3"), set("simulation.integrator", integrator)];
+            let opts = sandquake_run::RunOptions { output: Some(out.clone()), threads: 1, overrides, ..Default::default() };
+            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            sandquake_run::run(&case, &opts, stop, &mut sandquake_run::Silent).unwrap();
+            let f = hdf5::File::open(&out).unwrap();
+            let mut b = Vec::new();
+            for name in ["series/cell_stress", "series/cell_strain", "final/cell", "final/position"] {
+                let v: Vec<f64> = f.dataset(name).unwrap_or_else(|e| panic!("{name}: {e}")).read_raw().unwrap();
+                b.extend(v.iter().map(|x| x.to_bits()));
+            }
+            b
+        });
+    }
 }

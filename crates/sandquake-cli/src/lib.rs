@@ -612,7 +612,7 @@ pub struct BenchReport {
     /// The implicit pore solve: solves, CG iterations and factorisations in the timed steps,
     /// and whether the lagged factor was refused for its size (none with the explicit solver).
     pub solver: Option<SolverCounts>,
-    /// The SIMD loops the contacts and pores ran (`scalar`, `sse2`, `avx2`; `SANDQUAKE_SIMD`).
+    /// The pair kernel the contacts ran (`scalar`, `sse2`, `avx2`; `SANDQUAKE_SIMD`).
     pub simd: &'static str,
 }
 

@@ -1,6 +1,7 @@
 //! SIMD lanes for the contact stage's pair kernel, in one small module: four f64 lanes on
-//! AVX2, two on SSE2, and the scalar kernel where neither (every target but x86-64, or when
-//! asked). Chosen at run time ([`Simd::detect`], `SANDQUAKE_SIMD`). The lanes compute the
+//! AVX2, two on SSE2 (kept and tested, measured slower than scalar, so run only when asked),
+//! and the scalar kernel otherwise (an x86-64 without AVX2, every other target, or when asked).
+//! Chosen at run time ([`Simd::detect`], `SANDQUAKE_SIMD`). The lanes compute the
 //! pairs' branch, distance, normal, overlap and relative velocities, and each pair's law (its
 //! springs, slider, dashpots, history and ledger) then runs on its lane as in the scalar
 //! kernel. (The pore faces' advance in the same lanes measured no faster and was not kept:
@@ -63,7 +64,7 @@ impl Simd {
     }
 
     fn from_name(name: &str) -> Option<Self> {
-        [Simd::Scalar, Simd::Sse2, Simd::Avx2].into_iter().find(|l| l.name() == name)
+        [Simd::Scalar, Simd::Sse2, Simd::Avx2].into_iter().find(|l| l.name().eq_ignore_ascii_case(name))
     }
 }
 
@@ -142,11 +143,14 @@ pub(crate) const MAX_LANES: usize = 4;
 /// baseline, for two). Being the scalar operation lane by lane, a lane's result is the scalar
 /// kernel's bits whatever the compiler emits; Rust never fuses a multiply and an add.
 #[derive(Clone, Copy)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // (only x86-64 runs the lane kernels)
 pub(crate) struct F64s<const W: usize>([f64; W]);
 
 /// Two lanes (SSE2).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) type F64x2 = F64s<2>;
 /// Four lanes (AVX2).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) type F64x4 = F64s<4>;
 
 impl<const W: usize> F64s<W> {
@@ -250,29 +254,31 @@ impl Lanes for NoLanes {
 mod tests {
     use super::*;
 
-    /// Each lane operation against the scalar one, bit for bit, on values that round.
+    /// Each lane operation against the scalar one, bit for bit, on values that round; every
+    /// operation called directly, so inside the AVX2 test it is compiled for AVX2.
     #[inline(always)]
     fn lanes_equal_scalar<V: Lanes>() {
         let a = [0.1, 3.0e-7, 1.0 / 3.0, 7.25e5];
         let b = [0.7, 2.9e-7, 5.0e-3, 1.0e-9];
         let (x, y) = (V::load(&a), V::load(&b));
         let mut out = [0.0; MAX_LANES];
-        type Op<V> = (fn(V, V) -> V, fn(f64, f64) -> f64);
-        let ops: [Op<V>; 7] = [
-            (|x, y| x.add(y), |x, y| x + y),
-            (|x, y| x.sub(y), |x, y| x - y),
-            (|x, y| x.mul(y), |x, y| x * y),
-            (|x, y| x.div(y), |x, y| x / y),
-            (|x, _| x.neg(), |x, _| -x),
-            (|x, _| x.sqrt(), |x, _| x.sqrt()),
-            (|x, y| x.min(y), |x, y| x.min(y)),
-        ];
-        for (lane, scalar) in ops {
-            lane(x, y).store(&mut out);
-            for l in 0..V::WIDTH {
-                assert_eq!(out[l].to_bits(), scalar(a[l], b[l]).to_bits());
-            }
+        macro_rules! check {
+            ($lane:expr, $scalar:expr) => {
+                $lane.store(&mut out);
+                for l in 0..V::WIDTH {
+                    let (a, b) = (a[l], b[l]);
+                    let _ = b;
+                    assert_eq!(out[l].to_bits(), $scalar(a, b).to_bits(), "{}", stringify!($lane));
+                }
+            };
         }
+        check!(x.add(y), |a: f64, b: f64| a + b);
+        check!(x.sub(y), |a: f64, b: f64| a - b);
+        check!(x.mul(y), |a: f64, b: f64| a * b);
+        check!(x.div(y), |a: f64, b: f64| a / b);
+        check!(x.neg(), |a: f64, _: f64| -a);
+        check!(x.sqrt(), |a: f64, _: f64| a.sqrt());
+        check!(x.min(y), |a: f64, b: f64| a.min(b));
     }
 
     #[test]

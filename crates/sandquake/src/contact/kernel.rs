@@ -51,7 +51,9 @@ pub(super) trait PairGeometry {
     fn separated(&self) -> bool;
     /// The unit normal from i to j, the overlap (m) and the overlap over the smaller radius.
     fn contact(&self) -> (Vec2, f64, f64);
-    /// The approach and slip rates at the particles' velocities, m/s ([`rates`]), along `n`.
+    /// The approach and slip rates at the particles' velocities, m/s ([`rates`]), along `n`,
+    /// which must be [`Self::contact`]'s normal (the lanes computed theirs along it and ignore
+    /// the argument).
     fn rates(&self, n: Vec2) -> (f64, f64);
     /// The same at the velocities the kicks move between ([`kicked_rates`]).
     fn kicked_rates(&self, n: Vec2) -> (f64, f64);
@@ -139,7 +141,8 @@ impl LaneGeometry {
     /// cell's image shift and homogeneous flow, taken per pair as the scalar kernel takes
     /// them), its length, normal, overlap and overlap ratio, and the rates at the particles'
     /// velocities and, with `HALF`, at the kept ones. A separated pair's lanes are computed too
-    /// (the kernel reads only its normal and kicked rates, and only when it books an opening).
+    /// (what the kernel reads of them: the normal and kicked rates when it books an opening,
+    /// everything when a bonded law holds the pair).
     #[inline(always)]
     pub(super) fn compute<V: Lanes, const HALF: bool, const PERIODIC: bool>(&mut self, input: &Inputs<'_>, pairs: &[[u32; 2]], k0: usize, rotates: bool) {
         let p = input.particles;
@@ -150,11 +153,15 @@ impl LaneGeometry {
         }
         let ri = gather::<V>(&i, |k| p.radius[k]);
         let rj = gather::<V>(&j, |k| p.radius[k]);
+        // the branch, and in a periodic cell the relative velocity of its homogeneous flow
+        // (L d), each pair's as the scalar kernel takes them
+        let (mut flow_x, mut flow_y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
         let (dx, dy) = if PERIODIC {
             let (mut x, mut y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
             for l in 0..V::WIDTH {
-                let d = input.branch::<true>(k0 + l, i[l], j[l]).0;
-                (x[l], y[l]) = (d.x, d.y);
+                let (d, flow) = input.branch::<true>(k0 + l, i[l], j[l]);
+                let flow = flow.expect("a periodic branch has its flow");
+                (x[l], y[l], flow_x[l], flow_y[l]) = (d.x, d.y, flow.x, flow.y);
             }
             (V::load(&x), V::load(&y))
         } else {
@@ -176,20 +183,7 @@ impl LaneGeometry {
         ny.store(&mut self.ny);
         overlap.store(&mut self.overlap);
         ratio.store(&mut self.ratio);
-        // the relative velocity of the cell's homogeneous flow at each branch (L d)
-        let (mut flow_x, mut flow_y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
-        if PERIODIC {
-            let cell = input.cell.expect("a periodic kernel runs with its cell");
-            let (mut x, mut y) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
-            dx.store(&mut x);
-            dy.store(&mut y);
-            for l in 0..V::WIDTH {
-                let flow = cell.velocity_gradient * Vec2::new(x[l], y[l]);
-                (flow_x[l], flow_y[l]) = (flow.x, flow.y);
-            }
-        }
-        let (flow_x, flow_y) = (V::load(&flow_x), V::load(&flow_y));
-        let flow = if PERIODIC { Some((flow_x, flow_y)) } else { None };
+        let flow = if PERIODIC { Some((V::load(&flow_x), V::load(&flow_y))) } else { None };
         let (n, radii) = ((nx, ny), (ri, rj));
         (self.approach, self.slip) = lane_rates::<V>(&p.velocity, &p.angular_velocity, &i, &j, n, radii, rotates, flow);
         if HALF {

@@ -297,9 +297,9 @@ impl<N: NormalModel, T: TangentialModel, D: DampingModel, R: RollingModel> Conta
             sums: &mut self.tile_sums[..],
             first_tile: 0,
         };
-        let lanes = simd();
+        let kernel = simd();
         let tile_pass = |u: usize, mut s: TileSlices<'_, _>| {
-            s.sums[0] = own_pairs::<N, T, D, HALF, PERIODIC>(&law, &input, pairs, tiles.pairs_of(u), &mut s, lanes);
+            s.sums[0] = own_pairs::<N, T, D, HALF, PERIODIC>(&law, &input, pairs, tiles.pairs_of(u), &mut s, kernel);
         };
         if world.threads <= 1 || n_tiles < 2 {
             tiles.in_order(state, &tile_pass);
@@ -421,7 +421,7 @@ fn rolling_pass<R: RollingModel>(
 /// One tile's pairs `range`, in order, each computed and added to its two particles; a cross
 /// pair (second particle beyond the tile) only to its first, its force kept in `cross`.
 /// Returns the largest overlap ratio and the energy dissipated, J, summed in pair order. With
-/// `lanes` other than scalar the pairs' geometry is computed a few pairs at a time in SIMD
+/// `kernel` other than scalar the pairs' geometry is computed a few pairs at a time in SIMD
 /// lanes ([`LaneGeometry`]) and each pair's law then runs on its lane: the same bits.
 #[inline(never)]
 fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bool, const PERIODIC: bool>(
@@ -430,9 +430,9 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
     pairs: &[[u32; 2]],
     range: std::ops::Range<usize>,
     s: &mut TileSlices<'_, PairHistory<N::State, T::State>>,
-    lanes: Simd,
+    kernel: Simd,
 ) -> (f64, f64) {
-    match lanes {
+    match kernel {
         Simd::Scalar => own_pairs_in::<N, T, D, NoLanes, HALF, PERIODIC>(law, input, pairs, range, s),
         #[cfg(target_arch = "x86_64")]
         Simd::Sse2 => own_pairs_in::<N, T, D, crate::lanes::F64x2, HALF, PERIODIC>(law, input, pairs, range, s),
@@ -450,6 +450,7 @@ fn own_pairs<N: NormalModel, T: TangentialModel, D: DampingModel, const HALF: bo
             }
             // SAFETY: the stage runs the AVX2 kernel only where the processor has AVX2
             // (`Simd::available`, checked when it was chosen).
+            debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
             unsafe { avx2::<N, T, D, HALF, PERIODIC>(law, input, pairs, range, s) }
         }
         #[cfg(not(target_arch = "x86_64"))]
