@@ -110,13 +110,7 @@ fn every_contact_law_gives_the_scalar_bits_in_every_lane_width() {
 #[test]
 fn every_stable_stress_case_gives_the_scalar_bits_in_every_lane_width() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/stress");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing"))
-        .collect();
-    files.sort();
+    let files = stress_files();
     settle_shared_packings(&files);
     let mut stable = 0;
     for f in &files {

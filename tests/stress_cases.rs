@@ -7,18 +7,7 @@ mod common;
 
 use libtest_mimic::{Arguments, Failed, Trial};
 use sandquake::case::Case;
-use std::path::{Path, PathBuf};
-
-fn stress_files() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/stress");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing"))
-        .collect();
-    files.sort();
-    files
-}
+use std::path::Path;
 
 fn stable_or_refused_as_declared(f: &Path) -> Result<(), Failed> {
     let text = std::fs::read_to_string(f).unwrap();
@@ -69,7 +58,7 @@ fn stable_or_refused_as_declared(f: &Path) -> Result<(), Failed> {
 
 fn main() {
     let args = Arguments::from_args();
-    let files = stress_files();
+    let files = common::stress_files();
     common::settle_shared_packings(&files);
     let count = files.len();
     let mut trials = vec![Trial::test("the_suite_has_its_eighteen_stress_cases", move || {

@@ -19,6 +19,18 @@ pub fn paper_case(name: &str) -> (Case, PackingState) {
 
 /// Settles (and caches) once the packings the case files share, before their tests run in
 /// parallel (two tests settling the same packing at once would both write its cache file).
+/// The stress case files of cases/stress/ (not the packing files they share), sorted.
+pub fn stress_files() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/stress");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml") && !p.file_name().unwrap().to_string_lossy().starts_with("packing"))
+        .collect();
+    files.sort();
+    files
+}
+
 pub fn settle_shared_packings(files: &[std::path::PathBuf]) {
     for f in files {
         let parse_only = std::fs::read_to_string(f).is_ok_and(|t| t.starts_with("# check: parse-only"));
