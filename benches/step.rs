@@ -113,7 +113,7 @@ fn simd_choices(c: &mut Criterion) {
     sim.step(10).expect("step");
     let (step, world) = sim.parts_mut();
     let kept = step.integrator.kept().clone();
-    for simd in [Simd::Scalar, Simd::Sse2, Simd::Avx2].into_iter().filter(|s| s.available()) {
+    for simd in Simd::ALL.into_iter().filter(|s| s.available()) {
         set_simd(simd).expect("available");
         group.bench_with_input(BenchmarkId::new(format!("contacts_{}", simd.name()), n), &(), |b, _| {
             b.iter(|| step.contacts.add_forces(world, &kept).expect("contacts"))

@@ -21,7 +21,7 @@ static TURN: Mutex<()> = Mutex::new(());
 
 /// The kernels this processor runs besides the scalar one.
 fn lane_kernels() -> Vec<Simd> {
-    let lanes: Vec<_> = [Simd::Sse2, Simd::Avx2].into_iter().filter(|l| l.available()).collect();
+    let lanes: Vec<_> = Simd::ALL.into_iter().filter(|l| *l != Simd::Scalar && l.available()).collect();
     #[cfg(target_arch = "x86_64")]
     assert!(lanes.contains(&Simd::Sse2), "every x86-64 processor runs the SSE2 kernel");
     lanes

@@ -28,17 +28,18 @@ pub enum Simd {
 }
 
 impl Simd {
+    /// Every kernel, in the order of their width.
+    pub const ALL: [Simd; 3] = [Simd::Scalar, Simd::Sse2, Simd::Avx2];
+
     /// The one a stage runs unless told otherwise: AVX2 where the processor has it, else the
     /// scalar kernel (the two-lane kernel measured slower than the scalar one,
     /// `docs/performance.md`; it is kept, tested and selectable).
     pub fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Simd::Avx2;
-            }
+        if Simd::Avx2.available() {
+            Simd::Avx2
+        } else {
+            Simd::Scalar
         }
-        Simd::Scalar
     }
 
     /// Whether this processor runs it.
@@ -64,19 +65,15 @@ impl Simd {
     }
 
     fn from_name(name: &str) -> Option<Self> {
-        [Simd::Scalar, Simd::Sse2, Simd::Avx2].into_iter().find(|l| l.name().eq_ignore_ascii_case(name))
+        Simd::ALL.into_iter().find(|l| l.name().eq_ignore_ascii_case(name))
     }
 }
 
-/// 0: not chosen yet; otherwise 1 + the [`Simd`] in force.
+/// 0: not chosen yet; otherwise 1 + the place in [`Simd::ALL`] of the kernel in force.
 static CHOSEN: AtomicU8 = AtomicU8::new(0);
 
 fn encode(lanes: Simd) -> u8 {
-    match lanes {
-        Simd::Scalar => 1,
-        Simd::Sse2 => 2,
-        Simd::Avx2 => 3,
-    }
+    1 + Simd::ALL.iter().position(|&l| l == lanes).expect("every kernel is in Simd::ALL") as u8
 }
 
 /// The pair kernel every contact stage of this process runs: the one set by
@@ -86,10 +83,8 @@ fn encode(lanes: Simd) -> u8 {
 /// bits whichever.
 pub fn simd() -> Simd {
     match CHOSEN.load(Ordering::Relaxed) {
-        1 => Simd::Scalar,
-        2 => Simd::Sse2,
-        3 => Simd::Avx2,
-        _ => {
+        c @ 1.. => Simd::ALL[c as usize - 1],
+        0 => {
             let default = Simd::detect();
             let lanes = match std::env::var("SANDQUAKE_SIMD") {
                 Ok(v) => match Simd::from_name(v.trim()) {
